@@ -1,0 +1,88 @@
+#pragma once
+// Run configuration: every choice of a run, read from the PETSc options database (DESIGN §10).
+// The scene is read first; it supplies the defaults of everything else, which options then override.
+#include "sph/common.hpp"
+#include <string>
+#include <vector>
+
+#include "sph/kernel.hpp"
+
+namespace sph {
+
+enum class Formulation { SSPH, DISPH };
+enum class AVType { None, Monaghan97, MonaghanGingold };
+enum class AVSwitch { None, Balsara };
+
+/// Geometry of the global box: per axis its lower corner, length and boundary kind.
+/// Axes beyond the dimension are unused (length 1, periodic) so loops can run over 3 axes.
+struct Box {
+  enum class Boundary { Periodic, Wall };
+  double lo[3] = {0, 0, 0};
+  double length[3] = {1, 1, 1};
+  Boundary boundary[3] = {Boundary::Periodic, Boundary::Periodic, Boundary::Periodic};
+  bool periodic(int d) const { return boundary[d] == Boundary::Periodic; }
+  double hi(int d) const { return lo[d] + length[d]; }
+};
+
+/// Defaults a scene chooses before the options are read (options override every one of them).
+struct SceneDefaults {
+  int dim = 3;
+  int resolution = 32;
+  double gamma = 5.0 / 3.0;
+  double t_end = 0.2;
+  double output_interval = 0.0; // 0: write only the initial and final snapshots
+  AVType av_type = AVType::Monaghan97;
+  double av_alpha = 1.0;
+  AVSwitch av_switch = AVSwitch::Balsara;
+};
+
+struct Config {
+  // scene
+  std::string scene = "sod";
+  std::string scene_variant;
+  int dim = 3;
+  int resolution = 32;
+  double gamma = 5.0 / 3.0;
+  // formulation and kernel
+  Formulation formulation = Formulation::SSPH;
+  KernelType kernel = KernelType::M4;
+  double eta = 1.2348;
+  double h_tolerance = 1e-6;
+  double h_max = 0.0;       // 0: unlimited (bounded by the halo depth)
+  double cell_factor = 1.0; // cell-list edge relative to the typical support radius
+  // dissipation
+  AVType av_type = AVType::Monaghan97;
+  double av_alpha = 1.0;
+  double av_beta = 3.0;
+  AVSwitch av_switch = AVSwitch::Balsara;
+  double balsara_epsilon = 1e-4;
+  // time stepping
+  double cfl = 0.1;
+  double t_end = 0.2;
+  int max_steps = -1;
+  // output
+  std::string output_dir;
+  double output_interval = 0.0;
+  bool output_single = false;
+  double progress_interval = 2.0;
+  // run control
+  int bench_rhs = 0;       // >0: evaluate the RHS this many times on the initial state, report, stop
+  bool check_counts = false; // verify the global particle count after every migrate
+  bool help = false;
+
+  /// Reads every option (collective; identical on all ranks). Unknown values are errors that name
+  /// the option and list the valid choices.
+  PetscErrorCode from_options(MPI_Comm comm);
+
+  double target_neighbours() const { return sph::target_neighbours(kernel, dim, eta); }
+};
+
+const char *formulation_name(Formulation f);
+const char *av_type_name(AVType t);
+const char *av_switch_name(AVSwitch s);
+
+/// Matches value against choices; on failure raises a PETSc user error naming the option.
+PetscErrorCode choose(MPI_Comm comm, const char *option, const std::string &value,
+                      const std::vector<std::string> &choices, int *index);
+
+} // namespace sph

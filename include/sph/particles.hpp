@@ -1,0 +1,72 @@
+#pragma once
+// Owned particles in a DMSwarm of type DMSWARM_BASIC (DESIGN §2). State fields (coordinates,
+// velocity, mass, u, optional alpha), derived fields written by each evaluation, and bookkeeping
+// (int64 id, DMSwarm_rank for migration).
+#include <petscdmswarm.h>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "sph/common.hpp"
+#include "sph/domain.hpp"
+#include "sph/scene.hpp"
+
+namespace sph {
+
+/// Names of the registered fields (DESIGN §2).
+namespace field {
+inline constexpr const char *coordinates = "coordinates";
+inline constexpr const char *velocity = "velocity";
+inline constexpr const char *mass = "mass";
+inline constexpr const char *u = "u";
+inline constexpr const char *alpha = "alpha";
+inline constexpr const char *H = "support_radius";
+inline constexpr const char *rho = "rho";
+inline constexpr const char *pressure = "pressure";
+inline constexpr const char *sound_speed = "sound_speed";
+inline constexpr const char *gradh = "gradh";
+inline constexpr const char *div_v = "div_v";
+inline constexpr const char *curl_v = "curl_v";
+inline constexpr const char *accel = "accel";
+inline constexpr const char *du_dt = "du_dt";
+inline constexpr const char *v_signal = "v_signal";
+inline constexpr const char *balsara = "balsara";
+inline constexpr const char *neighbours = "neighbours";
+inline constexpr const char *id = "id";
+} // namespace field
+
+class Particles {
+public:
+  Particles() = default;
+  Particles(const Particles &) = delete;
+  Particles &operator=(const Particles &) = delete;
+  ~Particles();
+
+  PetscErrorCode create(MPI_Comm comm, int dim, bool with_alpha);
+  PetscErrorCode destroy();
+  int local_size() const;
+  PetscErrorCode global_size(PetscInt *n) const;
+  /// Appends particles (state and id; the support radius guess goes into the H field).
+  PetscErrorCode append(const std::vector<ParticleInit> &p);
+
+  /// Raw access to a real field (length n * block size); pair every get with a restore.
+  PetscErrorCode get(const char *name, double **data) const;
+  PetscErrorCode restore(const char *name, double **data) const;
+  PetscErrorCode get_ids(std::int64_t **ids) const;
+  PetscErrorCode restore_ids(std::int64_t **ids) const;
+
+  /// Wraps periodic coordinates, sends every particle to its owner (DMSwarmMigrate, BASIC type).
+  PetscErrorCode migrate(const Domain &dom);
+  /// Physically reorders all fields by the DMDA cell of each particle (x fastest).
+  PetscErrorCode sort_by_cell(const Domain &dom);
+
+  DM dm = nullptr;
+  int dim = 3;
+  bool with_alpha = false;
+
+  /// Real fields with their block sizes (state, derived), in registration order.
+  std::vector<std::pair<std::string, int>> real_fields;
+};
+
+} // namespace sph

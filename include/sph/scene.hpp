@@ -1,0 +1,67 @@
+#pragma once
+// Scenes (DESIGN §6): each provides its box, boundaries, initial conditions, gamma, end time, the
+// physics it needs and, where one exists, its exact solution. Scenes live in a name registry.
+#include "sph/common.hpp"
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "sph/config.hpp"
+#include "sph/json.hpp"
+
+namespace sph {
+
+/// One particle as a scene creates it. H is a first guess of the support radius (the density
+/// pass converges it); a scene that knows its local spacing dx passes gamma_K * eta * dx.
+struct ParticleInit {
+  double x[3] = {0, 0, 0};
+  double v[3] = {0, 0, 0};
+  double m = 0, u = 0, H = 0;
+  std::int64_t id = 0;
+};
+
+/// Read-only view of the owned particles at the end of a run, for scene diagnostics.
+struct ParticleView {
+  int dim = 0;
+  int n = 0;
+  const double *x = nullptr; // n*dim, interleaved
+  const double *v = nullptr; // n*dim
+  const double *m = nullptr, *u = nullptr, *rho = nullptr, *P = nullptr, *H = nullptr;
+};
+
+using Emit = std::function<void(const ParticleInit &)>;
+
+class Scene {
+public:
+  virtual ~Scene() = default;
+  virtual const char *name() const = 0;
+  virtual const char *description() const = 0;
+  /// Defaults that options override (dimension, resolution, gamma, end time, dissipation).
+  virtual SceneDefaults defaults(const std::string &variant) const = 0;
+  /// Variants accepted by -scene_variant (empty: none). The first one is the default.
+  virtual std::vector<std::string> variants() const { return {}; }
+  /// Validates scene-specific settings (e.g. supported dimensions); user errors name the option.
+  virtual PetscErrorCode check(MPI_Comm comm, const Config &cfg) const;
+  virtual Box box(const Config &cfg) const = 0;
+  /// Emits every particle of the global initial condition (each rank keeps those it owns).
+  virtual void generate(const Config &cfg, const Box &box, const Emit &emit) const = 0;
+  /// Adds error norms against the exact solution to `errors` (collective over comm).
+  virtual PetscErrorCode diagnostics(MPI_Comm comm, const Config &cfg, const Box &box,
+                                     const ParticleView &p, double t, Json &errors) const;
+};
+
+/// The scene registered under name, or nullptr.
+std::unique_ptr<Scene> make_scene(const std::string &name);
+/// Names of all registered scenes, in registry order.
+std::vector<std::string> scene_names();
+
+/// Support-radius guess for a particle of local lattice spacing dx.
+double support_guess(const Config &cfg, double dx);
+
+/// Deterministic per-id pseudo-random number in [0, 1) (SplitMix64), identical on every rank.
+double hash_uniform(std::uint64_t id, std::uint64_t stream);
+
+} // namespace sph

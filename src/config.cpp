@@ -1,0 +1,181 @@
+#include "sph/config.hpp"
+
+#include <cmath>
+#include <sstream>
+
+#include "sph/scene.hpp"
+
+namespace sph {
+
+const char *formulation_name(Formulation f) { return f == Formulation::SSPH ? "ssph" : "disph"; }
+const char *av_type_name(AVType t) {
+  return t == AVType::None ? "none" : t == AVType::Monaghan97 ? "monaghan97" : "mg";
+}
+const char *av_switch_name(AVSwitch s) { return s == AVSwitch::None ? "none" : "balsara"; }
+
+static std::string join(const std::vector<std::string> &v) {
+  std::string s;
+  for (size_t i = 0; i < v.size(); ++i) s += (i ? " " : "") + v[i];
+  return s;
+}
+
+PetscErrorCode choose(MPI_Comm comm, const char *option, const std::string &value,
+                      const std::vector<std::string> &choices, int *index) {
+  PetscFunctionBeginUser;
+  for (size_t i = 0; i < choices.size(); ++i)
+    if (value == choices[i]) {
+      *index = static_cast<int>(i);
+      PetscFunctionReturn(PETSC_SUCCESS);
+    }
+  SETERRQ(comm, PETSC_ERR_USER, "%s '%s' is not one of: %s", option, value.c_str(), join(choices).c_str());
+}
+
+namespace {
+/// Reads a string option whose help text lists the choices, and maps it to an index.
+PetscErrorCode choice_option(PetscOptionItems *PetscOptionsObject, MPI_Comm comm, const char *opt,
+                             const char *help, const std::vector<std::string> &choices, int *index) {
+  PetscFunctionBeginUser;
+  char buf[256];
+  PetscBool set;
+  const std::string full = std::string(help) + " (" + join(choices) + ")";
+  PetscCall(PetscStrncpy(buf, choices[*index].c_str(), sizeof buf));
+  PetscCall(PetscOptionsString(opt, full.c_str(), "", buf, buf, sizeof buf, &set));
+  PetscCall(choose(comm, opt, buf, choices, index));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+} // namespace
+
+PetscErrorCode Config::from_options(MPI_Comm comm) {
+  PetscFunctionBeginUser;
+  PetscBool flg;
+  PetscCall(PetscOptionsHasHelp(nullptr, &flg));
+  help = flg;
+
+  // The scene first: it provides the defaults of everything below.
+  const std::vector<std::string> scenes = scene_names();
+  int scene_index = 0;
+  for (size_t i = 0; i < scenes.size(); ++i)
+    if (scenes[i] == scene) scene_index = static_cast<int>(i);
+  std::unique_ptr<Scene> sc;
+  PetscOptionsBegin(comm, "", "Scene", "sph");
+  PetscCall(choice_option(PetscOptionsObject, comm, "-scene", "Scene", scenes, &scene_index));
+  scene = scenes[scene_index];
+  sc = make_scene(scene);
+  const std::vector<std::string> variants = sc->variants();
+  if (!variants.empty()) {
+    int vi = 0;
+    PetscCall(choice_option(PetscOptionsObject, comm, "-scene_variant", "Scene variant", variants, &vi));
+    scene_variant = variants[vi];
+  }
+  PetscOptionsEnd();
+
+  const SceneDefaults sd = sc->defaults(scene_variant);
+  dim = sd.dim;
+  resolution = sd.resolution;
+  gamma = sd.gamma;
+  t_end = sd.t_end;
+  output_interval = sd.output_interval;
+  av_type = sd.av_type;
+  av_alpha = sd.av_alpha;
+  av_switch = sd.av_switch;
+
+  PetscOptionsBegin(comm, "", "Scene geometry and equation of state", "sph");
+  PetscCall(PetscOptionsInt("-dim", "Dimension (1, 2 or 3)", "", dim, &dim, nullptr));
+  PetscCall(PetscOptionsInt("-scene_resolution", "Particles per unit length of the scene's reference region",
+                            "", resolution, &resolution, nullptr));
+  PetscCall(PetscOptionsReal("-eos_gamma", "Adiabatic index of the ideal gas", "", gamma, &gamma, nullptr));
+  PetscOptionsEnd();
+  PetscCheck(dim >= 1 && dim <= 3, comm, PETSC_ERR_USER, "-dim %d: the dimension must be 1, 2 or 3", dim);
+  PetscCheck(resolution > 0, comm, PETSC_ERR_USER, "-scene_resolution %d: must be a positive integer",
+             resolution);
+  PetscCheck(gamma > 1.0, comm, PETSC_ERR_USER, "-eos_gamma %g: must be > 1", gamma);
+
+  PetscOptionsBegin(comm, "", "SPH formulation and kernel", "sph");
+  {
+    int fi = static_cast<int>(formulation);
+    PetscCall(choice_option(PetscOptionsObject, comm, "-sph_formulation", "Formulation", {"ssph", "disph"}, &fi));
+    formulation = static_cast<Formulation>(fi);
+    int nk;
+    const KernelInfo *tab = kernel_table(&nk);
+    std::vector<std::string> kn;
+    for (int i = 0; i < nk; ++i) kn.emplace_back(tab[i].name);
+    int ki = static_cast<int>(kernel);
+    PetscCall(choice_option(PetscOptionsObject, comm, "-sph_kernel", "Kernel", kn, &ki));
+    kernel = static_cast<KernelType>(ki);
+  }
+  PetscCall(PetscOptionsReal("-sph_eta", "Resolution eta = h/dx (Dehnen-Aly h = H/gamma_K)", "", eta, &eta,
+                             nullptr));
+  PetscCall(PetscOptionsReal("-sph_h_tolerance", "Relative tolerance of the smoothing-length Newton iteration",
+                             "", h_tolerance, &h_tolerance, nullptr));
+  PetscCall(PetscOptionsReal("-sph_h_max", "Upper bound of the support radius H (0: bounded by the halo only)",
+                             "", h_max, &h_max, nullptr));
+  PetscCall(PetscOptionsReal("-sph_cell_factor", "Cell-list edge relative to the typical support radius", "",
+                             cell_factor, &cell_factor, nullptr));
+  PetscOptionsEnd();
+  PetscCheck(std::isfinite(eta) && eta > 0, comm, PETSC_ERR_USER, "-sph_eta %g: must be positive", eta);
+  PetscCheck(h_tolerance > 0 && h_tolerance < 0.1, comm, PETSC_ERR_USER,
+             "-sph_h_tolerance %g: must lie in (0, 0.1)", h_tolerance);
+  PetscCheck(h_max >= 0, comm, PETSC_ERR_USER, "-sph_h_max %g: must be >= 0", h_max);
+  PetscCheck(cell_factor >= 0.25 && cell_factor <= 4, comm, PETSC_ERR_USER,
+             "-sph_cell_factor %g: must lie in [0.25, 4]", cell_factor);
+  PetscCheck(formulation == Formulation::SSPH, comm, PETSC_ERR_USER,
+             "-sph_formulation disph is not available yet in this build (issue: formulations)");
+
+  PetscOptionsBegin(comm, "", "Artificial viscosity", "sph");
+  PetscCall(PetscOptionsReal("-av_alpha", "Viscosity coefficient alpha", "", av_alpha, &av_alpha, nullptr));
+  {
+    int ai = static_cast<int>(av_type);
+    PetscCall(choice_option(PetscOptionsObject, comm, "-av_type", "Artificial viscosity form",
+                            {"none", "monaghan97", "mg"}, &ai));
+    av_type = static_cast<AVType>(ai);
+    av_beta = av_type == AVType::MonaghanGingold ? 2.0 * av_alpha : 3.0;
+    int si = static_cast<int>(av_switch);
+    PetscCall(choice_option(PetscOptionsObject, comm, "-av_switch", "Viscosity switch", {"none", "balsara"}, &si));
+    av_switch = static_cast<AVSwitch>(si);
+  }
+  PetscCall(PetscOptionsReal("-av_beta",
+                             "beta: signal-velocity factor (monaghan97, default 3) or quadratic term (mg, 2 alpha)",
+                             "", av_beta, &av_beta, nullptr));
+  PetscCall(PetscOptionsReal("-av_balsara_epsilon", "Balsara switch epsilon (in c/h)", "", balsara_epsilon,
+                             &balsara_epsilon, nullptr));
+  PetscOptionsEnd();
+  PetscCheck(av_alpha >= 0 && std::isfinite(av_alpha), comm, PETSC_ERR_USER, "-av_alpha %g: must be >= 0",
+             av_alpha);
+  PetscCheck(av_beta >= 0 && std::isfinite(av_beta), comm, PETSC_ERR_USER, "-av_beta %g: must be >= 0", av_beta);
+
+  PetscOptionsBegin(comm, "", "Time stepping and output", "sph");
+  PetscCall(PetscOptionsReal("-cfl", "Courant factor C in dt = 2 C H / v_sig", "", cfl, &cfl, nullptr));
+  PetscCall(PetscOptionsReal("-ts_max_time", "End time (scene default)", "TSSetMaxTime", t_end, &t_end, nullptr));
+  PetscCall(PetscOptionsInt("-ts_max_steps", "Maximum number of steps (-1: none)", "TSSetMaxSteps", max_steps,
+                            &max_steps, nullptr));
+  {
+    char buf[PETSC_MAX_PATH_LEN];
+    const std::string def = "output/" + scene + "_" + std::to_string(dim) + "d";
+    PetscCall(PetscStrncpy(buf, def.c_str(), sizeof buf));
+    PetscCall(PetscOptionsString("-output_dir", "Directory for snapshots and summary.json", "", buf, buf,
+                                 sizeof buf, nullptr));
+    output_dir = buf;
+    int pi = output_single ? 1 : 0;
+    PetscCall(choice_option(PetscOptionsObject, comm, "-output_precision", "Snapshot floating-point precision",
+                            {"double", "single"}, &pi));
+    output_single = pi == 1;
+  }
+  PetscCall(PetscOptionsReal("-output_interval", "Simulation time between snapshots (0: first and last only)",
+                             "", output_interval, &output_interval, nullptr));
+  PetscCall(PetscOptionsReal("-progress_interval", "Wall-clock seconds between progress lines (0: every step)",
+                             "", progress_interval, &progress_interval, nullptr));
+  PetscCall(PetscOptionsInt("-bench_rhs", "Benchmark: evaluate the RHS this many times on the initial state", "",
+                            bench_rhs, &bench_rhs, nullptr));
+  PetscCall(PetscOptionsBool("-check_counts", "Verify the global particle count after every migrate", "",
+                             check_counts ? PETSC_TRUE : PETSC_FALSE, &flg, nullptr));
+  check_counts = flg;
+  PetscOptionsEnd();
+  PetscCheck(cfl > 0 && cfl <= 1.0, comm, PETSC_ERR_USER, "-cfl %g: must lie in (0, 1]", cfl);
+  PetscCheck(t_end >= 0 && std::isfinite(t_end), comm, PETSC_ERR_USER, "-ts_max_time %g: must be >= 0", t_end);
+  PetscCheck(output_interval >= 0, comm, PETSC_ERR_USER, "-output_interval %g: must be >= 0", output_interval);
+  PetscCheck(!output_dir.empty(), comm, PETSC_ERR_USER, "-output_dir: must not be empty");
+  PetscCall(sc->check(comm, *this));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace sph

@@ -1,0 +1,90 @@
+// sph: the driver. Every choice comes from the PETSc options database (DESIGN §10); run with
+// -help for the full list with defaults.
+#include <petscts.h>
+#include <sys/stat.h>
+
+#include <cstdio>
+#include <cstring>
+#include <memory>
+#include <string>
+
+#include "sph/config.hpp"
+#include "sph/integrator.hpp"
+#include "sph/log.hpp"
+#include "sph/scene.hpp"
+#include "sph/simulation.hpp"
+
+static const char help[] =
+    "sph: smoothed particle hydrodynamics on PETSc (DMSwarm particles, DMDA cells, TS integrators).\n"
+    "Usage: sph -options_file options/sod3d.opts [-option value ...]\n\n";
+
+namespace {
+
+/// Prints the first message of an error as one line (rank 0 for collective errors) and stays
+/// silent on the traceback, so bad input yields exactly one clear line.
+PetscErrorCode one_line_error_handler(MPI_Comm comm, int line, const char *func, const char *file, PetscErrorCode n,
+                                      PetscErrorType p, const char *mess, void *) {
+  if (p != PETSC_ERROR_INITIAL) return n;
+  int rank = 0, flag = 0;
+  MPI_Initialized(&flag);
+  if (flag && comm != MPI_COMM_NULL && comm != PETSC_COMM_SELF) MPI_Comm_rank(comm, &rank);
+  if (rank != 0) return n;
+  const bool user = n == PETSC_ERR_USER || n == PETSC_ERR_ARG_OUTOFRANGE || n == PETSC_ERR_FILE_OPEN ||
+                    n == PETSC_ERR_FILE_READ || n == PETSC_ERR_FILE_UNEXPECTED || n == PETSC_ERR_ARG_WRONG;
+  if (user) std::fprintf(stderr, "sph: error: %s\n", mess ? mess : "(no message)");
+  else
+    std::fprintf(stderr, "sph: error: %s [PETSc error %d in %s at %s:%d]\n", mess ? mess : "(no message)",
+                 static_cast<int>(n), func, file, line);
+  std::fflush(stderr);
+  return n;
+}
+
+/// -options_file is processed inside PetscInitialize, which prints a traceback for a missing file;
+/// check it first so the user gets one line.
+bool options_files_exist(int argc, char **argv) {
+  for (int i = 1; i + 1 < argc; ++i)
+    if (!std::strcmp(argv[i], "-options_file")) {
+      struct stat st;
+      if (stat(argv[i + 1], &st) != 0 || !S_ISREG(st.st_mode)) {
+        std::fprintf(stderr, "sph: error: -options_file %s: no such file\n", argv[i + 1]);
+        return false;
+      }
+    }
+  return true;
+}
+
+PetscErrorCode run() {
+  PetscFunctionBeginUser;
+  sph::Config cfg;
+  PetscCall(cfg.from_options(PETSC_COMM_WORLD));
+  std::unique_ptr<sph::Scene> scene = sph::make_scene(cfg.scene);
+  if (cfg.help) {
+    // Let TS list its options too, then stop without running.
+    PetscCall(sph::register_kdk());
+    TS ts;
+    PetscCall(TSCreate(PETSC_COMM_WORLD, &ts));
+    PetscCall(TSSetType(ts, sph::TSKDK));
+    PetscCall(TSSetFromOptions(ts));
+    PetscCall(TSDestroy(&ts));
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+  PetscCall(sph::run_simulation(PETSC_COMM_WORLD, cfg, *scene));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace
+
+int main(int argc, char **argv) {
+  int mpi_init = 0;
+  if (!options_files_exist(argc, argv)) {
+    MPI_Initialized(&mpi_init);
+    return 1;
+  }
+  PetscErrorCode ierr = PetscInitialize(&argc, &argv, nullptr, help);
+  if (ierr) return 1;
+  PetscPushErrorHandler(one_line_error_handler, nullptr);
+  ierr = run();
+  PetscPopErrorHandler();
+  PetscFinalize();
+  return ierr ? 1 : 0;
+}

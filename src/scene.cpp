@@ -1,0 +1,302 @@
+#include "sph/scene.hpp"
+
+#include <cmath>
+
+#include "sph/riemann.hpp"
+
+namespace sph {
+
+PetscErrorCode Scene::check(MPI_Comm, const Config &) const { return PETSC_SUCCESS; }
+
+PetscErrorCode Scene::diagnostics(MPI_Comm, const Config &, const Box &, const ParticleView &, double,
+                                  Json &) const {
+  return PETSC_SUCCESS;
+}
+
+double support_guess(const Config &cfg, double dx) {
+  return kernel_info(cfg.kernel).gamma_K[cfg.dim - 1] * cfg.eta * dx;
+}
+
+double hash_uniform(std::uint64_t id, std::uint64_t stream) {
+  std::uint64_t z = id * 0x9E3779B97F4A7C15ull + stream * 0xD1B54A32D192ED03ull + 0x632BE59BD9B4E019ull;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  z ^= z >> 31;
+  return static_cast<double>(z >> 11) * (1.0 / 9007199254740992.0);
+}
+
+namespace {
+
+/// Calls f(i, j, k, x) for the cell centres of an n0 x n1 x n2 lattice of spacing dx starting at lo;
+/// axes beyond dim have one point at coordinate 0.
+template <class F> void lattice(int dim, const int n[3], const double lo[3], const double dx[3], F &&f) {
+  const int nk = dim > 2 ? n[2] : 1, nj = dim > 1 ? n[1] : 1;
+  for (int k = 0; k < nk; ++k)
+    for (int j = 0; j < nj; ++j)
+      for (int i = 0; i < n[0]; ++i) {
+        double x[3] = {lo[0] + (i + 0.5) * dx[0], dim > 1 ? lo[1] + (j + 0.5) * dx[1] : 0.0,
+                       dim > 2 ? lo[2] + (k + 0.5) * dx[2] : 0.0};
+        f(i, j, k, x);
+      }
+}
+
+PetscErrorCode require_dims(MPI_Comm comm, const Config &cfg, const char *scene, int mask) {
+  PetscFunctionBeginUser;
+  PetscCheck(mask & (1 << cfg.dim), comm, PETSC_ERR_USER, "-dim %d is not supported by -scene %s", cfg.dim,
+             scene);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// ---------------------------------------------------------------------------------------------
+/// Periodic unit box on a lattice at rest: the "does nothing move" test and the benchmark load.
+class UniformScene : public Scene {
+public:
+  const char *name() const override { return "uniform"; }
+  const char *description() const override { return "periodic lattice at rest, rho = 1, P = 1"; }
+  SceneDefaults defaults(const std::string &) const override {
+    SceneDefaults d;
+    d.dim = 3;
+    d.resolution = 32;
+    d.t_end = 0.1;
+    d.av_type = AVType::None;
+    d.av_switch = AVSwitch::None;
+    return d;
+  }
+  Box box(const Config &) const override { return Box{}; }
+  void generate(const Config &cfg, const Box &box, const Emit &emit) const override {
+    const int R = cfg.resolution;
+    const int n[3] = {R, R, R};
+    const double dx[3] = {1.0 / R, 1.0 / R, 1.0 / R};
+    const double m = 1.0 / std::pow(static_cast<double>(R), cfg.dim);
+    const double u = 1.0 / ((cfg.gamma - 1.0) * 1.0);
+    const double H = support_guess(cfg, dx[0]);
+    lattice(cfg.dim, n, box.lo, dx, [&](int i, int j, int k, const double *x) {
+      ParticleInit p;
+      for (int d = 0; d < 3; ++d) p.x[d] = x[d];
+      p.m = m;
+      p.u = u;
+      p.H = H;
+      p.id = i + static_cast<std::int64_t>(R) * (j + static_cast<std::int64_t>(R) * k);
+      emit(p);
+    });
+  }
+  PetscErrorCode diagnostics(MPI_Comm comm, const Config &cfg, const Box &, const ParticleView &p, double,
+                             Json &errors) const override {
+    PetscFunctionBeginUser;
+    double local[2] = {0, 0}, global[2];
+    const double c = std::sqrt(cfg.gamma * (cfg.gamma - 1.0) * (1.0 / (cfg.gamma - 1.0)));
+    for (int i = 0; i < p.n; ++i) {
+      double v2 = 0;
+      for (int d = 0; d < p.dim; ++d) v2 += p.v[i * p.dim + d] * p.v[i * p.dim + d];
+      local[0] = std::max(local[0], std::sqrt(v2) / c);
+      local[1] = std::max(local[1], std::fabs(p.rho[i] - 1.0));
+    }
+    PetscCallMPI(MPI_Allreduce(local, global, 2, MPI_DOUBLE, MPI_MAX, comm));
+    errors.set("max_speed_over_c", global[0]);
+    errors.set("max_density_error", global[1]);
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+};
+
+// ---------------------------------------------------------------------------------------------
+/// Linear sound wave (METHODS §6.11): rho = 1 + A sin(2 pi x), v = A c sin(2 pi x), c = 1.
+class SoundScene : public Scene {
+public:
+  const char *name() const override { return "sound"; }
+  const char *description() const override { return "linear sound wave along x, A = 1e-4, c = 1"; }
+  static constexpr double kAmplitude = 1e-4;
+  SceneDefaults defaults(const std::string &) const override {
+    SceneDefaults d;
+    d.dim = 1;
+    d.resolution = 64;
+    d.t_end = 1.0;
+    d.av_type = AVType::None;
+    d.av_switch = AVSwitch::None;
+    return d;
+  }
+  /// Transverse extent in 2-D/3-D: eight lattice spacings, so the slab holds the kernel support.
+  static double transverse(const Config &cfg) { return 8.0 / cfg.resolution; }
+  Box box(const Config &cfg) const override {
+    Box b;
+    b.length[1] = b.length[2] = transverse(cfg);
+    return b;
+  }
+  void generate(const Config &cfg, const Box &box, const Emit &emit) const override {
+    const int R = cfg.resolution;
+    const int n[3] = {R, 8, 8};
+    const double dx[3] = {1.0 / R, 1.0 / R, 1.0 / R};
+    const double vol = cfg.dim == 1 ? 1.0 : cfg.dim == 2 ? transverse(cfg) : transverse(cfg) * transverse(cfg);
+    const double N = R * std::pow(8.0, cfg.dim - 1);
+    const double m = vol / N;
+    const double P0 = 1.0 / cfg.gamma; // c = 1 at rho = 1
+    const double A = kAmplitude;
+    lattice(cfg.dim, n, box.lo, dx, [&](int i, int j, int k, const double *xl) {
+      // Equal masses: place x so that the cumulative mass matches the lattice point's,
+      // x + A (1 - cos 2 pi x) / (2 pi) = s  (Newton).
+      const double s = xl[0];
+      double x = s;
+      for (int it = 0; it < 50; ++it) {
+        const double f = x + A * (1.0 - std::cos(2 * kPi * x)) / (2 * kPi) - s;
+        const double df = 1.0 + A * std::sin(2 * kPi * x);
+        const double dxn = f / df;
+        x -= dxn;
+        if (std::fabs(dxn) < 1e-16) break;
+      }
+      const double rho = 1.0 + A * std::sin(2 * kPi * x);
+      const double P = P0 + (rho - 1.0); // adiabatic, c^2 = 1
+      ParticleInit p;
+      p.x[0] = x;
+      p.x[1] = xl[1];
+      p.x[2] = xl[2];
+      p.v[0] = A * std::sin(2 * kPi * x);
+      p.m = m;
+      p.u = P / ((cfg.gamma - 1.0) * rho);
+      p.H = support_guess(cfg, dx[0]);
+      p.id = i + static_cast<std::int64_t>(R) * (j + 8 * static_cast<std::int64_t>(k));
+      emit(p);
+    });
+  }
+  PetscErrorCode diagnostics(MPI_Comm comm, const Config &cfg, const Box &, const ParticleView &p, double t,
+                             Json &errors) const override {
+    PetscFunctionBeginUser;
+    double local[3] = {0, 0, 0}, global[3];
+    for (int i = 0; i < p.n; ++i) {
+      const double x = p.x[i * p.dim];
+      const double phase = std::sin(2 * kPi * (x - t));
+      local[0] += std::fabs(p.rho[i] - (1.0 + kAmplitude * phase));
+      local[1] += std::fabs(p.v[i * p.dim] - kAmplitude * phase);
+      local[2] += 1.0;
+    }
+    PetscCallMPI(MPI_Allreduce(local, global, 3, MPI_DOUBLE, MPI_SUM, comm));
+    errors.set("L1_density", global[0] / global[2]);
+    errors.set("L1_velocity", global[1] / global[2]);
+    errors.set("L1_density_over_amplitude", global[0] / global[2] / kAmplitude);
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+};
+
+// ---------------------------------------------------------------------------------------------
+/// Sod shock tube as a periodic slab (the SWIFT 3-D setup): box [0,2] x [0,0.5]^(d-1), interfaces at
+/// x = 1 and x = 0 = 2; left rho = 1, P = 1 on spacing 1/R; right rho = 0.125, P = 0.1 on 2/R.
+class SodScene : public Scene {
+public:
+  const char *name() const override { return "sod"; }
+  const char *description() const override {
+    return "Sod shock tube, periodic slab [0,2]x[0,0.5]^(d-1), equal-mass lattices";
+  }
+  SceneDefaults defaults(const std::string &) const override {
+    SceneDefaults d;
+    d.dim = 3;
+    d.resolution = 64;
+    d.t_end = 0.2;
+    d.output_interval = 0.0;
+    return d;
+  }
+  PetscErrorCode check(MPI_Comm comm, const Config &cfg) const override {
+    PetscFunctionBeginUser;
+    const int need = cfg.dim == 1 ? 8 : cfg.dim == 2 ? 2 : 4;
+    PetscCheck(cfg.resolution % need == 0, comm, PETSC_ERR_USER,
+               "-scene_resolution %d: the %dD sod slab needs a multiple of %d", cfg.resolution, cfg.dim, need);
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+  Box box(const Config &) const override {
+    Box b;
+    b.length[0] = 2.0;
+    b.length[1] = b.length[2] = 0.5;
+    return b;
+  }
+  /// Lattice counts per axis: left region [0,1] x [0,0.5]^(d-1) at spacing 1/R; right region with
+  /// spacing 8^(1/d)/R (2/R in 3-D), so equal masses give the density ratio 8.
+  static void counts(const Config &cfg, int nl[3], int nr[3]) {
+    const int R = cfg.resolution;
+    const double ratio = std::pow(8.0, 1.0 / cfg.dim);
+    nl[0] = R, nl[1] = nl[2] = R / 2;
+    nr[0] = std::max(1, static_cast<int>(std::lround(R / ratio)));
+    nr[1] = nr[2] = std::max(1, static_cast<int>(std::lround(0.5 * R / ratio)));
+  }
+  void generate(const Config &cfg, const Box &, const Emit &emit) const override {
+    const double g = cfg.gamma;
+    int nl[3], nr[3];
+    counts(cfg, nl, nr);
+    const double dl[3] = {1.0 / nl[0], 0.5 / nl[1], 0.5 / nl[2]};
+    const double dr[3] = {1.0 / nr[0], 0.5 / nr[1], 0.5 / nr[2]};
+    double NL = 1, NR = 1;
+    for (int d = 0; d < cfg.dim; ++d) NL *= nl[d], NR *= nr[d];
+    const double vol = std::pow(0.5, cfg.dim - 1);
+    // Masses are equal when the counts are exact (always in 1-D and 3-D); each side keeps its density.
+    const double mL = 1.0 * vol / NL, mR = 0.125 * vol / NR;
+    const double lo_l[3] = {0, 0, 0}, lo_r[3] = {1, 0, 0};
+    std::int64_t id = 0;
+    lattice(cfg.dim, nl, lo_l, dl, [&](int, int, int, const double *x) {
+      ParticleInit p;
+      for (int d = 0; d < 3; ++d) p.x[d] = x[d];
+      p.m = mL;
+      p.u = 1.0 / ((g - 1.0) * 1.0);
+      p.H = support_guess(cfg, dl[0]);
+      p.id = id++;
+      emit(p);
+    });
+    lattice(cfg.dim, nr, lo_r, dr, [&](int, int, int, const double *x) {
+      ParticleInit p;
+      for (int d = 0; d < 3; ++d) p.x[d] = x[d];
+      p.m = mR;
+      p.u = 0.1 / ((g - 1.0) * 0.125);
+      p.H = support_guess(cfg, dr[0]);
+      p.id = id++;
+      emit(p);
+    });
+  }
+  PetscErrorCode diagnostics(MPI_Comm comm, const Config &cfg, const Box &, const ParticleView &p, double t,
+                             Json &errors) const override {
+    PetscFunctionBeginUser;
+    const ExactRiemann exact({1.0, 0.0, 1.0}, {0.125, 0.0, 0.1}, cfg.gamma);
+    double local[4] = {0, 0, 0, 0}, global[4];
+    for (int i = 0; i < p.n; ++i) {
+      const double x = p.x[i * p.dim];
+      if (!(x > 0.5 && x < 1.5)) continue;
+      const PrimitiveState s = t > 0 ? exact.sample((x - 1.0) / t) : (x < 1.0 ? PrimitiveState{1, 0, 1}
+                                                                              : PrimitiveState{0.125, 0, 0.1});
+      local[0] += std::fabs(p.rho[i] - s.rho);
+      local[1] += std::fabs(p.v[i * p.dim] - s.v);
+      local[2] += std::fabs(p.P[i] - s.P);
+      local[3] += 1.0;
+    }
+    PetscCallMPI(MPI_Allreduce(local, global, 4, MPI_DOUBLE, MPI_SUM, comm));
+    const double n = global[3] > 0 ? global[3] : 1.0;
+    errors.set("L1_density", global[0] / n);
+    errors.set("L1_velocity", global[1] / n);
+    errors.set("L1_pressure", global[2] / n);
+    errors.set("window", "0.5 < x < 1.5");
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+};
+
+struct SceneEntry {
+  const char *name;
+  std::unique_ptr<Scene> (*make)();
+};
+
+const std::vector<SceneEntry> &registry() {
+  static const std::vector<SceneEntry> r = {
+      {"uniform", [] { return std::unique_ptr<Scene>(new UniformScene); }},
+      {"sound", [] { return std::unique_ptr<Scene>(new SoundScene); }},
+      {"sod", [] { return std::unique_ptr<Scene>(new SodScene); }},
+  };
+  return r;
+}
+
+} // namespace
+
+std::unique_ptr<Scene> make_scene(const std::string &name) {
+  for (const auto &e : registry())
+    if (name == e.name) return e.make();
+  return nullptr;
+}
+
+std::vector<std::string> scene_names() {
+  std::vector<std::string> names;
+  for (const auto &e : registry()) names.emplace_back(e.name);
+  return names;
+}
+
+} // namespace sph

@@ -1,0 +1,735 @@
+#include "sph/simulation.hpp"
+
+#include <petscts.h>
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <limits>
+#include <memory>
+#include <string>
+
+#include "sph/domain.hpp"
+#include "sph/hydro.hpp"
+#include "sph/integrator.hpp"
+#include "sph/json.hpp"
+#include "sph/log.hpp"
+#include "sph/particles.hpp"
+#include "sph/snapshot.hpp"
+#include "sph/version.hpp"
+
+namespace sph {
+
+namespace {
+
+/// Creates a directory and its parents (rank 0); errors name the path.
+PetscErrorCode make_dirs(MPI_Comm comm, const std::string &path) {
+  PetscFunctionBeginUser;
+  int rank, ok = 1;
+  PetscCallMPI(MPI_Comm_rank(comm, &rank));
+  if (rank == 0) {
+    std::string partial;
+    for (size_t i = 0; i <= path.size(); ++i) {
+      if (i == path.size() || path[i] == '/') {
+        if (!partial.empty() && mkdir(partial.c_str(), 0755) != 0 && errno != EEXIST) ok = 0;
+      }
+      if (i < path.size()) partial += path[i];
+    }
+    struct stat st;
+    if (stat(path.c_str(), &st) != 0 || !S_ISDIR(st.st_mode)) ok = 0;
+  }
+  PetscCallMPI(MPI_Bcast(&ok, 1, MPI_INT, 0, comm));
+  PetscCheck(ok, comm, PETSC_ERR_FILE_OPEN, "-output_dir %s: cannot create the directory", path.c_str());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+struct Totals {
+  double kinetic = 0, thermal = 0, momentum[3] = {0, 0, 0}, mass = 0;
+  double energy() const { return kinetic + thermal; }
+};
+
+template <int D> class Simulation {
+public:
+  Simulation(MPI_Comm comm, const Config &cfg, const Scene &scene)
+      : comm_(comm), cfg_(cfg), scene_(scene), box_(scene.box(cfg)), hydro_(cfg_, box_, dom_) {
+    MPI_Comm_rank(comm_, &rank_);
+    MPI_Comm_size(comm_, &size_);
+  }
+  ~Simulation() {
+    if (ts_) TSDestroy(&ts_);
+    if (U_) VecDestroy(&U_);
+    if (F_) VecDestroy(&F_);
+  }
+  PetscErrorCode setup();
+  PetscErrorCode run();
+  PetscErrorCode bench();
+
+private:
+  static PetscErrorCode rhs_callback(TS, PetscReal t, Vec U, Vec F, void *ctx) {
+    return static_cast<Simulation *>(ctx)->evaluate(U, F);
+  }
+  PetscErrorCode evaluate(Vec U, Vec F);
+  PetscErrorCode create_state();
+  PetscErrorCode pack();
+  PetscErrorCode unpack();
+  PetscErrorCode create_ts();
+  PetscErrorCode rebuild(bool migrate);
+  PetscErrorCode post_step(bool *need_migrate);
+  PetscErrorCode totals(Totals *t);
+  PetscErrorCode write_output();
+  PetscErrorCode write_summary();
+  PetscErrorCode banner();
+  PetscErrorCode progress(bool force);
+  PetscErrorCode check_particles(const std::vector<ParticleInit> &p);
+
+  MPI_Comm comm_;
+  int rank_ = 0, size_ = 1;
+  const Config &cfg_;
+  const Scene &scene_;
+  Box box_;
+  Domain dom_;
+  Particles parts_;
+  Hydro<D> hydro_;
+  TS ts_ = nullptr;
+  Vec U_ = nullptr, F_ = nullptr;
+  int n_ = 0;
+  PetscInt n_total_ = 0;
+  double t_ = 0, dt_ = 0, t_end_ = 0;
+  long long step_ = 0, rhs_evals_ = 0;
+  int snapshot_index_ = 0;
+  double next_output_ = 0;
+  Totals initial_;
+  double max_energy_drift_ = 0;
+  double wall_start_ = 0, wall_setup_ = 0, last_progress_ = 0;
+  double time_output_ = 0, time_rhs_ = 0, time_rebuild_ = 0, bytes_output_ = 0;
+  int migrations_ = 0;
+  std::string dt_reason_ = "cfl";
+  Json errors_ = Json::object();
+};
+
+template <int D> PetscErrorCode Simulation<D>::check_particles(const std::vector<ParticleInit> &p) {
+  PetscFunctionBeginUser;
+  long long bad = -1;
+  const char *what = "";
+  for (const ParticleInit &q : p) {
+    bool ok = std::isfinite(q.m) && q.m > 0 && std::isfinite(q.u) && q.u >= 0 && std::isfinite(q.H) && q.H > 0;
+    for (int a = 0; a < D; ++a) ok = ok && std::isfinite(q.x[a]) && std::isfinite(q.v[a]);
+    for (int a = 0; a < D; ++a)
+      if (!box_.periodic(a) && (q.x[a] < box_.lo[a] || q.x[a] > box_.hi(a))) ok = false;
+    if (!ok) {
+      bad = q.id;
+      what = !(std::isfinite(q.m) && q.m > 0) ? "mass" : !(std::isfinite(q.u) && q.u >= 0) ? "internal energy"
+             : !(std::isfinite(q.H) && q.H > 0)                                           ? "smoothing length"
+                                                                                           : "position or velocity";
+      break;
+    }
+  }
+  long long gbad;
+  PetscCallMPI(MPI_Allreduce(&bad, &gbad, 1, MPI_LONG_LONG, MPI_MAX, comm_));
+  if (gbad >= 0) {
+    // Name the field from the rank that found it.
+    int has = bad == gbad, owner = 0, any;
+    int me = has ? rank_ : size_;
+    PetscCallMPI(MPI_Allreduce(&me, &any, 1, MPI_INT, MPI_MIN, comm_));
+    owner = any;
+    char buf[64] = {0};
+    if (rank_ == owner) std::snprintf(buf, sizeof buf, "%s", what);
+    PetscCallMPI(MPI_Bcast(buf, sizeof buf, MPI_CHAR, owner, comm_));
+    SETERRQ(comm_, PETSC_ERR_USER, "initial condition: particle id %lld has an invalid %s", gbad, buf);
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode Simulation<D>::setup() {
+  PetscFunctionBeginUser;
+  wall_start_ = MPI_Wtime();
+  for (int a = 0; a < D; ++a)
+    PetscCheck(box_.length[a] > 0 && std::isfinite(box_.length[a]), comm_, PETSC_ERR_USER,
+               "the scene box has length %g along axis %d", box_.length[a], a);
+  // Pass 1: the largest support-radius guess sets the background cells and the first halo depth.
+  double hmax = 0;
+  long long count = 0;
+  scene_.generate(cfg_, box_, [&](const ParticleInit &p) {
+    hmax = std::max(hmax, p.H);
+    ++count;
+  });
+  PetscCheck(count > 0, comm_, PETSC_ERR_USER, "the scene produced no particles (-scene_resolution %d)",
+             cfg_.resolution);
+  PetscCheck(hmax > 0 && std::isfinite(hmax), comm_, PETSC_ERR_USER,
+             "the initial support radius %g is not positive (check -sph_eta)", hmax);
+  PetscCall(dom_.create(comm_, box_, D, hmax, 1.1 * hmax));
+  // Pass 2: keep the particles this rank owns.
+  std::vector<ParticleInit> mine;
+  scene_.generate(cfg_, box_, [&](const ParticleInit &p) {
+    ParticleInit q = p;
+    for (int a = 0; a < D; ++a)
+      if (box_.periodic(a)) {
+        double y = std::fmod(q.x[a] - box_.lo[a], box_.length[a]);
+        if (y < 0) y += box_.length[a];
+        q.x[a] = box_.lo[a] + y;
+      }
+    if (dom_.owner(q.x) == rank_) mine.push_back(q);
+  });
+  PetscCall(check_particles(mine));
+  PetscCall(parts_.create(comm_, D, false));
+  PetscCall(parts_.append(mine));
+  PetscCall(parts_.global_size(&n_total_));
+  PetscCheck(n_total_ == count, comm_, PETSC_ERR_PLIB, "lost particles while distributing the initial condition");
+  PetscCall(parts_.sort_by_cell(dom_));
+  hydro_.set_r_cut(1.1 * hmax);
+  t_ = 0;
+  t_end_ = cfg_.t_end;
+  PetscCall(create_state());
+  PetscCall(VecDuplicate(U_, &F_));
+  PetscCall(evaluate(U_, F_));
+  PetscCall(totals(&initial_));
+  dt_ = hydro_.stats().dt_cfl;
+  wall_setup_ = MPI_Wtime() - wall_start_;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// State Vec layout, blocked: [x (D n) | v (D n) | u (n)].
+template <int D> PetscErrorCode Simulation<D>::create_state() {
+  PetscFunctionBeginUser;
+  n_ = parts_.local_size();
+  if (U_) PetscCall(VecDestroy(&U_));
+  PetscCall(VecCreateMPI(comm_, (2 * D + 1) * n_, PETSC_DETERMINE, &U_));
+  PetscCall(pack());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode Simulation<D>::pack() {
+  PetscFunctionBeginUser;
+  double *u, *x, *v, *e;
+  PetscCall(VecGetArray(U_, &u));
+  PetscCall(parts_.get(field::coordinates, &x));
+  PetscCall(parts_.get(field::velocity, &v));
+  PetscCall(parts_.get(field::u, &e));
+  std::copy(x, x + D * n_, u);
+  std::copy(v, v + D * n_, u + D * n_);
+  std::copy(e, e + n_, u + 2 * D * n_);
+  PetscCall(parts_.restore(field::u, &e));
+  PetscCall(parts_.restore(field::velocity, &v));
+  PetscCall(parts_.restore(field::coordinates, &x));
+  PetscCall(VecRestoreArray(U_, &u));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode Simulation<D>::unpack() {
+  PetscFunctionBeginUser;
+  const double *u;
+  double *x, *v, *e;
+  PetscCall(VecGetArrayRead(U_, &u));
+  PetscCall(parts_.get(field::coordinates, &x));
+  PetscCall(parts_.get(field::velocity, &v));
+  PetscCall(parts_.get(field::u, &e));
+  std::copy(u, u + D * n_, x);
+  std::copy(u + D * n_, u + 2 * D * n_, v);
+  std::copy(u + 2 * D * n_, u + (2 * D + 1) * n_, e);
+  PetscCall(parts_.restore(field::u, &e));
+  PetscCall(parts_.restore(field::velocity, &v));
+  PetscCall(parts_.restore(field::coordinates, &x));
+  PetscCall(VecRestoreArrayRead(U_, &u));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode Simulation<D>::evaluate(Vec U, Vec F) {
+  PetscFunctionBeginUser;
+  const double t0 = MPI_Wtime();
+  const double *u;
+  double *f, *m, *H, *rho, *P, *c, *gradh, *div, *curl, *vsig, *bal, *ngb;
+  PetscCall(VecGetArrayRead(U, &u));
+  PetscCall(VecGetArray(F, &f));
+  PetscCall(parts_.get(field::mass, &m));
+  PetscCall(parts_.get(field::H, &H));
+  PetscCall(parts_.get(field::rho, &rho));
+  PetscCall(parts_.get(field::pressure, &P));
+  PetscCall(parts_.get(field::sound_speed, &c));
+  PetscCall(parts_.get(field::gradh, &gradh));
+  PetscCall(parts_.get(field::div_v, &div));
+  PetscCall(parts_.get(field::curl_v, &curl));
+  PetscCall(parts_.get(field::v_signal, &vsig));
+  PetscCall(parts_.get(field::balsara, &bal));
+  PetscCall(parts_.get(field::neighbours, &ngb));
+  HydroState in;
+  in.n = n_;
+  in.x = u;
+  in.v = u + D * n_;
+  in.u = u + 2 * D * n_;
+  in.m = m;
+  in.H = H;
+  HydroOutput out;
+  out.accel = f + D * n_;
+  out.dudt = f + 2 * D * n_;
+  out.rho = rho, out.P = P, out.c = c, out.gradh = gradh, out.div_v = div, out.curl_v = curl;
+  out.v_signal = vsig, out.balsara = bal, out.neighbours = ngb;
+  std::copy(u + D * n_, u + 2 * D * n_, f); // dx/dt = v
+  PetscErrorCode ierr = hydro_.evaluate(in, out);
+  PetscCall(parts_.restore(field::neighbours, &ngb));
+  PetscCall(parts_.restore(field::balsara, &bal));
+  PetscCall(parts_.restore(field::v_signal, &vsig));
+  PetscCall(parts_.restore(field::curl_v, &curl));
+  PetscCall(parts_.restore(field::div_v, &div));
+  PetscCall(parts_.restore(field::gradh, &gradh));
+  PetscCall(parts_.restore(field::sound_speed, &c));
+  PetscCall(parts_.restore(field::pressure, &P));
+  PetscCall(parts_.restore(field::rho, &rho));
+  PetscCall(parts_.restore(field::H, &H));
+  PetscCall(parts_.restore(field::mass, &m));
+  PetscCall(VecRestoreArray(F, &f));
+  PetscCall(VecRestoreArrayRead(U, &u));
+  PetscCall(ierr);
+  ++rhs_evals_;
+  time_rhs_ += MPI_Wtime() - t0;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode Simulation<D>::create_ts() {
+  PetscFunctionBeginUser;
+  if (ts_) PetscCall(TSDestroy(&ts_));
+  PetscCall(TSCreate(comm_, &ts_));
+  PetscCall(TSSetProblemType(ts_, TS_NONLINEAR));
+  PetscCall(TSSetType(ts_, TSKDK));
+  PetscCall(TSSetRHSFunction(ts_, nullptr, rhs_callback, this));
+  PetscCall(TSSetTime(ts_, t_));
+  PetscCall(TSSetStepNumber(ts_, static_cast<PetscInt>(step_)));
+  PetscCall(TSSetTimeStep(ts_, dt_ > 0 ? dt_ : 1e-6));
+  PetscCall(TSSetMaxTime(ts_, t_end_));
+  PetscCall(TSSetMaxSteps(ts_, PETSC_MAX_INT));
+  PetscCall(TSSetExactFinalTime(ts_, TS_EXACTFINALTIME_MATCHSTEP));
+  TSAdapt adapt;
+  PetscCall(TSGetAdapt(ts_, &adapt));
+  PetscCall(TSAdaptSetType(adapt, TSADAPTNONE)); // the CFL sets the step unless -ts_adapt_type asks otherwise
+  PetscCall(TSSetSolution(ts_, U_));
+  PetscCall(TSSetFromOptions(ts_));
+  PetscCall(TSSetMaxTime(ts_, t_end_));
+  PetscCall(TSKDKSetLayout(ts_, D * n_));
+  PetscCall(TSSetUp(ts_));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// Carries the state through a change of the local particle set: unpack, optionally migrate,
+/// reorder by cell, repack, recreate the TS with t, dt and step (DESIGN §7), and hand the
+/// cached end-of-step derivative of kdk over to the new TS.
+template <int D> PetscErrorCode Simulation<D>::rebuild(bool migrate) {
+  PetscFunctionBeginUser;
+  const double t0 = MPI_Wtime();
+  Vec Fc = nullptr;
+  PetscBool valid = PETSC_FALSE;
+  if (ts_) PetscCall(TSKDKGetCachedRHS(ts_, &Fc, &valid));
+  PetscCall(unpack());
+  if (valid) { // the kicked part of the cache travels with the particles
+    const double *f;
+    double *acc, *du;
+    PetscCall(VecGetArrayRead(Fc, &f));
+    PetscCall(parts_.get(field::accel, &acc));
+    PetscCall(parts_.get(field::du_dt, &du));
+    std::copy(f + D * n_, f + 2 * D * n_, acc);
+    std::copy(f + 2 * D * n_, f + (2 * D + 1) * n_, du);
+    PetscCall(parts_.restore(field::du_dt, &du));
+    PetscCall(parts_.restore(field::accel, &acc));
+    PetscCall(VecRestoreArrayRead(Fc, &f));
+  }
+  if (migrate) {
+    PetscCall(parts_.migrate(dom_));
+    ++migrations_;
+    if (cfg_.check_counts) {
+      PetscInt n;
+      PetscCall(parts_.global_size(&n));
+      PetscCheck(n == n_total_, comm_, PETSC_ERR_PLIB, "particle count changed in migration: %d -> %d",
+                 static_cast<int>(n_total_), static_cast<int>(n));
+    }
+  }
+  PetscCall(parts_.sort_by_cell(dom_));
+  PetscCall(create_state());
+  if (F_) PetscCall(VecDestroy(&F_));
+  PetscCall(VecDuplicate(U_, &F_));
+  PetscCall(create_ts());
+  if (valid) {
+    double *f, *v, *acc, *du;
+    PetscCall(VecGetArray(F_, &f));
+    PetscCall(parts_.get(field::velocity, &v));
+    PetscCall(parts_.get(field::accel, &acc));
+    PetscCall(parts_.get(field::du_dt, &du));
+    std::copy(v, v + D * n_, f);
+    std::copy(acc, acc + D * n_, f + D * n_);
+    std::copy(du, du + n_, f + 2 * D * n_);
+    PetscCall(parts_.restore(field::du_dt, &du));
+    PetscCall(parts_.restore(field::accel, &acc));
+    PetscCall(parts_.restore(field::velocity, &v));
+    PetscCall(VecRestoreArray(F_, &f));
+    PetscCall(TSKDKSetCachedRHS(ts_, F_));
+  }
+  time_rebuild_ += MPI_Wtime() - t0;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// Wraps periodic coordinates and reflects particles that crossed a wall; reports whether any
+/// particle left this rank's subdomain (collective).
+template <int D> PetscErrorCode Simulation<D>::post_step(bool *need_migrate) {
+  PetscFunctionBeginUser;
+  double *u;
+  PetscCall(VecGetArray(U_, &u));
+  int out = 0;
+  for (int i = 0; i < n_; ++i) {
+    double *x = u + D * i, *v = u + D * n_ + D * i;
+    for (int a = 0; a < D; ++a) {
+      if (box_.periodic(a)) {
+        const double L = box_.length[a];
+        if (x[a] < box_.lo[a] || x[a] >= box_.hi(a)) {
+          double y = std::fmod(x[a] - box_.lo[a], L);
+          if (y < 0) y += L;
+          if (y >= L) y = 0;
+          x[a] = box_.lo[a] + y;
+        }
+      } else if (x[a] < box_.lo[a] || x[a] > box_.hi(a)) {
+        x[a] = x[a] < box_.lo[a] ? 2 * box_.lo[a] - x[a] : 2 * box_.hi(a) - x[a];
+        v[a] = -v[a];
+      }
+      if (x[a] < dom_.lo[a] || x[a] >= dom_.hi[a]) out = 1;
+    }
+  }
+  PetscCall(VecRestoreArray(U_, &u));
+  int any = 0;
+  if (size_ > 1) PetscCallMPI(MPI_Allreduce(&out, &any, 1, MPI_INT, MPI_MAX, comm_));
+  *need_migrate = any;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode Simulation<D>::totals(Totals *t) {
+  PetscFunctionBeginUser;
+  const double *u, *m;
+  PetscCall(VecGetArrayRead(U_, &u));
+  PetscCall(parts_.get(field::mass, const_cast<double **>(&m)));
+  double loc[6] = {0, 0, 0, 0, 0, 0};
+  for (int i = 0; i < n_; ++i) {
+    double v2 = 0;
+    for (int a = 0; a < D; ++a) {
+      const double v = u[D * n_ + D * i + a];
+      v2 += v * v;
+      loc[2 + a] += m[i] * v;
+    }
+    loc[0] += 0.5 * m[i] * v2;
+    loc[1] += m[i] * u[2 * D * n_ + i];
+    loc[5] += m[i];
+  }
+  PetscCall(parts_.restore(field::mass, const_cast<double **>(&m)));
+  PetscCall(VecRestoreArrayRead(U_, &u));
+  double glob[6];
+  PetscCallMPI(MPI_Allreduce(loc, glob, 6, MPI_DOUBLE, MPI_SUM, comm_));
+  t->kinetic = glob[0];
+  t->thermal = glob[1];
+  for (int a = 0; a < 3; ++a) t->momentum[a] = glob[2 + a];
+  t->mass = glob[5];
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode Simulation<D>::write_output() {
+  PetscFunctionBeginUser;
+  PetscCall(PetscLogEventBegin(log_events().output, 0, 0, 0, 0));
+  const double t0 = MPI_Wtime();
+  if (snapshot_index_ == 0) PetscCall(make_dirs(comm_, cfg_.output_dir));
+  SnapshotHeader h;
+  h.time = t_;
+  h.dt = dt_;
+  h.step = step_;
+  h.dim = D;
+  for (int a = 0; a < 3; ++a) h.box[a] = box_.length[a];
+  h.scene = cfg_.scene;
+  h.parameters = options_as_pairs();
+  const double gk = kernel_info(cfg_.kernel).gamma_K[D - 1];
+  std::vector<double> hsm(n_);
+  double *x, *v, *m, *u, *H, *rho, *P, *c, *acc;
+  std::int64_t *id;
+  PetscCall(parts_.get(field::coordinates, &x));
+  PetscCall(parts_.get(field::velocity, &v));
+  PetscCall(parts_.get(field::mass, &m));
+  PetscCall(parts_.get(field::u, &u));
+  PetscCall(parts_.get(field::H, &H));
+  PetscCall(parts_.get(field::rho, &rho));
+  PetscCall(parts_.get(field::pressure, &P));
+  PetscCall(parts_.get(field::sound_speed, &c));
+  PetscCall(parts_.get(field::accel, &acc));
+  PetscCall(parts_.get_ids(&id));
+  for (int i = 0; i < n_; ++i) hsm[i] = H[i] / gk;
+  std::vector<SnapshotField> fields = {
+      {"Coordinates", D, x, true},      {"Velocities", D, v, true}, {"Masses", 1, m, false},
+      {"InternalEnergy", 1, u, false},  {"Density", 1, rho, false}, {"SmoothingLength", 1, hsm.data(), false},
+      {"KernelSupportRadius", 1, H, false}, {"Pressure", 1, P, false}, {"SoundSpeed", 1, c, false},
+      {"Accelerations", D, acc, true}};
+  char name[64];
+  std::snprintf(name, sizeof name, "/snapshot_%04d.h5", snapshot_index_);
+  double bytes = 0;
+  PetscErrorCode ierr = write_snapshot(comm_, cfg_.output_dir + name, h, n_, fields, id, cfg_.output_single, &bytes);
+  PetscCall(parts_.restore_ids(&id));
+  PetscCall(parts_.restore(field::accel, &acc));
+  PetscCall(parts_.restore(field::sound_speed, &c));
+  PetscCall(parts_.restore(field::pressure, &P));
+  PetscCall(parts_.restore(field::rho, &rho));
+  PetscCall(parts_.restore(field::H, &H));
+  PetscCall(parts_.restore(field::u, &u));
+  PetscCall(parts_.restore(field::mass, &m));
+  PetscCall(parts_.restore(field::velocity, &v));
+  PetscCall(parts_.restore(field::coordinates, &x));
+  PetscCall(ierr);
+  ++snapshot_index_;
+  bytes_output_ += bytes;
+  time_output_ += MPI_Wtime() - t0;
+  PetscCall(PetscLogEventEnd(log_events().output, 0, 0, 0, 0));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode Simulation<D>::banner() {
+  PetscFunctionBeginUser;
+  const HydroStats &s = hydro_.stats();
+  std::string modules = "hydro(" + std::string(formulation_name(cfg_.formulation)) + ")";
+  if (cfg_.av_type != AVType::None)
+    modules += " viscosity(" + std::string(av_type_name(cfg_.av_type)) + ", alpha=" + std::to_string(cfg_.av_alpha).substr(0, 4) +
+               ", switch=" + av_switch_name(cfg_.av_switch) + ")";
+  bool walls = false;
+  for (int a = 0; a < D; ++a) walls |= !box_.periodic(a);
+  if (walls) modules += " walls(mirror)";
+  char tstype[64] = "kdk";
+  if (ts_) {
+    TSType tt;
+    PetscCall(TSGetType(ts_, &tt));
+    std::snprintf(tstype, sizeof tstype, "%s", tt);
+  }
+  PetscCall(PetscPrintf(comm_,
+                        "sph %s (%s): scene %s%s%s, %dD, %lld particles on %d rank%s (grid %dx%dx%d)\n"
+                        "  formulation %s, kernel %s, eta %.4g: neighbours target %.1f, measured %.1f "
+                        "(min %.0f, max %.0f)\n"
+                        "  modules: %s\n  integrator: TS %s, cfl %.3g, t_end %.4g; output to %s\n",
+                        kVersion, kGitHash, cfg_.scene.c_str(), cfg_.scene_variant.empty() ? "" : "/",
+                        cfg_.scene_variant.c_str(), D, static_cast<long long>(n_total_), size_, size_ > 1 ? "s" : "",
+                        dom_.procs[0], dom_.procs[1], dom_.procs[2], formulation_name(cfg_.formulation),
+                        kernel_info(cfg_.kernel).name, cfg_.eta, cfg_.target_neighbours(), s.neighbours_mean,
+                        s.neighbours_min, s.neighbours_max, modules.c_str(), tstype, cfg_.cfl, t_end_,
+                        cfg_.output_dir.c_str()));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode Simulation<D>::progress(bool force) {
+  PetscFunctionBeginUser;
+  const double now = MPI_Wtime();
+  if (!force && now - last_progress_ < cfg_.progress_interval) PetscFunctionReturn(PETSC_SUCCESS);
+  last_progress_ = now;
+  const double run_wall = now - wall_start_ - wall_setup_;
+  const double rate = run_wall > 0 ? static_cast<double>(n_total_) * step_ / run_wall : 0;
+  const double eta = t_ > 0 ? run_wall * (t_end_ - t_) / t_ : 0;
+  PetscCall(PetscPrintf(comm_, "  t %.5g / %.5g  step %lld  dt %.3e (%s)  %.3e updates/s  ETA %.0f s\n", t_, t_end_,
+                        step_, dt_, dt_reason_.c_str(), rate, eta));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode Simulation<D>::run() {
+  PetscFunctionBeginUser;
+  PetscCall(create_ts());
+  PetscCall(banner());
+  PetscCall(write_output());
+  next_output_ = cfg_.output_interval > 0 ? cfg_.output_interval : t_end_;
+  last_progress_ = MPI_Wtime();
+  const double eps = 1e-12 * std::max(1.0, t_end_);
+  TSType tstype;
+  PetscCall(TSGetType(ts_, &tstype));
+  TSAdapt adapt;
+  PetscCall(TSGetAdapt(ts_, &adapt));
+  PetscBool adaptive;
+  PetscCall(PetscObjectTypeCompare((PetscObject)adapt, TSADAPTNONE, &adaptive));
+  adaptive = adaptive ? PETSC_FALSE : PETSC_TRUE;
+  double dt_adapt = dt_;
+  while (t_ < t_end_ - eps && (cfg_.max_steps < 0 || step_ < cfg_.max_steps)) {
+    // Step size: the CFL bound (or the adaptive method's proposal below it), landing exactly on outputs.
+    double dt = hydro_.stats().dt_cfl;
+    dt_reason_ = "cfl";
+    if (adaptive && dt_adapt < dt) dt = dt_adapt, dt_reason_ = "adapt";
+    const double target = std::min(next_output_, t_end_);
+    if (t_ + dt >= target - 1e-3 * dt) dt = target - t_, dt_reason_ = "output";
+    dt_ = dt;
+    PetscCall(TSSetTimeStep(ts_, dt));
+    PetscCall(PetscLogEventBegin(log_events().integrate, 0, 0, 0, 0));
+    PetscCall(TSStep(ts_));
+    PetscCall(PetscLogEventEnd(log_events().integrate, 0, 0, 0, 0));
+    TSConvergedReason reason;
+    PetscCall(TSGetConvergedReason(ts_, &reason));
+    PetscCheck(reason >= 0, comm_, PETSC_ERR_NOT_CONVERGED, "the time step failed at t = %g (TS reason %s)", t_,
+               TSConvergedReasons[reason]);
+    PetscReal tnow;
+    PetscCall(TSGetTime(ts_, &tnow));
+    dt_ = tnow - t_;
+    t_ = tnow;
+    if (std::fabs(t_ - target) < 1e-9 * std::max(1.0, target)) t_ = target;
+    ++step_;
+    if (adaptive) {
+      PetscReal next;
+      PetscCall(TSGetTimeStep(ts_, &next));
+      dt_adapt = next;
+    }
+    bool migrate = false;
+    PetscCall(post_step(&migrate));
+    if (migrate || (step_ % 25 == 0)) {
+      PetscCall(TSSetTime(ts_, t_));
+      PetscCall(rebuild(migrate));
+    }
+    Totals now;
+    PetscCall(totals(&now));
+    max_energy_drift_ = std::max(max_energy_drift_, std::fabs(now.energy() - initial_.energy()) /
+                                                        std::fabs(initial_.energy()));
+    if (t_ >= next_output_ - eps && t_ < t_end_ - eps) {
+      PetscCall(unpack());
+      PetscCall(evaluate(U_, F_)); // derived fields consistent with the output state
+      PetscCall(write_output());
+      next_output_ += cfg_.output_interval;
+    }
+    PetscCall(progress(cfg_.progress_interval <= 0));
+  }
+  // Final state: consistent derived fields, snapshot, diagnostics.
+  PetscCall(unpack());
+  PetscCall(evaluate(U_, F_));
+  PetscCall(write_output());
+  PetscCall(progress(true));
+  PetscCall(write_summary());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode Simulation<D>::write_summary() {
+  PetscFunctionBeginUser;
+  const double wall = MPI_Wtime() - wall_start_;
+  Totals fin;
+  PetscCall(totals(&fin));
+  // Scene diagnostics on the final state.
+  std::vector<double> x(D * n_), v(D * n_);
+  {
+    double *px, *pv, *m, *u, *rho, *P, *H;
+    PetscCall(parts_.get(field::coordinates, &px));
+    PetscCall(parts_.get(field::velocity, &pv));
+    PetscCall(parts_.get(field::mass, &m));
+    PetscCall(parts_.get(field::u, &u));
+    PetscCall(parts_.get(field::rho, &rho));
+    PetscCall(parts_.get(field::pressure, &P));
+    PetscCall(parts_.get(field::H, &H));
+    ParticleView pvw;
+    pvw.dim = D, pvw.n = n_, pvw.x = px, pvw.v = pv, pvw.m = m, pvw.u = u, pvw.rho = rho, pvw.P = P, pvw.H = H;
+    PetscErrorCode ierr = scene_.diagnostics(comm_, cfg_, box_, pvw, t_, errors_);
+    PetscCall(parts_.restore(field::H, &H));
+    PetscCall(parts_.restore(field::pressure, &P));
+    PetscCall(parts_.restore(field::rho, &rho));
+    PetscCall(parts_.restore(field::u, &u));
+    PetscCall(parts_.restore(field::mass, &m));
+    PetscCall(parts_.restore(field::velocity, &pv));
+    PetscCall(parts_.restore(field::coordinates, &px));
+    PetscCall(ierr);
+  }
+  if (rank_ != 0) PetscFunctionReturn(PETSC_SUCCESS);
+  const HydroStats &s = hydro_.stats();
+  Json j = Json::object();
+  j.set("code", "sph");
+  j.set("version", kVersion);
+  j.set("git", kGitHash);
+  j.set("scene", cfg_.scene);
+  if (!cfg_.scene_variant.empty()) j.set("scene_variant", cfg_.scene_variant);
+  j.set("dim", D);
+  j.set("resolution", cfg_.resolution);
+  j.set("n_particles", static_cast<long long>(n_total_));
+  j.set("ranks", size_);
+  j.set("process_grid", std::to_string(dom_.procs[0]) + "x" + std::to_string(dom_.procs[1]) + "x" +
+                            std::to_string(dom_.procs[2]));
+  j.set("time", t_);
+  j.set("steps", step_);
+  j.set("rhs_evaluations", rhs_evals_);
+  j.set("wall_seconds", wall);
+  const double run_wall = wall - wall_setup_;
+  j.set("setup_seconds", wall_setup_);
+  j.set("particle_updates_per_second", run_wall > 0 ? static_cast<double>(n_total_) * step_ / run_wall : 0.0);
+  Json &m = j.child("method");
+  m.set("formulation", formulation_name(cfg_.formulation));
+  m.set("kernel", kernel_info(cfg_.kernel).name);
+  m.set("eta", cfg_.eta);
+  m.set("neighbours_target", cfg_.target_neighbours());
+  m.set("neighbours_mean", s.neighbours_mean);
+  m.set("gamma", cfg_.gamma);
+  m.set("av_type", av_type_name(cfg_.av_type));
+  m.set("av_alpha", cfg_.av_alpha);
+  m.set("av_beta", cfg_.av_beta);
+  m.set("av_switch", av_switch_name(cfg_.av_switch));
+  m.set("cfl", cfg_.cfl);
+  TSType tt;
+  PetscCall(TSGetType(ts_, &tt));
+  m.set("integrator", "ts");
+  m.set("ts_type", tt);
+  j.set("errors", errors_);
+  Json &c = j.child("conservation");
+  const double e0 = initial_.energy();
+  c.set("energy_initial", e0);
+  c.set("energy_final", fin.energy());
+  c.set("energy_rel_drift", std::fabs(fin.energy() - e0) / std::fabs(e0));
+  c.set("energy_rel_drift_max", max_energy_drift_);
+  double dp = 0, pabs = 0;
+  for (int a = 0; a < 3; ++a) dp += (fin.momentum[a] - initial_.momentum[a]) * (fin.momentum[a] - initial_.momentum[a]);
+  c.set("momentum_abs_drift", std::sqrt(dp));
+  for (int a = 0; a < D; ++a) pabs += fin.momentum[a] * fin.momentum[a];
+  c.set("momentum_final", std::sqrt(pabs));
+  c.set("mass", fin.mass);
+  Json &tm = j.child("timing");
+  tm.set("rhs_seconds", time_rhs_);
+  tm.set("rebuild_seconds", time_rebuild_);
+  tm.set("output_seconds", time_output_);
+  tm.set("output_bytes", bytes_output_);
+  tm.set("migrations", migrations_);
+  tm.set("halo_bytes_sent_rank0", s.bytes_halo);
+  const std::string path = cfg_.output_dir + "/summary.json";
+  {
+    std::ofstream out(path + ".tmp");
+    out << j.dump();
+    out.close();
+    PetscCheck(out.good() && std::rename((path + ".tmp").c_str(), path.c_str()) == 0, PETSC_COMM_SELF,
+               PETSC_ERR_FILE_WRITE, "cannot write %s", path.c_str());
+  }
+  PetscCall(PetscPrintf(PETSC_COMM_SELF, "summary: %s\nsnapshots: %s/snapshot_0000.h5 ... snapshot_%04d.h5\n",
+                        path.c_str(), cfg_.output_dir.c_str(), snapshot_index_ - 1));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode Simulation<D>::bench() {
+  PetscFunctionBeginUser;
+  // Re-evaluate the RHS on the converged initial state; report density+force throughput.
+  PetscCall(banner());
+  const int reps = cfg_.bench_rhs;
+  const double t0 = MPI_Wtime();
+  for (int r = 0; r < reps; ++r) PetscCall(evaluate(U_, F_));
+  const double wall = MPI_Wtime() - t0;
+  long long pairs = hydro_.stats().pairs, gpairs;
+  PetscCallMPI(MPI_Allreduce(&pairs, &gpairs, 1, MPI_LONG_LONG, MPI_SUM, comm_));
+  PetscCall(PetscPrintf(comm_,
+                        "bench: %d RHS evaluations of %lld particles in %.3f s: %.4g particle-updates/s "
+                        "(density+force), %.4g force pairs/s, %.1f neighbours\n",
+                        reps, static_cast<long long>(n_total_), wall, reps * static_cast<double>(n_total_) / wall,
+                        reps * static_cast<double>(gpairs) / wall, hydro_.stats().neighbours_mean));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode run_dim(MPI_Comm comm, const Config &cfg, const Scene &scene) {
+  PetscFunctionBeginUser;
+  auto sim = std::make_unique<Simulation<D>>(comm, cfg, scene);
+  PetscCall(sim->setup());
+  if (cfg.bench_rhs > 0) PetscCall(sim->bench());
+  else PetscCall(sim->run());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace
+
+PetscErrorCode run_simulation(MPI_Comm comm, const Config &cfg, const Scene &scene) {
+  PetscFunctionBeginUser;
+  PetscCall(register_kdk());
+  PetscCall(register_log_events());
+  if (cfg.dim == 1) PetscCall(run_dim<1>(comm, cfg, scene));
+  else if (cfg.dim == 2) PetscCall(run_dim<2>(comm, cfg, scene));
+  else PetscCall(run_dim<3>(comm, cfg, scene));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace sph
