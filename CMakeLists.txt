@@ -14,7 +14,7 @@ option(SPH_NATIVE "Tune for the build machine (-march=native)" ON)
 if(SPH_NATIVE)
   add_compile_options(-march=native -mprefer-vector-width=256)
 endif()
-add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+add_compile_options(-Wall -Wextra -Wno-unused-parameter -fopenmp-simd)
 
 # MPI must be found before SUNDIALS: its imported targets reference MPI::MPI_C (DESIGN §12).
 find_package(MPI REQUIRED COMPONENTS C CXX)

@@ -1,14 +1,19 @@
 #include "sph/hydro.hpp"
 
 #include <algorithm>
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
 #include <cmath>
 #include <limits>
+#include <type_traits>
 
 #include "sph/log.hpp"
 
 namespace sph {
 
 namespace {
+constexpr double kListSkin = 1.05; // partner-list radius over the guessed support radius
 constexpr double kInf = std::numeric_limits<double>::infinity();
 template <int D> inline double ipow(double x) {
   if constexpr (D == 1) return x;
@@ -103,7 +108,7 @@ template <int D> PetscErrorCode Hydro<D>::build_frame(const HydroState &in) {
     std::nth_element(sample.begin(), sample.begin() + static_cast<long>(q), sample.end());
     Hq = sample[q];
   }
-  const double edge = std::min(r_ext, std::max(cfg_.cell_factor * Hq, r_ext / 3.0));
+  const double edge = std::min(r_ext, std::max(cfg_.cell_factor * kListSkin * Hq, r_ext / 3.0));
   long total = 1;
   for (int a = 0; a < 3; ++a) {
     if (a < D) {
@@ -159,83 +164,315 @@ template <int D> PetscErrorCode Hydro<D>::build_frame(const HydroState &in) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+template <int D> void Hydro<D>::cell_of(int k, int cell[3]) const {
+  cell[0] = cell[1] = cell[2] = 0;
+  for (int a = 0; a < D; ++a) {
+    int c = static_cast<int>(std::floor((fx_[a][k] - grid_lo_[a]) / cell_edge_[a]));
+    cell[a] = std::min(std::max(c, 0), ncell_[a] - 1);
+  }
+}
+
+template <int D>
+template <class Visit>
+void Hydro<D>::for_each_cell_run(Visit &&visit) const {
+  std::vector<std::pair<int, int>> own, ghost;
+  for (int cz = 0; cz < ncell_[2]; ++cz)
+    for (int cy = 0; cy < ncell_[1]; ++cy)
+      for (int cx = 0; cx < ncell_[0]; ++cx) {
+        const int ca = cx + ncell_[0] * (cy + ncell_[1] * cz);
+        if (cell_start_[ca] == cell_start_[ca + 1]) continue;
+        const bool a_owned = cell_owned_[ca] > 0;
+        const double Ha = cell_Hmax_[ca];
+        own.clear(), ghost.clear();
+        int span[3] = {0, 0, 0};
+        for (int d = 0; d < D; ++d) span[d] = static_cast<int>(std::ceil(Ha / cell_edge_[d]));
+        for (int oz = -span[2]; oz <= span[2]; ++oz) {
+          const int bz = cz + oz;
+          if (bz < 0 || bz >= ncell_[2]) continue;
+          const double dz = D > 2 ? std::max(0, std::abs(oz) - 1) * cell_edge_[2] : 0.0;
+          for (int oy = -span[1]; oy <= span[1]; ++oy) {
+            const int by = cy + oy;
+            if (by < 0 || by >= ncell_[1]) continue;
+            const double dy = D > 1 ? std::max(0, std::abs(oy) - 1) * cell_edge_[1] : 0.0;
+            const int row = ncell_[0] * (by + ncell_[1] * bz);
+            int run0 = -1, run1 = -1;
+            for (int ox = -span[0]; ox <= span[0] + 1; ++ox) {
+              const int bx = cx + ox;
+              bool ok = ox <= span[0] && bx >= 0 && bx < ncell_[0];
+              const int cb = row + bx;
+              if (ok) {
+                const double Hb = cell_Hmax_[cb];
+                const double dxm = std::max(0, std::abs(ox) - 1) * cell_edge_[0];
+                // Each pair once, from the cell with the larger maximum support (ties: lower index).
+                ok = cb != ca && !(Hb > Ha || (Hb == Ha && cb < ca)) && dxm * dxm + dy * dy + dz * dz < Ha * Ha;
+              }
+              if (ok) {
+                if (run0 < 0) run0 = cb;
+                run1 = cb;
+              } else if (run0 >= 0) {
+                if (a_owned && cell_start_[run0] != cell_start_[run1 + 1])
+                  own.emplace_back(cell_start_[run0], cell_start_[run1 + 1]);
+                for (int c = run0; c <= run1; ++c)
+                  if (cell_owned_[c] > 0) ghost.emplace_back(cell_start_[c], cell_start_[c] + cell_owned_[c]);
+                run0 = -1;
+              }
+            }
+          }
+        }
+        visit(ca, own, ghost);
+      }
+}
+
+// Compacts the indices j of [j0, j1) that interact with i (r < max(H_i, H_j)) into list.
+template <int D> inline int compact_pairs(const std::vector<double> *x, const double *H2, int i, int j0, int j1,
+                                          int *list, int n) {
+  const double xi0 = x[0][i], xi1 = x[D > 1 ? 1 : 0][i], xi2 = x[D > 2 ? 2 : 0][i], Hi2 = H2[i];
+  const double *x0 = x[0].data(), *x1 = x[D > 1 ? 1 : 0].data(), *x2 = x[D > 2 ? 2 : 0].data();
+  int j = j0;
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+  // Eight candidates at a time: distance test in 512-bit lanes, matching indices compress-stored.
+  const __m512d vxi0 = _mm512_set1_pd(xi0), vxi1 = _mm512_set1_pd(xi1), vxi2 = _mm512_set1_pd(xi2);
+  const __m512d vHi2 = _mm512_set1_pd(Hi2), zero = _mm512_setzero_pd();
+  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  for (; j + 8 <= j1; j += 8) {
+    const __m512d d0 = _mm512_sub_pd(vxi0, _mm512_loadu_pd(x0 + j));
+    __m512d r2 = _mm512_mul_pd(d0, d0);
+    if constexpr (D > 1) {
+      const __m512d d1 = _mm512_sub_pd(vxi1, _mm512_loadu_pd(x1 + j));
+      r2 = _mm512_fmadd_pd(d1, d1, r2);
+    }
+    if constexpr (D > 2) {
+      const __m512d d2 = _mm512_sub_pd(vxi2, _mm512_loadu_pd(x2 + j));
+      r2 = _mm512_fmadd_pd(d2, d2, r2);
+    }
+    const __mmask8 in = (_mm512_cmp_pd_mask(r2, vHi2, _CMP_LT_OQ) | _mm512_cmp_pd_mask(r2, _mm512_loadu_pd(H2 + j), _CMP_LT_OQ)) &
+                        _mm512_cmp_pd_mask(r2, zero, _CMP_GT_OQ);
+    _mm256_mask_compressstoreu_epi32(list + n, in, _mm256_add_epi32(lane, _mm256_set1_epi32(j)));
+    n += __builtin_popcount(static_cast<unsigned>(in));
+  }
+#endif
+  for (; j < j1; ++j) {
+    const double dx0 = xi0 - x0[j];
+    const double dx1 = D > 1 ? xi1 - x1[j] : 0.0;
+    const double dx2 = D > 2 ? xi2 - x2[j] : 0.0;
+    const double r2 = dx0 * dx0 + dx1 * dx1 + dx2 * dx2;
+    list[n] = j;
+    n += (r2 < Hi2 || r2 < H2[j]) && r2 > 0.0;
+  }
+  return n;
+}
+
+/// Builds, for every particle of the frame (owned ones against all, ghosts against owned ones), the
+/// list of partners of its half stencil within max(H_i, H_j) for the support radii whose squares
+/// are H2 (CSR in frame order: partners of i at list[start[i] .. start[i+1])).
+template <int D>
+template <class Unused>
+void Hydro<D>::build_neighbour_lists(const std::vector<double> &H2) {
+  nbr_start_.assign(n_raw_ + 1, 0);
+  size_t used = 0;
+  if (nbr_list_.size() < 64 * static_cast<size_t>(n_raw_) + 4096) nbr_list_.resize(64 * static_cast<size_t>(n_raw_) + 4096);
+  for_each_cell_run([&](int a, const std::vector<std::pair<int, int>> &own,
+                        const std::vector<std::pair<int, int>> &ghost) {
+    const int i0 = cell_start_[a], iown = i0 + cell_owned_[a], i1 = cell_start_[a + 1];
+    size_t cap = static_cast<size_t>(i1 - i0);
+    for (const auto &r : own) cap += static_cast<size_t>(r.second - r.first);
+    for (const auto &r : ghost) cap += static_cast<size_t>(r.second - r.first);
+    for (int i = i0; i < i1; ++i) {
+      if (used + cap > nbr_list_.size()) nbr_list_.resize(2 * (used + cap));
+      int *list = nbr_list_.data() + used;
+      int n = 0;
+      if (i < iown) {
+        n = compact_pairs<D>(fx_, H2.data(), i, i + 1, i1, list, 0);
+        for (const auto &r : own) n = compact_pairs<D>(fx_, H2.data(), i, r.first, r.second, list, n);
+      } else {
+        for (const auto &r : ghost) n = compact_pairs<D>(fx_, H2.data(), i, r.first, r.second, list, n);
+      }
+      used += static_cast<size_t>(n);
+      nbr_start_[i + 1] = static_cast<int>(used);
+    }
+  });
+  // Cells without particles leave no entries; make start monotone for particles never visited.
+  for (int i = 0; i < n_raw_; ++i) nbr_start_[i + 1] = std::max(nbr_start_[i + 1], nbr_start_[i]);
+}
+
+// One particle i against the contiguous frame range [j0, j1): symmetric density sums at fixed H.
 template <int D>
 template <class K>
-void Hydro<D>::density_particle(int k, const int cell[3], double *need) {
+void Hydro<D>::density_pairs(int i, const int *list, int nlist) {
+  const double *x0 = fx_[0].data(), *x1 = fx_[D > 1 ? 1 : 0].data(), *x2 = fx_[D > 2 ? 2 : 0].data();
+  const double *v0 = fv_[0].data(), *v1 = fv_[D > 1 ? 1 : 0].data(), *v2 = fv_[D > 2 ? 2 : 0].data();
+  const double *H2 = fH2_.data(), *invH = finvH_.data(), *m = fm_.data();
+  double *S = sS_.data(), *Sq = sSq_.data(), *Sr = sRho_.data(), *Sdr = sDrho_.data(), *Sdv = sDiv_.data();
+  double *C0 = sCurl_[0].data(), *C1 = sCurl_[1].data(), *C2 = sCurl_[2].data(), *N = sCount_.data();
+  const double xi0 = x0[i], xi1 = x1[i], xi2 = x2[i], vi0 = v0[i], vi1 = v1[i], vi2 = v2[i];
+  const double Hi2 = H2[i], invHi = invH[i], mi = m[i];
+  double s = 0, sq = 0, sr = 0, sdr = 0, sdv = 0, c0 = 0, c1 = 0, c2 = 0, n = 0;
+#pragma omp simd reduction(+ : s, sq, sr, sdr, sdv, c0, c1, c2, n)
+  for (int l = 0; l < nlist; ++l) {
+    const int j = list[l];
+    const double dx0 = xi0 - x0[j];
+    const double dx1 = D > 1 ? xi1 - x1[j] : 0.0;
+    const double dx2 = D > 2 ? xi2 - x2[j] : 0.0;
+    const double r2 = dx0 * dx0 + dx1 * dx1 + dx2 * dx2;
+    const double in_i = r2 < Hi2 ? 1.0 : 0.0, in_j = r2 < H2[j] ? 1.0 : 0.0;
+    const double rinv = 1.0 / std::sqrt(r2), r = r2 * rinv;
+    const double qi = r * invHi, qj = r * invH[j];
+    const double wi = in_i * K::w(qi), dwi = in_i * K::dw(qi);
+    const double wj = in_j * K::w(qj), dwj = in_j * K::dw(qj);
+    const double mj = m[j];
+    const double dv0 = vi0 - v0[j];
+    const double dv1 = D > 1 ? vi1 - v1[j] : 0.0;
+    const double dv2 = D > 2 ? vi2 - v2[j] : 0.0;
+    const double vdx = dv0 * dx0 + dv1 * dx1 + dv2 * dx2;
+    const double cr0 = dv1 * dx2 - dv2 * dx1, cr1 = dv2 * dx0 - dv0 * dx2, cr2 = dv0 * dx1 - dv1 * dx0;
+    const double fi = mj * dwi * rinv, fj = mi * dwj * rinv;
+    s += wi;
+    sq += qi * dwi;
+    sr += mj * wi;
+    sdr += mj * (D * wi + qi * dwi);
+    sdv += fi * vdx;
+    c0 += fi * cr0, c1 += fi * cr1, c2 += fi * cr2;
+    n += in_i;
+    S[j] += wj;
+    Sq[j] += qj * dwj;
+    Sr[j] += mi * wj;
+    Sdr[j] += mi * (D * wj + qj * dwj);
+    Sdv[j] += fj * vdx;
+    C0[j] += fj * cr0, C1[j] += fj * cr1, C2[j] += fj * cr2;
+    N[j] += in_j;
+  }
+  S[i] += s, Sq[i] += sq, Sr[i] += sr, Sdr[i] += sdr, Sdv[i] += sdv;
+  C0[i] += c0, C1[i] += c1, C2[i] += c2, N[i] += n;
+}
+
+// Turns converged sums at H into density, grad-h factor, div v and |curl v| (METHODS §2, §4.3).
+template <int D>
+template <class K>
+void Hydro<D>::finish_density(int k, double H, bool capped) {
+  const double S = sS_[k], Sdn = D * S + sSq_[k], Srho = sRho_[k], Sdrho = sDrho_[k];
+  const double CH = K::C / ipow<D>(H);
+  const double rho = CH * Srho;
+  fH_[k] = H;
+  frho_[k] = rho;
+  fngb_[k] = sCount_[k];
+  // Grad-h factor for h set by the number density (METHODS §2.3, SPHENIX form):
+  // ftilde = (H/(d n)) drho/dH / (1 + (H/(d n)) dn/dH) = -Sdrho / (d S - Sdn); f_ij = 1 - ftilde / m_j.
+  const double denom = D * S - Sdn;
+  const double x_dn = -Sdn / (D * S);
+  fgradh_[k] = (capped || x_dn < -0.9999 || denom <= 0) ? 0.0 : -Sdrho / denom;
+  const double dWfac = CH / H; // C / H^(d+1)
+  fdiv_[k] = -dWfac * sDiv_[k] / rho;
+  const double c0 = sCurl_[0][k], c1 = sCurl_[1][k], c2 = sCurl_[2][k];
+  fcurl_[k] = dWfac * (D == 2 ? std::fabs(c2) : std::sqrt(c0 * c0 + c1 * c1 + c2 * c2)) / rho;
+  if (D == 1) fcurl_[k] = 0;
+}
+
+// Indices j of [j0, j1) within distance sqrt(R2) of point xi (self included), appended to list.
+template <int D> inline int gather_within(const std::vector<double> *x, const double *xi, double R2, int j0, int j1,
+                                          int *list, int n) {
+  const double *x0 = x[0].data(), *x1 = x[D > 1 ? 1 : 0].data(), *x2 = x[D > 2 ? 2 : 0].data();
+  int j = j0;
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+  const __m512d vxi0 = _mm512_set1_pd(xi[0]), vxi1 = _mm512_set1_pd(xi[1]), vxi2 = _mm512_set1_pd(xi[2]);
+  const __m512d vR2 = _mm512_set1_pd(R2);
+  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  for (; j + 8 <= j1; j += 8) {
+    const __m512d d0 = _mm512_sub_pd(vxi0, _mm512_loadu_pd(x0 + j));
+    __m512d r2 = _mm512_mul_pd(d0, d0);
+    if constexpr (D > 1) {
+      const __m512d d1 = _mm512_sub_pd(vxi1, _mm512_loadu_pd(x1 + j));
+      r2 = _mm512_fmadd_pd(d1, d1, r2);
+    }
+    if constexpr (D > 2) {
+      const __m512d d2 = _mm512_sub_pd(vxi2, _mm512_loadu_pd(x2 + j));
+      r2 = _mm512_fmadd_pd(d2, d2, r2);
+    }
+    const __mmask8 in = _mm512_cmp_pd_mask(r2, vR2, _CMP_LT_OQ);
+    _mm256_mask_compressstoreu_epi32(list + n, in, _mm256_add_epi32(lane, _mm256_set1_epi32(j)));
+    n += __builtin_popcount(static_cast<unsigned>(in));
+  }
+#endif
+  for (; j < j1; ++j) {
+    const double dx0 = xi[0] - x0[j];
+    const double dx1 = D > 1 ? xi[1] - x1[j] : 0.0;
+    const double dx2 = D > 2 ? xi[2] - x2[j] : 0.0;
+    list[n] = j;
+    n += dx0 * dx0 + dx1 * dx1 + dx2 * dx2 < R2;
+  }
+  return n;
+}
+
+// Robust one-sided path for a particle whose support radius moved: gather candidates, Newton on
+// G(H) = sum_j w(r_j/H) - target (monotone in H) with bracketing and bisection, sums at the result.
+template <int D>
+template <class K>
+void Hydro<D>::density_particle(int k, double *need, const int *l1, int n1, const int *l2, int n2, double R_known) {
   const double r_ext = r_cut_;
   const double h_cap = cfg_.h_max > 0 ? std::min(cfg_.h_max, r_ext) : r_ext;
   const double target = std::pow(K::gamma_K * cfg_.eta, D) / K::C; // sum of w(q) at convergence
   double H = std::min(fH_[k], h_cap);
   double R = std::min(r_ext, 1.2 * H);
-  const double xk[3] = {fx_[0][k], D > 1 ? fx_[D > 1 ? 1 : 0][k] : 0.0, D > 2 ? fx_[D > 2 ? 2 : 0][k] : 0.0};
-  double vk[3] = {0, 0, 0};
-  for (int a = 0; a < D; ++a) vk[a] = fv_[a][k];
-
+  int cell[3];
+  cell_of(k, cell);
+  const double xk[3] = {fx_[0][k], fx_[D > 1 ? 1 : 0][k], fx_[D > 2 ? 2 : 0][k]};
+  std::vector<int> &idx = gather_idx_;
+  std::vector<double> &dist = gather_r_;
+  int n = 0;
   auto gather = [&](double radius) {
-    buffer_.clear();
-    const double r2max = radius * radius;
     int lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
     for (int a = 0; a < D; ++a) {
       const int span = static_cast<int>(std::ceil(radius / cell_edge_[a]));
       lo[a] = std::max(0, cell[a] - span);
       hi[a] = std::min(ncell_[a] - 1, cell[a] + span);
     }
+    n = 0;
     for (int cz = lo[2]; cz <= hi[2]; ++cz)
       for (int cy = lo[1]; cy <= hi[1]; ++cy) {
         const int row = ncell_[0] * (cy + ncell_[1] * cz);
         const int j0 = cell_start_[row + lo[0]], j1 = cell_start_[row + hi[0] + 1];
-        for (int j = j0; j < j1; ++j) {
-          double dx[D], r2 = 0;
-          for (int a = 0; a < D; ++a) {
-            dx[a] = xk[a] - fx_[a][j];
-            r2 += dx[a] * dx[a];
-          }
-          if (r2 >= r2max) continue;
-          Neighbour nb;
-          nb.r = std::sqrt(r2);
-          nb.m = fm_[j];
-          for (int a = 0; a < D; ++a) nb.dx[a] = dx[a], nb.dv[a] = vk[a] - fv_[a][j];
-          buffer_.push_back(nb);
-        }
+        if (idx.size() < static_cast<size_t>(n + j1 - j0)) idx.resize(2 * static_cast<size_t>(n + j1 - j0));
+        n = gather_within<D>(fx_, xk, radius * radius, j0, j1, idx.data(), n);
       }
+    if (dist.size() < static_cast<size_t>(n)) dist.resize(2 * static_cast<size_t>(n));
+    for (int l = 0; l < n; ++l) {
+      const int j = idx[l];
+      double r2 = 0;
+      for (int a = 0; a < D; ++a) r2 += (xk[a] - fx_[a][j]) * (xk[a] - fx_[a][j]);
+      dist[l] = std::sqrt(r2);
+    }
   };
-  gather(R);
-  stats_.density_candidates += static_cast<long long>(buffer_.size());
+  if (l1 && H <= R_known) {
+    // Candidates from the partner lists: complete within R_known (the list skin around the guess).
+    R = std::min(R_known, r_ext);
+    n = 0;
+    if (idx.size() < static_cast<size_t>(n1 + n2 + 1)) idx.resize(2 * static_cast<size_t>(n1 + n2 + 1));
+    idx[n++] = k;
+    for (int l = 0; l < n1; ++l) idx[n++] = l1[l];
+    for (int l = 0; l < n2; ++l) idx[n++] = l2[l];
+    if (dist.size() < static_cast<size_t>(n)) dist.resize(2 * static_cast<size_t>(n));
+    for (int l = 0; l < n; ++l) {
+      const int j = idx[l];
+      double r2 = 0;
+      for (int a = 0; a < D; ++a) r2 += (xk[a] - fx_[a][j]) * (xk[a] - fx_[a][j]);
+      dist[l] = std::sqrt(r2);
+    }
+  } else {
+    gather(R);
+  }
+  stats_.density_candidates += n;
 
-  // Newton on G(H) = sum_j w(r_j/H) - target (monotone in H), bracketed, with bisection fallback.
-  // Sums are accumulated at the current H; when the Newton step is below tolerance, the current
-  // H and its sums are accepted together (METHODS §2.2).
   double lo = 0, hi = kInf;
-  double S = 0, Sdn = 0, Srho = 0, Sdrho = 0, Sdiv = 0, Scurl[3] = {0, 0, 0}, count = 0;
   bool capped = false;
   for (int it = 0; it < 200; ++it) {
-    S = Sdn = Srho = Sdrho = Sdiv = count = 0;
-    Scurl[0] = Scurl[1] = Scurl[2] = 0;
+    double S = 0, Sq = 0;
     const double invH = 1.0 / H;
-    double Sq = 0; // sum q w'(q)
-    for (const Neighbour &nb : buffer_) {
-      if (nb.r >= H) continue;
-      const double q = nb.r * invH;
-      const double w = K::w(q), dw = K::dw(q);
-      S += w;
-      Sq += q * dw;
-      Srho += nb.m * w;
-      Sdrho += nb.m * (D * w + q * dw);
-      count += 1;
-      if (nb.r > 0) {
-        const double f = nb.m * dw / nb.r;
-        double vdx = 0;
-        for (int a = 0; a < D; ++a) vdx += nb.dv[a] * nb.dx[a];
-        Sdiv += f * vdx;
-        if constexpr (D == 2) Scurl[2] += f * (nb.dv[0] * nb.dx[1] - nb.dv[1] * nb.dx[0]);
-        if constexpr (D == 3) {
-          Scurl[0] += f * (nb.dv[1] * nb.dx[2] - nb.dv[2] * nb.dx[1]);
-          Scurl[1] += f * (nb.dv[2] * nb.dx[0] - nb.dv[0] * nb.dx[2]);
-          Scurl[2] += f * (nb.dv[0] * nb.dx[1] - nb.dv[1] * nb.dx[0]);
-        }
-      }
+    const double *d = dist.data();
+#pragma omp simd reduction(+ : S, Sq)
+    for (int l = 0; l < n; ++l) {
+      const double q = d[l] * invH;
+      S += K::w(q);
+      Sq += q * K::dw(q);
     }
-    Sdn = D * S + Sq;
     const double G = S - target;
     if (G < 0) lo = H;
     else hi = H;
@@ -258,21 +495,39 @@ void Hydro<D>::density_particle(int k, const int cell[3], double *need) {
       gather(R);
     }
   }
-  if (capped && h_cap >= r_ext && !(cfg_.h_max > 0 && cfg_.h_max <= r_ext)) *need = std::max(*need, 1.3 * r_ext);
+  if (capped && (cfg_.h_max <= 0 || cfg_.h_max > r_ext)) *need = std::max(*need, 1.3 * r_ext);
 
-  const double CH = K::C / ipow<D>(H);
-  const double rho = CH * Srho;
-  fH_[k] = H;
-  frho_[k] = rho;
-  fngb_[k] = count;
-  // Grad-h factor for h set by the number density (METHODS §2.3, SPHENIX form):
-  // ftilde = (H/(d n)) drho/dH / (1 + (H/(d n)) dn/dH) = -Sdrho / (d S - Sdn); f_ij = 1 - ftilde / m_j.
-  const double denom = D * S - Sdn;
-  const double x_dn = -Sdn / (D * S);
-  fgradh_[k] = (capped || x_dn < -0.9999 || denom <= 0) ? 0.0 : -Sdrho / denom;
-  const double dWfac = CH / H; // C / H^(d+1)
-  fdiv_[k] = -dWfac * Sdiv / rho;
-  fcurl_[k] = dWfac * std::sqrt(Scurl[0] * Scurl[0] + Scurl[1] * Scurl[1] + Scurl[2] * Scurl[2]) / rho;
+  // All density-pass sums at the accepted H (self included through r = 0).
+  const double invH = 1.0 / H;
+  const double *x0 = fx_[0].data(), *x1 = fx_[D > 1 ? 1 : 0].data(), *x2 = fx_[D > 2 ? 2 : 0].data();
+  const double *v0 = fv_[0].data(), *v1 = fv_[D > 1 ? 1 : 0].data(), *v2 = fv_[D > 2 ? 2 : 0].data();
+  const double *m = fm_.data(), *d = dist.data();
+  const int *id = idx.data();
+  const double vk0 = v0[k], vk1 = v1[k], vk2 = v2[k];
+  double S = 0, Sq = 0, Srho = 0, Sdrho = 0, Sdiv = 0, C0 = 0, C1 = 0, C2 = 0, count = 0;
+#pragma omp simd reduction(+ : S, Sq, Srho, Sdrho, Sdiv, C0, C1, C2, count)
+  for (int l = 0; l < n; ++l) {
+    const int j = id[l];
+    const double r = d[l], q = r * invH;
+    const double w = K::w(q), dw = K::dw(q);
+    const double mj = m[j];
+    S += w;
+    Sq += q * dw;
+    Srho += mj * w;
+    Sdrho += mj * (D * w + q * dw);
+    count += q < 1.0 ? 1.0 : 0.0;
+    const double f = r > 0 ? mj * dw / r : 0.0;
+    const double dx0 = xk[0] - x0[j], dv0 = vk0 - v0[j];
+    const double dx1 = D > 1 ? xk[1] - x1[j] : 0.0, dv1 = D > 1 ? vk1 - v1[j] : 0.0;
+    const double dx2 = D > 2 ? xk[2] - x2[j] : 0.0, dv2 = D > 2 ? vk2 - v2[j] : 0.0;
+    Sdiv += f * (dv0 * dx0 + dv1 * dx1 + dv2 * dx2);
+    C0 += f * (dv1 * dx2 - dv2 * dx1);
+    C1 += f * (dv2 * dx0 - dv0 * dx2);
+    C2 += f * (dv0 * dx1 - dv1 * dx0);
+  }
+  sS_[k] = S, sSq_[k] = Sq, sRho_[k] = Srho, sDrho_[k] = Sdrho, sDiv_[k] = Sdiv, sCount_[k] = count;
+  sCurl_[0][k] = C0, sCurl_[1][k] = C1, sCurl_[2][k] = C2;
+  finish_density<K>(k, H, capped);
 }
 
 template <int D>
@@ -281,14 +536,78 @@ PetscErrorCode Hydro<D>::density_pass(double *need) {
   PetscFunctionBeginUser;
   PetscCall(PetscLogEventBegin(log_events().density, 0, 0, 0, 0));
   *need = 0;
-  for (int cz = 0; cz < ncell_[2]; ++cz)
-    for (int cy = 0; cy < ncell_[1]; ++cy)
-      for (int cx = 0; cx < ncell_[0]; ++cx) {
-        const int c = cx + ncell_[0] * (cy + ncell_[1] * cz);
-        const int cell[3] = {cx, cy, cz};
-        const int k0 = cell_start_[c], k1 = k0 + cell_owned_[c];
-        for (int k = k0; k < k1; ++k) density_particle<K>(k, cell, need);
+  const int nc = static_cast<int>(cell_owned_.size());
+  const double r_ext = r_cut_;
+  const double h_cap = cfg_.h_max > 0 ? std::min(cfg_.h_max, r_ext) : r_ext;
+  // Symmetric pass at the guessed H for all particles (ghosts carry their owner's guess).
+  fH2_.resize(n_raw_), finvH_.resize(n_raw_);
+  for (int k = 0; k < n_raw_; ++k) {
+    fH_[k] = std::min(fH_[k], h_cap);
+    fH2_[k] = fH_[k] * fH_[k];
+    finvH_[k] = 1.0 / fH_[k];
+  }
+  cell_Hmax_.assign(nc, 0.0);
+  for (int c = 0; c < nc; ++c)
+    for (int k = cell_start_[c]; k < cell_start_[c + 1]; ++k)
+      cell_Hmax_[c] = std::max(cell_Hmax_[c], kListSkin * fH_[k]);
+  for (std::vector<double> *v : {&sS_, &sSq_, &sRho_, &sDrho_, &sDiv_, &sCurl_[0], &sCurl_[1], &sCurl_[2], &sCount_})
+    v->assign(n_raw_, 0.0);
+  // Partner lists with a skin over the guessed H; the force pass reuses them if H stays inside it.
+  fHguess_.assign(fH_.begin(), fH_.end());
+  {
+    std::vector<double> &search = fA_; // scratch: squared search radii
+    search.resize(n_raw_);
+    for (int k = 0; k < n_raw_; ++k) search[k] = kListSkin * kListSkin * fH2_[k];
+    build_neighbour_lists<void>(search);
+  }
+  for (int i = 0; i < n_raw_; ++i)
+    if (nbr_start_[i + 1] > nbr_start_[i]) density_pairs<K>(i, &nbr_list_[nbr_start_[i]], nbr_start_[i + 1] - nbr_start_[i]);
+  // Newton check per owned particle; accept the guess or redo it on the robust path.
+  const double target = std::pow(K::gamma_K * cfg_.eta, D) / K::C;
+  long long redo = 0;
+  redo_.clear();
+  for (int c = 0; c < nc; ++c)
+    for (int k = cell_start_[c]; k < cell_start_[c] + cell_owned_[c]; ++k) {
+      const double H = fH_[k];
+      const double S = sS_[k] + K::w0, Sq = sSq_[k];
+      sS_[k] = S; // self term
+      sRho_[k] += fm_[k] * K::w0;
+      sDrho_[k] += fm_[k] * D * K::w0;
+      sCount_[k] += 1;
+      const double G = S - target, dGdH = -Sq / H;
+      const double Hn = dGdH > 0 ? H - G / dGdH : -1.0;
+      if (Hn > 0 && std::fabs(Hn - H) < cfg_.h_tolerance * H && Hn < h_cap) {
+        finish_density<K>(k, H, false);
+      } else {
+        ++redo;
+        if (Hn > 0.5 * H && Hn < 2.0 * H) fH_[k] = std::min(Hn, h_cap);
+        redo_.push_back(k);
       }
+    }
+  if (!redo_.empty()) {
+    // Transposed partner lists of the particles to redo: every j that lists k.
+    slot_.assign(n_raw_, -1);
+    for (size_t q = 0; q < redo_.size(); ++q) slot_[redo_[q]] = static_cast<int>(q);
+    rev_start_.assign(redo_.size() + 1, 0);
+    for (int i = 0; i < n_raw_; ++i)
+      for (int l = nbr_start_[i]; l < nbr_start_[i + 1]; ++l)
+        if (slot_[nbr_list_[l]] >= 0) ++rev_start_[slot_[nbr_list_[l]] + 1];
+    for (size_t q = 0; q < redo_.size(); ++q) rev_start_[q + 1] += rev_start_[q];
+    rev_list_.resize(rev_start_.back());
+    std::vector<int> cursor(rev_start_.begin(), rev_start_.end() - 1);
+    for (int i = 0; i < n_raw_; ++i)
+      for (int l = nbr_start_[i]; l < nbr_start_[i + 1]; ++l) {
+        const int q = slot_[nbr_list_[l]];
+        if (q >= 0) rev_list_[cursor[q]++] = i;
+      }
+    for (size_t q = 0; q < redo_.size(); ++q) {
+      const int k = redo_[q];
+      density_particle<K>(k, need, &nbr_list_[nbr_start_[k]], nbr_start_[k + 1] - nbr_start_[k],
+                          rev_list_.data() + rev_start_[q], rev_start_[q + 1] - rev_start_[q],
+                          kListSkin * fHguess_[k]);
+    }
+  }
+  stats_.density_redo = redo;
   PetscCall(PetscLogFlops(60.0 * static_cast<double>(stats_.density_candidates)));
   PetscCall(PetscLogEventEnd(log_events().density, 0, 0, 0, 0));
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -323,102 +642,94 @@ template <int D> PetscErrorCode Hydro<D>::exchange_derived() {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+// One particle i against the contiguous range [j0, j1): pressure force of density-energy SPH with
+// grad-h terms (METHODS §3a, f_ij = 1 - ftilde_i/m_j), artificial viscosity (AV = 1: Monaghan 1997
+// signal velocity, METHODS §4.2; AV = 2: Monaghan-Gingold, §4.1, h = H/2), energy equation and
+// signal velocity, applied symmetrically to i and j. Branch-free so the j loop vectorises.
 template <int D>
-template <class K>
-void Hydro<D>::force_cell_pair(int a, int b) {
-  const int ia0 = cell_start_[a], iown = ia0 + cell_owned_[a], ia1 = cell_start_[a + 1];
-  const int jb0 = cell_start_[b], jown = jb0 + cell_owned_[b], jb1 = cell_start_[b + 1];
-  const bool av = cfg_.av_type != AVType::None;
-  const bool mg = cfg_.av_type == AVType::MonaghanGingold;
-  const bool balsara = cfg_.av_switch == AVSwitch::Balsara;
-  const double beta = cfg_.av_beta;
-  long long pairs = 0;
+template <class K, int AV>
+void Hydro<D>::force_pairs(int i, const int *list, int nlist) {
   const double *x0 = fx_[0].data(), *x1 = fx_[D > 1 ? 1 : 0].data(), *x2 = fx_[D > 2 ? 2 : 0].data();
   const double *v0 = fv_[0].data(), *v1 = fv_[D > 1 ? 1 : 0].data(), *v2 = fv_[D > 2 ? 2 : 0].data();
   double *a0 = facc_[0].data(), *a1 = facc_[D > 1 ? 1 : 0].data(), *a2 = facc_[D > 2 ? 2 : 0].data();
-  const double *H = fH_.data(), *m = fm_.data(), *rho = frho_.data(), *P = fP_.data(), *c = fc_.data();
-  const double *g = fgradh_.data(), *B = fbalsara_.data(), *al = falpha_.data();
+  const double *H2 = fH2_.data(), *invH = finvH_.data(), *dWf = fdWf_.data(), *A = fA_.data();
+  const double *m = fm_.data(), *invm = finvm_.data(), *rho = frho_.data(), *c = fc_.data();
+  const double *g = fgradh_.data(), *B = fbalsara_.data(), *al = falpha_.data(), *H = fH_.data();
   double *du = fdudt_.data(), *vs = fvsig_.data();
-  for (int i = ia0; i < ia1; ++i) {
-    const bool i_owned = i < iown;
-    if (a == b && !i_owned) break;
-    const int j0 = a == b ? i + 1 : jb0;
-    const int j1 = i_owned ? jb1 : jown;
-    const double xi0 = x0[i], xi1 = x1[i], xi2 = x2[i];
-    const double vi0 = v0[i], vi1 = v1[i], vi2 = v2[i];
-    const double Hi = H[i], Hi2 = Hi * Hi, invHi = 1.0 / Hi, mi = m[i], invmi = 1.0 / mi;
-    const double Ai = P[i] / (rho[i] * rho[i]), gi = g[i], ci = c[i], rhoi = rho[i];
-    const double dWi = K::C / (ipow<D>(Hi) * Hi);
-    const double ai_s = al[i], Bi = B[i];
-    double acc0 = 0, acc1 = 0, acc2 = 0, dui = 0, vsi = vs[i];
-    for (int j = j0; j < j1; ++j) {
-      const double dx0 = xi0 - x0[j];
-      const double dx1 = D > 1 ? xi1 - x1[j] : 0.0;
-      const double dx2 = D > 2 ? xi2 - x2[j] : 0.0;
-      const double r2 = dx0 * dx0 + dx1 * dx1 + dx2 * dx2;
-      const double Hj = H[j], Hj2 = Hj * Hj;
-      if (!(r2 < std::max(Hi2, Hj2)) || r2 == 0.0) continue;
-      ++pairs;
-      const double r = std::sqrt(r2), rinv = 1.0 / r;
-      const double invHj = 1.0 / Hj;
-      const double wi = r < Hi ? dWi * K::dw(r * invHi) : 0.0;
-      const double wj = r < Hj ? K::C / (ipow<D>(Hj) * Hj) * K::dw(r * invHj) : 0.0;
-      const double dv0 = vi0 - v0[j];
-      const double dv1 = D > 1 ? vi1 - v1[j] : 0.0;
-      const double dv2 = D > 2 ? vi2 - v2[j] : 0.0;
-      const double vr = (dv0 * dx0 + dv1 * dx1 + dv2 * dx2) * rinv; // v_ij . xhat_ij
-      const double mj = m[j];
-      const double Aj = P[j] / (rho[j] * rho[j]);
-      // Density-energy SPH with grad-h terms (METHODS §3a, f_ij = 1 - ftilde_i / m_j).
-      const double ti = (mj - gi) * Ai * wi;
-      const double tj = (mi - g[j]) * Aj * wj;
-      double F = mi * ti + mj * tj; // pair force on i is -F xhat_ij
-      double dui_p = ti * vr, duj_p = tj * vr;
-      const double cj = c[j];
-      const double vsig = ci + cj - 3.0 * std::min(0.0, vr);
-      if (av && vr < 0.0) {
-        const double fij = 1.0 - gi / mj, fji = 1.0 - g[j] / mi;
-        const double gbar = 0.5 * (fij * wi + fji * wj);
-        double alpha_ij = 0.5 * (ai_s + al[j]);
-        if (balsara) alpha_ij *= 0.5 * (Bi + B[j]);
-        const double rhobar = 0.5 * (rhoi + rho[j]);
-        double Pi;
-        if (!mg) { // Monaghan (1997) signal-velocity form (METHODS §4.2)
-          Pi = -0.5 * alpha_ij * (ci + cj - beta * vr) * vr / rhobar;
-        } else { // Monaghan-Gingold (METHODS §4.1), h in the Monaghan convention h = H/2
-          const double hbar = 0.25 * (Hi + Hj);
-          const double mu = hbar * vr * r / (r2 + 0.01 * hbar * hbar);
-          const double sw = balsara ? 0.5 * (Bi + B[j]) : 1.0;
-          Pi = (-alpha_ij * 0.5 * (ci + cj) * mu + beta * sw * mu * mu) / rhobar;
-        }
-        const double q = Pi * gbar;
-        F += mi * mj * q;
-        dui_p += 0.5 * mj * q * vr;
-        duj_p += 0.5 * mi * q * vr;
+  const double beta = cfg_.av_beta;
+  const double xi0 = x0[i], xi1 = x1[i], xi2 = x2[i], vi0 = v0[i], vi1 = v1[i], vi2 = v2[i];
+  const double Hi2 = H2[i], invHi = invH[i], dWi = dWf[i], Ai = A[i], mi = m[i], invmi = invm[i];
+  const double gi = g[i], ci = c[i], rhoi = rho[i], ali = al[i], Bi = B[i], Hi = H[i];
+  double acc0 = 0, acc1 = 0, acc2 = 0, dui = 0, pairs = 0;
+  if (vsig_buf_.size() < static_cast<size_t>(nlist)) vsig_buf_.resize(2 * static_cast<size_t>(nlist));
+  double *vsb = vsig_buf_.data();
+  // (A max-reduction would keep GCC from vectorising; the pair signal velocities go to a buffer.)
+#pragma omp simd reduction(+ : acc0, acc1, acc2, dui, pairs)
+  for (int l = 0; l < nlist; ++l) {
+    const int j = list[l];
+    const double dx0 = xi0 - x0[j];
+    const double dx1 = D > 1 ? xi1 - x1[j] : 0.0;
+    const double dx2 = D > 2 ? xi2 - x2[j] : 0.0;
+    const double r2 = dx0 * dx0 + dx1 * dx1 + dx2 * dx2;
+    const double r2s = r2;
+    const double rinv = 1.0 / std::sqrt(r2s), r = r2s * rinv;
+    const double msk = ((r2 < Hi2) | (r2 < H2[j])) ? 1.0 : 0.0; // kernel derivatives vanish outside anyway
+    const double wi = dWi * K::dw(r * invHi); // dW/dr (H_i), zero outside the support
+    const double wj = dWf[j] * K::dw(r * invH[j]);
+    const double dv0 = vi0 - v0[j];
+    const double dv1 = D > 1 ? vi1 - v1[j] : 0.0;
+    const double dv2 = D > 2 ? vi2 - v2[j] : 0.0;
+    const double vr = (dv0 * dx0 + dv1 * dx1 + dv2 * dx2) * rinv; // v_ij . xhat_ij
+    const double mj = m[j];
+    const double ti = (mj - gi) * Ai * wi;
+    const double tj = (mi - g[j]) * A[j] * wj;
+    double F = mi * ti + mj * tj; // pair force on i is -F xhat_ij
+    double dui_p = ti * vr, duj_p = tj * vr;
+    const double cj = c[j];
+    const double w = vr < 0.0 ? vr : 0.0;
+    if constexpr (AV != 0) {
+      const double gbar = 0.5 * ((1.0 - gi * invm[j]) * wi + (1.0 - g[j] * invmi) * wj);
+      const double sw = 0.5 * (Bi + B[j]);
+      const double alpha_ij = 0.5 * (ali + al[j]) * sw;
+      double Pi;
+      if constexpr (AV == 1) {
+        Pi = -alpha_ij * (ci + cj - beta * w) * w / (rhoi + rho[j]);
+      } else {
+        const double hbar = 0.25 * (Hi + H[j]);
+        const double mu = hbar * w * r / (r2s + 0.01 * hbar * hbar);
+        Pi = 2.0 * (-alpha_ij * 0.5 * (ci + cj) * mu + beta * sw * mu * mu) / (rhoi + rho[j]);
       }
-      const double Fr = F * rinv;
-      acc0 -= Fr * dx0 * invmi;
-      a0[j] += Fr * dx0 / mj;
-      if constexpr (D > 1) {
-        acc1 -= Fr * dx1 * invmi;
-        a1[j] += Fr * dx1 / mj;
-      }
-      if constexpr (D > 2) {
-        acc2 -= Fr * dx2 * invmi;
-        a2[j] += Fr * dx2 / mj;
-      }
-      dui += dui_p;
-      du[j] += duj_p;
-      vsi = std::max(vsi, vsig);
-      vs[j] = std::max(vs[j], vsig);
+      const double q = Pi * gbar;
+      F += mi * mj * q;
+      dui_p += 0.5 * mj * q * vr;
+      duj_p += 0.5 * mi * q * vr;
     }
-    a0[i] += acc0;
-    if constexpr (D > 1) a1[i] += acc1;
-    if constexpr (D > 2) a2[i] += acc2;
-    du[i] += dui;
-    vs[i] = vsi;
+    const double Fr = F * rinv;
+    acc0 -= Fr * dx0 * invmi;
+    a0[j] += Fr * dx0 * invm[j];
+    if constexpr (D > 1) {
+      acc1 -= Fr * dx1 * invmi;
+      a1[j] += Fr * dx1 * invm[j];
+    }
+    if constexpr (D > 2) {
+      acc2 -= Fr * dx2 * invmi;
+      a2[j] += Fr * dx2 * invm[j];
+    }
+    dui += dui_p;
+    du[j] += duj_p;
+    const double vsig = msk * (ci + cj - 3.0 * w);
+    vsb[l] = vsig;
+    vs[j] = vs[j] > vsig ? vs[j] : vsig;
+    pairs += msk;
   }
-  stats_.pairs += pairs;
+  double vsi = vs[i];
+  for (int l = 0; l < nlist; ++l) vsi = std::max(vsi, vsb[l]);
+  a0[i] += acc0;
+  if constexpr (D > 1) a1[i] += acc1;
+  if constexpr (D > 2) a2[i] += acc2;
+  du[i] += dui;
+  vs[i] = vsi;
+  stats_.pairs += static_cast<long long>(pairs);
 }
 
 template <int D>
@@ -429,43 +740,32 @@ void Hydro<D>::force_pass() {
   for (int a = 0; a < D; ++a) std::fill(facc_[a].begin(), facc_[a].end(), 0.0);
   fdudt_.assign(n_raw_, 0.0);
   fvsig_.resize(n_raw_);
-  for (int k = 0; k < n_raw_; ++k) fvsig_[k] = 2.0 * fc_[k];
+  fH2_.resize(n_raw_), finvH_.resize(n_raw_), fdWf_.resize(n_raw_), fA_.resize(n_raw_), finvm_.resize(n_raw_);
+  for (int k = 0; k < n_raw_; ++k) {
+    fvsig_[k] = 2.0 * fc_[k];
+    fH2_[k] = fH_[k] * fH_[k];
+    finvH_[k] = 1.0 / fH_[k];
+    fdWf_[k] = K::C / (ipow<D>(fH_[k]) * fH_[k]);
+    fA_[k] = fP_[k] / (frho_[k] * frho_[k]);
+    finvm_[k] = 1.0 / fm_[k];
+  }
   cell_Hmax_.assign(nc, 0.0);
   for (int c = 0; c < nc; ++c)
     for (int k = cell_start_[c]; k < cell_start_[c + 1]; ++k) cell_Hmax_[c] = std::max(cell_Hmax_[c], fH_[k]);
   stats_.pairs = 0;
-  for (int cz = 0; cz < ncell_[2]; ++cz)
-    for (int cy = 0; cy < ncell_[1]; ++cy)
-      for (int cx = 0; cx < ncell_[0]; ++cx) {
-        const int ca = cx + ncell_[0] * (cy + ncell_[1] * cz);
-        if (cell_start_[ca] == cell_start_[ca + 1]) continue;
-        const double Ha = cell_Hmax_[ca];
-        int span[3] = {0, 0, 0};
-        for (int d = 0; d < D; ++d) span[d] = static_cast<int>(std::ceil(Ha / cell_edge_[d]));
-        for (int oz = -span[2]; oz <= span[2]; ++oz) {
-          const int bz = cz + oz;
-          if (bz < 0 || bz >= ncell_[2]) continue;
-          const double dz = D > 2 ? std::max(0, std::abs(oz) - 1) * cell_edge_[2] : 0.0;
-          for (int oy = -span[1]; oy <= span[1]; ++oy) {
-            const int by = cy + oy;
-            if (by < 0 || by >= ncell_[1]) continue;
-            const double dy = D > 1 ? std::max(0, std::abs(oy) - 1) * cell_edge_[1] : 0.0;
-            for (int ox = -span[0]; ox <= span[0]; ++ox) {
-              const int bx = cx + ox;
-              if (bx < 0 || bx >= ncell_[0]) continue;
-              const int cb = bx + ncell_[0] * (by + ncell_[1] * bz);
-              if (cell_start_[cb] == cell_start_[cb + 1]) continue;
-              const double Hb = cell_Hmax_[cb];
-              // Each cell pair once, from the cell with the larger maximum support (ties: lower index).
-              if (Hb > Ha || (Hb == Ha && cb < ca)) continue;
-              if (cell_owned_[ca] == 0 && cell_owned_[cb] == 0) continue;
-              const double dxm = std::max(0, std::abs(ox) - 1) * cell_edge_[0];
-              if (dxm * dxm + dy * dy + dz * dz >= Ha * Ha) continue;
-              force_cell_pair<K>(ca, cb);
-            }
-          }
-        }
-      }
+  // Reuse the density pass's partner lists unless a support radius outgrew their skin.
+  bool reuse = true;
+  for (int k = 0; k < n_raw_ && reuse; ++k) reuse = fH_[k] <= kListSkin * fHguess_[k];
+  if (!reuse) build_neighbour_lists<void>(fH2_);
+  stats_.lists_rebuilt = !reuse;
+  auto run = [&](auto av_tag) {
+    constexpr int AV = decltype(av_tag)::value;
+    for (int i = 0; i < n_raw_; ++i)
+      if (nbr_start_[i + 1] > nbr_start_[i]) force_pairs<K, AV>(i, &nbr_list_[nbr_start_[i]], nbr_start_[i + 1] - nbr_start_[i]);
+  };
+  if (cfg_.av_type == AVType::None) run(std::integral_constant<int, 0>{});
+  else if (cfg_.av_type == AVType::Monaghan97) run(std::integral_constant<int, 1>{});
+  else run(std::integral_constant<int, 2>{});
   PetscLogFlops(115.0 * static_cast<double>(stats_.pairs));
   PetscLogEventEnd(log_events().force, 0, 0, 0, 0);
 }

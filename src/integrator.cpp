@@ -122,7 +122,7 @@ PetscErrorCode register_kdk() {
 
 PetscErrorCode TSKDKSetLayout(TS ts, PetscInt n_position) {
   PetscFunctionBeginUser;
-  KDK *k;
+  KDK *k = nullptr;
   PetscCall(get_kdk(ts, &k));
   if (k) k->n_position = n_position;
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -130,7 +130,7 @@ PetscErrorCode TSKDKSetLayout(TS ts, PetscInt n_position) {
 
 PetscErrorCode TSKDKSetCachedRHS(TS ts, Vec F) {
   PetscFunctionBeginUser;
-  KDK *k;
+  KDK *k = nullptr;
   PetscCall(get_kdk(ts, &k));
   if (!k) PetscFunctionReturn(PETSC_SUCCESS);
   if (!k->F) PetscCall(VecDuplicate(F, &k->F));
@@ -141,7 +141,7 @@ PetscErrorCode TSKDKSetCachedRHS(TS ts, Vec F) {
 
 PetscErrorCode TSKDKGetCachedRHS(TS ts, Vec *F, PetscBool *valid) {
   PetscFunctionBeginUser;
-  KDK *k;
+  KDK *k = nullptr;
   PetscCall(get_kdk(ts, &k));
   *F = k ? k->F : nullptr;
   *valid = k ? k->valid : PETSC_FALSE;

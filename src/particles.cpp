@@ -29,7 +29,7 @@ PetscErrorCode Particles::create(MPI_Comm comm, int d, bool alpha) {
   real_fields = {{field::coordinates, dim}, {field::velocity, dim}, {field::mass, 1}, {field::u, 1}};
   if (with_alpha) real_fields.push_back({field::alpha, 1});
   for (const char *f : {field::H, field::rho, field::pressure, field::sound_speed, field::gradh, field::div_v,
-                        field::curl_v})
+                        field::div_v_prev, field::curl_v})
     real_fields.push_back({f, 1});
   real_fields.push_back({field::accel, dim});
   for (const char *f : {field::du_dt, field::v_signal, field::balsara, field::neighbours})

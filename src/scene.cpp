@@ -40,13 +40,6 @@ template <class F> void lattice(int dim, const int n[3], const double lo[3], con
       }
 }
 
-PetscErrorCode require_dims(MPI_Comm comm, const Config &cfg, const char *scene, int mask) {
-  PetscFunctionBeginUser;
-  PetscCheck(mask & (1 << cfg.dim), comm, PETSC_ERR_USER, "-dim %d is not supported by -scene %s", cfg.dim,
-             scene);
-  PetscFunctionReturn(PETSC_SUCCESS);
-}
-
 // ---------------------------------------------------------------------------------------------
 /// Periodic unit box on a lattice at rest: the "does nothing move" test and the benchmark load.
 class UniformScene : public Scene {

@@ -69,9 +69,9 @@ public:
 
 private:
   static PetscErrorCode rhs_callback(TS, PetscReal t, Vec U, Vec F, void *ctx) {
-    return static_cast<Simulation *>(ctx)->evaluate(U, F);
+    return static_cast<Simulation *>(ctx)->evaluate(U, F, t);
   }
-  PetscErrorCode evaluate(Vec U, Vec F);
+  PetscErrorCode evaluate(Vec U, Vec F, double t);
   PetscErrorCode create_state();
   PetscErrorCode pack();
   PetscErrorCode unpack();
@@ -97,7 +97,7 @@ private:
   Vec U_ = nullptr, F_ = nullptr;
   int n_ = 0;
   PetscInt n_total_ = 0;
-  double t_ = 0, dt_ = 0, t_end_ = 0;
+  double t_ = 0, dt_ = 0, t_end_ = 0, t_last_eval_ = 0, t_prev_eval_ = 0;
   long long step_ = 0, rhs_evals_ = 0;
   int snapshot_index_ = 0;
   double next_output_ = 0;
@@ -184,7 +184,7 @@ template <int D> PetscErrorCode Simulation<D>::setup() {
   t_end_ = cfg_.t_end;
   PetscCall(create_state());
   PetscCall(VecDuplicate(U_, &F_));
-  PetscCall(evaluate(U_, F_));
+  PetscCall(evaluate(U_, F_, t_));
   PetscCall(totals(&initial_));
   dt_ = hydro_.stats().dt_cfl;
   wall_setup_ = MPI_Wtime() - wall_start_;
@@ -236,7 +236,7 @@ template <int D> PetscErrorCode Simulation<D>::unpack() {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-template <int D> PetscErrorCode Simulation<D>::evaluate(Vec U, Vec F) {
+template <int D> PetscErrorCode Simulation<D>::evaluate(Vec U, Vec F, double t) {
   PetscFunctionBeginUser;
   const double t0 = MPI_Wtime();
   const double *u;
@@ -254,6 +254,24 @@ template <int D> PetscErrorCode Simulation<D>::evaluate(Vec U, Vec F) {
   PetscCall(parts_.get(field::v_signal, &vsig));
   PetscCall(parts_.get(field::balsara, &bal));
   PetscCall(parts_.get(field::neighbours, &ngb));
+  // Predict the support radius from the last evaluation's compression rate, dH/dt = -H div(v) / d,
+  // so most particles pass the density pass's Newton check at once.
+  // The rate is taken at the middle of the interval, extrapolated from the last two evaluations.
+  const double dt_pred = t - t_last_eval_;
+  if (dt_pred != 0) {
+    double *divp;
+    PetscCall(parts_.get(field::div_v_prev, &divp));
+    const double span = t_last_eval_ - t_prev_eval_;
+    const double slope = span > 0 ? 0.5 * dt_pred / span : 0.0;
+    for (int i = 0; i < n_; ++i) {
+      const double rate = div[i] + slope * (div[i] - divp[i]);
+      H[i] *= std::exp(std::min(0.2, std::max(-0.2, -rate * dt_pred / D)));
+      divp[i] = div[i];
+    }
+    PetscCall(parts_.restore(field::div_v_prev, &divp));
+    t_prev_eval_ = t_last_eval_;
+    t_last_eval_ = t;
+  }
   HydroState in;
   in.n = n_;
   in.x = u;
@@ -520,8 +538,10 @@ template <int D> PetscErrorCode Simulation<D>::progress(bool force) {
   const double run_wall = now - wall_start_ - wall_setup_;
   const double rate = run_wall > 0 ? static_cast<double>(n_total_) * step_ / run_wall : 0;
   const double eta = t_ > 0 ? run_wall * (t_end_ - t_) / t_ : 0;
-  PetscCall(PetscPrintf(comm_, "  t %.5g / %.5g  step %lld  dt %.3e (%s)  %.3e updates/s  ETA %.0f s\n", t_, t_end_,
-                        step_, dt_, dt_reason_.c_str(), rate, eta));
+  long long redo = hydro_.stats().density_redo, gredo;
+  PetscCallMPI(MPI_Allreduce(&redo, &gredo, 1, MPI_LONG_LONG, MPI_SUM, comm_));
+  PetscCall(PetscPrintf(comm_, "  t %.5g / %.5g  step %lld  dt %.3e (%s)  %.3e updates/s  h-redo %.1f%%  ETA %.0f s\n",
+                        t_, t_end_, step_, dt_, dt_reason_.c_str(), rate, 100.0 * gredo / n_total_, eta));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -580,7 +600,7 @@ template <int D> PetscErrorCode Simulation<D>::run() {
                                                         std::fabs(initial_.energy()));
     if (t_ >= next_output_ - eps && t_ < t_end_ - eps) {
       PetscCall(unpack());
-      PetscCall(evaluate(U_, F_)); // derived fields consistent with the output state
+      PetscCall(evaluate(U_, F_, t_)); // derived fields consistent with the output state
       PetscCall(write_output());
       next_output_ += cfg_.output_interval;
     }
@@ -588,7 +608,7 @@ template <int D> PetscErrorCode Simulation<D>::run() {
   }
   // Final state: consistent derived fields, snapshot, diagnostics.
   PetscCall(unpack());
-  PetscCall(evaluate(U_, F_));
+  PetscCall(evaluate(U_, F_, t_));
   PetscCall(write_output());
   PetscCall(progress(true));
   PetscCall(write_summary());
@@ -699,15 +719,15 @@ template <int D> PetscErrorCode Simulation<D>::bench() {
   PetscCall(banner());
   const int reps = cfg_.bench_rhs;
   const double t0 = MPI_Wtime();
-  for (int r = 0; r < reps; ++r) PetscCall(evaluate(U_, F_));
+  for (int r = 0; r < reps; ++r) PetscCall(evaluate(U_, F_, t_));
   const double wall = MPI_Wtime() - t0;
   long long pairs = hydro_.stats().pairs, gpairs;
   PetscCallMPI(MPI_Allreduce(&pairs, &gpairs, 1, MPI_LONG_LONG, MPI_SUM, comm_));
   PetscCall(PetscPrintf(comm_,
                         "bench: %d RHS evaluations of %lld particles in %.3f s: %.4g particle-updates/s "
-                        "(density+force), %.4g force pairs/s, %.1f neighbours\n",
+                        "(density+force), %.4g force pairs/s, %.1f neighbours, %lld redone\n",
                         reps, static_cast<long long>(n_total_), wall, reps * static_cast<double>(n_total_) / wall,
-                        reps * static_cast<double>(gpairs) / wall, hydro_.stats().neighbours_mean));
+                        reps * static_cast<double>(gpairs) / wall, hydro_.stats().neighbours_mean, hydro_.stats().density_redo));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -47,7 +47,7 @@ struct Config {
   Formulation formulation = Formulation::SSPH;
   KernelType kernel = KernelType::M4;
   double eta = 1.2348;
-  double h_tolerance = 1e-6;
+  double h_tolerance = 1e-4; // SWIFT and Phantom use 1e-4
   double h_max = 0.0;       // 0: unlimited (bounded by the halo depth)
   double cell_factor = 1.0; // cell-list edge relative to the typical support radius
   // dissipation

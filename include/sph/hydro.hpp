@@ -36,8 +36,10 @@ struct HydroStats {
   double r_cut = 0;           // halo depth used
   long long pairs = 0;        // force pairs evaluated (local)
   long long density_candidates = 0;
+  long long density_redo = 0; // particles whose guessed H needed the one-sided Newton path
   int ghosts = 0, mirrors = 0;
   int halo_retries = 0;
+  bool lists_rebuilt = false; // the force pass rebuilt the partner lists (support radii outgrew the skin)
   double bytes_halo = 0;
 };
 
@@ -51,16 +53,30 @@ public:
   void set_r_cut(double r) { r_cut_ = r; }
 
 private:
-  struct Neighbour {
-    double r, m;
-    double dx[D], dv[D];
-  };
   PetscErrorCode build_frame(const HydroState &in);
   PetscErrorCode exchange_derived();
   template <class K> PetscErrorCode density_pass(double *need);
-  template <class K> void density_particle(int k, const int cell[3], double *need);
+  /// One-sided Newton for particle k. Candidates come from the partner lists l1 (its own) and l2
+  /// (transposed), complete within R_known, or, without lists or beyond R_known, from the cells.
+  template <class K>
+  void density_particle(int k, double *need, const int *l1 = nullptr, int n1 = 0, const int *l2 = nullptr,
+                        int n2 = 0, double R_known = 0);
+  template <class K> void density_pairs(int i, const int *list, int n);
+  template <class K> void finish_density(int k, double H, bool capped);
   template <class K> void force_pass();
-  template <class K> void force_cell_pair(int a, int b);
+  template <class K, int AV> void force_pairs(int i, const int *list, int n);
+
+public:
+  /// Visits every cell a with the frame ranges of the partner cells of its half stencil (each cell
+  /// pair once, chosen by per-cell Hmax): visit(a, ranges for owned i, owned-only ranges for ghost i).
+  /// The self pair is not among the ranges.
+  template <class Visit> void for_each_cell_run(Visit &&visit) const;
+  int cell_start(int c) const { return cell_start_[c]; }
+  int cell_owned(int c) const { return cell_owned_[c]; }
+
+private:
+  void cell_of(int k, int cell[3]) const;
+  template <class Unused> void build_neighbour_lists(const std::vector<double> &H2);
   void wrap(double *x) const;
 
   const Config &cfg_;
@@ -87,7 +103,14 @@ private:
   std::vector<double> fx_[D], fv_[D], fm_, fu_, fH_, falpha_;
   std::vector<double> frho_, fP_, fc_, fgradh_, fbalsara_, fdiv_, fcurl_, fngb_;
   std::vector<double> facc_[D], fdudt_, fvsig_;
-  std::vector<Neighbour> buffer_;
+  // per-particle precomputed factors and density-pass accumulators
+  std::vector<double> fH2_, finvH_, fdWf_, fA_, finvm_;
+  std::vector<double> sS_, sSq_, sRho_, sDrho_, sDiv_, sCurl_[3], sCount_;
+  std::vector<int> gather_idx_;
+  std::vector<double> gather_r_, vsig_buf_;
+  std::vector<int> nbr_start_, nbr_list_;
+  std::vector<double> fHguess_;
+  std::vector<int> redo_, slot_, rev_start_, rev_list_;
 };
 
 } // namespace sph

@@ -27,6 +27,7 @@ inline constexpr const char *pressure = "pressure";
 inline constexpr const char *sound_speed = "sound_speed";
 inline constexpr const char *gradh = "gradh";
 inline constexpr const char *div_v = "div_v";
+inline constexpr const char *div_v_prev = "div_v_prev"; // div v of the evaluation before the last
 inline constexpr const char *curl_v = "curl_v";
 inline constexpr const char *accel = "accel";
 inline constexpr const char *du_dt = "du_dt";
