@@ -166,6 +166,8 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
                              "", progress_interval, &progress_interval, nullptr));
   PetscCall(PetscOptionsInt("-bench_rhs", "Benchmark: evaluate the RHS this many times on the initial state", "",
                             bench_rhs, &bench_rhs, nullptr));
+  PetscCall(PetscOptionsInt("-sort_interval", "Steps between reorderings of the particles by cell (0: never)", "",
+                            sort_interval, &sort_interval, nullptr));
   PetscCall(PetscOptionsBool("-check_counts", "Verify the global particle count after every migrate", "",
                              check_counts ? PETSC_TRUE : PETSC_FALSE, &flg, nullptr));
   check_counts = flg;

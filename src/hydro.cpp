@@ -25,17 +25,15 @@ template <int D> inline double ipow(double x) {
 template <int D>
 Hydro<D>::Hydro(const Config &cfg, const Box &box, Domain &domain) : cfg_(cfg), box_(box), dom_(domain) {}
 
+// Periodic image of an owned position nearest to this rank's subdomain: a particle that has just
+// crossed a periodic face (it migrates only after the step) stays next to its subdomain.
 template <int D> void Hydro<D>::wrap(double *x) const {
   for (int a = 0; a < D; ++a) {
     if (!box_.periodic(a)) continue;
     const double L = box_.length[a];
-    double y = x[a] - box_.lo[a];
-    if (y < 0 || y >= L) {
-      y = std::fmod(y, L);
-      if (y < 0) y += L;
-      if (y >= L) y = 0;
-      x[a] = box_.lo[a] + y;
-    }
+    const double centre = 0.5 * (dom_.lo[a] + dom_.hi[a]);
+    const double k = std::floor((x[a] - centre) / L + 0.5);
+    if (k != 0) x[a] -= k * L;
   }
 }
 

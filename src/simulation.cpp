@@ -590,7 +590,7 @@ template <int D> PetscErrorCode Simulation<D>::run() {
     }
     bool migrate = false;
     PetscCall(post_step(&migrate));
-    if (migrate || (step_ % 25 == 0)) {
+    if (migrate || (cfg_.sort_interval > 0 && step_ % cfg_.sort_interval == 0)) {
       PetscCall(TSSetTime(ts_, t_));
       PetscCall(rebuild(migrate));
     }

@@ -68,6 +68,7 @@ struct Config {
   // run control
   int bench_rhs = 0;       // >0: evaluate the RHS this many times on the initial state, report, stop
   bool check_counts = false; // verify the global particle count after every migrate
+  int sort_interval = 25;    // steps between physical reorderings of the particles by cell
   bool help = false;
 
   /// Reads every option (collective; identical on all ranks). Unknown values are errors that name
