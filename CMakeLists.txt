@@ -45,7 +45,7 @@ endif()
 configure_file(include/sph/version.hpp.in ${CMAKE_BINARY_DIR}/generated/sph/version.hpp @ONLY)
 
 file(GLOB SPH_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp)
-list(REMOVE_ITEM SPH_LIB_SOURCES ${CMAKE_SOURCE_DIR}/src/main.cpp)
+list(REMOVE_ITEM SPH_LIB_SOURCES ${CMAKE_SOURCE_DIR}/src/main.cpp ${CMAKE_SOURCE_DIR}/src/riemann_main.cpp)
 add_library(sphcore STATIC ${SPH_LIB_SOURCES})
 target_include_directories(sphcore PUBLIC ${CMAKE_SOURCE_DIR}/include ${CMAKE_BINARY_DIR}/generated
                                           ${HDF5_INCLUDE_DIRS})
@@ -54,6 +54,8 @@ target_link_libraries(sphcore PUBLIC PkgConfig::PETSC MPI::MPI_CXX MPI::MPI_C ${
 
 add_executable(sph src/main.cpp)
 target_link_libraries(sph PRIVATE sphcore)
+add_executable(sph_riemann src/riemann_main.cpp src/riemann.cpp)
+target_include_directories(sph_riemann PRIVATE ${CMAKE_SOURCE_DIR}/include)
 
 include(CTest)
 if(BUILD_TESTING)

@@ -78,6 +78,7 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
   av_type = sd.av_type;
   av_alpha = sd.av_alpha;
   av_switch = sd.av_switch;
+  h_tolerance = sd.h_tolerance;
 
   PetscOptionsBegin(comm, "", "Scene geometry and equation of state", "sph");
   PetscCall(PetscOptionsInt("-dim", "Dimension (1, 2 or 3)", "", dim, &dim, nullptr));

@@ -82,7 +82,8 @@ PetscErrorCode Domain::create(MPI_Comm c, const Box &b, int d, double cell_hint,
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
   PetscCallMPI(MPI_Comm_size(comm, &size));
   for (int a = 0; a < 3; ++a) {
-    cells[a] = a < dim ? std::max(1, static_cast<int>(std::floor(box.length[a] / cell_hint))) : 1;
+    // Background cells of about half the hint: fine enough to place balanced subdomain boundaries.
+    cells[a] = a < dim ? std::max(1, static_cast<int>(std::floor(2.0 * box.length[a] / cell_hint))) : 1;
     procs[a] = 1;
   }
   for (int a = 0; a < dim; ++a)

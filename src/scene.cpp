@@ -105,6 +105,7 @@ public:
     d.t_end = 1.0;
     d.av_type = AVType::None;
     d.av_switch = AVSwitch::None;
+    d.h_tolerance = 1e-10; // smoothing-length noise must stay far below the 1e-4 wave
     return d;
   }
   /// Transverse extent in 2-D/3-D: eight lattice spacings, so the slab holds the kernel support.
@@ -152,18 +153,27 @@ public:
   PetscErrorCode diagnostics(MPI_Comm comm, const Config &cfg, const Box &, const ParticleView &p, double t,
                              Json &errors) const override {
     PetscFunctionBeginUser;
+    // The lattice sum of a kernel carries a constant relative density bias that depends on eta
+    // only (large for Wendland kernels, Dehnen & Aly 2012). It scales the whole field and does not
+    // propagate, so the wave error is also reported for rho / <rho>, which removes it.
+    double sums[2] = {0, 0}, gsums[2];
+    for (int i = 0; i < p.n; ++i) sums[0] += p.rho[i], sums[1] += 1.0;
+    PetscCallMPI(MPI_Allreduce(sums, gsums, 2, MPI_DOUBLE, MPI_SUM, comm));
+    const double mean = gsums[0] / gsums[1];
     double local[3] = {0, 0, 0}, global[3];
     for (int i = 0; i < p.n; ++i) {
       const double x = p.x[i * p.dim];
       const double phase = std::sin(2 * kPi * (x - t));
       local[0] += std::fabs(p.rho[i] - (1.0 + kAmplitude * phase));
       local[1] += std::fabs(p.v[i * p.dim] - kAmplitude * phase);
-      local[2] += 1.0;
+      local[2] += std::fabs(p.rho[i] / mean - 1.0 - kAmplitude * phase);
     }
     PetscCallMPI(MPI_Allreduce(local, global, 3, MPI_DOUBLE, MPI_SUM, comm));
-    errors.set("L1_density", global[0] / global[2]);
-    errors.set("L1_velocity", global[1] / global[2]);
-    errors.set("L1_density_over_amplitude", global[0] / global[2] / kAmplitude);
+    const double n = gsums[1];
+    errors.set("L1_density", global[0] / n);
+    errors.set("L1_velocity", global[1] / n);
+    errors.set("L1_density_perturbation", global[2] / n);
+    errors.set("density_bias", mean - 1.0);
     PetscFunctionReturn(PETSC_SUCCESS);
   }
 };

@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# Issue 2, acceptance 8: bad input gets one clear line naming the option or file, a non-zero exit
+# and no output directory.
+source "$(dirname "$0")/common.sh"
+expect_error() { # pattern, then the sph arguments
+  local pattern=$1; shift
+  local out="$W/out_$RANDOM"
+  set +e
+  "$SPH" -output_dir "$out" "$@" > "$W/stdout" 2> "$W/stderr"
+  local rc=$?
+  set -e
+  local lines
+  lines=$(grep -c . "$W/stderr" || true)
+  echo "sph $* -> exit $rc: $(cat "$W/stderr")"
+  [ $rc -ne 0 ] || { echo "FAIL: exit code 0"; exit 1; }
+  [ "$lines" -eq 1 ] || { echo "FAIL: expected one line on stderr, got $lines"; cat "$W/stderr"; exit 1; }
+  grep -q -- "$pattern" "$W/stderr" || { echo "FAIL: message does not name '$pattern'"; exit 1; }
+  [ ! -e "$out" ] || { echo "FAIL: output directory was created"; exit 1; }
+}
+expect_error "-sph_kernel" -sph_kernel gauss
+expect_error "-scene" -scene nowhere
+expect_error "-sph_formulation" -sph_formulation magic
+expect_error "-scene_resolution" -scene_resolution 0
+expect_error "-sph_eta" -sph_eta -1
+expect_error "-options_file" -options_file "$W/does_not_exist.opts"
+expect_error "-dim" -dim 4
+expect_error "-av_type" -av_type strong
+expect_error "-cfl" -cfl 0
+# A box whose cell grid cannot hold the kernel support (too coarse for the slab's 0.5 width).
+expect_error "cannot hold the kernel support" -scene sod -dim 3 -scene_resolution 4
+# Too many ranks for the box: the halo does not fit, one line before any step.
+set +e
+mpiexec --allow-run-as-root --oversubscribe -n 2 "$SPH" -scene sod -dim 1 -scene_resolution 16 -output_dir "$W/np4" > "$W/stdout" 2> "$W/stderr"
+rc=$?
+set -e
+grep "^sph:" "$W/stderr" > "$W/stderr.sph" || true
+echo "2 ranks -> exit $rc: $(cat "$W/stderr.sph")"
+[ $rc -ne 0 ] && [ "$(grep -c . "$W/stderr.sph")" -eq 1 ] && grep -q "halo" "$W/stderr.sph" && [ ! -e "$W/np4" ] &&
+  ! grep -q "PETSC ERROR" "$W/stderr" || { echo "FAIL: halo-does-not-fit error"; cat "$W/stderr"; exit 1; }
+echo "all bad-input cases rejected cleanly"

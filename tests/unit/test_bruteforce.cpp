@@ -1,0 +1,260 @@
+// The production cell/list loops against an O(N^2) sum over explicit periodic or mirror images
+// (STYLE §5): density, grad-h factor, div/curl v, accelerations and du/dt to 1e-12 relative, for
+// randomly perturbed particles with varying masses and smoothing lengths, in 1-D, 2-D and 3-D,
+// periodic and between reflecting walls. Runs on any number of ranks (results are gathered).
+#include <gtest/gtest.h>
+#include <mpi.h>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "sph/domain.hpp"
+#include "sph/hydro.hpp"
+#include "sph/scene.hpp"
+
+using namespace sph;
+
+namespace {
+
+struct CaseSetup {
+  KernelType kernel;
+  bool periodic;
+  AVType av;
+};
+
+struct Image {
+  double x[3], v[3];
+  int src;
+};
+
+template <int D> int lattice_n() { return D == 1 ? 320 : D == 2 ? 18 : 14; }
+
+template <int D, class K> void run_case(const CaseSetup &s) {
+  MPI_Comm comm = PETSC_COMM_WORLD;
+  int rank;
+  MPI_Comm_rank(comm, &rank);
+  Config cfg;
+  cfg.dim = D;
+  cfg.kernel = s.kernel;
+  cfg.eta = 1.2;
+  cfg.h_tolerance = 1e-11;
+  cfg.av_type = s.av;
+  cfg.av_alpha = 0.8;
+  cfg.av_beta = s.av == AVType::MonaghanGingold ? 1.6 : 3.0;
+  cfg.av_switch = AVSwitch::Balsara;
+  cfg.gamma = 5.0 / 3.0;
+  Box box;
+  for (int a = 0; a < 3; ++a) box.boundary[a] = s.periodic ? Box::Boundary::Periodic : Box::Boundary::Wall;
+
+  // Global particle set (identical on every rank): perturbed lattice, varying m, u, v, H guess.
+  const int n1 = lattice_n<D>();
+  int N = 1;
+  for (int a = 0; a < D; ++a) N *= n1;
+  const double dx = 1.0 / n1;
+  std::vector<double> X(3 * N, 0.0), V(3 * N, 0.0), M(N), U(N), Hg(N);
+  for (int p = 0; p < N; ++p) {
+    int c[3] = {p % n1, (p / n1) % n1, p / (n1 * n1)};
+    for (int a = 0; a < D; ++a) {
+      X[3 * p + a] = (c[a] + 0.5 + 0.5 * (hash_uniform(p, 1 + a) - 0.5)) * dx;
+      V[3 * p + a] = 0.6 * (hash_uniform(p, 5 + a) - 0.5);
+    }
+    M[p] = std::pow(dx, D) * (1.0 + 0.4 * (hash_uniform(p, 9) - 0.5));
+    U[p] = 1.0 + 0.8 * hash_uniform(p, 10);
+    Hg[p] = K::gamma_K * cfg.eta * dx * (1.0 + 0.3 * (hash_uniform(p, 11) - 0.5));
+  }
+  double hmax = *std::max_element(Hg.begin(), Hg.end());
+  Domain dom;
+  ASSERT_EQ(dom.create(comm, box, D, hmax, 1.1 * hmax), 0);
+  std::vector<int> mine;
+  for (int p = 0; p < N; ++p)
+    if (dom.owner(&X[3 * p]) == rank) mine.push_back(p);
+  const int n = static_cast<int>(mine.size());
+  std::vector<double> x(D * n), v(D * n), m(n), u(n), H(n);
+  for (int k = 0; k < n; ++k) {
+    const int p = mine[k];
+    for (int a = 0; a < D; ++a) x[D * k + a] = X[3 * p + a], v[D * k + a] = V[3 * p + a];
+    m[k] = M[p], u[k] = U[p], H[k] = Hg[p];
+  }
+  std::vector<double> acc(D * n), du(n), rho(n), P(n), c(n), gradh(n), div(n), curl(n), vsig(n), bal(n);
+  Hydro<D> hydro(cfg, box, dom);
+  hydro.set_r_cut(1.1 * hmax);
+  HydroState in;
+  in.n = n, in.x = x.data(), in.v = v.data(), in.u = u.data(), in.m = m.data(), in.H = H.data();
+  HydroOutput out;
+  out.accel = acc.data(), out.dudt = du.data(), out.rho = rho.data(), out.P = P.data(), out.c = c.data();
+  out.gradh = gradh.data(), out.div_v = div.data(), out.curl_v = curl.data(), out.v_signal = vsig.data();
+  out.balsara = bal.data();
+  ASSERT_EQ(hydro.evaluate(in, out), 0);
+
+  // Gather the production results by particle index.
+  auto gather = [&](const std::vector<double> &loc, int nc) {
+    std::vector<double> g(static_cast<size_t>(nc) * N, 0.0), r(g.size());
+    for (int k = 0; k < n; ++k)
+      for (int q = 0; q < nc; ++q) g[static_cast<size_t>(nc) * mine[k] + q] = loc[static_cast<size_t>(nc) * k + q];
+    MPI_Allreduce(g.data(), r.data(), static_cast<int>(g.size()), MPI_DOUBLE, MPI_SUM, comm);
+    return r;
+  };
+  const std::vector<double> gH = gather(H, 1), grho = gather(rho, 1), ggh = gather(gradh, 1), gdiv = gather(div, 1),
+                            gcurl = gather(curl, 1), gacc = gather(acc, D), gdu = gather(du, 1);
+
+  // Images: periodic shifts or mirror reflections in every combination of axes.
+  std::vector<Image> img;
+  int combos = 1;
+  for (int a = 0; a < D; ++a) combos *= 3;
+  for (int p = 0; p < N; ++p)
+    for (int cmb = 0; cmb < combos; ++cmb) {
+      Image im;
+      im.src = p;
+      int t = cmb;
+      for (int a = 0; a < 3; ++a) im.x[a] = X[3 * p + a], im.v[a] = V[3 * p + a];
+      for (int a = 0; a < D; ++a, t /= 3) {
+        const int o = t % 3 - 1;
+        if (!o) continue;
+        if (s.periodic) im.x[a] += o;
+        else {
+          im.x[a] = o < 0 ? -im.x[a] : 2.0 - im.x[a];
+          im.v[a] = -im.v[a];
+        }
+      }
+      img.push_back(im);
+    }
+
+  // Reference density pass at the production H.
+  const double g = cfg.gamma;
+  std::vector<double> Rrho(N), Rgh(N), Rdiv(N), Rcurl(N), RP(N), Rc(N), RB(N);
+  double worst_constraint = 0;
+  const double target = std::pow(K::gamma_K * cfg.eta, D) / K::C;
+  for (int i = 0; i < N; ++i) {
+    const double Hi = gH[i];
+    double S = 0, Sq = 0, Sr = 0, Sdr = 0, Sd = 0, C3[3] = {0, 0, 0};
+    for (const Image &im : img) {
+      double d[3] = {0, 0, 0}, dv[3] = {0, 0, 0}, r2 = 0;
+      for (int a = 0; a < D; ++a) {
+        d[a] = X[3 * i + a] - im.x[a];
+        dv[a] = V[3 * i + a] - im.v[a];
+        r2 += d[a] * d[a];
+      }
+      const double r = std::sqrt(r2);
+      if (r >= Hi) continue;
+      const double q = r / Hi, w = K::w(q), dw = K::dw(q), mj = M[im.src];
+      S += w, Sq += q * dw, Sr += mj * w, Sdr += mj * (D * w + q * dw);
+      if (r > 0) {
+        const double f = mj * dw / r;
+        Sd += f * (dv[0] * d[0] + dv[1] * d[1] + dv[2] * d[2]);
+        C3[0] += f * (dv[1] * d[2] - dv[2] * d[1]);
+        C3[1] += f * (dv[2] * d[0] - dv[0] * d[2]);
+        C3[2] += f * (dv[0] * d[1] - dv[1] * d[0]);
+      }
+    }
+    worst_constraint = std::max(worst_constraint, std::fabs(S - target) / target);
+    const double CH = K::C / std::pow(Hi, D);
+    Rrho[i] = CH * Sr;
+    Rgh[i] = -Sdr / (D * S - (D * S + Sq));
+    Rdiv[i] = -(CH / Hi) * Sd / Rrho[i];
+    Rcurl[i] = D == 1 ? 0.0 : (CH / Hi) * std::sqrt(C3[0] * C3[0] + C3[1] * C3[1] + C3[2] * C3[2]) / Rrho[i];
+    RP[i] = (g - 1) * Rrho[i] * U[i];
+    Rc[i] = std::sqrt(g * (g - 1) * U[i]);
+    const double h = Hi / K::gamma_K;
+    RB[i] = std::fabs(Rdiv[i]) / (std::fabs(Rdiv[i]) + Rcurl[i] + cfg.balsara_epsilon * Rc[i] / h);
+  }
+  EXPECT_LT(worst_constraint, 1e-8) << "smoothing lengths do not satisfy the number-density constraint";
+
+  // Reference force pass.
+  std::vector<double> Racc(D * N, 0.0), Rdu(N, 0.0);
+  for (int i = 0; i < N; ++i) {
+    const double Hi = gH[i], Ai = RP[i] / (Rrho[i] * Rrho[i]);
+    for (const Image &im : img) {
+      const int j = im.src;
+      double d[3] = {0, 0, 0}, dv[3] = {0, 0, 0}, r2 = 0;
+      for (int a = 0; a < D; ++a) {
+        d[a] = X[3 * i + a] - im.x[a];
+        dv[a] = V[3 * i + a] - im.v[a];
+        r2 += d[a] * d[a];
+      }
+      const double r = std::sqrt(r2), Hj = gH[j];
+      if (r == 0 || r >= std::max(Hi, Hj)) continue;
+      const double wi = r < Hi ? K::C / std::pow(Hi, D + 1) * K::dw(r / Hi) : 0.0;
+      const double wj = r < Hj ? K::C / std::pow(Hj, D + 1) * K::dw(r / Hj) : 0.0;
+      const double vr = (dv[0] * d[0] + dv[1] * d[1] + dv[2] * d[2]) / r;
+      const double mi = M[i], mj = M[j], Aj = RP[j] / (Rrho[j] * Rrho[j]);
+      const double ti = (mj - Rgh[i]) * Ai * wi, tj = (mi - Rgh[j]) * Aj * wj;
+      double F = mi * ti + mj * tj, dui = ti * vr;
+      if (s.av != AVType::None && vr < 0) {
+        const double gbar = 0.5 * ((1 - Rgh[i] / mj) * wi + (1 - Rgh[j] / mi) * wj);
+        const double sw = 0.5 * (RB[i] + RB[j]);
+        const double al = cfg.av_alpha * sw, rbar = 0.5 * (Rrho[i] + Rrho[j]);
+        double Pi;
+        if (s.av == AVType::Monaghan97) Pi = -0.5 * al * (Rc[i] + Rc[j] - cfg.av_beta * vr) * vr / rbar;
+        else {
+          const double hb = 0.25 * (Hi + Hj), mu = hb * vr * r / (r2 + 0.01 * hb * hb);
+          Pi = (-al * 0.5 * (Rc[i] + Rc[j]) * mu + cfg.av_beta * sw * mu * mu) / rbar;
+        }
+        F += mi * mj * Pi * gbar;
+        dui += 0.5 * mj * Pi * gbar * vr;
+      }
+      for (int a = 0; a < D; ++a) Racc[D * i + a] -= F / mi * d[a] / r;
+      Rdu[i] += dui;
+    }
+  }
+
+  auto rel = [](const std::vector<double> &a, const std::vector<double> &b) {
+    double num = 0, den = 0;
+    for (size_t k = 0; k < a.size(); ++k) num = std::max(num, std::fabs(a[k] - b[k])), den = std::max(den, std::fabs(b[k]));
+    return den > 0 ? num / den : num;
+  };
+  EXPECT_LT(rel(grho, Rrho), 1e-12) << "density";
+  EXPECT_LT(rel(ggh, Rgh), 1e-12) << "grad-h factor";
+  EXPECT_LT(rel(gdiv, Rdiv), 1e-12) << "div v";
+  if (D > 1) {
+    EXPECT_LT(rel(gcurl, Rcurl), 1e-12) << "curl v";
+  }
+  EXPECT_LT(rel(gacc, Racc), 1e-12) << "accelerations";
+  EXPECT_LT(rel(gdu, Rdu), 1e-12) << "du/dt";
+
+  // Smoothing lengths vary (the test must exercise the per-particle H).
+  const double hmin_f = *std::min_element(gH.begin(), gH.end()), hmax_f = *std::max_element(gH.begin(), gH.end());
+  EXPECT_GT(hmax_f / hmin_f, 1.05);
+
+  // One evaluation conserves momentum exactly in a periodic box (pair forces are antisymmetric).
+  if (s.periodic) {
+    double mom[3] = {0, 0, 0}, scale = 0;
+    for (int i = 0; i < N; ++i)
+      for (int a = 0; a < D; ++a) mom[a] += M[i] * gacc[D * i + a], scale += M[i] * std::fabs(gacc[D * i + a]);
+    EXPECT_LT(std::sqrt(mom[0] * mom[0] + mom[1] * mom[1] + mom[2] * mom[2]) / scale, 1e-12) << "momentum";
+    double dE = 0, Escale = 0; // energy: sum m (v.a + du/dt) = 0
+    for (int i = 0; i < N; ++i) {
+      double va = 0;
+      for (int a = 0; a < D; ++a) va += V[3 * i + a] * gacc[D * i + a];
+      dE += M[i] * (va + gdu[i]);
+      Escale += M[i] * (std::fabs(va) + std::fabs(gdu[i]));
+    }
+    EXPECT_LT(std::fabs(dE) / Escale, 1e-12) << "energy rate";
+  }
+}
+
+template <int D> void run_all(const CaseSetup &s) {
+  dispatch_kernel<D>(s.kernel, [&](auto tag) {
+    using K = typename decltype(tag)::type;
+    run_case<D, K>(s);
+  });
+}
+
+} // namespace
+
+class BruteForce : public ::testing::TestWithParam<std::tuple<int, int, bool, int>> {};
+
+TEST_P(BruteForce, ProductionLoopsMatchDirectSum) {
+  const auto [dim, kernel, periodic, av] = GetParam();
+  CaseSetup s{static_cast<KernelType>(kernel), periodic, static_cast<AVType>(av)};
+  if (dim == 1) run_all<1>(s);
+  else if (dim == 2) run_all<2>(s);
+  else run_all<3>(s);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    AllDims, BruteForce,
+    ::testing::Values(std::make_tuple(1, 0, true, 1), std::make_tuple(1, 3, false, 2), std::make_tuple(1, 1, true, 0),
+                      std::make_tuple(2, 0, true, 1), std::make_tuple(2, 3, false, 1), std::make_tuple(2, 4, true, 2),
+                      std::make_tuple(3, 0, true, 1), std::make_tuple(3, 2, false, 2), std::make_tuple(3, 1, true, 1),
+                      std::make_tuple(3, 0, false, 1)));
