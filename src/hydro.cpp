@@ -73,7 +73,7 @@ template <int D> PetscErrorCode Hydro<D>::build_frame(const HydroState &in) {
   mirror_source_.clear();
   const int n_src = n_raw_;
   for (int a = 0; a < D; ++a) {
-    if (box_.periodic(a)) continue;
+    if (!box_.mirror(a)) continue;
     for (int side = 0; side < 2; ++side) {
       if (side == 0 && dom_.coord[a] != 0) continue;
       if (side == 1 && dom_.coord[a] != dom_.procs[a] - 1) continue;
@@ -248,6 +248,26 @@ template <int D> inline int compact_pairs(const std::vector<double> *x, const do
     _mm256_mask_compressstoreu_epi32(list + n, in, _mm256_add_epi32(lane, _mm256_set1_epi32(j)));
     n += __builtin_popcount(static_cast<unsigned>(in));
   }
+  if (j < j1) { // the tail with masked loads (runs are short, a scalar tail would dominate)
+    const __mmask8 valid = static_cast<__mmask8>((1u << (j1 - j)) - 1u);
+    const __m512d d0 = _mm512_sub_pd(vxi0, _mm512_maskz_loadu_pd(valid, x0 + j));
+    __m512d r2 = _mm512_mul_pd(d0, d0);
+    if constexpr (D > 1) {
+      const __m512d d1 = _mm512_sub_pd(vxi1, _mm512_maskz_loadu_pd(valid, x1 + j));
+      r2 = _mm512_fmadd_pd(d1, d1, r2);
+    }
+    if constexpr (D > 2) {
+      const __m512d d2 = _mm512_sub_pd(vxi2, _mm512_maskz_loadu_pd(valid, x2 + j));
+      r2 = _mm512_fmadd_pd(d2, d2, r2);
+    }
+    const __mmask8 in = valid &
+                        (_mm512_cmp_pd_mask(r2, vHi2, _CMP_LT_OQ) |
+                         _mm512_cmp_pd_mask(r2, _mm512_maskz_loadu_pd(valid, H2 + j), _CMP_LT_OQ)) &
+                        _mm512_cmp_pd_mask(r2, zero, _CMP_GT_OQ);
+    _mm256_mask_compressstoreu_epi32(list + n, in, _mm256_add_epi32(lane, _mm256_set1_epi32(j)));
+    n += __builtin_popcount(static_cast<unsigned>(in));
+    j = j1;
+  }
 #endif
   for (; j < j1; ++j) {
     const double dx0 = xi0 - x0[j];
@@ -388,6 +408,23 @@ template <int D> inline int gather_within(const std::vector<double> *x, const do
     const __mmask8 in = _mm512_cmp_pd_mask(r2, vR2, _CMP_LT_OQ);
     _mm256_mask_compressstoreu_epi32(list + n, in, _mm256_add_epi32(lane, _mm256_set1_epi32(j)));
     n += __builtin_popcount(static_cast<unsigned>(in));
+  }
+  if (j < j1) {
+    const __mmask8 valid = static_cast<__mmask8>((1u << (j1 - j)) - 1u);
+    const __m512d d0 = _mm512_sub_pd(vxi0, _mm512_maskz_loadu_pd(valid, x0 + j));
+    __m512d r2 = _mm512_mul_pd(d0, d0);
+    if constexpr (D > 1) {
+      const __m512d d1 = _mm512_sub_pd(vxi1, _mm512_maskz_loadu_pd(valid, x1 + j));
+      r2 = _mm512_fmadd_pd(d1, d1, r2);
+    }
+    if constexpr (D > 2) {
+      const __m512d d2 = _mm512_sub_pd(vxi2, _mm512_maskz_loadu_pd(valid, x2 + j));
+      r2 = _mm512_fmadd_pd(d2, d2, r2);
+    }
+    const __mmask8 in = valid & _mm512_cmp_pd_mask(r2, vR2, _CMP_LT_OQ);
+    _mm256_mask_compressstoreu_epi32(list + n, in, _mm256_add_epi32(lane, _mm256_set1_epi32(j)));
+    n += __builtin_popcount(static_cast<unsigned>(in));
+    j = j1;
   }
 #endif
   for (; j < j1; ++j) {
@@ -791,9 +828,7 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
   const double width = dom_.min_width();
   for (;;) {
     // Ghost depth must fit the narrowest decomposed subdomain (or the box, for a single periodic rank).
-    double limit = width;
-    for (int a = 0; a < D; ++a)
-      if (dom_.procs[a] == 1 && !box_.periodic(a)) limit = std::max(limit, 0.0);
+    const double limit = width;
     PetscCheck(r_cut_ <= limit * (1 + 1e-12), dom_.comm, PETSC_ERR_USER,
                "the kernel support grew to %.4g, more than the narrowest subdomain (%.4g) can hold: use fewer "
                "ranks or bound it with -sph_h_max",

@@ -32,7 +32,7 @@ PetscErrorCode Particles::create(MPI_Comm comm, int d, bool alpha) {
                         field::div_v_prev, field::curl_v})
     real_fields.push_back({f, 1});
   real_fields.push_back({field::accel, dim});
-  for (const char *f : {field::du_dt, field::v_signal, field::balsara, field::neighbours})
+  for (const char *f : {field::du_dt, field::v_signal, field::balsara, field::neighbours, field::fixed})
     real_fields.push_back({f, 1});
   for (const auto &f : real_fields) PetscCall(DMSwarmRegisterPetscDatatypeField(dm, f.first.c_str(), f.second, PETSC_REAL));
   PetscCall(DMSwarmRegisterPetscDatatypeField(dm, field::id, 1, PETSC_INT64));
@@ -82,8 +82,9 @@ PetscErrorCode Particles::append(const std::vector<ParticleInit> &p) {
   const int n0 = local_size();
   const int n = n0 + static_cast<int>(p.size());
   PetscCall(DMSwarmSetLocalSizes(dm, n, std::max(256, n / 10)));
-  double *x, *v, *m, *u, *H;
+  double *x, *v, *m, *u, *H, *fx;
   std::int64_t *id;
+  PetscCall(get(field::fixed, &fx));
   PetscCall(get(field::coordinates, &x));
   PetscCall(get(field::velocity, &v));
   PetscCall(get(field::mass, &m));
@@ -97,7 +98,11 @@ PetscErrorCode Particles::append(const std::vector<ParticleInit> &p) {
     u[i] = p[k].u;
     H[i] = p[k].H;
     id[i] = p[k].id;
+    fx[i] = p[k].fixed ? 1.0 : 0.0;
+    if (p[k].fixed)
+      for (int a = 0; a < dim; ++a) v[dim * i + a] = 0.0;
   }
+  PetscCall(restore(field::fixed, &fx));
   PetscCall(restore_ids(&id));
   PetscCall(restore(field::H, &H));
   PetscCall(restore(field::u, &u));

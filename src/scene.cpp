@@ -45,7 +45,10 @@ template <class F> void lattice(int dim, const int n[3], const double lo[3], con
 class UniformScene : public Scene {
 public:
   const char *name() const override { return "uniform"; }
-  const char *description() const override { return "periodic lattice at rest, rho = 1, P = 1"; }
+  const char *description() const override {
+    return "lattice at rest, rho = 1, P = 1; the last axis periodic, between mirror walls or fixed layers";
+  }
+  std::vector<std::string> variants() const override { return {"periodic", "mirror", "fixed"}; }
   SceneDefaults defaults(const std::string &) const override {
     SceneDefaults d;
     d.dim = 3;
@@ -55,7 +58,13 @@ public:
     d.av_switch = AVSwitch::None;
     return d;
   }
-  Box box(const Config &) const override { return Box{}; }
+  Box box(const Config &cfg) const override {
+    Box b;
+    const int last = cfg.dim - 1;
+    if (cfg.scene_variant == "mirror") b.boundary[last] = Box::Boundary::Mirror;
+    if (cfg.scene_variant == "fixed") b.boundary[last] = Box::Boundary::Open;
+    return b;
+  }
   void generate(const Config &cfg, const Box &box, const Emit &emit) const override {
     const int R = cfg.resolution;
     const int n[3] = {R, R, R};
@@ -63,6 +72,9 @@ public:
     const double m = 1.0 / std::pow(static_cast<double>(R), cfg.dim);
     const double u = 1.0 / ((cfg.gamma - 1.0) * 1.0);
     const double H = support_guess(cfg, dx[0]);
+    // Fixed variant: two kernel supports of lattice rows at each end of the last axis never move.
+    const int layers = cfg.scene_variant == "fixed" ? static_cast<int>(std::ceil(2.2 * H / dx[0])) : 0;
+    const int last = cfg.dim - 1;
     lattice(cfg.dim, n, box.lo, dx, [&](int i, int j, int k, const double *x) {
       ParticleInit p;
       for (int d = 0; d < 3; ++d) p.x[d] = x[d];
@@ -70,6 +82,8 @@ public:
       p.u = u;
       p.H = H;
       p.id = i + static_cast<std::int64_t>(R) * (j + static_cast<std::int64_t>(R) * k);
+      const int c = last == 0 ? i : last == 1 ? j : k;
+      p.fixed = c < layers || c >= R - layers;
       emit(p);
     });
   }

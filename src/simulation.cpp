@@ -46,6 +46,8 @@ PetscErrorCode make_dirs(MPI_Comm comm, const std::string &path) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+PetscErrorCode check_unused_options(MPI_Comm comm);
+
 struct Totals {
   double kinetic = 0, thermal = 0, momentum[3] = {0, 0, 0}, mass = 0;
   double energy() const { return kinetic + thermal; }
@@ -106,6 +108,7 @@ private:
   double wall_start_ = 0, wall_setup_ = 0, last_progress_ = 0;
   double time_output_ = 0, time_rhs_ = 0, time_rebuild_ = 0, bytes_output_ = 0;
   int migrations_ = 0;
+  long long n_fixed_ = 0;
   std::string dt_reason_ = "cfl";
   Json errors_ = Json::object();
 };
@@ -174,6 +177,9 @@ template <int D> PetscErrorCode Simulation<D>::setup() {
     if (dom_.owner(q.x) == rank_) mine.push_back(q);
   });
   PetscCall(check_particles(mine));
+  long long nf = 0;
+  for (const ParticleInit &p : mine) nf += p.fixed;
+  PetscCallMPI(MPI_Allreduce(&nf, &n_fixed_, 1, MPI_LONG_LONG, MPI_SUM, comm_));
   PetscCall(parts_.create(comm_, D, false));
   PetscCall(parts_.append(mine));
   PetscCall(parts_.global_size(&n_total_));
@@ -286,6 +292,16 @@ template <int D> PetscErrorCode Simulation<D>::evaluate(Vec U, Vec F, double t) 
   out.v_signal = vsig, out.balsara = bal, out.neighbours = ngb;
   std::copy(u + D * n_, u + 2 * D * n_, f); // dx/dt = v
   PetscErrorCode ierr = hydro_.evaluate(in, out);
+  if (!ierr && n_fixed_ > 0) { // boundary particles: no motion, no heating
+    double *fx;
+    PetscCall(parts_.get(field::fixed, &fx));
+    for (int i = 0; i < n_; ++i)
+      if (fx[i] != 0.0) {
+        for (int a = 0; a < D; ++a) f[D * i + a] = 0.0, out.accel[D * i + a] = 0.0;
+        out.dudt[i] = 0.0;
+      }
+    PetscCall(parts_.restore(field::fixed, &fx));
+  }
   PetscCall(parts_.restore(field::neighbours, &ngb));
   PetscCall(parts_.restore(field::balsara, &bal));
   PetscCall(parts_.restore(field::v_signal, &vsig));
@@ -403,7 +419,7 @@ template <int D> PetscErrorCode Simulation<D>::post_step(bool *need_migrate) {
           if (y >= L) y = 0;
           x[a] = box_.lo[a] + y;
         }
-      } else if (x[a] < box_.lo[a] || x[a] > box_.hi(a)) {
+      } else if (box_.mirror(a) && (x[a] < box_.lo[a] || x[a] > box_.hi(a))) {
         x[a] = x[a] < box_.lo[a] ? 2 * box_.lo[a] - x[a] : 2 * box_.hi(a) - x[a];
         v[a] = -v[a];
       }
@@ -507,9 +523,10 @@ template <int D> PetscErrorCode Simulation<D>::banner() {
   if (cfg_.av_type != AVType::None)
     modules += " viscosity(" + std::string(av_type_name(cfg_.av_type)) + ", alpha=" + std::to_string(cfg_.av_alpha).substr(0, 4) +
                ", switch=" + av_switch_name(cfg_.av_switch) + ")";
-  bool walls = false;
-  for (int a = 0; a < D; ++a) walls |= !box_.periodic(a);
-  if (walls) modules += " walls(mirror)";
+  bool mirror = false;
+  for (int a = 0; a < D; ++a) mirror |= box_.mirror(a);
+  if (mirror) modules += " walls(mirror ghosts)";
+  if (n_fixed_ > 0) modules += " walls(" + std::to_string(n_fixed_) + " fixed particles)";
   char tstype[64] = "kdk";
   if (ts_) {
     TSType tt;
@@ -548,6 +565,7 @@ template <int D> PetscErrorCode Simulation<D>::progress(bool force) {
 template <int D> PetscErrorCode Simulation<D>::run() {
   PetscFunctionBeginUser;
   PetscCall(create_ts());
+  PetscCall(check_unused_options(comm_));
   PetscCall(banner());
   PetscCall(write_output());
   next_output_ = cfg_.output_interval > 0 ? cfg_.output_interval : t_end_;
@@ -728,6 +746,28 @@ template <int D> PetscErrorCode Simulation<D>::bench() {
                         "(density+force), %.4g force pairs/s, %.1f neighbours, %lld redone\n",
                         reps, static_cast<long long>(n_total_), wall, reps * static_cast<double>(n_total_) / wall,
                         reps * static_cast<double>(gpairs) / wall, hydro_.stats().neighbours_mean, hydro_.stats().density_redo));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// Options nobody read are typos: an error for our own option families, a warning for the rest
+/// (PETSc reads some of its options later). Runs before anything is written.
+PetscErrorCode check_unused_options(MPI_Comm comm) {
+  PetscFunctionBeginUser;
+  PetscInt n;
+  char **names, **values;
+  PetscCall(PetscOptionsLeftGet(nullptr, &n, &names, &values));
+  std::string ours, others;
+  for (PetscInt i = 0; i < n; ++i) {
+    const std::string o = names[i];
+    bool mine = false;
+    for (const char *p : {"sph_", "av_", "ac_", "scene", "output_", "eos_", "cfl", "dim", "progress_", "bench_",
+                          "sort_", "check_", "integrator", "gravity", "velocity_separation", "ic", "restart"})
+      mine = mine || o.rfind(p, 0) == 0;
+    (mine ? ours : others) += " -" + o;
+  }
+  PetscCall(PetscOptionsLeftRestore(nullptr, &n, &names, &values));
+  PetscCheck(ours.empty(), comm, PETSC_ERR_USER, "unknown option%s (see sph -help)", ours.c_str());
+  if (!others.empty()) PetscCall(PetscPrintf(comm, "sph: warning: options not used so far:%s\n", others.c_str()));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

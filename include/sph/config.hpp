@@ -16,11 +16,14 @@ enum class AVSwitch { None, Balsara };
 /// Geometry of the global box: per axis its lower corner, length and boundary kind.
 /// Axes beyond the dimension are unused (length 1, periodic) so loops can run over 3 axes.
 struct Box {
-  enum class Boundary { Periodic, Wall };
+  /// Periodic; Mirror: a reflecting wall made of mirror ghosts; Open: no ghosts (a scene closes
+  /// such an axis with layers of fixed boundary particles).
+  enum class Boundary { Periodic, Mirror, Open };
   double lo[3] = {0, 0, 0};
   double length[3] = {1, 1, 1};
   Boundary boundary[3] = {Boundary::Periodic, Boundary::Periodic, Boundary::Periodic};
   bool periodic(int d) const { return boundary[d] == Boundary::Periodic; }
+  bool mirror(int d) const { return boundary[d] == Boundary::Mirror; }
   double hi(int d) const { return lo[d] + length[d]; }
 };
 

@@ -35,6 +35,7 @@ inline constexpr const char *v_signal = "v_signal";
 inline constexpr const char *balsara = "balsara";
 inline constexpr const char *neighbours = "neighbours";
 inline constexpr const char *id = "id";
+inline constexpr const char *fixed = "fixed"; // 1 for boundary particles that never move
 } // namespace field
 
 class Particles {

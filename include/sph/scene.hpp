@@ -21,6 +21,7 @@ struct ParticleInit {
   double v[3] = {0, 0, 0};
   double m = 0, u = 0, H = 0;
   std::int64_t id = 0;
+  bool fixed = false; // a boundary particle: takes part in the sums but never moves
 };
 
 /// Read-only view of the owned particles at the end of a run, for scene diagnostics.

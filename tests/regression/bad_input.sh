@@ -26,6 +26,8 @@ expect_error "-options_file" -options_file "$W/does_not_exist.opts"
 expect_error "-dim" -dim 4
 expect_error "-av_type" -av_type strong
 expect_error "-cfl" -cfl 0
+expect_error "-scene_variant" -scene uniform -scene_variant cylinder
+expect_error "unknown option -sph_kernal" -sph_kernal m6 -scene sod -dim 1 -scene_resolution 64
 # A box whose cell grid cannot hold the kernel support (too coarse for the slab's 0.5 width).
 expect_error "cannot hold the kernel support" -scene sod -dim 3 -scene_resolution 4
 # Too many ranks for the box: the halo does not fit, one line before any step.

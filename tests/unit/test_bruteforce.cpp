@@ -45,7 +45,7 @@ template <int D, class K> void run_case(const CaseSetup &s) {
   cfg.av_switch = AVSwitch::Balsara;
   cfg.gamma = 5.0 / 3.0;
   Box box;
-  for (int a = 0; a < 3; ++a) box.boundary[a] = s.periodic ? Box::Boundary::Periodic : Box::Boundary::Wall;
+  for (int a = 0; a < 3; ++a) box.boundary[a] = s.periodic ? Box::Boundary::Periodic : Box::Boundary::Mirror;
 
   // Global particle set (identical on every rank): perturbed lattice, varying m, u, v, H guess.
   const int n1 = lattice_n<D>();
