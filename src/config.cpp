@@ -85,6 +85,11 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
   PetscCall(PetscOptionsInt("-scene_resolution", "Particles per unit length of the scene's reference region",
                             "", resolution, &resolution, nullptr));
   PetscCall(PetscOptionsReal("-eos_gamma", "Adiabatic index of the ideal gas", "", gamma, &gamma, nullptr));
+  {
+    PetscInt nv = 3;
+    PetscCall(PetscOptionsRealArray("-scene_velocity", "Bulk velocity vx,vy,vz added to every particle", "",
+                                    scene_velocity, &nv, nullptr));
+  }
   PetscOptionsEnd();
   PetscCheck(dim >= 1 && dim <= 3, comm, PETSC_ERR_USER, "-dim %d: the dimension must be 1, 2 or 3", dim);
   PetscCheck(resolution > 0, comm, PETSC_ERR_USER, "-scene_resolution %d: must be a positive integer",
@@ -169,6 +174,10 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
                             bench_rhs, &bench_rhs, nullptr));
   PetscCall(PetscOptionsInt("-sort_interval", "Steps between reorderings of the particles by cell (0: never)", "",
                             sort_interval, &sort_interval, nullptr));
+  PetscCall(PetscOptionsInt("-balance_interval", "Steps between load-balancing of the decomposition (0: never)", "",
+                            balance_interval, &balance_interval, nullptr));
+  PetscCall(PetscOptionsReal("-balance_threshold", "Rebalance when max/mean particles per rank exceeds this", "",
+                             balance_threshold, &balance_threshold, nullptr));
   PetscCall(PetscOptionsBool("-check_counts", "Verify the global particle count after every migrate", "",
                              check_counts ? PETSC_TRUE : PETSC_FALSE, &flg, nullptr));
   check_counts = flg;

@@ -97,8 +97,12 @@ PetscErrorCode Domain::create(MPI_Comm c, const Box &b, int d, double cell_hint,
   for (int a = 0; a < 3; ++a) {
     ownership[a].assign(procs[a], 0);
     if (weights && a < dim && static_cast<int>((*weights)[a].size()) == cells[a]) {
-      // Cut where the cumulative work passes each rank's share; every rank keeps >= 1 cell.
+      // Cut where the cumulative work passes each rank's share; every rank keeps enough cells to
+      // hold the halo (or one cell).
       const std::vector<double> &w = (*weights)[a];
+      const double edge = box.length[a] / cells[a];
+      int minc = std::max(1, static_cast<int>(std::ceil(halo_depth / edge - 1e-9)));
+      if (minc * procs[a] > cells[a]) minc = cells[a] / procs[a];
       double total = 0;
       for (double x : w) total += x;
       int begin = 0;
@@ -109,8 +113,8 @@ PetscErrorCode Domain::create(MPI_Comm c, const Box &b, int d, double cell_hint,
         else {
           const double target = total * (p + 1) / procs[a];
           while (end < cells[a] && acc + 0.5 * w[end] < target) acc += w[end++];
-          end = std::max(end, begin + 1);
-          end = std::min(end, cells[a] - (procs[a] - 1 - p));
+          end = std::max(end, begin + minc);
+          end = std::min(end, cells[a] - (procs[a] - 1 - p) * minc);
           acc = 0;
           for (int k = 0; k < end; ++k) acc += w[k];
         }
@@ -199,6 +203,17 @@ int Domain::owner(const double *x) const {
     c[a] = std::min(std::max(p, 0), procs[a] - 1);
   }
   return rank_of(c);
+}
+
+PetscErrorCode Domain::imbalance(MPI_Comm comm, long long n_local, double *ratio) {
+  PetscFunctionBeginUser;
+  long long mx, sum;
+  int size;
+  PetscCallMPI(MPI_Comm_size(comm, &size));
+  PetscCallMPI(MPI_Allreduce(&n_local, &mx, 1, MPI_LONG_LONG, MPI_MAX, comm));
+  PetscCallMPI(MPI_Allreduce(&n_local, &sum, 1, MPI_LONG_LONG, MPI_SUM, comm));
+  *ratio = sum > 0 ? static_cast<double>(mx) * size / static_cast<double>(sum) : 1.0;
+  PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 double Domain::min_width() const {

@@ -84,23 +84,34 @@ public:
       p.id = i + static_cast<std::int64_t>(R) * (j + static_cast<std::int64_t>(R) * k);
       const int c = last == 0 ? i : last == 1 ? j : k;
       p.fixed = c < layers || c >= R - layers;
+      if (!p.fixed)
+        for (int d = 0; d < cfg.dim; ++d) p.v[d] = cfg.scene_velocity[d];
       emit(p);
     });
   }
   PetscErrorCode diagnostics(MPI_Comm comm, const Config &cfg, const Box &, const ParticleView &p, double,
                              Json &errors) const override {
     PetscFunctionBeginUser;
-    double local[2] = {0, 0}, global[2];
+    // Speeds relative to the bulk flow; density spread over the particles (a moving lattice keeps
+    // its density exactly); the lattice density bias of the kernel is reported separately.
+    double local[4] = {0, 0, 1e300, -1e300}, global[4];
     const double c = std::sqrt(cfg.gamma * (cfg.gamma - 1.0) * (1.0 / (cfg.gamma - 1.0)));
     for (int i = 0; i < p.n; ++i) {
       double v2 = 0;
-      for (int d = 0; d < p.dim; ++d) v2 += p.v[i * p.dim + d] * p.v[i * p.dim + d];
+      for (int d = 0; d < p.dim; ++d) {
+        const double dv = p.v[i * p.dim + d] - cfg.scene_velocity[d];
+        v2 += dv * dv;
+      }
       local[0] = std::max(local[0], std::sqrt(v2) / c);
       local[1] = std::max(local[1], std::fabs(p.rho[i] - 1.0));
+      local[2] = std::min(local[2], p.rho[i]);
+      local[3] = std::max(local[3], p.rho[i]);
     }
-    PetscCallMPI(MPI_Allreduce(local, global, 2, MPI_DOUBLE, MPI_MAX, comm));
+    local[2] = -local[2];
+    PetscCallMPI(MPI_Allreduce(local, global, 4, MPI_DOUBLE, MPI_MAX, comm));
     errors.set("max_speed_over_c", global[0]);
     errors.set("max_density_error", global[1]);
+    errors.set("density_nonuniformity", (global[3] + global[2]) / (-global[2]));
     PetscFunctionReturn(PETSC_SUCCESS);
   }
 };
@@ -288,6 +299,41 @@ public:
   }
 };
 
+// ---------------------------------------------------------------------------------------------
+/// Periodic unit box of randomly placed particles with random velocities (Mach about 1): the
+/// rank-count-independence and stress test of the parallel machinery (nothing smooth about it).
+class RandomScene : public Scene {
+public:
+  const char *name() const override { return "random"; }
+  const char *description() const override {
+    return "periodic box, random positions and velocities (Mach ~1), rho ~ 1, P = 1";
+  }
+  SceneDefaults defaults(const std::string &) const override {
+    SceneDefaults d;
+    d.dim = 3;
+    d.resolution = 24;
+    d.t_end = 1.0;
+    return d;
+  }
+  Box box(const Config &) const override { return Box{}; }
+  void generate(const Config &cfg, const Box &, const Emit &emit) const override {
+    const long N = static_cast<long>(std::pow(static_cast<double>(cfg.resolution), cfg.dim));
+    const double c = std::sqrt(cfg.gamma * (cfg.gamma - 1.0) * (1.0 / (cfg.gamma - 1.0)));
+    for (long id = 0; id < N; ++id) {
+      ParticleInit p;
+      for (int a = 0; a < cfg.dim; ++a) {
+        p.x[a] = hash_uniform(id, 1 + a);
+        p.v[a] = 2.0 * c / std::sqrt(static_cast<double>(cfg.dim)) * (hash_uniform(id, 4 + a) - 0.5) * std::sqrt(3.0);
+      }
+      p.m = 1.0 / N;
+      p.u = 1.0 / (cfg.gamma - 1.0);
+      p.H = support_guess(cfg, 1.0 / cfg.resolution);
+      p.id = id;
+      emit(p);
+    }
+  }
+};
+
 struct SceneEntry {
   const char *name;
   std::unique_ptr<Scene> (*make)();
@@ -298,6 +344,7 @@ const std::vector<SceneEntry> &registry() {
       {"uniform", [] { return std::unique_ptr<Scene>(new UniformScene); }},
       {"sound", [] { return std::unique_ptr<Scene>(new SoundScene); }},
       {"sod", [] { return std::unique_ptr<Scene>(new SodScene); }},
+      {"random", [] { return std::unique_ptr<Scene>(new RandomScene); }},
   };
   return r;
 }

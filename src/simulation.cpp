@@ -78,7 +78,8 @@ private:
   PetscErrorCode pack();
   PetscErrorCode unpack();
   PetscErrorCode create_ts();
-  PetscErrorCode rebuild(bool migrate);
+  PetscErrorCode rebuild(bool migrate, bool rebalance = false);
+  PetscErrorCode balanced_domain();
   PetscErrorCode post_step(bool *need_migrate);
   PetscErrorCode totals(Totals *t);
   PetscErrorCode write_output();
@@ -107,7 +108,8 @@ private:
   double max_energy_drift_ = 0;
   double wall_start_ = 0, wall_setup_ = 0, last_progress_ = 0;
   double time_output_ = 0, time_rhs_ = 0, time_rebuild_ = 0, bytes_output_ = 0;
-  int migrations_ = 0;
+  int migrations_ = 0, rebalances_ = 0;
+  double cell_hint_ = 0, imbalance_ = 1.0, imbalance_max_ = 1.0;
   long long n_fixed_ = 0;
   std::string dt_reason_ = "cfl";
   Json errors_ = Json::object();
@@ -163,7 +165,8 @@ template <int D> PetscErrorCode Simulation<D>::setup() {
              cfg_.resolution);
   PetscCheck(hmax > 0 && std::isfinite(hmax), comm_, PETSC_ERR_USER,
              "the initial support radius %g is not positive (check -sph_eta)", hmax);
-  PetscCall(dom_.create(comm_, box_, D, hmax, 1.1 * hmax));
+  cell_hint_ = hmax;
+  PetscCall(dom_.create(comm_, box_, D, cell_hint_, 1.1 * hmax));
   // Pass 2: keep the particles this rank owns.
   std::vector<ParticleInit> mine;
   scene_.generate(cfg_, box_, [&](const ParticleInit &p) {
@@ -184,8 +187,14 @@ template <int D> PetscErrorCode Simulation<D>::setup() {
   PetscCall(parts_.append(mine));
   PetscCall(parts_.global_size(&n_total_));
   PetscCheck(n_total_ == count, comm_, PETSC_ERR_PLIB, "lost particles while distributing the initial condition");
-  PetscCall(parts_.sort_by_cell(dom_));
   hydro_.set_r_cut(1.1 * hmax);
+  if (size_ > 1) { // start from a balanced decomposition
+    PetscCall(balanced_domain());
+    PetscCall(parts_.migrate(dom_));
+  }
+  PetscCall(parts_.sort_by_cell(dom_));
+  PetscCall(Domain::imbalance(comm_, parts_.local_size(), &imbalance_));
+  imbalance_max_ = imbalance_;
   t_ = 0;
   t_end_ = cfg_.t_end;
   PetscCall(create_state());
@@ -345,10 +354,36 @@ template <int D> PetscErrorCode Simulation<D>::create_ts() {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+/// Recreates the DMDA with ownership ranges balanced by the particle counts per cell slab along
+/// each axis (the swarm must hold the current positions); subdomains still hold the halo.
+template <int D> PetscErrorCode Simulation<D>::balanced_domain() {
+  PetscFunctionBeginUser;
+  std::array<std::vector<double>, 3> hist;
+  double *x;
+  const int n = parts_.local_size();
+  PetscCall(parts_.get(field::coordinates, &x));
+  for (int a = 0; a < D; ++a) {
+    std::vector<double> local(dom_.cells[a], 0.0);
+    const double e = box_.length[a] / dom_.cells[a];
+    for (int i = 0; i < n; ++i) {
+      double y = x[D * i + a] - box_.lo[a];
+      if (box_.periodic(a)) y -= box_.length[a] * std::floor(y / box_.length[a]);
+      const int c = std::min(std::max(static_cast<int>(std::floor(y / e)), 0), dom_.cells[a] - 1);
+      local[c] += 1.0;
+    }
+    hist[a].resize(local.size());
+    PetscCallMPI(MPI_Allreduce(local.data(), hist[a].data(), static_cast<int>(local.size()), MPI_DOUBLE, MPI_SUM, comm_));
+  }
+  PetscCall(parts_.restore(field::coordinates, &x));
+  PetscCall(dom_.create(comm_, box_, D, cell_hint_, 1.2 * hydro_.r_cut(), &hist));
+  ++rebalances_;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 /// Carries the state through a change of the local particle set: unpack, optionally migrate,
 /// reorder by cell, repack, recreate the TS with t, dt and step (DESIGN §7), and hand the
 /// cached end-of-step derivative of kdk over to the new TS.
-template <int D> PetscErrorCode Simulation<D>::rebuild(bool migrate) {
+template <int D> PetscErrorCode Simulation<D>::rebuild(bool migrate, bool rebalance) {
   PetscFunctionBeginUser;
   const double t0 = MPI_Wtime();
   Vec Fc = nullptr;
@@ -367,7 +402,8 @@ template <int D> PetscErrorCode Simulation<D>::rebuild(bool migrate) {
     PetscCall(parts_.restore(field::accel, &acc));
     PetscCall(VecRestoreArrayRead(Fc, &f));
   }
-  if (migrate) {
+  if (rebalance) PetscCall(balanced_domain());
+  if (migrate || rebalance) {
     PetscCall(parts_.migrate(dom_));
     ++migrations_;
     if (cfg_.check_counts) {
@@ -557,8 +593,10 @@ template <int D> PetscErrorCode Simulation<D>::progress(bool force) {
   const double eta = t_ > 0 ? run_wall * (t_end_ - t_) / t_ : 0;
   long long redo = hydro_.stats().density_redo, gredo;
   PetscCallMPI(MPI_Allreduce(&redo, &gredo, 1, MPI_LONG_LONG, MPI_SUM, comm_));
-  PetscCall(PetscPrintf(comm_, "  t %.5g / %.5g  step %lld  dt %.3e (%s)  %.3e updates/s  h-redo %.1f%%  ETA %.0f s\n",
-                        t_, t_end_, step_, dt_, dt_reason_.c_str(), rate, 100.0 * gredo / n_total_, eta));
+  char imb[48] = "";
+  if (size_ > 1) std::snprintf(imb, sizeof imb, "  imbalance %.3f", imbalance_);
+  PetscCall(PetscPrintf(comm_, "  t %.5g / %.5g  step %lld  dt %.3e (%s)  %.3e updates/s  h-redo %.1f%%%s  ETA %.0f s\n",
+                        t_, t_end_, step_, dt_, dt_reason_.c_str(), rate, 100.0 * gredo / n_total_, imb, eta));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -608,9 +646,18 @@ template <int D> PetscErrorCode Simulation<D>::run() {
     }
     bool migrate = false;
     PetscCall(post_step(&migrate));
-    if (migrate || (cfg_.sort_interval > 0 && step_ % cfg_.sort_interval == 0)) {
+    bool rebalance = false;
+    if (size_ > 1 && cfg_.balance_interval > 0 && step_ % cfg_.balance_interval == 0) {
+      PetscCall(Domain::imbalance(comm_, n_, &imbalance_));
+      rebalance = imbalance_ > cfg_.balance_threshold;
+    }
+    if (migrate || rebalance || (cfg_.sort_interval > 0 && step_ % cfg_.sort_interval == 0)) {
       PetscCall(TSSetTime(ts_, t_));
-      PetscCall(rebuild(migrate));
+      PetscCall(rebuild(migrate, rebalance));
+      if (size_ > 1) {
+        PetscCall(Domain::imbalance(comm_, n_, &imbalance_));
+        imbalance_max_ = std::max(imbalance_max_, imbalance_);
+      }
     }
     Totals now;
     PetscCall(totals(&now));
@@ -717,6 +764,9 @@ template <int D> PetscErrorCode Simulation<D>::write_summary() {
   tm.set("output_seconds", time_output_);
   tm.set("output_bytes", bytes_output_);
   tm.set("migrations", migrations_);
+  tm.set("rebalances", rebalances_);
+  j.set("imbalance", imbalance_);
+  j.set("imbalance_max", imbalance_max_);
   tm.set("halo_bytes_sent_rank0", s.bytes_halo);
   const std::string path = cfg_.output_dir + "/summary.json";
   {

@@ -47,6 +47,7 @@ struct Config {
   int dim = 3;
   int resolution = 32;
   double gamma = 5.0 / 3.0;
+  double scene_velocity[3] = {0, 0, 0}; // bulk velocity added to every particle (Galilean tests)
   // formulation and kernel
   Formulation formulation = Formulation::SSPH;
   KernelType kernel = KernelType::M4;
@@ -73,6 +74,8 @@ struct Config {
   int bench_rhs = 0;       // >0: evaluate the RHS this many times on the initial state, report, stop
   bool check_counts = false; // verify the global particle count after every migrate
   int sort_interval = 25;    // steps between physical reorderings of the particles by cell
+  int balance_interval = 50; // steps between load-balancing of the ownership ranges (0: never)
+  double balance_threshold = 1.05; // rebalance only if max/mean particles per rank exceeds this
   bool help = false;
 
   /// Reads every option (collective; identical on all ranks). Unknown values are errors that name
