@@ -40,10 +40,11 @@ PetscErrorCode Domain::choose_process_grid(double halo_depth) {
       for (int d = 0; d < dim; ++d)
         if (req[d] != PETSC_DECIDE && req[d] != p[d]) ok = false;
       if (!ok) continue;
+      // The narrowest subdomain of an even split in whole cells.
       double width = std::numeric_limits<double>::max();
       for (int d = 0; d < dim; ++d) {
         if (p[d] > cells[d]) ok = false;
-        width = std::min(width, box.length[d] / p[d]);
+        width = std::min(width, box.length[d] / cells[d] * (cells[d] / p[d]));
       }
       if (!ok) continue;
       if (width < halo_depth) {
@@ -82,8 +83,8 @@ PetscErrorCode Domain::create(MPI_Comm c, const Box &b, int d, double cell_hint,
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
   PetscCallMPI(MPI_Comm_size(comm, &size));
   for (int a = 0; a < 3; ++a) {
-    // Background cells of about half the hint: fine enough to place balanced subdomain boundaries.
-    cells[a] = a < dim ? std::max(1, static_cast<int>(std::floor(2.0 * box.length[a] / cell_hint))) : 1;
+    // Background cells of a quarter of the hint: fine enough to place balanced subdomain boundaries.
+    cells[a] = a < dim ? std::max(1, static_cast<int>(std::floor(4.0 * box.length[a] / cell_hint))) : 1;
     procs[a] = 1;
   }
   for (int a = 0; a < dim; ++a)
@@ -101,8 +102,9 @@ PetscErrorCode Domain::create(MPI_Comm c, const Box &b, int d, double cell_hint,
       // hold the halo (or one cell).
       const std::vector<double> &w = (*weights)[a];
       const double edge = box.length[a] / cells[a];
-      int minc = std::max(1, static_cast<int>(std::ceil(halo_depth / edge - 1e-9)));
-      if (minc * procs[a] > cells[a]) minc = cells[a] / procs[a];
+      const int minc = std::max(1, static_cast<int>(std::ceil(halo_depth / edge - 1e-9)));
+      PetscCheck(minc * procs[a] <= cells[a], comm, PETSC_ERR_USER,
+                 "the halo (%.4g) does not fit into %d subdomains along axis %d", halo_depth, procs[a], a);
       double total = 0;
       for (double x : w) total += x;
       int begin = 0;
@@ -203,6 +205,15 @@ int Domain::owner(const double *x) const {
     c[a] = std::min(std::max(p, 0), procs[a] - 1);
   }
   return rank_of(c);
+}
+
+bool Domain::can_balance(double halo_depth) const {
+  for (int a = 0; a < dim; ++a) {
+    const double edge = box.length[a] / cells[a];
+    const int minc = std::max(1, static_cast<int>(std::ceil(halo_depth / edge - 1e-9)));
+    if (minc * procs[a] > cells[a]) return false;
+  }
+  return true;
 }
 
 PetscErrorCode Domain::imbalance(MPI_Comm comm, long long n_local, double *ratio) {

@@ -375,7 +375,11 @@ template <int D> PetscErrorCode Simulation<D>::balanced_domain() {
     PetscCallMPI(MPI_Allreduce(local.data(), hist[a].data(), static_cast<int>(local.size()), MPI_DOUBLE, MPI_SUM, comm_));
   }
   PetscCall(parts_.restore(field::coordinates, &x));
-  PetscCall(dom_.create(comm_, box_, D, cell_hint_, 1.2 * hydro_.r_cut(), &hist));
+  // Keep a margin over the current halo depth where the grid allows it; otherwise stay put.
+  double depth = 1.2 * hydro_.r_cut();
+  if (!dom_.can_balance(depth)) depth = hydro_.r_cut();
+  if (!dom_.can_balance(depth)) PetscFunctionReturn(PETSC_SUCCESS);
+  PetscCall(dom_.create(comm_, box_, D, cell_hint_, depth, &hist));
   ++rebalances_;
   PetscFunctionReturn(PETSC_SUCCESS);
 }

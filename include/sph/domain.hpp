@@ -24,6 +24,8 @@ public:
   /// give the work per cell slab used to place the ownership ranges.
   PetscErrorCode create(MPI_Comm comm, const Box &box, int dim, double cell_hint, double halo_depth,
                         const std::array<std::vector<double>, 3> *weights = nullptr);
+  /// Whether a weighted decomposition with subdomains of at least halo_depth exists on this grid.
+  bool can_balance(double halo_depth) const;
   /// Max over ranks of the local count divided by the mean (collective).
   static PetscErrorCode imbalance(MPI_Comm comm, long long n_local, double *ratio);
   PetscErrorCode destroy();
