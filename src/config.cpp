@@ -174,6 +174,10 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
                             bench_rhs, &bench_rhs, nullptr));
   PetscCall(PetscOptionsInt("-sort_interval", "Steps between reorderings of the particles by cell (0: never)", "",
                             sort_interval, &sort_interval, nullptr));
+  PetscCall(PetscOptionsReal("-halo_skin",
+                             "How far (relative to the support radius bound) a particle may leave its subdomain "
+                             "before it migrates",
+                             "", halo_skin, &halo_skin, nullptr));
   PetscCall(PetscOptionsInt("-balance_interval", "Steps between load-balancing of the decomposition (0: never)", "",
                             balance_interval, &balance_interval, nullptr));
   PetscCall(PetscOptionsReal("-balance_threshold", "Rebalance when max/mean particles per rank exceeds this", "",
@@ -184,6 +188,7 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
   PetscOptionsEnd();
   PetscCheck(cfl > 0 && cfl <= 1.0, comm, PETSC_ERR_USER, "-cfl %g: must lie in (0, 1]", cfl);
   PetscCheck(t_end >= 0 && std::isfinite(t_end), comm, PETSC_ERR_USER, "-ts_max_time %g: must be >= 0", t_end);
+  PetscCheck(halo_skin >= 0 && halo_skin <= 2, comm, PETSC_ERR_USER, "-halo_skin %g: must lie in [0, 2]", halo_skin);
   PetscCheck(output_interval >= 0, comm, PETSC_ERR_USER, "-output_interval %g: must be >= 0", output_interval);
   PetscCheck(!output_dir.empty(), comm, PETSC_ERR_USER, "-output_dir: must not be empty");
   PetscCall(sc->check(comm, *this));

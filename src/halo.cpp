@@ -50,7 +50,9 @@ PetscErrorCode Halo::plan(const Domain &dom, const double *x, int n, double r_ex
         offsets.push_back(off);
       }
 
-  std::vector<std::vector<int>> idx(nn + 1), shf(nn + 1);
+  std::vector<std::vector<int>> &idx = by_dest_index_, &shf = by_dest_shift_;
+  idx.resize(nn + 1), shf.resize(nn + 1);
+  for (int s = 0; s <= nn; ++s) idx[s].clear(), shf[s].clear();
   for (int i = 0; i < n; ++i) {
     const double *xi = x + static_cast<size_t>(D) * i;
     int side[3] = {0, 0, 0}; // -1: near the low face, +1: near the high face, 2: near both

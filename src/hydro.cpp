@@ -39,7 +39,7 @@ template <int D> void Hydro<D>::wrap(double *x) const {
 
 template <int D> PetscErrorCode Hydro<D>::build_frame(const HydroState &in) {
   PetscFunctionBeginUser;
-  const double r_ext = r_cut_;
+  const double r_ext = halo_depth(); // support radius bound plus the migration skin
   // Halo ghosts: x (shifted), v, m, u, H, alpha.
   PetscCall(PetscLogEventBegin(log_events().halo, 0, 0, 0, 0));
   PetscCall(halo_.plan(dom_, raw_x_.data(), n_own_, r_ext));
@@ -97,7 +97,8 @@ template <int D> PetscErrorCode Hydro<D>::build_frame(const HydroState &in) {
   stats_.mirrors = n_raw_ - n_src;
 
   // Cell grid over the extended subdomain; edge from a low quantile of the support radii.
-  std::vector<double> sample;
+  std::vector<double> &sample = scratch_d_;
+  sample.clear();
   const int step = std::max(1, n_own_ / 4096);
   for (int i = 0; i < n_own_; i += step) sample.push_back(raw_H_[i]);
   double Hq = r_ext;
@@ -124,7 +125,8 @@ template <int D> PetscErrorCode Hydro<D>::build_frame(const HydroState &in) {
   cell_start_.assign(nc + 1, 0);
   cell_owned_.assign(nc, 0);
   std::vector<int> &cell_of = raw_of_; // reuse as scratch before it holds the permutation
-  std::vector<int> cid(n_raw_);
+  std::vector<int> &cid = scratch_i_;
+  cid.resize(n_raw_);
   for (int p = 0; p < n_raw_; ++p) {
     int c = 0, mult = 1;
     for (int a = 0; a < D; ++a) {
@@ -141,7 +143,8 @@ template <int D> PetscErrorCode Hydro<D>::build_frame(const HydroState &in) {
   cell_of.assign(n_raw_, 0);
   frame_of_.assign(n_raw_, 0);
   {
-    std::vector<int> cursor(cell_start_.begin(), cell_start_.end() - 1);
+    std::vector<int> &cursor = scratch_j_;
+    cursor.assign(cell_start_.begin(), cell_start_.end() - 1);
     for (int p = 0; p < n_raw_; ++p) {
       const int k = cursor[cid[p]]++;
       cell_of[k] = p;
@@ -629,7 +632,8 @@ PetscErrorCode Hydro<D>::density_pass(double *need) {
         if (slot_[nbr_list_[l]] >= 0) ++rev_start_[slot_[nbr_list_[l]] + 1];
     for (size_t q = 0; q < redo_.size(); ++q) rev_start_[q + 1] += rev_start_[q];
     rev_list_.resize(rev_start_.back());
-    std::vector<int> cursor(rev_start_.begin(), rev_start_.end() - 1);
+    std::vector<int> &cursor = scratch_j_;
+    cursor.assign(rev_start_.begin(), rev_start_.end() - 1);
     for (int i = 0; i < n_raw_; ++i)
       for (int l = nbr_start_[i]; l < nbr_start_[i + 1]; ++l) {
         const int q = slot_[nbr_list_[l]];
@@ -829,9 +833,9 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
   for (;;) {
     // Ghost depth must fit the narrowest decomposed subdomain (or the box, for a single periodic rank).
     const double limit = width;
-    PetscCheck(r_cut_ <= limit * (1 + 1e-12), dom_.comm, PETSC_ERR_USER,
-               "the kernel support grew to %.4g, more than the narrowest subdomain (%.4g) can hold: use fewer "
-               "ranks or bound it with -sph_h_max",
+    PetscCheck(halo_depth() <= limit * (1 + 1e-12), dom_.comm, PETSC_ERR_USER,
+               "the kernel support grew to %.4g, more than the narrowest subdomain (%.4g) can hold with the "
+               "halo skin: use fewer ranks or bound it with -sph_h_max",
                r_cut_ / 1.1, limit);
     n_raw_ = n_own_;
     raw_x_.resize(static_cast<size_t>(D) * n_own_), raw_v_.resize(static_cast<size_t>(D) * n_own_);
@@ -844,7 +848,7 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
     }));
     PetscCallMPI(MPI_Allreduce(&need, &gneed, 1, MPI_DOUBLE, MPI_MAX, dom_.comm));
     if (gneed <= 0) break;
-    r_cut_ = std::min(std::max(gneed, 1.3 * r_cut_), limit);
+    r_cut_ = std::min(std::max(gneed, 1.3 * r_cut_), limit / (1.0 + skin_fraction()));
     ++stats_.halo_retries;
     PetscCheck(stats_.halo_retries < 20, dom_.comm, PETSC_ERR_CONV_FAILED,
                "smoothing lengths did not converge within the halo after 20 enlargements");

@@ -1,5 +1,6 @@
 // sph: the driver. Every choice comes from the PETSc options database (DESIGN §10); run with
 // -help for the full list with defaults.
+#include <malloc.h>
 #include <petscts.h>
 #include <sys/stat.h>
 
@@ -80,6 +81,10 @@ int main(int argc, char **argv) {
     MPI_Initialized(&mpi_init);
     return 1;
   }
+  // Keep freed large blocks in the heap: every evaluation rebuilds big frame arrays, and returning
+  // them to the OS made each evaluation pay the page faults again (measured up to 30% of a step).
+  mallopt(M_MMAP_THRESHOLD, 1 << 30);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
   PetscErrorCode ierr = PetscInitialize(&argc, &argv, nullptr, help);
   if (ierr) return 1;
   PetscPushErrorHandler(one_line_error_handler, nullptr);

@@ -107,7 +107,7 @@ private:
   Totals initial_;
   double max_energy_drift_ = 0;
   double wall_start_ = 0, wall_setup_ = 0, last_progress_ = 0;
-  double time_output_ = 0, time_rhs_ = 0, time_rebuild_ = 0, bytes_output_ = 0;
+  double time_output_ = 0, time_rhs_ = 0, time_rebuild_ = 0, time_migrate_ = 0, bytes_output_ = 0;
   int migrations_ = 0, rebalances_ = 0;
   double cell_hint_ = 0, imbalance_ = 1.0, imbalance_max_ = 1.0;
   long long n_fixed_ = 0;
@@ -166,7 +166,7 @@ template <int D> PetscErrorCode Simulation<D>::setup() {
   PetscCheck(hmax > 0 && std::isfinite(hmax), comm_, PETSC_ERR_USER,
              "the initial support radius %g is not positive (check -sph_eta)", hmax);
   cell_hint_ = hmax;
-  PetscCall(dom_.create(comm_, box_, D, cell_hint_, 1.1 * hmax));
+  PetscCall(dom_.create(comm_, box_, D, cell_hint_, 1.1 * hmax * (1.0 + (size_ > 1 ? cfg_.halo_skin : 0.0))));
   // Pass 2: keep the particles this rank owns.
   std::vector<ParticleInit> mine;
   scene_.generate(cfg_, box_, [&](const ParticleInit &p) {
@@ -376,8 +376,8 @@ template <int D> PetscErrorCode Simulation<D>::balanced_domain() {
   }
   PetscCall(parts_.restore(field::coordinates, &x));
   // Keep a margin over the current halo depth where the grid allows it; otherwise stay put.
-  double depth = 1.2 * hydro_.r_cut();
-  if (!dom_.can_balance(depth)) depth = hydro_.r_cut();
+  double depth = 1.2 * hydro_.halo_depth();
+  if (!dom_.can_balance(depth)) depth = hydro_.halo_depth();
   if (!dom_.can_balance(depth)) PetscFunctionReturn(PETSC_SUCCESS);
   PetscCall(dom_.create(comm_, box_, D, cell_hint_, depth, &hist));
   ++rebalances_;
@@ -408,7 +408,9 @@ template <int D> PetscErrorCode Simulation<D>::rebuild(bool migrate, bool rebala
   }
   if (rebalance) PetscCall(balanced_domain());
   if (migrate || rebalance) {
+    const double tm0 = MPI_Wtime();
     PetscCall(parts_.migrate(dom_));
+    time_migrate_ += MPI_Wtime() - tm0;
     ++migrations_;
     if (cfg_.check_counts) {
       PetscInt n;
@@ -448,6 +450,7 @@ template <int D> PetscErrorCode Simulation<D>::post_step(bool *need_migrate) {
   double *u;
   PetscCall(VecGetArray(U_, &u));
   int out = 0;
+  const double skin = hydro_.skin();
   for (int i = 0; i < n_; ++i) {
     double *x = u + D * i, *v = u + D * n_ + D * i;
     for (int a = 0; a < D; ++a) {
@@ -463,7 +466,7 @@ template <int D> PetscErrorCode Simulation<D>::post_step(bool *need_migrate) {
         x[a] = x[a] < box_.lo[a] ? 2 * box_.lo[a] - x[a] : 2 * box_.hi(a) - x[a];
         v[a] = -v[a];
       }
-      if (x[a] < dom_.lo[a] || x[a] >= dom_.hi[a]) out = 1;
+      if (x[a] < dom_.lo[a] - skin || x[a] >= dom_.hi[a] + skin) out = 1;
     }
   }
   PetscCall(VecRestoreArray(U_, &u));
@@ -768,6 +771,7 @@ template <int D> PetscErrorCode Simulation<D>::write_summary() {
   tm.set("output_seconds", time_output_);
   tm.set("output_bytes", bytes_output_);
   tm.set("migrations", migrations_);
+  tm.set("migrate_seconds", time_migrate_);
   tm.set("rebalances", rebalances_);
   j.set("imbalance", imbalance_);
   j.set("imbalance_max", imbalance_max_);
@@ -795,11 +799,16 @@ template <int D> PetscErrorCode Simulation<D>::bench() {
   const double wall = MPI_Wtime() - t0;
   long long pairs = hydro_.stats().pairs, gpairs;
   PetscCallMPI(MPI_Allreduce(&pairs, &gpairs, 1, MPI_LONG_LONG, MPI_SUM, comm_));
+  const double bytes0 = hydro_.stats().bytes_halo;
+  PetscCall(evaluate(U_, F_, t_));
+  const double bytes_per_eval = hydro_.stats().bytes_halo - bytes0;
   PetscCall(PetscPrintf(comm_,
                         "bench: %d RHS evaluations of %lld particles in %.3f s: %.4g particle-updates/s "
-                        "(density+force), %.4g force pairs/s, %.1f neighbours, %lld redone\n",
+                        "(density+force), %.4g force pairs/s, %.1f neighbours, %lld redone, halo %.4g "
+                        "bytes/evaluation on rank 0\n",
                         reps, static_cast<long long>(n_total_), wall, reps * static_cast<double>(n_total_) / wall,
-                        reps * static_cast<double>(gpairs) / wall, hydro_.stats().neighbours_mean, hydro_.stats().density_redo));
+                        reps * static_cast<double>(gpairs) / wall, hydro_.stats().neighbours_mean,
+                        hydro_.stats().density_redo, bytes_per_eval));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -75,6 +75,7 @@ struct Config {
   bool check_counts = false; // verify the global particle count after every migrate
   int sort_interval = 25;    // steps between physical reorderings of the particles by cell
   int balance_interval = 50; // steps between load-balancing of the ownership ranges (0: never)
+  double halo_skin = 0.3;    // migration skin relative to the support-radius bound (several ranks)
   double balance_threshold = 1.05; // rebalance only if max/mean particles per rank exceeds this
   bool help = false;
 

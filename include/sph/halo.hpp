@@ -59,6 +59,7 @@ private:
   std::vector<int> scount_, sdispl_, rcount_, rdispl_; // per partner, in records
   std::vector<int> sc_, sd_, rc_, rd_;
   std::vector<double> send_buf_;
+  std::vector<std::vector<int>> by_dest_index_, by_dest_shift_;
   MPI_Comm graph_ = MPI_COMM_NULL;
   int n_self_ = 0, n_ghost_ = 0;
   double bytes_sent_ = 0;

@@ -49,8 +49,13 @@ public:
   /// Evaluates accelerations and du/dt for the owned particles (collective).
   PetscErrorCode evaluate(const HydroState &in, HydroOutput &out);
   const HydroStats &stats() const { return stats_; }
+  /// Upper bound of the support radius for the next evaluation.
   double r_cut() const { return r_cut_; }
   void set_r_cut(double r) { r_cut_ = r; }
+  /// How far an owned particle may stray outside its subdomain before it must migrate; the ghost
+  /// depth is r_cut + skin. Zero on a single rank, where positions are simply wrapped.
+  double skin() const { return skin_fraction() * r_cut_; }
+  double halo_depth() const { return r_cut_ + skin(); }
 
 private:
   PetscErrorCode build_frame(const HydroState &in);
@@ -78,6 +83,7 @@ private:
   void cell_of(int k, int cell[3]) const;
   template <class Unused> void build_neighbour_lists(const std::vector<double> &H2);
   void wrap(double *x) const;
+  double skin_fraction() const { return dom_.size > 1 ? cfg_.halo_skin : 0.0; }
 
   const Config &cfg_;
   Box box_;
@@ -111,6 +117,8 @@ private:
   std::vector<int> nbr_start_, nbr_list_;
   std::vector<double> fHguess_;
   std::vector<int> redo_, slot_, rev_start_, rev_list_;
+  std::vector<int> scratch_i_, scratch_j_; // per-evaluation scratch kept to avoid page-fault churn
+  std::vector<double> scratch_d_;
 };
 
 } // namespace sph
