@@ -37,7 +37,7 @@ struct SceneDefaults {
   AVType av_type = AVType::Monaghan97;
   double av_alpha = 1.0;
   AVSwitch av_switch = AVSwitch::Balsara;
-  double h_tolerance = 1e-6;
+  double h_tolerance = 1e-4;
 };
 
 struct Config {
@@ -52,7 +52,7 @@ struct Config {
   Formulation formulation = Formulation::SSPH;
   KernelType kernel = KernelType::M4;
   double eta = 1.2348;
-  double h_tolerance = 1e-6; // SWIFT and Phantom use 1e-4; 1e-6 keeps h noise below small-amplitude waves
+  double h_tolerance = 1e-4; // as SWIFT and Phantom; scenes with tiny-amplitude waves ask for less
   double h_max = 0.0;       // 0: unlimited (bounded by the halo depth)
   double cell_factor = 1.0; // cell-list edge relative to the typical support radius
   // dissipation
