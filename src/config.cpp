@@ -1,6 +1,7 @@
 #include "sph/config.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 
 #include "sph/scene.hpp"
@@ -17,6 +18,44 @@ static std::string join(const std::vector<std::string> &v) {
   std::string s;
   for (size_t i = 0; i < v.size(); ++i) s += (i ? " " : "") + v[i];
   return s;
+}
+
+std::vector<std::pair<std::string, std::string>> Config::as_pairs() const {
+  auto num = [](double v) {
+    char b[40];
+    std::snprintf(b, sizeof b, "%.17g", v);
+    return std::string(b);
+  };
+  std::vector<std::pair<std::string, std::string>> p = {
+      {"scene", scene},
+      {"scene_variant", scene_variant},
+      {"dim", std::to_string(dim)},
+      {"scene_resolution", std::to_string(resolution)},
+      {"eos_gamma", num(gamma)},
+      {"scene_velocity", num(scene_velocity[0]) + "," + num(scene_velocity[1]) + "," + num(scene_velocity[2])},
+      {"sph_formulation", formulation_name(formulation)},
+      {"sph_kernel", kernel_info(kernel).name},
+      {"sph_eta", num(eta)},
+      {"sph_h_tolerance", num(h_tolerance)},
+      {"sph_h_max", num(h_max)},
+      {"sph_cell_factor", num(cell_factor)},
+      {"av_type", av_type_name(av_type)},
+      {"av_alpha", num(av_alpha)},
+      {"av_beta", num(av_beta)},
+      {"av_switch", av_switch_name(av_switch)},
+      {"av_balsara_epsilon", num(balsara_epsilon)},
+      {"cfl", num(cfl)},
+      {"ts_max_time", num(t_end)},
+      {"ts_max_steps", std::to_string(max_steps)},
+      {"output_dir", output_dir},
+      {"output_interval", num(output_interval)},
+      {"output_precision", output_single ? "single" : "double"},
+      {"halo_skin", num(halo_skin)},
+      {"balance_interval", std::to_string(balance_interval)},
+      {"balance_threshold", num(balance_threshold)},
+      {"sort_interval", std::to_string(sort_interval)},
+  };
+  return p;
 }
 
 PetscErrorCode choose(MPI_Comm comm, const char *option, const std::string &value,
@@ -66,6 +105,14 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
     int vi = 0;
     PetscCall(choice_option(PetscOptionsObject, comm, "-scene_variant", "Scene variant", variants, &vi));
     scene_variant = variants[vi];
+  }
+  if (scene == "file") {
+    char buf[PETSC_MAX_PATH_LEN] = "";
+    PetscCall(PetscOptionsString("-ic", "Initial-condition file (GADGET/SWIFT HDF5 layout)", "", buf, buf, sizeof buf,
+                                 nullptr));
+    int bi = 0;
+    PetscCall(choice_option(PetscOptionsObject, comm, "-ic_boundary", "Boundary of every axis of the IC box",
+                            {"periodic", "mirror", "open"}, &bi));
   }
   PetscOptionsEnd();
 

@@ -345,6 +345,7 @@ const std::vector<SceneEntry> &registry() {
       {"sound", [] { return std::unique_ptr<Scene>(new SoundScene); }},
       {"sod", [] { return std::unique_ptr<Scene>(new SodScene); }},
       {"random", [] { return std::unique_ptr<Scene>(new RandomScene); }},
+      {"file", [] { return make_file_scene(); }},
   };
   return r;
 }

@@ -123,12 +123,12 @@ template <int D> PetscErrorCode Simulation<D>::check_particles(const std::vector
     bool ok = std::isfinite(q.m) && q.m > 0 && std::isfinite(q.u) && q.u >= 0 && std::isfinite(q.H) && q.H > 0;
     for (int a = 0; a < D; ++a) ok = ok && std::isfinite(q.x[a]) && std::isfinite(q.v[a]);
     for (int a = 0; a < D; ++a)
-      if (!box_.periodic(a) && (q.x[a] < box_.lo[a] || q.x[a] > box_.hi(a))) ok = false;
+      if ((!box_.periodic(a) || scene_.distributed()) && (q.x[a] < box_.lo[a] || q.x[a] > box_.hi(a))) ok = false;
     if (!ok) {
       bad = q.id;
       what = !(std::isfinite(q.m) && q.m > 0) ? "mass" : !(std::isfinite(q.u) && q.u >= 0) ? "internal energy"
              : !(std::isfinite(q.H) && q.H > 0)                                           ? "smoothing length"
-                                                                                           : "position or velocity";
+                                                                                           : "position (outside the box) or velocity";
       break;
     }
   }
@@ -161,6 +161,12 @@ template <int D> PetscErrorCode Simulation<D>::setup() {
     hmax = std::max(hmax, p.H);
     ++count;
   });
+  if (scene_.distributed()) { // each rank holds a share: the totals are global
+    double h = hmax;
+    long long c = count;
+    PetscCallMPI(MPI_Allreduce(&h, &hmax, 1, MPI_DOUBLE, MPI_MAX, comm_));
+    PetscCallMPI(MPI_Allreduce(&c, &count, 1, MPI_LONG_LONG, MPI_SUM, comm_));
+  }
   PetscCheck(count > 0, comm_, PETSC_ERR_USER, "the scene produced no particles (-scene_resolution %d)",
              cfg_.resolution);
   PetscCheck(hmax > 0 && std::isfinite(hmax), comm_, PETSC_ERR_USER,
@@ -168,18 +174,25 @@ template <int D> PetscErrorCode Simulation<D>::setup() {
   cell_hint_ = hmax;
   PetscCall(dom_.create(comm_, box_, D, cell_hint_, 1.1 * hmax * (1.0 + (size_ > 1 ? cfg_.halo_skin : 0.0))));
   // Pass 2: keep the particles this rank owns.
+  // File input is checked as read (a box that does not contain the particles is an error);
+  // generated scenes may place particles on periodic images, which are wrapped.
   std::vector<ParticleInit> mine;
   scene_.generate(cfg_, box_, [&](const ParticleInit &p) {
     ParticleInit q = p;
-    for (int a = 0; a < D; ++a)
-      if (box_.periodic(a)) {
-        double y = std::fmod(q.x[a] - box_.lo[a], box_.length[a]);
-        if (y < 0) y += box_.length[a];
-        q.x[a] = box_.lo[a] + y;
-      }
-    if (dom_.owner(q.x) == rank_) mine.push_back(q);
+    if (!scene_.distributed())
+      for (int a = 0; a < D; ++a)
+        if (box_.periodic(a)) {
+          double y = std::fmod(q.x[a] - box_.lo[a], box_.length[a]);
+          if (y < 0) y += box_.length[a];
+          q.x[a] = box_.lo[a] + y;
+        }
+    if (scene_.distributed() || dom_.owner(q.x) == rank_) mine.push_back(q);
   });
   PetscCall(check_particles(mine));
+  if (scene_.distributed())
+    for (ParticleInit &q : mine)
+      for (int a = 0; a < D; ++a)
+        if (box_.periodic(a) && q.x[a] >= box_.hi(a)) q.x[a] = box_.lo[a]; // x == L maps to 0
   long long nf = 0;
   for (const ParticleInit &p : mine) nf += p.fixed;
   PetscCallMPI(MPI_Allreduce(&nf, &n_fixed_, 1, MPI_LONG_LONG, MPI_SUM, comm_));
@@ -188,6 +201,7 @@ template <int D> PetscErrorCode Simulation<D>::setup() {
   PetscCall(parts_.global_size(&n_total_));
   PetscCheck(n_total_ == count, comm_, PETSC_ERR_PLIB, "lost particles while distributing the initial condition");
   hydro_.set_r_cut(1.1 * hmax);
+  if (scene_.distributed() && size_ > 1) PetscCall(parts_.migrate(dom_));
   if (size_ > 1) { // start from a balanced decomposition
     PetscCall(balanced_domain());
     PetscCall(parts_.migrate(dom_));
@@ -516,7 +530,8 @@ template <int D> PetscErrorCode Simulation<D>::write_output() {
   h.dim = D;
   for (int a = 0; a < 3; ++a) h.box[a] = box_.length[a];
   h.scene = cfg_.scene;
-  h.parameters = options_as_pairs();
+  h.parameters = cfg_.as_pairs();
+  h.runtime_pars = options_as_pairs();
   const double gk = kernel_info(cfg_.kernel).gamma_K[D - 1];
   std::vector<double> hsm(n_);
   double *x, *v, *m, *u, *H, *rho, *P, *c, *acc;

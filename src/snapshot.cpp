@@ -124,6 +124,9 @@ PetscErrorCode write_snapshot(MPI_Comm comm, const std::string &path, const Snap
     g = H5Gcreate2(file, "Parameters", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
     for (const auto &kv : header.parameters) write_string_attr(g, kv.first.c_str(), kv.second);
     H5Gclose(g);
+    g = H5Gcreate2(file, "RuntimePars", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    for (const auto &kv : header.runtime_pars) write_string_attr(g, kv.first.c_str(), kv.second);
+    H5Gclose(g);
     g = H5Gcreate2(file, "RestartState", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
     write_attr(g, "Time", H5T_NATIVE_DOUBLE, 1, &header.time);
     write_attr(g, "TimeStep", H5T_NATIVE_DOUBLE, 1, &header.dt);

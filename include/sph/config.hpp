@@ -84,6 +84,8 @@ struct Config {
   PetscErrorCode from_options(MPI_Comm comm);
 
   double target_neighbours() const { return sph::target_neighbours(kernel, dim, eta); }
+  /// Every effective setting as (option name without '-', value), defaults included.
+  std::vector<std::pair<std::string, std::string>> as_pairs() const;
 };
 
 const char *formulation_name(Formulation f);

@@ -47,12 +47,18 @@ public:
   /// Validates scene-specific settings (e.g. supported dimensions); user errors name the option.
   virtual PetscErrorCode check(MPI_Comm comm, const Config &cfg) const;
   virtual Box box(const Config &cfg) const = 0;
-  /// Emits every particle of the global initial condition (each rank keeps those it owns).
+  /// Emits the initial condition: every particle (each rank keeps those it owns), or, for a
+  /// distributed() scene, this rank's share of them (migrated to their owners afterwards).
   virtual void generate(const Config &cfg, const Box &box, const Emit &emit) const = 0;
+  /// Whether generate() emits a disjoint per-rank share instead of the whole set (file input).
+  virtual bool distributed() const { return false; }
   /// Adds error norms against the exact solution to `errors` (collective over comm).
   virtual PetscErrorCode diagnostics(MPI_Comm comm, const Config &cfg, const Box &box,
                                      const ParticleView &p, double t, Json &errors) const;
 };
+
+/// Initial conditions read from a GADGET/SWIFT-layout HDF5 file (-ic path).
+std::unique_ptr<Scene> make_file_scene();
 
 /// The scene registered under name, or nullptr.
 std::unique_ptr<Scene> make_scene(const std::string &name);

@@ -23,7 +23,8 @@ struct SnapshotHeader {
   int dim = 3;
   double box[3] = {1, 1, 1};
   std::string scene;
-  std::vector<std::pair<std::string, std::string>> parameters; // the options database
+  std::vector<std::pair<std::string, std::string>> parameters;  // effective settings, defaults included
+  std::vector<std::pair<std::string, std::string>> runtime_pars; // the options database as given
   std::vector<std::pair<std::string, double>> state;            // restart scalars
 };
 

@@ -1,0 +1,69 @@
+#!/usr/bin/env bash
+# Initial conditions from file (issue 7, acceptance 2, 4 and 5; issue 3's "readable on a different P"):
+# - an IC file written as a SWIFT makeIC.py would runs unchanged with -scene file and reproduces the
+#   built-in 3-D Sod scene to round-off;
+# - a snapshot written on 2 ranks is read back on 1 and 3 ranks with every particle present once;
+# - h5py reads every dataset with the documented names and shapes;
+# - bad files give one clear line naming the file, the dataset or the particle, and no output.
+source "$(dirname "$0")/common.sh"
+/usr/bin/python3 "$ROOT/scripts/make_ic_sod.py" "$W/ic.h5" --resolution 32 > /dev/null
+quiet "$SPH" -scene file -ic "$W/ic.h5" -ts_max_time 0.2 -output_dir "$W/fromfile"
+quiet "$SPH" -scene sod -dim 3 -scene_resolution 32 -output_dir "$W/builtin"
+$CHECK same "$W/builtin/snapshot_0001.h5" "$W/fromfile/snapshot_0001.h5" 1e-12
+
+quiet mpirun_n 2 "$SPH" -scene sod -dim 3 -scene_resolution 32 -ts_max_steps 5 -output_dir "$W/p2"
+for n in 1 3; do
+  quiet mpirun_n $n "$SPH" -scene file -ic "$W/p2/snapshot_0001.h5" -ts_max_steps 0 -output_dir "$W/read$n" -check_counts
+  $CHECK same "$W/p2/snapshot_0001.h5" "$W/read$n/snapshot_0000.h5" 1e-15
+done
+
+/usr/bin/python3 - "$W/p2/snapshot_0001.h5" <<'PY'
+import sys
+import h5py
+with h5py.File(sys.argv[1], "r") as f:
+    n = int(f["Header"].attrs["NumPart_Total"][0])
+    assert f["Header"].attrs["Dimension"] == 3
+    assert len(f["Header"].attrs["BoxSize"]) == 3
+    for name in ("Coordinates", "Velocities", "Accelerations"):
+        assert f["PartType0/" + name].shape == (n, 3), name
+    for name in ("Masses", "InternalEnergy", "Density", "SmoothingLength", "Pressure", "ParticleIDs",
+                 "KernelSupportRadius", "SoundSpeed"):
+        assert f["PartType0/" + name].shape == (n,), name
+    assert f["Parameters"].attrs["sph_kernel"] == b"m4" and f["Parameters"].attrs["scene"] == b"sod"
+    assert "scene_resolution" in f["RuntimePars"].attrs and "Git Revision" in f["Code"].attrs
+print("datasets and shapes ok")
+PY
+
+expect_error() { # pattern, then the sph arguments
+  local pattern=$1; shift
+  local out="$W/out_$RANDOM"
+  set +e
+  "$SPH" -output_dir "$out" "$@" > "$W/stdout" 2> "$W/stderr"
+  local rc=$?
+  set -e
+  echo "sph $* -> exit $rc: $(cat "$W/stderr")"
+  [ $rc -ne 0 ] && [ "$(grep -c . "$W/stderr")" -eq 1 ] && grep -q -- "$pattern" "$W/stderr" && [ ! -e "$out" ] ||
+    { echo "FAIL: expected one line naming '$pattern', non-zero exit, no output"; exit 1; }
+}
+expect_error "no such file" -scene file -ic "$W/missing.h5"
+echo "not hdf5" > "$W/text.h5"
+expect_error "not an HDF5 file" -scene file -ic "$W/text.h5"
+bad() { # copy the IC and modify it with python code operating on f
+  cp "$W/ic.h5" "$W/$1.h5"
+  /usr/bin/python3 -c "
+import h5py, numpy as np
+f = h5py.File('$W/$1.h5', 'r+')
+$2
+f.close()"
+}
+bad nocoord "del f['PartType0/Coordinates']"
+expect_error "PartType0/Coordinates" -scene file -ic "$W/nocoord.h5"
+bad nou "del f['PartType0/InternalEnergy']"
+expect_error "PartType0/InternalEnergy" -scene file -ic "$W/nou.h5"
+bad nanmass "m = f['PartType0/Masses']; a = m[:]; a[123] = np.nan; m[...] = a"
+expect_error "particle id 123 has an invalid mass" -scene file -ic "$W/nanmass.h5"
+bad negu "e = f['PartType0/InternalEnergy']; a = e[:]; a[4567] = -1.0; e[...] = a"
+expect_error "particle id 4567 has an invalid internal energy" -scene file -ic "$W/negu.h5"
+bad smallbox "f['Header'].attrs['BoxSize'] = np.array([1.5, 0.5, 0.5])"
+expect_error "outside the box" -scene file -ic "$W/smallbox.h5"
+echo "file input ok"
