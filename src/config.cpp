@@ -12,7 +12,11 @@ const char *formulation_name(Formulation f) { return f == Formulation::SSPH ? "s
 const char *av_type_name(AVType t) {
   return t == AVType::None ? "none" : t == AVType::Monaghan97 ? "monaghan97" : "mg";
 }
-const char *av_switch_name(AVSwitch s) { return s == AVSwitch::None ? "none" : "balsara"; }
+static const std::vector<std::string> kSwitchNames = {"none",         "balsara", "morris_monaghan",
+                                                      "cullen_dehnen", "sphenix", "compression"};
+static const std::vector<std::string> kConductionNames = {"none", "price08", "sphenix"};
+const char *av_switch_name(AVSwitch s) { return kSwitchNames[static_cast<int>(s)].c_str(); }
+const char *ac_type_name(ACType t) { return kConductionNames[static_cast<int>(t)].c_str(); }
 
 static std::string join(const std::vector<std::string> &v) {
   std::string s;
@@ -44,11 +48,22 @@ std::vector<std::pair<std::string, std::string>> Config::as_pairs() const {
       {"av_beta", num(av_beta)},
       {"av_switch", av_switch_name(av_switch)},
       {"av_balsara_epsilon", num(balsara_epsilon)},
+      {"av_alpha_min", num(av_alpha_min)},
+      {"av_alpha_max", num(av_alpha_max)},
+      {"av_decay", num(av_decay)},
+      {"av_alpha_initial", num(av_alpha_initial)},
+      {"av_directional", av_directional ? "true" : "false"},
+      {"av_torque_correction", av_torque_correction ? "true" : "false"},
+      {"ac_type", ac_type_name(ac_type)},
+      {"ac_alpha", num(ac_alpha)},
+      {"ac_beta", num(ac_beta)},
+      {"ac_alpha_max", num(ac_alpha_max)},
       {"cfl", num(cfl)},
       {"ts_max_time", num(t_end)},
       {"ts_max_steps", std::to_string(max_steps)},
       {"output_dir", output_dir},
       {"output_interval", num(output_interval)},
+      {"diagnostics_interval", num(diagnostics_interval)},
       {"output_precision", output_single ? "single" : "double"},
       {"halo_skin", num(halo_skin)},
       {"balance_interval", std::to_string(balance_interval)},
@@ -122,10 +137,13 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
   gamma = sd.gamma;
   t_end = sd.t_end;
   output_interval = sd.output_interval;
+  diagnostics_interval = sd.diagnostics_interval;
   av_type = sd.av_type;
   av_alpha = sd.av_alpha;
   av_switch = sd.av_switch;
   h_tolerance = sd.h_tolerance;
+  formulation = sd.formulation;
+  ac_type = sd.ac_type;
 
   PetscOptionsBegin(comm, "", "Scene geometry and equation of state", "sph");
   PetscCall(PetscOptionsInt("-dim", "Dimension (1, 2 or 3)", "", dim, &dim, nullptr));
@@ -171,8 +189,6 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
   PetscCheck(h_max >= 0, comm, PETSC_ERR_USER, "-sph_h_max %g: must be >= 0", h_max);
   PetscCheck(cell_factor >= 0.25 && cell_factor <= 4, comm, PETSC_ERR_USER,
              "-sph_cell_factor %g: must lie in [0.25, 4]", cell_factor);
-  PetscCheck(formulation == Formulation::SSPH, comm, PETSC_ERR_USER,
-             "-sph_formulation disph is not available yet in this build (issue: formulations)");
 
   PetscOptionsBegin(comm, "", "Artificial viscosity", "sph");
   PetscCall(PetscOptionsReal("-av_alpha", "Viscosity coefficient alpha", "", av_alpha, &av_alpha, nullptr));
@@ -183,9 +199,57 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
     av_type = static_cast<AVType>(ai);
     av_beta = av_type == AVType::MonaghanGingold ? 2.0 * av_alpha : 3.0;
     int si = static_cast<int>(av_switch);
-    PetscCall(choice_option(PetscOptionsObject, comm, "-av_switch", "Viscosity switch", {"none", "balsara"}, &si));
+    PetscCall(choice_option(PetscOptionsObject, comm, "-av_switch", "Viscosity switch", kSwitchNames, &si));
     av_switch = static_cast<AVSwitch>(si);
+    // Switch-specific defaults (METHODS §4.4-4.6): MM97 alpha in [0.1, 1.5], decay sigma = 0.1;
+    // Cullen-Dehnen and SPHENIX alpha in [0, 2], l = 0.05; compression switch alpha_max = 1.5.
+    if (av_switch == AVSwitch::MorrisMonaghan) av_alpha_min = 0.1, av_alpha_max = 1.5, av_decay = 0.1;
+    if (av_switch == AVSwitch::Compression) av_alpha_max = 1.5, av_alpha_initial = 0.0;
+    if (av_switch == AVSwitch::CullenDehnen) av_alpha_initial = 0.0;
   }
+  PetscCall(PetscOptionsReal("-av_alpha_min", "Lower bound of alpha for time-dependent switches", "", av_alpha_min,
+                             &av_alpha_min, nullptr));
+  PetscCall(PetscOptionsReal("-av_alpha_max", "Upper bound of alpha for time-dependent switches", "", av_alpha_max,
+                             &av_alpha_max, nullptr));
+  PetscCall(PetscOptionsReal("-av_decay", "Decay constant: l of Cullen-Dehnen/SPHENIX/compression, sigma of "
+                             "Morris-Monaghan", "", av_decay, &av_decay, nullptr));
+  PetscCall(PetscOptionsReal("-av_alpha_initial", "Initial alpha of time-dependent switches", "", av_alpha_initial,
+                             &av_alpha_initial, nullptr));
+  {
+    PetscBool dir = av_directional ? PETSC_TRUE : PETSC_FALSE;
+    PetscCall(PetscOptionsBool("-av_directional",
+                               "Compression switch: viscosity acts along the compression axes (tensor form)", "",
+                               dir, &dir, nullptr));
+    av_directional = dir;
+  }
+  PetscCall(PetscOptionsReal("-av_compression_epsilon", "Compression switch: eps of the eps c/H floor", "",
+                             compression_epsilon, &compression_epsilon, nullptr));
+  {
+    PetscBool tc = av_torque_correction ? PETSC_TRUE : PETSC_FALSE;
+    PetscCall(PetscOptionsBool("-av_torque_correction",
+                               "Compression switch: project its directional pair force onto x_ij (central forces)", "",
+                               tc, &tc, nullptr));
+    av_torque_correction = tc;
+  }
+  PetscCall(PetscOptionsReal("-av_compression_on", "Compression switch: indicator threshold to turn on", "",
+                             compression_on, &compression_on, nullptr));
+  PetscCall(PetscOptionsReal("-av_compression_off", "Compression switch: indicator threshold to turn off", "",
+                             compression_off, &compression_off, nullptr));
+  PetscCall(PetscOptionsReal("-av_mach_on", "Compression switch: compression Mach number to turn on", "", mach_on,
+                             &mach_on, nullptr));
+  PetscCall(PetscOptionsReal("-av_mach_off", "Compression switch: compression Mach number to turn off", "", mach_off,
+                             &mach_off, nullptr));
+  {
+    int ci = static_cast<int>(ac_type);
+    PetscCall(choice_option(PetscOptionsObject, comm, "-ac_type", "Artificial conduction", kConductionNames, &ci));
+    ac_type = static_cast<ACType>(ci);
+    if (ac_type == ACType::Sphenix) ac_alpha = 0.0;
+  }
+  PetscCall(PetscOptionsReal("-ac_alpha", "Conduction alpha_u (price08) or initial alpha_D (sphenix)", "", ac_alpha,
+                             &ac_alpha, nullptr));
+  PetscCall(PetscOptionsReal("-ac_beta", "SPHENIX conduction beta_D", "", ac_beta, &ac_beta, nullptr));
+  PetscCall(PetscOptionsReal("-ac_alpha_max", "SPHENIX conduction alpha_D,max", "", ac_alpha_max, &ac_alpha_max,
+                             nullptr));
   PetscCall(PetscOptionsReal("-av_beta",
                              "beta: signal-velocity factor (monaghan97, default 3) or quadratic term (mg, 2 alpha)",
                              "", av_beta, &av_beta, nullptr));
@@ -195,6 +259,13 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
   PetscCheck(av_alpha >= 0 && std::isfinite(av_alpha), comm, PETSC_ERR_USER, "-av_alpha %g: must be >= 0",
              av_alpha);
   PetscCheck(av_beta >= 0 && std::isfinite(av_beta), comm, PETSC_ERR_USER, "-av_beta %g: must be >= 0", av_beta);
+  PetscCheck(av_alpha_min >= 0 && av_alpha_max >= av_alpha_min, comm, PETSC_ERR_USER,
+             "-av_alpha_min %g / -av_alpha_max %g: need 0 <= min <= max", av_alpha_min, av_alpha_max);
+  PetscCheck(av_decay > 0, comm, PETSC_ERR_USER, "-av_decay %g: must be positive", av_decay);
+  PetscCheck(!av_directional || (av_switch == AVSwitch::Compression && av_type == AVType::Monaghan97), comm,
+             PETSC_ERR_USER, "-av_directional needs -av_switch compression with -av_type monaghan97");
+  PetscCheck(ac_alpha >= 0 && ac_beta >= 0 && ac_alpha_max >= 0, comm, PETSC_ERR_USER,
+             "-ac_alpha/-ac_beta/-ac_alpha_max: must be >= 0");
 
   PetscOptionsBegin(comm, "", "Time stepping and output", "sph");
   PetscCall(PetscOptionsReal("-cfl", "Courant factor C in dt = 2 C H / v_sig", "", cfl, &cfl, nullptr));
@@ -215,6 +286,9 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
   }
   PetscCall(PetscOptionsReal("-output_interval", "Simulation time between snapshots (0: first and last only)",
                              "", output_interval, &output_interval, nullptr));
+  PetscCall(PetscOptionsReal("-diagnostics_interval",
+                             "Simulation time between rows of timeseries.csv (0: first and last only)", "",
+                             diagnostics_interval, &diagnostics_interval, nullptr));
   PetscCall(PetscOptionsReal("-progress_interval", "Wall-clock seconds between progress lines (0: every step)",
                              "", progress_interval, &progress_interval, nullptr));
   PetscCall(PetscOptionsInt("-bench_rhs", "Benchmark: evaluate the RHS this many times on the initial state", "",

@@ -17,23 +17,28 @@ PetscErrorCode Particles::destroy() {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode Particles::create(MPI_Comm comm, int d, bool alpha) {
+bool Particles::has(const char *name) const {
+  for (const auto &f : real_fields)
+    if (f.first == name) return true;
+  return false;
+}
+
+PetscErrorCode Particles::create(MPI_Comm comm, int d, const std::vector<std::pair<std::string, int>> &extra) {
   PetscFunctionBeginUser;
   dim = d;
-  with_alpha = alpha;
   PetscCall(DMCreate(comm, &dm));
   PetscCall(DMSetType(dm, DMSWARM));
   PetscCall(DMSetDimension(dm, dim));
   PetscCall(DMSwarmSetType(dm, DMSWARM_BASIC));
   PetscCall(DMSwarmInitializeFieldRegister(dm));
   real_fields = {{field::coordinates, dim}, {field::velocity, dim}, {field::mass, 1}, {field::u, 1}};
-  if (with_alpha) real_fields.push_back({field::alpha, 1});
   for (const char *f : {field::H, field::rho, field::pressure, field::sound_speed, field::gradh, field::div_v,
                         field::div_v_prev, field::curl_v})
     real_fields.push_back({f, 1});
   real_fields.push_back({field::accel, dim});
   for (const char *f : {field::du_dt, field::v_signal, field::balsara, field::neighbours, field::fixed})
     real_fields.push_back({f, 1});
+  for (const auto &e : extra) real_fields.push_back(e);
   for (const auto &f : real_fields) PetscCall(DMSwarmRegisterPetscDatatypeField(dm, f.first.c_str(), f.second, PETSC_REAL));
   PetscCall(DMSwarmRegisterPetscDatatypeField(dm, field::id, 1, PETSC_INT64));
   PetscCall(DMSwarmFinalizeFieldRegister(dm));

@@ -13,6 +13,11 @@ PetscErrorCode Scene::diagnostics(MPI_Comm, const Config &, const Box &, const P
   return PETSC_SUCCESS;
 }
 
+PetscErrorCode Scene::timeseries(MPI_Comm, const Config &, const Box &, const ParticleView &, double,
+                                 SeriesRow &) const {
+  return PETSC_SUCCESS;
+}
+
 double support_guess(const Config &cfg, double dx) {
   return kernel_info(cfg.kernel).gamma_K[cfg.dim - 1] * cfg.eta * dx;
 }

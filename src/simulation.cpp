@@ -20,6 +20,7 @@
 #include "sph/particles.hpp"
 #include "sph/snapshot.hpp"
 #include "sph/version.hpp"
+#include "sph/viscosity.hpp"
 
 namespace sph {
 
@@ -50,6 +51,7 @@ PetscErrorCode check_unused_options(MPI_Comm comm);
 
 struct Totals {
   double kinetic = 0, thermal = 0, momentum[3] = {0, 0, 0}, mass = 0;
+  double L[3] = {0, 0, 0}; // angular momentum about the box centre
   double energy() const { return kinetic + thermal; }
 };
 
@@ -87,6 +89,10 @@ private:
   PetscErrorCode banner();
   PetscErrorCode progress(bool force);
   PetscErrorCode check_particles(const std::vector<ParticleInit> &p);
+  PetscErrorCode update_switches(double dt);
+  /// Calls fn(view) with a view of the owned particles (swarm fields, state unpacked first).
+  template <class F> PetscErrorCode with_view(F &&fn);
+  PetscErrorCode write_timeseries();
 
   MPI_Comm comm_;
   int rank_ = 0, size_ = 1;
@@ -103,12 +109,17 @@ private:
   double t_ = 0, dt_ = 0, t_end_ = 0, t_last_eval_ = 0, t_prev_eval_ = 0;
   long long step_ = 0, rhs_evals_ = 0;
   int snapshot_index_ = 0;
-  double next_output_ = 0;
+  double next_output_ = 0, next_diag_ = 0;
+  bool series_header_ = false;
+  double L0_[3] = {0, 0, 0};
   Totals initial_;
   double max_energy_drift_ = 0;
   double wall_start_ = 0, wall_setup_ = 0, last_progress_ = 0;
   double time_output_ = 0, time_rhs_ = 0, time_rebuild_ = 0, time_migrate_ = 0, bytes_output_ = 0;
   int migrations_ = 0, rebalances_ = 0;
+  std::vector<std::string> state_fields_; // scalar state blocks after u in the Vec (alpha, alpha_diff)
+  int block(int k) const { return (2 * D + 1 + k) * n_; } // offset of state block k
+  int state_size() const { return (2 * D + 1 + static_cast<int>(state_fields_.size())) * n_; }
   double cell_hint_ = 0, imbalance_ = 1.0, imbalance_max_ = 1.0;
   long long n_fixed_ = 0;
   std::string dt_reason_ = "cfl";
@@ -196,8 +207,40 @@ template <int D> PetscErrorCode Simulation<D>::setup() {
   long long nf = 0;
   for (const ParticleInit &p : mine) nf += p.fixed;
   PetscCallMPI(MPI_Allreduce(&nf, &n_fixed_, 1, MPI_LONG_LONG, MPI_SUM, comm_));
-  PetscCall(parts_.create(comm_, D, false));
+  // Fields of the active modules only (a module that is off costs nothing).
+  std::vector<std::pair<std::string, int>> extra;
+  const AVSwitch sw = cfg_.av_switch;
+  if (alpha_is_state(sw)) {
+    extra.push_back({field::alpha, 1}), extra.push_back({field::alpha_dt, 1});
+    state_fields_.push_back(field::alpha);
+  }
+  if (sw == AVSwitch::CullenDehnen) extra.push_back({field::alpha_loc, 1}), extra.push_back({field::vsig_cd, 1});
+  if (sw == AVSwitch::Sphenix) extra.push_back({field::div_v_step, 1});
+  if (sw == AVSwitch::Compression)
+    for (const char *f : {field::comp_indicator, field::comp_mach, field::comp_state, field::comp_toff})
+      extra.push_back({f, 1});
+  if (cfg_.ac_type == ACType::Sphenix) {
+    for (const char *f : {field::alpha_diff, field::laplace_u, field::alpha_max_ngb}) extra.push_back({f, 1});
+    state_fields_.push_back(field::alpha_diff);
+  }
+  if (cfg_.formulation == Formulation::DISPH) extra.push_back({field::energy_density, 1});
+  PetscCall(parts_.create(comm_, D, extra));
   PetscCall(parts_.append(mine));
+  {
+    const int n = parts_.local_size();
+    if (parts_.has(field::alpha)) {
+      double *a;
+      PetscCall(parts_.get(field::alpha, &a));
+      std::fill(a, a + n, cfg_.av_alpha_initial);
+      PetscCall(parts_.restore(field::alpha, &a));
+    }
+    if (parts_.has(field::alpha_diff)) {
+      double *a;
+      PetscCall(parts_.get(field::alpha_diff, &a));
+      std::fill(a, a + n, cfg_.ac_alpha);
+      PetscCall(parts_.restore(field::alpha_diff, &a));
+    }
+  }
   PetscCall(parts_.global_size(&n_total_));
   PetscCheck(n_total_ == count, comm_, PETSC_ERR_PLIB, "lost particles while distributing the initial condition");
   hydro_.set_r_cut(1.1 * hmax);
@@ -225,7 +268,7 @@ template <int D> PetscErrorCode Simulation<D>::create_state() {
   PetscFunctionBeginUser;
   n_ = parts_.local_size();
   if (U_) PetscCall(VecDestroy(&U_));
-  PetscCall(VecCreateMPI(comm_, (2 * D + 1) * n_, PETSC_DETERMINE, &U_));
+  PetscCall(VecCreateMPI(comm_, state_size(), PETSC_DETERMINE, &U_));
   PetscCall(pack());
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -243,6 +286,12 @@ template <int D> PetscErrorCode Simulation<D>::pack() {
   PetscCall(parts_.restore(field::u, &e));
   PetscCall(parts_.restore(field::velocity, &v));
   PetscCall(parts_.restore(field::coordinates, &x));
+  for (size_t k = 0; k < state_fields_.size(); ++k) {
+    double *s;
+    PetscCall(parts_.get(state_fields_[k].c_str(), &s));
+    std::copy(s, s + n_, u + block(static_cast<int>(k)));
+    PetscCall(parts_.restore(state_fields_[k].c_str(), &s));
+  }
   PetscCall(VecRestoreArray(U_, &u));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -261,6 +310,12 @@ template <int D> PetscErrorCode Simulation<D>::unpack() {
   PetscCall(parts_.restore(field::u, &e));
   PetscCall(parts_.restore(field::velocity, &v));
   PetscCall(parts_.restore(field::coordinates, &x));
+  for (size_t k = 0; k < state_fields_.size(); ++k) {
+    double *s;
+    PetscCall(parts_.get(state_fields_[k].c_str(), &s));
+    std::copy(u + block(static_cast<int>(k)), u + block(static_cast<int>(k)) + n_, s);
+    PetscCall(parts_.restore(state_fields_[k].c_str(), &s));
+  }
   PetscCall(VecRestoreArrayRead(U_, &u));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -313,8 +368,45 @@ template <int D> PetscErrorCode Simulation<D>::evaluate(Vec U, Vec F, double t) 
   out.dudt = f + 2 * D * n_;
   out.rho = rho, out.P = P, out.c = c, out.gradh = gradh, out.div_v = div, out.curl_v = curl;
   out.v_signal = vsig, out.balsara = bal, out.neighbours = ngb;
+  // Module fields: state blocks of the Vec and per-particle outputs in the swarm.
+  const int ia = alpha_is_state(cfg_.av_switch) ? 0 : -1;
+  const int iad = cfg_.ac_type == ACType::Sphenix ? (ia + 1) : -1;
+  if (ia >= 0) in.alpha = u + block(ia);
+  if (iad >= 0) in.alpha_diff = u + block(iad);
+  std::vector<std::pair<const char *, double *>> mods;
+  auto module_field = [&](const char *name, double **dst) -> PetscErrorCode {
+    PetscFunctionBeginUser;
+    if (parts_.has(name)) {
+      PetscCall(parts_.get(name, dst));
+      mods.push_back({name, *dst});
+    }
+    PetscFunctionReturn(PETSC_SUCCESS);
+  };
+  double *acc_prev = nullptr;
+  if (cfg_.av_switch == AVSwitch::CullenDehnen) { // the accelerations of the last evaluation
+    PetscCall(module_field(field::accel, &acc_prev));
+    in.accel_prev = acc_prev;
+  }
+  PetscCall(module_field(field::alpha_loc, &out.alpha_loc));
+  PetscCall(module_field(field::vsig_cd, &out.vsig_cd));
+  PetscCall(module_field(field::comp_indicator, &out.comp_indicator));
+  PetscCall(module_field(field::comp_mach, &out.comp_mach));
+  PetscCall(module_field(field::laplace_u, &out.laplace_u));
+  PetscCall(module_field(field::alpha_max_ngb, &out.alpha_max_ngb));
+  PetscCall(module_field(field::energy_density, &out.energy_density));
   std::copy(u + D * n_, u + 2 * D * n_, f); // dx/dt = v
   PetscErrorCode ierr = hydro_.evaluate(in, out);
+  if (!ierr) {
+    // State blocks: Morris-Monaghan alpha is integrated as an ODE; the other switches and the
+    // SPHENIX alpha_D are updated once per step (update_switches), so their rates are zero here.
+    for (size_t k = 0; k < state_fields_.size(); ++k) std::fill(f + block(static_cast<int>(k)), f + block(static_cast<int>(k)) + n_, 0.0);
+    if (cfg_.av_switch == AVSwitch::MorrisMonaghan)
+      for (int i = 0; i < n_; ++i)
+        f[block(ia) + i] = morris_monaghan_rate(u[block(ia) + i], div[i], c[i], H[i], cfg_.av_alpha_min,
+                                                cfg_.av_alpha_max, cfg_.av_decay);
+    if (acc_prev) std::copy(out.accel, out.accel + D * n_, acc_prev);
+  }
+  for (auto it = mods.rbegin(); it != mods.rend(); ++it) PetscCall(parts_.restore(it->first, &it->second));
   if (!ierr && n_fixed_ > 0) { // boundary particles: no motion, no heating
     double *fx;
     PetscCall(parts_.get(field::fixed, &fx));
@@ -322,6 +414,7 @@ template <int D> PetscErrorCode Simulation<D>::evaluate(Vec U, Vec F, double t) 
       if (fx[i] != 0.0) {
         for (int a = 0; a < D; ++a) f[D * i + a] = 0.0, out.accel[D * i + a] = 0.0;
         out.dudt[i] = 0.0;
+        for (size_t k = 0; k < state_fields_.size(); ++k) f[block(static_cast<int>(k)) + i] = 0.0;
       }
     PetscCall(parts_.restore(field::fixed, &fx));
   }
@@ -418,6 +511,12 @@ template <int D> PetscErrorCode Simulation<D>::rebuild(bool migrate, bool rebala
     std::copy(f + 2 * D * n_, f + (2 * D + 1) * n_, du);
     PetscCall(parts_.restore(field::du_dt, &du));
     PetscCall(parts_.restore(field::accel, &acc));
+    if (parts_.has(field::alpha_dt)) {
+      double *ad;
+      PetscCall(parts_.get(field::alpha_dt, &ad));
+      std::copy(f + block(0), f + block(0) + n_, ad);
+      PetscCall(parts_.restore(field::alpha_dt, &ad));
+    }
     PetscCall(VecRestoreArrayRead(Fc, &f));
   }
   if (rebalance) PetscCall(balanced_domain());
@@ -447,6 +546,13 @@ template <int D> PetscErrorCode Simulation<D>::rebuild(bool migrate, bool rebala
     std::copy(v, v + D * n_, f);
     std::copy(acc, acc + D * n_, f + D * n_);
     std::copy(du, du + n_, f + 2 * D * n_);
+    for (size_t k = 0; k < state_fields_.size(); ++k) std::fill(f + block(static_cast<int>(k)), f + block(static_cast<int>(k)) + n_, 0.0);
+    if (parts_.has(field::alpha_dt)) {
+      double *ad;
+      PetscCall(parts_.get(field::alpha_dt, &ad));
+      std::copy(ad, ad + n_, f + block(0));
+      PetscCall(parts_.restore(field::alpha_dt, &ad));
+    }
     PetscCall(parts_.restore(field::du_dt, &du));
     PetscCall(parts_.restore(field::accel, &acc));
     PetscCall(parts_.restore(field::velocity, &v));
@@ -454,6 +560,76 @@ template <int D> PetscErrorCode Simulation<D>::rebuild(bool migrate, bool rebala
     PetscCall(TSKDKSetCachedRHS(ts_, F_));
   }
   time_rebuild_ += MPI_Wtime() - t0;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// Once per step: the switches whose alpha is not an ODE (Cullen-Dehnen, SPHENIX, compression) and
+/// the SPHENIX conduction coefficient, from the last evaluation's indicators (METHODS §4.5-4.7, §4.9).
+template <int D> PetscErrorCode Simulation<D>::update_switches(double dt) {
+  PetscFunctionBeginUser;
+  const AVSwitch sw = cfg_.av_switch;
+  const bool any = sw == AVSwitch::CullenDehnen || sw == AVSwitch::Sphenix || sw == AVSwitch::Compression ||
+                   cfg_.ac_type == ACType::Sphenix;
+  if (!any || dt <= 0) PetscFunctionReturn(PETSC_SUCCESS);
+  double *u, *H, *c, *div, *vsig, *fx;
+  PetscCall(VecGetArray(U_, &u));
+  PetscCall(parts_.get(field::H, &H));
+  PetscCall(parts_.get(field::sound_speed, &c));
+  PetscCall(parts_.get(field::div_v, &div));
+  PetscCall(parts_.get(field::v_signal, &vsig));
+  PetscCall(parts_.get(field::fixed, &fx));
+  double *alpha = alpha_is_state(sw) ? u + block(0) : nullptr;
+  if (sw == AVSwitch::CullenDehnen) {
+    double *aloc, *vcd;
+    PetscCall(parts_.get(field::alpha_loc, &aloc));
+    PetscCall(parts_.get(field::vsig_cd, &vcd));
+    for (int i = 0; i < n_; ++i)
+      alpha[i] = std::fmax(cullen_dehnen_update(alpha[i], aloc[i], dt, H[i], vcd[i], cfg_.av_decay), cfg_.av_alpha_min);
+    PetscCall(parts_.restore(field::vsig_cd, &vcd));
+    PetscCall(parts_.restore(field::alpha_loc, &aloc));
+  } else if (sw == AVSwitch::Sphenix) {
+    double *dprev;
+    PetscCall(parts_.get(field::div_v_step, &dprev));
+    for (int i = 0; i < n_; ++i) {
+      alpha[i] = sphenix_update(alpha[i], div[i], dprev[i], dt, c[i], H[i], cfg_.av_alpha_min, cfg_.av_alpha_max,
+                                cfg_.av_decay);
+      dprev[i] = div[i];
+    }
+    PetscCall(parts_.restore(field::div_v_step, &dprev));
+  } else if (sw == AVSwitch::Compression) {
+    double *I, *M, *on, *toff;
+    PetscCall(parts_.get(field::comp_indicator, &I));
+    PetscCall(parts_.get(field::comp_mach, &M));
+    PetscCall(parts_.get(field::comp_state, &on));
+    PetscCall(parts_.get(field::comp_toff, &toff));
+    for (int i = 0; i < n_; ++i) {
+      CompressionState st{on[i], toff[i]};
+      alpha[i] = std::fmax(compression_update(cfg_, st, I[i], M[i], dt, c[i], H[i]), cfg_.av_alpha_min);
+      on[i] = st.on, toff[i] = st.off_time;
+    }
+    PetscCall(parts_.restore(field::comp_toff, &toff));
+    PetscCall(parts_.restore(field::comp_state, &on));
+    PetscCall(parts_.restore(field::comp_mach, &M));
+    PetscCall(parts_.restore(field::comp_indicator, &I));
+  }
+  if (cfg_.ac_type == ACType::Sphenix) {
+    double *lap, *amax;
+    double *aD = u + block(alpha ? 1 : 0);
+    PetscCall(parts_.get(field::laplace_u, &lap));
+    PetscCall(parts_.get(field::alpha_max_ngb, &amax));
+    for (int i = 0; i < n_; ++i)
+      aD[i] = sphenix_conduction_update(aD[i], lap[i], u[2 * D * n_ + i], vsig[i], H[i], dt, amax[i], cfg_);
+    PetscCall(parts_.restore(field::alpha_max_ngb, &amax));
+    PetscCall(parts_.restore(field::laplace_u, &lap));
+  }
+  for (int i = 0; i < n_ && alpha; ++i)
+    if (fx[i] != 0.0) alpha[i] = cfg_.av_alpha_min;
+  PetscCall(parts_.restore(field::fixed, &fx));
+  PetscCall(parts_.restore(field::v_signal, &vsig));
+  PetscCall(parts_.restore(field::div_v, &div));
+  PetscCall(parts_.restore(field::sound_speed, &c));
+  PetscCall(parts_.restore(field::H, &H));
+  PetscCall(VecRestoreArray(U_, &u));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -495,22 +671,28 @@ template <int D> PetscErrorCode Simulation<D>::totals(Totals *t) {
   const double *u, *m;
   PetscCall(VecGetArrayRead(U_, &u));
   PetscCall(parts_.get(field::mass, const_cast<double **>(&m)));
-  double loc[6] = {0, 0, 0, 0, 0, 0};
+  double loc[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
   for (int i = 0; i < n_; ++i) {
-    double v2 = 0;
+    double v2 = 0, r[3] = {0, 0, 0}, vv[3] = {0, 0, 0};
     for (int a = 0; a < D; ++a) {
       const double v = u[D * n_ + D * i + a];
       v2 += v * v;
       loc[2 + a] += m[i] * v;
+      vv[a] = v;
+      r[a] = u[D * i + a] - (box_.lo[a] + 0.5 * box_.length[a]);
     }
     loc[0] += 0.5 * m[i] * v2;
     loc[1] += m[i] * u[2 * D * n_ + i];
     loc[5] += m[i];
+    loc[6] += m[i] * (r[1] * vv[2] - r[2] * vv[1]);
+    loc[7] += m[i] * (r[2] * vv[0] - r[0] * vv[2]);
+    loc[8] += m[i] * (r[0] * vv[1] - r[1] * vv[0]);
   }
   PetscCall(parts_.restore(field::mass, const_cast<double **>(&m)));
   PetscCall(VecRestoreArrayRead(U_, &u));
-  double glob[6];
-  PetscCallMPI(MPI_Allreduce(loc, glob, 6, MPI_DOUBLE, MPI_SUM, comm_));
+  double glob[9];
+  PetscCallMPI(MPI_Allreduce(loc, glob, 9, MPI_DOUBLE, MPI_SUM, comm_));
+  for (int a = 0; a < 3; ++a) t->L[a] = glob[6 + a];
   t->kinetic = glob[0];
   t->thermal = glob[1];
   for (int a = 0; a < 3; ++a) t->momentum[a] = glob[2 + a];
@@ -552,10 +734,23 @@ template <int D> PetscErrorCode Simulation<D>::write_output() {
       {"InternalEnergy", 1, u, false},  {"Density", 1, rho, false}, {"SmoothingLength", 1, hsm.data(), false},
       {"KernelSupportRadius", 1, H, false}, {"Pressure", 1, P, false}, {"SoundSpeed", 1, c, false},
       {"Accelerations", D, acc, true}};
+  // Module fields under SWIFT's names where SWIFT has them.
+  std::vector<std::pair<const char *, double *>> mod;
+  for (const auto &nf : {std::make_pair(field::alpha, "ViscosityParameters"),
+                         std::make_pair(field::alpha_diff, "DiffusionParameters"),
+                         std::make_pair(field::energy_density, "EnergyDensity"),
+                         std::make_pair(field::comp_indicator, "CompressionIndicator")})
+    if (parts_.has(nf.first)) {
+      double *p;
+      PetscCall(parts_.get(nf.first, &p));
+      mod.push_back({nf.first, p});
+      fields.push_back({nf.second, 1, p, false});
+    }
   char name[64];
   std::snprintf(name, sizeof name, "/snapshot_%04d.h5", snapshot_index_);
   double bytes = 0;
   PetscErrorCode ierr = write_snapshot(comm_, cfg_.output_dir + name, h, n_, fields, id, cfg_.output_single, &bytes);
+  for (auto &mf : mod) PetscCall(parts_.restore(mf.first, &mf.second));
   PetscCall(parts_.restore_ids(&id));
   PetscCall(parts_.restore(field::accel, &acc));
   PetscCall(parts_.restore(field::sound_speed, &c));
@@ -628,7 +823,9 @@ template <int D> PetscErrorCode Simulation<D>::run() {
   PetscCall(check_unused_options(comm_));
   PetscCall(banner());
   PetscCall(write_output());
+  PetscCall(write_timeseries());
   next_output_ = cfg_.output_interval > 0 ? cfg_.output_interval : t_end_;
+  next_diag_ = cfg_.diagnostics_interval > 0 ? cfg_.diagnostics_interval : t_end_;
   last_progress_ = MPI_Wtime();
   const double eps = 1e-12 * std::max(1.0, t_end_);
   TSType tstype;
@@ -644,7 +841,7 @@ template <int D> PetscErrorCode Simulation<D>::run() {
     double dt = hydro_.stats().dt_cfl;
     dt_reason_ = "cfl";
     if (adaptive && dt_adapt < dt) dt = dt_adapt, dt_reason_ = "adapt";
-    const double target = std::min(next_output_, t_end_);
+    const double target = std::min({next_output_, next_diag_, t_end_});
     if (t_ + dt >= target - 1e-3 * dt) dt = target - t_, dt_reason_ = "output";
     dt_ = dt;
     PetscCall(TSSetTimeStep(ts_, dt));
@@ -667,6 +864,7 @@ template <int D> PetscErrorCode Simulation<D>::run() {
       dt_adapt = next;
     }
     bool migrate = false;
+    PetscCall(update_switches(dt_));
     PetscCall(post_step(&migrate));
     bool rebalance = false;
     if (size_ > 1 && cfg_.balance_interval > 0 && step_ % cfg_.balance_interval == 0) {
@@ -691,14 +889,102 @@ template <int D> PetscErrorCode Simulation<D>::run() {
       PetscCall(write_output());
       next_output_ += cfg_.output_interval;
     }
+    if (t_ >= next_diag_ - eps && t_ < t_end_ - eps) {
+      PetscCall(write_timeseries());
+      while (next_diag_ <= t_ + eps) next_diag_ += cfg_.diagnostics_interval;
+    }
     PetscCall(progress(cfg_.progress_interval <= 0));
   }
   // Final state: consistent derived fields, snapshot, diagnostics.
   PetscCall(unpack());
   PetscCall(evaluate(U_, F_, t_));
   PetscCall(write_output());
+  PetscCall(write_timeseries());
   PetscCall(progress(true));
   PetscCall(write_summary());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D>
+template <class F>
+PetscErrorCode Simulation<D>::with_view(F &&fn) {
+  PetscFunctionBeginUser;
+  PetscCall(unpack());
+  double *px, *pv, *m, *u, *rho, *P, *H, *fx, *al = nullptr;
+  std::int64_t *id;
+  PetscCall(parts_.get(field::coordinates, &px));
+  PetscCall(parts_.get(field::velocity, &pv));
+  PetscCall(parts_.get(field::mass, &m));
+  PetscCall(parts_.get(field::u, &u));
+  PetscCall(parts_.get(field::rho, &rho));
+  PetscCall(parts_.get(field::pressure, &P));
+  PetscCall(parts_.get(field::H, &H));
+  PetscCall(parts_.get(field::fixed, &fx));
+  PetscCall(parts_.get_ids(&id));
+  if (parts_.has(field::alpha)) PetscCall(parts_.get(field::alpha, &al));
+  ParticleView view;
+  view.dim = D, view.n = n_, view.x = px, view.v = pv, view.m = m, view.u = u, view.rho = rho, view.P = P;
+  view.H = H, view.fixed = fx, view.id = id, view.alpha = al;
+  PetscErrorCode ierr = fn(view);
+  if (al) PetscCall(parts_.restore(field::alpha, &al));
+  PetscCall(parts_.restore_ids(&id));
+  PetscCall(parts_.restore(field::fixed, &fx));
+  PetscCall(parts_.restore(field::H, &H));
+  PetscCall(parts_.restore(field::pressure, &P));
+  PetscCall(parts_.restore(field::rho, &rho));
+  PetscCall(parts_.restore(field::u, &u));
+  PetscCall(parts_.restore(field::mass, &m));
+  PetscCall(parts_.restore(field::velocity, &pv));
+  PetscCall(parts_.restore(field::coordinates, &px));
+  PetscCall(ierr);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// One row of output_dir/timeseries.csv: conserved totals, alpha statistics and the scene's columns.
+template <int D> PetscErrorCode Simulation<D>::write_timeseries() {
+  PetscFunctionBeginUser;
+  Totals now;
+  PetscCall(totals(&now));
+  SeriesRow row = {{"time", t_}, {"step", static_cast<double>(step_)}, {"kinetic", now.kinetic},
+                   {"thermal", now.thermal}, {"energy", now.energy()},
+                   {"energy_rel_drift", (now.energy() - initial_.energy()) / std::fabs(initial_.energy())}};
+  for (int a = 0; a < D; ++a) row.push_back({std::string("momentum_") + "xyz"[a], now.momentum[a]});
+  if (D == 2) row.push_back({"angular_momentum", now.L[2]});
+  if (D == 3)
+    for (int a = 0; a < 3; ++a) row.push_back({std::string("angular_momentum_") + "xyz"[a], now.L[a]});
+  PetscCall(with_view([&](const ParticleView &p) -> PetscErrorCode {
+    PetscFunctionBeginUser;
+    if (p.alpha) {
+      double loc[3] = {0, 0, 0}, glob[3], mx = 0, gmx;
+      for (int i = 0; i < p.n; ++i) {
+        if (p.fixed[i] != 0) continue;
+        loc[0] += p.alpha[i], loc[1] += 1, mx = std::max(mx, p.alpha[i]);
+      }
+      PetscCallMPI(MPI_Allreduce(loc, glob, 2, MPI_DOUBLE, MPI_SUM, comm_));
+      PetscCallMPI(MPI_Allreduce(&mx, &gmx, 1, MPI_DOUBLE, MPI_MAX, comm_));
+      row.push_back({"alpha_mean", glob[1] > 0 ? glob[0] / glob[1] : 0.0});
+      row.push_back({"alpha_max", gmx});
+    }
+    PetscCall(scene_.timeseries(comm_, cfg_, box_, p, t_, row));
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }));
+  if (rank_ == 0) {
+    if (snapshot_index_ == 0) PetscCall(make_dirs(PETSC_COMM_SELF, cfg_.output_dir));
+    const std::string path = cfg_.output_dir + "/timeseries.csv";
+    std::ofstream out(path, series_header_ ? std::ios::app : std::ios::trunc);
+    if (!series_header_) {
+      for (size_t k = 0; k < row.size(); ++k) out << (k ? "," : "") << row[k].first;
+      out << "\n";
+      series_header_ = true;
+    }
+    char buf[32];
+    for (size_t k = 0; k < row.size(); ++k) {
+      std::snprintf(buf, sizeof buf, "%.12g", row[k].second);
+      out << (k ? "," : "") << buf;
+    }
+    out << "\n";
+    PetscCheck(out.good(), PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "cannot write %s", path.c_str());
+  }
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -708,28 +994,7 @@ template <int D> PetscErrorCode Simulation<D>::write_summary() {
   Totals fin;
   PetscCall(totals(&fin));
   // Scene diagnostics on the final state.
-  std::vector<double> x(D * n_), v(D * n_);
-  {
-    double *px, *pv, *m, *u, *rho, *P, *H;
-    PetscCall(parts_.get(field::coordinates, &px));
-    PetscCall(parts_.get(field::velocity, &pv));
-    PetscCall(parts_.get(field::mass, &m));
-    PetscCall(parts_.get(field::u, &u));
-    PetscCall(parts_.get(field::rho, &rho));
-    PetscCall(parts_.get(field::pressure, &P));
-    PetscCall(parts_.get(field::H, &H));
-    ParticleView pvw;
-    pvw.dim = D, pvw.n = n_, pvw.x = px, pvw.v = pv, pvw.m = m, pvw.u = u, pvw.rho = rho, pvw.P = P, pvw.H = H;
-    PetscErrorCode ierr = scene_.diagnostics(comm_, cfg_, box_, pvw, t_, errors_);
-    PetscCall(parts_.restore(field::H, &H));
-    PetscCall(parts_.restore(field::pressure, &P));
-    PetscCall(parts_.restore(field::rho, &rho));
-    PetscCall(parts_.restore(field::u, &u));
-    PetscCall(parts_.restore(field::mass, &m));
-    PetscCall(parts_.restore(field::velocity, &pv));
-    PetscCall(parts_.restore(field::coordinates, &px));
-    PetscCall(ierr);
-  }
+  PetscCall(with_view([&](const ParticleView &p) { return scene_.diagnostics(comm_, cfg_, box_, p, t_, errors_); }));
   if (rank_ != 0) PetscFunctionReturn(PETSC_SUCCESS);
   const HydroStats &s = hydro_.stats();
   Json j = Json::object();
@@ -777,6 +1042,16 @@ template <int D> PetscErrorCode Simulation<D>::write_summary() {
   double dp = 0, pabs = 0;
   for (int a = 0; a < 3; ++a) dp += (fin.momentum[a] - initial_.momentum[a]) * (fin.momentum[a] - initial_.momentum[a]);
   c.set("momentum_abs_drift", std::sqrt(dp));
+  {
+    double dL = 0, L0 = 0;
+    for (int a = 0; a < 3; ++a) {
+      dL += (fin.L[a] - initial_.L[a]) * (fin.L[a] - initial_.L[a]);
+      L0 += initial_.L[a] * initial_.L[a];
+    }
+    c.set("angular_momentum_initial", std::sqrt(L0));
+    c.set("angular_momentum_abs_drift", std::sqrt(dL));
+    c.set("angular_momentum_rel_drift", L0 > 0 ? std::sqrt(dL / L0) : std::sqrt(dL));
+  }
   for (int a = 0; a < D; ++a) pabs += fin.momentum[a] * fin.momentum[a];
   c.set("momentum_final", std::sqrt(pabs));
   c.set("mass", fin.mass);

@@ -11,7 +11,8 @@ namespace sph {
 
 enum class Formulation { SSPH, DISPH };
 enum class AVType { None, Monaghan97, MonaghanGingold };
-enum class AVSwitch { None, Balsara };
+enum class AVSwitch { None, Balsara, MorrisMonaghan, CullenDehnen, Sphenix, Compression };
+enum class ACType { None, Price08, Sphenix };
 
 /// Geometry of the global box: per axis its lower corner, length and boundary kind.
 /// Axes beyond the dimension are unused (length 1, periodic) so loops can run over 3 axes.
@@ -34,10 +35,13 @@ struct SceneDefaults {
   double gamma = 5.0 / 3.0;
   double t_end = 0.2;
   double output_interval = 0.0; // 0: write only the initial and final snapshots
+  double diagnostics_interval = 0.0; // time-series rows (0: first and last only)
   AVType av_type = AVType::Monaghan97;
   double av_alpha = 1.0;
   AVSwitch av_switch = AVSwitch::Balsara;
   double h_tolerance = 1e-4;
+  Formulation formulation = Formulation::SSPH;
+  ACType ac_type = ACType::None;
 };
 
 struct Config {
@@ -61,6 +65,18 @@ struct Config {
   double av_beta = 3.0;
   AVSwitch av_switch = AVSwitch::Balsara;
   double balsara_epsilon = 1e-4;
+  // time-dependent switches (METHODS §4.4-4.6, §4.9): alpha bounds, decay constant, initial value
+  double av_alpha_min = 0.0, av_alpha_max = 2.0;
+  double av_decay = 0.05;        // l of CD/SPHENIX, sigma of Morris-Monaghan, l of the compression switch
+  double av_alpha_initial = 0.1;
+  bool av_directional = false;       // compression switch: viscosity along the compression axis only
+  bool av_torque_correction = true;  // ... with its directional pair force projected on x_ij (central)
+  double compression_epsilon = 0.01; // eps c/H floor in the compression indicator
+  double compression_on = 2.0, compression_off = 1.0, mach_on = 0.1, mach_off = 0.03;
+  // artificial conduction (METHODS §4.7)
+  ACType ac_type = ACType::None;
+  double ac_alpha = 1.0;                  // Price (2008) alpha_u; SPHENIX initial alpha_D
+  double ac_beta = 1.0, ac_alpha_max = 1.0; // SPHENIX beta_D and alpha_D,max
   // time stepping
   double cfl = 0.1;
   double t_end = 0.2;
@@ -68,6 +84,7 @@ struct Config {
   // output
   std::string output_dir;
   double output_interval = 0.0;
+  double diagnostics_interval = 0.0;
   bool output_single = false;
   double progress_interval = 2.0;
   // run control
@@ -91,6 +108,12 @@ struct Config {
 const char *formulation_name(Formulation f);
 const char *av_type_name(AVType t);
 const char *av_switch_name(AVSwitch s);
+const char *ac_type_name(ACType t);
+/// Whether alpha is a per-particle state variable (time-dependent switches).
+inline bool alpha_is_state(AVSwitch s) {
+  return s == AVSwitch::MorrisMonaghan || s == AVSwitch::CullenDehnen || s == AVSwitch::Sphenix ||
+         s == AVSwitch::Compression;
+}
 
 /// Matches value against choices; on failure raises a PETSc user error naming the option.
 PetscErrorCode choose(MPI_Comm comm, const char *option, const std::string &value,

@@ -16,6 +16,8 @@ struct HydroState {
   int n = 0;
   const double *x = nullptr, *v = nullptr, *u = nullptr, *m = nullptr;
   const double *alpha = nullptr; // per-particle viscosity alpha, or nullptr for the constant
+  const double *alpha_diff = nullptr; // per-particle conduction alpha_D (SPHENIX conduction)
+  const double *accel_prev = nullptr; // dim*n, last accelerations (Cullen-Dehnen d(div v)/dt)
   double *H = nullptr;           // in: guess of the support radius; out: converged value
 };
 
@@ -25,6 +27,12 @@ struct HydroOutput {
   double *dudt = nullptr;  // n
   double *rho = nullptr, *P = nullptr, *c = nullptr, *gradh = nullptr, *div_v = nullptr, *curl_v = nullptr,
          *v_signal = nullptr, *balsara = nullptr, *neighbours = nullptr;
+  double *energy_density = nullptr; // q (DISPH)
+  // Gradient pass (switches that need it): matrix-corrected grad v (dim*dim, row a = d v_a / d x_b),
+  // Cullen-Dehnen alpha_loc and its signal velocity, compression indicator and Mach number,
+  // Laplacian of u and the largest neighbour alpha (SPHENIX conduction).
+  double *grad_v = nullptr, *alpha_loc = nullptr, *vsig_cd = nullptr, *comp_indicator = nullptr,
+         *comp_mach = nullptr, *laplace_u = nullptr, *alpha_max_ngb = nullptr;
 };
 
 /// Counters of the last evaluation (local unless stated).
@@ -66,10 +74,14 @@ private:
   template <class K>
   void density_particle(int k, double *need, const int *l1 = nullptr, int n1 = 0, const int *l2 = nullptr,
                         int n2 = 0, double R_known = 0);
-  template <class K> void density_pairs(int i, const int *list, int n);
+  template <class K, bool DI> void density_pairs(int i, const int *list, int n);
   template <class K> void finish_density(int k, double H, bool capped);
   template <class K> void force_pass();
-  template <class K, int AV> void force_pairs(int i, const int *list, int n);
+  template <class K, int AV, int AC, bool DI> void force_pairs(int i, const int *list, int n);
+  template <class K> void gradient_pass();
+  template <class K, bool CD> void gradient_pairs(int i, const int *list, int n);
+  void finish_gradients(int k, HydroOutput &out, int owned_index);
+  PetscErrorCode exchange_normals();
 
 public:
   /// Visits every cell a with the frame ranges of the partner cells of its half stencil (each cell
@@ -94,8 +106,11 @@ private:
 
   // Raw (unsorted) particle list of one evaluation: [owned | halo ghosts | mirror ghosts].
   int n_own_ = 0, n_raw_ = 0;
-  std::vector<double> raw_x_, raw_v_, raw_m_, raw_u_, raw_H_, raw_alpha_;
+  std::vector<double> raw_x_, raw_v_, raw_m_, raw_u_, raw_H_;
+  std::vector<double> raw_extra_; // n_extra_ per particle: alpha, [alpha_D], [previous acceleration]
+  int n_extra_ = 1, extra_alphaD_ = -1, extra_accel_ = -1;
   std::vector<int> mirror_source_; // raw index of each mirror ghost's source
+  std::vector<int> mirror_axes_;   // bit mask of the axes each mirror ghost is reflected across
   std::vector<double> recv_;
 
   // Cell grid over the extended subdomain.
@@ -109,9 +124,14 @@ private:
   std::vector<double> fx_[D], fv_[D], fm_, fu_, fH_, falpha_;
   std::vector<double> frho_, fP_, fc_, fgradh_, fbalsara_, fdiv_, fcurl_, fngb_;
   std::vector<double> facc_[D], fdudt_, fvsig_;
-  // per-particle precomputed factors and density-pass accumulators
-  std::vector<double> fH2_, finvH_, fdWf_, fA_, finvm_;
-  std::vector<double> sS_, sSq_, sRho_, sDrho_, sDiv_, sCurl_[3], sCount_;
+  // per-particle precomputed factors and density-pass accumulators; X is the formulation's weight
+  // (m for SSPH, U = m u for DISPH), A its pressure factor (P/rho^2, or (gamma-1) u / q)
+  std::vector<double> fH2_, finvH_, fdWf_, fA_, finvm_, fX_, finvX_, fq_, falphaD_, fap_[D], fn1_[D];
+  std::vector<double> sS_, sSq_, sRho_, sDrho_, sDiv_, sCurl_[3], sCount_, sU_, sdU_;
+  // gradient-pass accumulators (D x D matrices by component, plus scalars)
+  std::vector<double> gDv_[D * D], gT_[D * D], gDa_[D * D], gR_, gLap_, gVsig_, gAmax_;
+  bool need_gradients_ = false, lists_final_ = false;
+  void ensure_lists();
   std::vector<int> gather_idx_;
   std::vector<double> gather_r_, vsig_buf_;
   std::vector<int> nbr_start_, nbr_list_;

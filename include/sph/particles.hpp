@@ -36,6 +36,19 @@ inline constexpr const char *balsara = "balsara";
 inline constexpr const char *neighbours = "neighbours";
 inline constexpr const char *id = "id";
 inline constexpr const char *fixed = "fixed"; // 1 for boundary particles that never move
+// module fields (registered only when a module needs them)
+inline constexpr const char *alpha_dt = "alpha_dt";             // cached d alpha/dt (Morris-Monaghan)
+inline constexpr const char *alpha_diff = "alpha_diff";         // SPHENIX conduction alpha_D
+inline constexpr const char *alpha_loc = "alpha_loc";           // Cullen-Dehnen local alpha
+inline constexpr const char *vsig_cd = "vsig_cd";               // Cullen-Dehnen signal velocity
+inline constexpr const char *div_v_step = "div_v_step";         // div v one step ago (SPHENIX)
+inline constexpr const char *comp_indicator = "comp_indicator"; // compression switch indicator I
+inline constexpr const char *comp_mach = "comp_mach";           // compression Mach number M
+inline constexpr const char *comp_state = "comp_state";         // compression switch on (1) / off (0)
+inline constexpr const char *comp_toff = "comp_toff";           // time the off condition has lasted
+inline constexpr const char *laplace_u = "laplace_u";           // Laplacian of u (SPHENIX conduction)
+inline constexpr const char *alpha_max_ngb = "alpha_max_ngb";   // largest neighbour alpha
+inline constexpr const char *energy_density = "energy_density"; // q (DISPH)
 } // namespace field
 
 class Particles {
@@ -45,7 +58,9 @@ public:
   Particles &operator=(const Particles &) = delete;
   ~Particles();
 
-  PetscErrorCode create(MPI_Comm comm, int dim, bool with_alpha);
+  /// Registers the common fields plus the extra real fields (name, block size) the active modules need.
+  PetscErrorCode create(MPI_Comm comm, int dim, const std::vector<std::pair<std::string, int>> &extra);
+  bool has(const char *name) const;
   PetscErrorCode destroy();
   int local_size() const;
   PetscErrorCode global_size(PetscInt *n) const;
@@ -65,7 +80,6 @@ public:
 
   DM dm = nullptr;
   int dim = 3;
-  bool with_alpha = false;
 
   /// Real fields with their block sizes (state, derived), in registration order.
   std::vector<std::pair<std::string, int>> real_fields;

@@ -31,7 +31,13 @@ struct ParticleView {
   const double *x = nullptr; // n*dim, interleaved
   const double *v = nullptr; // n*dim
   const double *m = nullptr, *u = nullptr, *rho = nullptr, *P = nullptr, *H = nullptr;
+  const double *alpha = nullptr; // per-particle viscosity alpha (time-dependent switches), or nullptr
+  const double *fixed = nullptr; // 1 for boundary particles
+  const std::int64_t *id = nullptr;
 };
+
+/// One row of a scene's time series: (column name, value).
+using SeriesRow = std::vector<std::pair<std::string, double>>;
 
 using Emit = std::function<void(const ParticleInit &)>;
 
@@ -55,6 +61,9 @@ public:
   /// Adds error norms against the exact solution to `errors` (collective over comm).
   virtual PetscErrorCode diagnostics(MPI_Comm comm, const Config &cfg, const Box &box,
                                      const ParticleView &p, double t, Json &errors) const;
+  /// Appends the scene's time-series columns at time t (collective; every rank gets the values).
+  virtual PetscErrorCode timeseries(MPI_Comm comm, const Config &cfg, const Box &box, const ParticleView &p,
+                                    double t, SeriesRow &row) const;
 };
 
 /// Initial conditions read from a GADGET/SWIFT-layout HDF5 file (-ic path).

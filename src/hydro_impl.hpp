@@ -1,3 +1,5 @@
+#pragma once
+// Implementation of sph::Hydro<D>, included by hydro_1d.cpp, hydro_2d.cpp and hydro_3d.cpp.
 #include "sph/hydro.hpp"
 
 #include <algorithm>
@@ -9,6 +11,7 @@
 #include <type_traits>
 
 #include "sph/log.hpp"
+#include "sph/viscosity.hpp"
 
 namespace sph {
 
@@ -40,10 +43,11 @@ template <int D> void Hydro<D>::wrap(double *x) const {
 template <int D> PetscErrorCode Hydro<D>::build_frame(const HydroState &in) {
   PetscFunctionBeginUser;
   const double r_ext = halo_depth(); // support radius bound plus the migration skin
-  // Halo ghosts: x (shifted), v, m, u, H, alpha.
+  // Halo ghosts: x (shifted), v, m, u, H and the extras (alpha, [alpha_D], [previous acceleration]).
   PetscCall(PetscLogEventBegin(log_events().halo, 0, 0, 0, 0));
   PetscCall(halo_.plan(dom_, raw_x_.data(), n_own_, r_ext));
-  constexpr int stride = 2 * D + 4;
+  const int ne = n_extra_;
+  const int stride = 2 * D + 3 + ne;
   PetscCall(halo_.exchange(
       stride,
       [&](int i, const double *shift, double *out) {
@@ -52,7 +56,7 @@ template <int D> PetscErrorCode Hydro<D>::build_frame(const HydroState &in) {
         out[2 * D] = raw_m_[i];
         out[2 * D + 1] = raw_u_[i];
         out[2 * D + 2] = raw_H_[i];
-        out[2 * D + 3] = raw_alpha_[i];
+        for (int e = 0; e < ne; ++e) out[2 * D + 3 + e] = raw_extra_[static_cast<size_t>(ne) * i + e];
       },
       recv_));
   PetscCall(PetscLogEventEnd(log_events().halo, 0, 0, 0, 0));
@@ -61,16 +65,18 @@ template <int D> PetscErrorCode Hydro<D>::build_frame(const HydroState &in) {
   n_raw_ = n_own_ + ng;
   raw_x_.resize(static_cast<size_t>(D) * n_raw_);
   raw_v_.resize(static_cast<size_t>(D) * n_raw_);
-  raw_m_.resize(n_raw_), raw_u_.resize(n_raw_), raw_H_.resize(n_raw_), raw_alpha_.resize(n_raw_);
+  raw_m_.resize(n_raw_), raw_u_.resize(n_raw_), raw_H_.resize(n_raw_), raw_extra_.resize(static_cast<size_t>(ne) * n_raw_);
   for (int g = 0; g < ng; ++g) {
     const double *rec = &recv_[static_cast<size_t>(stride) * g];
     const int p = n_own_ + g;
     for (int a = 0; a < D; ++a) raw_x_[D * p + a] = rec[a], raw_v_[D * p + a] = rec[D + a];
-    raw_m_[p] = rec[2 * D], raw_u_[p] = rec[2 * D + 1], raw_H_[p] = rec[2 * D + 2], raw_alpha_[p] = rec[2 * D + 3];
+    raw_m_[p] = rec[2 * D], raw_u_[p] = rec[2 * D + 1], raw_H_[p] = rec[2 * D + 2];
+    for (int e = 0; e < ne; ++e) raw_extra_[static_cast<size_t>(ne) * p + e] = rec[2 * D + 3 + e];
   }
 
   // Mirror ghosts across reflecting walls (mirrors of mirrors give the corner images).
   mirror_source_.clear();
+  mirror_axes_.clear();
   const int n_src = n_raw_;
   for (int a = 0; a < D; ++a) {
     if (!box_.mirror(a)) continue;
@@ -85,11 +91,13 @@ template <int D> PetscErrorCode Hydro<D>::build_frame(const HydroState &in) {
         const int q = n_raw_++;
         raw_x_.resize(static_cast<size_t>(D) * n_raw_), raw_v_.resize(static_cast<size_t>(D) * n_raw_);
         raw_m_.push_back(raw_m_[p]), raw_u_.push_back(raw_u_[p]), raw_H_.push_back(raw_H_[p]);
-        raw_alpha_.push_back(raw_alpha_[p]);
+        for (int e = 0; e < ne; ++e) raw_extra_.push_back(raw_extra_[static_cast<size_t>(ne) * p + e]);
         for (int b = 0; b < D; ++b) raw_x_[D * q + b] = raw_x_[D * p + b], raw_v_[D * q + b] = raw_v_[D * p + b];
         raw_x_[D * q + a] = 2.0 * wall - raw_x_[D * p + a];
         raw_v_[D * q + a] = -raw_v_[D * p + a];
+        if (extra_accel_ >= 0) raw_extra_[static_cast<size_t>(ne) * q + extra_accel_ + a] *= -1.0; // reflected too
         mirror_source_.push_back(p < n_src ? p : mirror_source_[p - n_src]);
+        mirror_axes_.push_back((p < n_src ? 0 : mirror_axes_[p - n_src]) ^ (1 << a));
       }
     }
   }
@@ -153,10 +161,18 @@ template <int D> PetscErrorCode Hydro<D>::build_frame(const HydroState &in) {
   }
   for (int a = 0; a < D; ++a) fx_[a].resize(n_raw_), fv_[a].resize(n_raw_), facc_[a].resize(n_raw_);
   fm_.resize(n_raw_), fu_.resize(n_raw_), fH_.resize(n_raw_), falpha_.resize(n_raw_);
+  if (extra_alphaD_ >= 0) falphaD_.resize(n_raw_);
+  if (extra_accel_ >= 0)
+    for (int a = 0; a < D; ++a) fap_[a].resize(n_raw_);
   for (int k = 0; k < n_raw_; ++k) {
     const int p = raw_of_[k];
     for (int a = 0; a < D; ++a) fx_[a][k] = raw_x_[D * p + a], fv_[a][k] = raw_v_[D * p + a];
-    fm_[k] = raw_m_[p], fu_[k] = raw_u_[p], fH_[k] = raw_H_[p], falpha_[k] = raw_alpha_[p];
+    fm_[k] = raw_m_[p], fu_[k] = raw_u_[p], fH_[k] = raw_H_[p];
+    const double *ex = &raw_extra_[static_cast<size_t>(ne) * p];
+    falpha_[k] = ex[0];
+    if (extra_alphaD_ >= 0) falphaD_[k] = ex[extra_alphaD_];
+    if (extra_accel_ >= 0)
+      for (int a = 0; a < D; ++a) fap_[a][k] = ex[extra_accel_ + a];
   }
   frho_.assign(n_raw_, 0), fP_.assign(n_raw_, 0), fc_.assign(n_raw_, 0), fgradh_.assign(n_raw_, 0);
   fbalsara_.assign(n_raw_, 1), fdiv_.assign(n_raw_, 0), fcurl_.assign(n_raw_, 0), fngb_.assign(n_raw_, 0);
@@ -316,9 +332,10 @@ void Hydro<D>::build_neighbour_lists(const std::vector<double> &H2) {
   for (int i = 0; i < n_raw_; ++i) nbr_start_[i + 1] = std::max(nbr_start_[i + 1], nbr_start_[i]);
 }
 
-// One particle i against the contiguous frame range [j0, j1): symmetric density sums at fixed H.
+// One particle i against its partner list: symmetric density sums at fixed H (plus, for DISPH,
+// the energy-density sums with weights U = m u, METHODS §3b).
 template <int D>
-template <class K>
+template <class K, bool DI>
 void Hydro<D>::density_pairs(int i, const int *list, int nlist) {
   const double *x0 = fx_[0].data(), *x1 = fx_[D > 1 ? 1 : 0].data(), *x2 = fx_[D > 2 ? 2 : 0].data();
   const double *v0 = fv_[0].data(), *v1 = fv_[D > 1 ? 1 : 0].data(), *v2 = fv_[D > 2 ? 2 : 0].data();
@@ -327,8 +344,11 @@ void Hydro<D>::density_pairs(int i, const int *list, int nlist) {
   double *C0 = sCurl_[0].data(), *C1 = sCurl_[1].data(), *C2 = sCurl_[2].data(), *N = sCount_.data();
   const double xi0 = x0[i], xi1 = x1[i], xi2 = x2[i], vi0 = v0[i], vi1 = v1[i], vi2 = v2[i];
   const double Hi2 = H2[i], invHi = invH[i], mi = m[i];
-  double s = 0, sq = 0, sr = 0, sdr = 0, sdv = 0, c0 = 0, c1 = 0, c2 = 0, n = 0;
-#pragma omp simd reduction(+ : s, sq, sr, sdr, sdv, c0, c1, c2, n)
+  const double *uu = fu_.data();
+  double *SU = DI ? sU_.data() : nullptr, *SdU = DI ? sdU_.data() : nullptr;
+  const double Ui = DI ? mi * uu[i] : 0.0;
+  double s = 0, sq = 0, sr = 0, sdr = 0, sdv = 0, c0 = 0, c1 = 0, c2 = 0, n = 0, su = 0, sdu = 0;
+#pragma omp simd reduction(+ : s, sq, sr, sdr, sdv, c0, c1, c2, n, su, sdu)
   for (int l = 0; l < nlist; ++l) {
     const int j = list[l];
     const double dx0 = xi0 - x0[j];
@@ -361,9 +381,17 @@ void Hydro<D>::density_pairs(int i, const int *list, int nlist) {
     Sdv[j] += fj * vdx;
     C0[j] += fj * cr0, C1[j] += fj * cr1, C2[j] += fj * cr2;
     N[j] += in_j;
+    if constexpr (DI) {
+      const double Uj = mj * uu[j];
+      su += Uj * wi;
+      sdu += Uj * (D * wi + qi * dwi);
+      SU[j] += Ui * wj;
+      SdU[j] += Ui * (D * wj + qj * dwj);
+    }
   }
   S[i] += s, Sq[i] += sq, Sr[i] += sr, Sdr[i] += sdr, Sdv[i] += sdv;
   C0[i] += c0, C1[i] += c1, C2[i] += c2, N[i] += n;
+  if constexpr (DI) SU[i] += su, SdU[i] += sdu;
 }
 
 // Turns converged sums at H into density, grad-h factor, div v and |curl v| (METHODS §2, §4.3).
@@ -380,7 +408,14 @@ void Hydro<D>::finish_density(int k, double H, bool capped) {
   // ftilde = (H/(d n)) drho/dH / (1 + (H/(d n)) dn/dH) = -Sdrho / (d S - Sdn); f_ij = 1 - ftilde / m_j.
   const double denom = D * S - Sdn;
   const double x_dn = -Sdn / (D * S);
-  fgradh_[k] = (capped || x_dn < -0.9999 || denom <= 0) ? 0.0 : -Sdrho / denom;
+  const bool no_gradh = capped || x_dn < -0.9999 || denom <= 0;
+  if (cfg_.formulation == Formulation::DISPH) {
+    // Energy density q = sum U_j W(H_i) and its grad-h factor with weights U (f_ij = 1 - ftilde_i / U_j).
+    fq_[k] = CH * sU_[k];
+    fgradh_[k] = no_gradh ? 0.0 : -sdU_[k] / denom;
+  } else {
+    fgradh_[k] = no_gradh ? 0.0 : -Sdrho / denom;
+  }
   const double dWfac = CH / H; // C / H^(d+1)
   fdiv_[k] = -dWfac * sDiv_[k] / rho;
   const double c0 = sCurl_[0][k], c1 = sCurl_[1][k], c2 = sCurl_[2][k];
@@ -542,8 +577,9 @@ void Hydro<D>::density_particle(int k, double *need, const int *l1, int n1, cons
   const double *m = fm_.data(), *d = dist.data();
   const int *id = idx.data();
   const double vk0 = v0[k], vk1 = v1[k], vk2 = v2[k];
-  double S = 0, Sq = 0, Srho = 0, Sdrho = 0, Sdiv = 0, C0 = 0, C1 = 0, C2 = 0, count = 0;
-#pragma omp simd reduction(+ : S, Sq, Srho, Sdrho, Sdiv, C0, C1, C2, count)
+  const double *uu = fu_.data();
+  double S = 0, Sq = 0, Srho = 0, Sdrho = 0, Sdiv = 0, C0 = 0, C1 = 0, C2 = 0, count = 0, SU = 0, SdU = 0;
+#pragma omp simd reduction(+ : S, Sq, Srho, Sdrho, Sdiv, C0, C1, C2, count, SU, SdU)
   for (int l = 0; l < n; ++l) {
     const int j = id[l];
     const double r = d[l], q = r * invH;
@@ -553,6 +589,8 @@ void Hydro<D>::density_particle(int k, double *need, const int *l1, int n1, cons
     Sq += q * dw;
     Srho += mj * w;
     Sdrho += mj * (D * w + q * dw);
+    SU += mj * uu[j] * w;
+    SdU += mj * uu[j] * (D * w + q * dw);
     count += q < 1.0 ? 1.0 : 0.0;
     const double f = r > 0 ? mj * dw / r : 0.0;
     const double dx0 = xk[0] - x0[j], dv0 = vk0 - v0[j];
@@ -565,6 +603,7 @@ void Hydro<D>::density_particle(int k, double *need, const int *l1, int n1, cons
   }
   sS_[k] = S, sSq_[k] = Sq, sRho_[k] = Srho, sDrho_[k] = Sdrho, sDiv_[k] = Sdiv, sCount_[k] = count;
   sCurl_[0][k] = C0, sCurl_[1][k] = C1, sCurl_[2][k] = C2;
+  if (cfg_.formulation == Formulation::DISPH) sU_[k] = SU, sdU_[k] = SdU;
   finish_density<K>(k, H, capped);
 }
 
@@ -588,10 +627,13 @@ PetscErrorCode Hydro<D>::density_pass(double *need) {
   for (int c = 0; c < nc; ++c)
     for (int k = cell_start_[c]; k < cell_start_[c + 1]; ++k)
       cell_Hmax_[c] = std::max(cell_Hmax_[c], kListSkin * fH_[k]);
+  const bool disph = cfg_.formulation == Formulation::DISPH;
   for (std::vector<double> *v : {&sS_, &sSq_, &sRho_, &sDrho_, &sDiv_, &sCurl_[0], &sCurl_[1], &sCurl_[2], &sCount_})
     v->assign(n_raw_, 0.0);
+  if (disph) sU_.assign(n_raw_, 0.0), sdU_.assign(n_raw_, 0.0), fq_.assign(n_raw_, 0.0);
   // Partner lists with a skin over the guessed H; the force pass reuses them if H stays inside it.
   fHguess_.assign(fH_.begin(), fH_.end());
+  lists_final_ = false;
   {
     std::vector<double> &search = fA_; // scratch: squared search radii
     search.resize(n_raw_);
@@ -599,7 +641,10 @@ PetscErrorCode Hydro<D>::density_pass(double *need) {
     build_neighbour_lists<void>(search);
   }
   for (int i = 0; i < n_raw_; ++i)
-    if (nbr_start_[i + 1] > nbr_start_[i]) density_pairs<K>(i, &nbr_list_[nbr_start_[i]], nbr_start_[i + 1] - nbr_start_[i]);
+    if (nbr_start_[i + 1] > nbr_start_[i]) {
+      if (disph) density_pairs<K, true>(i, &nbr_list_[nbr_start_[i]], nbr_start_[i + 1] - nbr_start_[i]);
+      else density_pairs<K, false>(i, &nbr_list_[nbr_start_[i]], nbr_start_[i + 1] - nbr_start_[i]);
+    }
   // Newton check per owned particle; accept the guess or redo it on the robust path.
   const double target = std::pow(K::gamma_K * cfg_.eta, D) / K::C;
   long long redo = 0;
@@ -612,6 +657,10 @@ PetscErrorCode Hydro<D>::density_pass(double *need) {
       sRho_[k] += fm_[k] * K::w0;
       sDrho_[k] += fm_[k] * D * K::w0;
       sCount_[k] += 1;
+      if (disph) {
+        sU_[k] += fm_[k] * fu_[k] * K::w0;
+        sdU_[k] += fm_[k] * fu_[k] * D * K::w0;
+      }
       const double G = S - target, dGdH = -Sq / H;
       const double Hn = dGdH > 0 ? H - G / dGdH : -1.0;
       if (Hn > 0 && std::fabs(Hn - H) < cfg_.h_tolerance * H && Hn < h_cap) {
@@ -652,16 +701,35 @@ PetscErrorCode Hydro<D>::density_pass(double *need) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+// Makes the partner lists valid for the converged support radii: the density pass built them with a
+// skin over the guessed H; they are rebuilt only if some H outgrew it.
+template <int D> void Hydro<D>::ensure_lists() {
+  if (lists_final_) return;
+  bool reuse = true;
+  for (int k = 0; k < n_raw_ && reuse; ++k) reuse = fH_[k] <= kListSkin * fHguess_[k];
+  if (!reuse) {
+    const int nc = static_cast<int>(cell_owned_.size());
+    fH2_.resize(n_raw_);
+    for (int k = 0; k < n_raw_; ++k) fH2_[k] = fH_[k] * fH_[k];
+    cell_Hmax_.assign(nc, 0.0);
+    for (int c = 0; c < nc; ++c)
+      for (int k = cell_start_[c]; k < cell_start_[c + 1]; ++k) cell_Hmax_[c] = std::max(cell_Hmax_[c], fH_[k]);
+    build_neighbour_lists<void>(fH2_);
+  }
+  stats_.lists_rebuilt = !reuse;
+  lists_final_ = true;
+}
+
 template <int D> PetscErrorCode Hydro<D>::exchange_derived() {
   PetscFunctionBeginUser;
   PetscCall(PetscLogEventBegin(log_events().halo, 0, 0, 0, 0));
-  constexpr int stride = 6;
+  constexpr int stride = 7;
   PetscCall(halo_.exchange(
       stride,
       [&](int i, const double *, double *out) {
         const int k = frame_of_[i];
         out[0] = fH_[k], out[1] = frho_[k], out[2] = fP_[k], out[3] = fc_[k], out[4] = fgradh_[k];
-        out[5] = fbalsara_[k];
+        out[5] = fbalsara_[k], out[6] = fdiv_[k];
       },
       recv_));
   const int ng = halo_.n_ghost();
@@ -669,13 +737,13 @@ template <int D> PetscErrorCode Hydro<D>::exchange_derived() {
     const double *rec = &recv_[static_cast<size_t>(stride) * g];
     const int k = frame_of_[n_own_ + g];
     fH_[k] = rec[0], frho_[k] = rec[1], fP_[k] = rec[2], fc_[k] = rec[3], fgradh_[k] = rec[4];
-    fbalsara_[k] = rec[5];
+    fbalsara_[k] = rec[5], fdiv_[k] = rec[6];
   }
   const int n_src = n_own_ + ng;
   for (size_t q = 0; q < mirror_source_.size(); ++q) {
     const int k = frame_of_[n_src + static_cast<int>(q)], s = frame_of_[mirror_source_[q]];
     fH_[k] = fH_[s], frho_[k] = frho_[s], fP_[k] = fP_[s], fc_[k] = fc_[s], fgradh_[k] = fgradh_[s];
-    fbalsara_[k] = fbalsara_[s];
+    fbalsara_[k] = fbalsara_[s], fdiv_[k] = fdiv_[s];
   }
   PetscCall(PetscLogEventEnd(log_events().halo, 0, 0, 0, 0));
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -686,7 +754,7 @@ template <int D> PetscErrorCode Hydro<D>::exchange_derived() {
 // signal velocity, METHODS §4.2; AV = 2: Monaghan-Gingold, §4.1, h = H/2), energy equation and
 // signal velocity, applied symmetrically to i and j. Branch-free so the j loop vectorises.
 template <int D>
-template <class K, int AV>
+template <class K, int AV, int AC, bool DI>
 void Hydro<D>::force_pairs(int i, const int *list, int nlist) {
   const double *x0 = fx_[0].data(), *x1 = fx_[D > 1 ? 1 : 0].data(), *x2 = fx_[D > 2 ? 2 : 0].data();
   const double *v0 = fv_[0].data(), *v1 = fv_[D > 1 ? 1 : 0].data(), *v2 = fv_[D > 2 ? 2 : 0].data();
@@ -694,11 +762,23 @@ void Hydro<D>::force_pairs(int i, const int *list, int nlist) {
   const double *H2 = fH2_.data(), *invH = finvH_.data(), *dWf = fdWf_.data(), *A = fA_.data();
   const double *m = fm_.data(), *invm = finvm_.data(), *rho = frho_.data(), *c = fc_.data();
   const double *g = fgradh_.data(), *B = fbalsara_.data(), *al = falpha_.data(), *H = fH_.data();
+  // SSPH weights are the masses themselves: read them from the same array (one gather less).
+  const double *X = DI ? fX_.data() : fm_.data(), *invX = DI ? finvX_.data() : finvm_.data();
+  const double *uu = fu_.data(), *P = fP_.data();
+  const double *aD = AC == 2 ? falphaD_.data() : nullptr;
+  constexpr bool directional = AV == 3; // Monaghan-97 form along the compression axes
+  const double noncentral = cfg_.av_torque_correction ? 0.0 : 1.0;
+  const double *n0 = directional ? fn1_[0].data() : nullptr, *n1 = directional ? fn1_[D > 1 ? 1 : 0].data() : nullptr,
+               *n2 = directional ? fn1_[D > 2 ? 2 : 0].data() : nullptr;
   double *du = fdudt_.data(), *vs = fvsig_.data();
-  const double beta = cfg_.av_beta;
+  const double beta = cfg_.av_beta, ac_alpha = cfg_.ac_alpha;
   const double xi0 = x0[i], xi1 = x1[i], xi2 = x2[i], vi0 = v0[i], vi1 = v1[i], vi2 = v2[i];
   const double Hi2 = H2[i], invHi = invH[i], dWi = dWf[i], Ai = A[i], mi = m[i], invmi = invm[i];
   const double gi = g[i], ci = c[i], rhoi = rho[i], ali = al[i], Bi = B[i], Hi = H[i];
+  const double Xi = X[i], invXi = invX[i], ui = uu[i], Pi_ = P[i], aDi = AC == 2 ? aD[i] : 0.0;
+  const double ni0 = directional ? n0[i] : 0.0, ni1 = directional && D > 1 ? n1[i] : 0.0,
+               ni2 = directional && D > 2 ? n2[i] : 0.0;
+  (void)ni0, (void)ni1, (void)ni2;
   double acc0 = 0, acc1 = 0, acc2 = 0, dui = 0, pairs = 0;
   if (vsig_buf_.size() < static_cast<size_t>(nlist)) vsig_buf_.resize(2 * static_cast<size_t>(nlist));
   double *vsb = vsig_buf_.data();
@@ -720,39 +800,79 @@ void Hydro<D>::force_pairs(int i, const int *list, int nlist) {
     const double dv2 = D > 2 ? vi2 - v2[j] : 0.0;
     const double vr = (dv0 * dx0 + dv1 * dx1 + dv2 * dx2) * rinv; // v_ij . xhat_ij
     const double mj = m[j];
-    const double ti = (mj - gi) * Ai * wi;
-    const double tj = (mi - g[j]) * A[j] * wj;
+    // Pressure force with the formulation's weights X (m for SSPH, U for DISPH) and grad-h
+    // factors f_ij = 1 - ftilde_i / X_j (METHODS §3a/§3b): ti = (X_j - ftilde_i) A_i W'_i.
+    const double Xj = DI ? X[j] : mj;
+    const double ti = (Xj - gi) * Ai * wi;
+    const double tj = (Xi - g[j]) * A[j] * wj;
     double F = mi * ti + mj * tj; // pair force on i is -F xhat_ij
     double dui_p = ti * vr, duj_p = tj * vr;
+    double T0 = 0, T1 = 0, T2 = 0; // non-central (directional) viscous force on i, if any
     const double cj = c[j];
     const double w = vr < 0.0 ? vr : 0.0;
+    const double fij = 1.0 - gi * (DI ? invX[j] : invm[j]), fji = 1.0 - g[j] * invXi;
     if constexpr (AV != 0) {
-      const double gbar = 0.5 * ((1.0 - gi * invm[j]) * wi + (1.0 - g[j] * invmi) * wj);
+      const double gbar = 0.5 * (fij * wi + fji * wj);
       const double sw = 0.5 * (Bi + B[j]);
-      const double alpha_ij = 0.5 * (ali + al[j]) * sw;
+      const double alj = al[j];
+      const double alpha_ij = 0.5 * (ali + alj) * sw;
       double Pi;
-      if constexpr (AV == 1) {
+      if constexpr (AV == 1 || AV == 3) {
         Pi = -alpha_ij * (ci + cj - beta * w) * w / (rhoi + rho[j]);
       } else {
         const double hbar = 0.25 * (Hi + H[j]);
         const double mu = hbar * w * r / (r2s + 0.01 * hbar * hbar);
         Pi = 2.0 * (-alpha_ij * 0.5 * (ci + cj) * mu + beta * sw * mu * mu) / (rhoi + rho[j]);
       }
-      const double q = Pi * gbar;
+      double q = Pi * gbar;
+      if constexpr (directional) {
+        // Viscosity along the compression axes only: the pair direction E_ij xhat with E_ij the
+        // alpha-weighted n n^T of both particles (METHODS §4.9). The torque correction keeps its
+        // component along xhat (central, angular momentum conserved); without it the transverse part
+        // acts too.
+        const double nj0 = n0[j], nj1 = D > 1 ? n1[j] : 0.0, nj2 = D > 2 ? n2[j] : 0.0;
+        const double pi_ = (ni0 * dx0 + ni1 * dx1 + ni2 * dx2) * rinv, pj_ = (nj0 * dx0 + nj1 * dx1 + nj2 * dx2) * rinv;
+        const double asum = ali + alj, wa = asum > 0 ? ali / asum : 0.5, wb = 1.0 - wa;
+        const double e0 = wa * pi_ * ni0 + wb * pj_ * nj0, e1 = wa * pi_ * ni1 + wb * pj_ * nj1,
+                     e2 = wa * pi_ * ni2 + wb * pj_ * nj2; // E_ij xhat
+        const double along = (e0 * dx0 + e1 * dx1 + e2 * dx2) * rinv;
+        { // transverse part, zero with the torque correction
+          const double Fv = noncentral * mi * mj * q;
+          T0 = Fv * (e0 - along * dx0 * rinv), T1 = Fv * (e1 - along * dx1 * rinv), T2 = Fv * (e2 - along * dx2 * rinv);
+          const double vt = dv0 * (e0 - along * dx0 * rinv) + dv1 * (e1 - along * dx1 * rinv) + dv2 * (e2 - along * dx2 * rinv);
+          dui_p += noncentral * 0.5 * mj * q * vt;
+          duj_p += noncentral * 0.5 * mi * q * vt;
+        }
+        q *= along;
+      }
       F += mi * mj * q;
       dui_p += 0.5 * mj * q * vr;
       duj_p += 0.5 * mi * q * vr;
     }
+    if constexpr (AC == 1) { // Price (2008) conduction, v_sig^u = sqrt(|P_i - P_j| / rho_bar)
+      const double rhobar = 0.5 * (rhoi + rho[j]);
+      const double k = ac_alpha * std::sqrt(std::fabs(Pi_ - P[j]) / rhobar) * (ui - uu[j]) * 0.5 * (wi + wj) / rhobar;
+      dui_p += mj * k;
+      duj_p -= mi * k;
+    }
+    if constexpr (AC == 2) { // SPHENIX conduction (Borrow et al. 2022)
+      const double Pj_ = P[j], adj = aD[j];
+      const double abar = Pi_ + Pj_ > 0 ? (Pi_ * aDi + Pj_ * adj) / (Pi_ + Pj_) : 0.0;
+      const double vD = abar * 0.5 * (std::sqrt(2.0 * std::fabs(Pi_ - Pj_) / (rhoi + rho[j])) + std::fabs(vr));
+      const double k = vD * (ui - uu[j]) * (fij * wi / rhoi + fji * wj / rho[j]);
+      dui_p += mj * k;
+      duj_p -= mi * k;
+    }
     const double Fr = F * rinv;
-    acc0 -= Fr * dx0 * invmi;
-    a0[j] += Fr * dx0 * invm[j];
+    acc0 -= Fr * dx0 * invmi + T0 * invmi;
+    a0[j] += Fr * dx0 * invm[j] + T0 * invm[j];
     if constexpr (D > 1) {
-      acc1 -= Fr * dx1 * invmi;
-      a1[j] += Fr * dx1 * invm[j];
+      acc1 -= Fr * dx1 * invmi + T1 * invmi;
+      a1[j] += Fr * dx1 * invm[j] + T1 * invm[j];
     }
     if constexpr (D > 2) {
-      acc2 -= Fr * dx2 * invmi;
-      a2[j] += Fr * dx2 * invm[j];
+      acc2 -= Fr * dx2 * invmi + T2 * invmi;
+      a2[j] += Fr * dx2 * invm[j] + T2 * invm[j];
     }
     dui += dui_p;
     du[j] += duj_p;
@@ -780,33 +900,209 @@ void Hydro<D>::force_pass() {
   fdudt_.assign(n_raw_, 0.0);
   fvsig_.resize(n_raw_);
   fH2_.resize(n_raw_), finvH_.resize(n_raw_), fdWf_.resize(n_raw_), fA_.resize(n_raw_), finvm_.resize(n_raw_);
+  fX_.resize(n_raw_), finvX_.resize(n_raw_);
+  const bool disph = cfg_.formulation == Formulation::DISPH;
+  const double gm1 = cfg_.gamma - 1.0;
   for (int k = 0; k < n_raw_; ++k) {
     fvsig_[k] = 2.0 * fc_[k];
     fH2_[k] = fH_[k] * fH_[k];
     finvH_[k] = 1.0 / fH_[k];
     fdWf_[k] = K::C / (ipow<D>(fH_[k]) * fH_[k]);
-    fA_[k] = fP_[k] / (frho_[k] * frho_[k]);
     finvm_[k] = 1.0 / fm_[k];
+    if (disph) { // X = U = m u, A = (gamma-1) u / q with q = P / (gamma-1)
+      fX_[k] = fm_[k] * fu_[k];
+      fA_[k] = fP_[k] > 0 ? gm1 * gm1 * fu_[k] / fP_[k] : 0.0;
+    } else {
+      fX_[k] = fm_[k];
+      fA_[k] = fP_[k] / (frho_[k] * frho_[k]);
+    }
+    finvX_[k] = fX_[k] > 0 ? 1.0 / fX_[k] : 0.0;
   }
   cell_Hmax_.assign(nc, 0.0);
   for (int c = 0; c < nc; ++c)
     for (int k = cell_start_[c]; k < cell_start_[c + 1]; ++k) cell_Hmax_[c] = std::max(cell_Hmax_[c], fH_[k]);
   stats_.pairs = 0;
-  // Reuse the density pass's partner lists unless a support radius outgrew their skin.
-  bool reuse = true;
-  for (int k = 0; k < n_raw_ && reuse; ++k) reuse = fH_[k] <= kListSkin * fHguess_[k];
-  if (!reuse) build_neighbour_lists<void>(fH2_);
-  stats_.lists_rebuilt = !reuse;
-  auto run = [&](auto av_tag) {
-    constexpr int AV = decltype(av_tag)::value;
-    for (int i = 0; i < n_raw_; ++i)
-      if (nbr_start_[i + 1] > nbr_start_[i]) force_pairs<K, AV>(i, &nbr_list_[nbr_start_[i]], nbr_start_[i + 1] - nbr_start_[i]);
+  ensure_lists();
+  auto run = [&](auto av_tag, auto ac_tag) {
+    constexpr int AV = decltype(av_tag)::value, AC = decltype(ac_tag)::value;
+    for (int i = 0; i < n_raw_; ++i) {
+      const int n = nbr_start_[i + 1] - nbr_start_[i];
+      if (!n) continue;
+      if (disph) force_pairs<K, AV, AC, true>(i, &nbr_list_[nbr_start_[i]], n);
+      else force_pairs<K, AV, AC, false>(i, &nbr_list_[nbr_start_[i]], n);
+    }
   };
-  if (cfg_.av_type == AVType::None) run(std::integral_constant<int, 0>{});
-  else if (cfg_.av_type == AVType::Monaghan97) run(std::integral_constant<int, 1>{});
-  else run(std::integral_constant<int, 2>{});
+  auto run_ac = [&](auto av_tag) {
+    if (cfg_.ac_type == ACType::None) run(av_tag, std::integral_constant<int, 0>{});
+    else if (cfg_.ac_type == ACType::Price08) run(av_tag, std::integral_constant<int, 1>{});
+    else run(av_tag, std::integral_constant<int, 2>{});
+  };
+  const bool directional = cfg_.av_switch == AVSwitch::Compression && cfg_.av_directional;
+  if (cfg_.av_type == AVType::None) run_ac(std::integral_constant<int, 0>{});
+  else if (cfg_.av_type == AVType::Monaghan97 && directional) run_ac(std::integral_constant<int, 3>{});
+  else if (cfg_.av_type == AVType::Monaghan97) run_ac(std::integral_constant<int, 1>{});
+  else run_ac(std::integral_constant<int, 2>{});
   PetscLogFlops(115.0 * static_cast<double>(stats_.pairs));
   PetscLogEventEnd(log_events().force, 0, 0, 0, 0);
+}
+
+// Gradient pass over the partner lists at the converged H (switches, SPHENIX conduction): the
+// matrix-corrected estimators of Cullen & Dehnen (2010), METHODS §4.5:
+//   D_i = -sum_j m_j v_ij x_ij^T w~_ij, T_i = -sum_j m_j x_ij x_ij^T w~_ij, grad v = D T^-1,
+// the same for the previous accelerations, the limiter sum R_i = sum_j sign(div_j) m_j W_ij (H_i),
+// the CD signal velocity, the Laplacian of u and the largest neighbour alpha.
+template <int D>
+template <class K, bool CD>
+void Hydro<D>::gradient_pairs(int i, const int *list, int nlist) {
+  constexpr int DD = D * D;
+  const double *x[3] = {fx_[0].data(), fx_[D > 1 ? 1 : 0].data(), fx_[D > 2 ? 2 : 0].data()};
+  const double *v[3] = {fv_[0].data(), fv_[D > 1 ? 1 : 0].data(), fv_[D > 2 ? 2 : 0].data()};
+  const double *ap[3] = {nullptr, nullptr, nullptr};
+  if (CD)
+    for (int a = 0; a < D; ++a) ap[a] = fap_[a].data();
+  const double *H2 = fH2_.data(), *invH = finvH_.data(), *dWf = fdWf_.data(), *m = fm_.data();
+  const double *rho = frho_.data(), *uu = fu_.data(), *c = fc_.data(), *div = fdiv_.data(), *al = falpha_.data();
+  double dv_i[DD] = {}, t_i[DD] = {}, da_i[DD] = {};
+  double r_i = 0, lap_i = 0, vs_i = 0, am_i = 0;
+  const double Hi2 = H2[i], invHi = invH[i], dWi = dWf[i], mi = m[i], ui = uu[i], rhoi = rho[i], ci = c[i];
+  const double sgn_i = div[i] > 0 ? 1.0 : (div[i] < 0 ? -1.0 : 0.0), ali = al[i];
+  const double CiD = K::C / ipow<D>(std::sqrt(Hi2));
+  for (int l = 0; l < nlist; ++l) {
+    const int j = list[l];
+    double dx[3] = {0, 0, 0}, dv[3] = {0, 0, 0}, da[3] = {0, 0, 0}, r2 = 0;
+    for (int a = 0; a < D; ++a) {
+      dx[a] = x[a][i] - x[a][j];
+      dv[a] = v[a][i] - v[a][j];
+      if (CD) da[a] = ap[a][i] - ap[a][j];
+      r2 += dx[a] * dx[a];
+    }
+    const bool in_i = r2 < Hi2, in_j = r2 < H2[j];
+    if (!in_i && !in_j) continue;
+    const double r = std::sqrt(r2), rinv = 1.0 / r;
+    const double qi = r * invHi, qj = r * invH[j];
+    const double wti = in_i ? dWi * K::dw(qi) * rinv : 0.0, wtj = in_j ? dWf[j] * K::dw(qj) * rinv : 0.0;
+    const double mj = m[j];
+    double *dvj = nullptr;
+    (void)dvj;
+    for (int a = 0; a < D; ++a)
+      for (int b = 0; b < D; ++b) {
+        const double vx = dv[a] * dx[b], xx = dx[a] * dx[b];
+        dv_i[a * D + b] -= mj * vx * wti;
+        t_i[a * D + b] -= mj * xx * wti;
+        gDv_[a * D + b][j] -= mi * vx * wtj;
+        gT_[a * D + b][j] -= mi * xx * wtj;
+        if (CD) {
+          const double ax = da[a] * dx[b];
+          da_i[a * D + b] -= mj * ax * wti;
+          gDa_[a * D + b][j] -= mi * ax * wtj;
+        }
+      }
+    if (CD) {
+      const double sgn_j = div[j] > 0 ? 1.0 : (div[j] < 0 ? -1.0 : 0.0);
+      if (in_i) r_i += sgn_j * mj * CiD * K::w(qi);
+      if (in_j) gR_[j] += sgn_i * mi * K::C / ipow<D>(std::sqrt(H2[j])) * K::w(qj);
+      double vr = 0;
+      for (int a = 0; a < D; ++a) vr += dv[a] * dx[a];
+      vr *= rinv;
+      const double vsig = 0.5 * (ci + c[j]) - std::fmin(0.0, vr);
+      if (in_i) vs_i = std::fmax(vs_i, vsig);
+      if (in_j) gVsig_[j] = std::fmax(gVsig_[j], vsig);
+    }
+    lap_i += 2.0 * mj / rho[j] * (ui - uu[j]) * wti;
+    gLap_[j] += 2.0 * mi / rhoi * (uu[j] - ui) * wtj;
+    if (in_i) am_i = std::fmax(am_i, al[j]);
+    if (in_j) gAmax_[j] = std::fmax(gAmax_[j], ali);
+  }
+  for (int e = 0; e < DD; ++e) {
+    gDv_[e][i] += dv_i[e];
+    gT_[e][i] += t_i[e];
+    if (CD) gDa_[e][i] += da_i[e];
+  }
+  if (CD) gR_[i] += r_i, gVsig_[i] = std::fmax(gVsig_[i], vs_i);
+  gLap_[i] += lap_i;
+  gAmax_[i] = std::fmax(gAmax_[i], am_i);
+}
+
+template <int D>
+template <class K>
+void Hydro<D>::gradient_pass() {
+  PetscLogEventBegin(log_events().force, 0, 0, 0, 0);
+  fH2_.resize(n_raw_), finvH_.resize(n_raw_), fdWf_.resize(n_raw_);
+  for (int k = 0; k < n_raw_; ++k) {
+    fH2_[k] = fH_[k] * fH_[k];
+    finvH_[k] = 1.0 / fH_[k];
+    fdWf_[k] = K::C / (ipow<D>(fH_[k]) * fH_[k]);
+  }
+  ensure_lists();
+  const bool cd = cfg_.av_switch == AVSwitch::CullenDehnen;
+  for (int e = 0; e < D * D; ++e) {
+    gDv_[e].assign(n_raw_, 0.0), gT_[e].assign(n_raw_, 0.0);
+    if (cd) gDa_[e].assign(n_raw_, 0.0);
+  }
+  gR_.assign(n_raw_, 0.0), gLap_.assign(n_raw_, 0.0), gVsig_.assign(n_raw_, 0.0), gAmax_.assign(n_raw_, 0.0);
+  if (cfg_.av_switch == AVSwitch::Compression && cfg_.av_directional)
+    for (int a = 0; a < D; ++a) fn1_[a].assign(n_raw_, 0.0);
+  for (int k = 0; k < n_raw_; ++k) { // self terms: R includes particle i itself, v_sig >= c_i
+    gR_[k] = (fdiv_[k] > 0 ? 1.0 : fdiv_[k] < 0 ? -1.0 : 0.0) * fm_[k] * K::C / ipow<D>(fH_[k]) * K::w0;
+    gVsig_[k] = fc_[k];
+  }
+  for (int i = 0; i < n_raw_; ++i) {
+    const int n = nbr_start_[i + 1] - nbr_start_[i];
+    if (!n) continue;
+    if (cd) gradient_pairs<K, true>(i, &nbr_list_[nbr_start_[i]], n);
+    else gradient_pairs<K, false>(i, &nbr_list_[nbr_start_[i]], n);
+  }
+  PetscLogEventEnd(log_events().force, 0, 0, 0, 0);
+}
+
+// Per owned particle: grad v = D T^-1 and the switch indicators from it (METHODS §4.5, §4.9).
+template <int D> void Hydro<D>::finish_gradients(int k, HydroOutput &out, int i) {
+  constexpr int DD = D * D;
+  double Dm[DD], T[DD], Ti[DD], G[DD] = {}, Ga[DD] = {};
+  for (int e = 0; e < DD; ++e) Dm[e] = gDv_[e][k], T[e] = gT_[e][k];
+  const bool ok = invert_matrix(D, T, Ti);
+  if (ok)
+    for (int a = 0; a < D; ++a)
+      for (int b = 0; b < D; ++b)
+        for (int c = 0; c < D; ++c) G[a * D + b] += Dm[a * D + c] * Ti[c * D + b];
+  if (out.grad_v)
+    for (int e = 0; e < DD; ++e) out.grad_v[DD * i + e] = G[e];
+  const double H = fH_[k], cs = fc_[k];
+  if (cfg_.av_switch == AVSwitch::CullenDehnen) {
+    if (ok)
+      for (int a = 0; a < D; ++a)
+        for (int b = 0; b < D; ++b)
+          for (int c = 0; c < D; ++c) Ga[a * D + b] += gDa_[a * D + c][k] * Ti[c * D + b];
+    const double R = gR_[k] / frho_[k];
+    if (out.alpha_loc) out.alpha_loc[i] = ok ? cullen_dehnen_alpha_loc(D, G, Ga, R, gVsig_[k], H, cfg_.av_alpha_max) : 0.0;
+    if (out.vsig_cd) out.vsig_cd[i] = gVsig_[k];
+  }
+  if (cfg_.av_switch == AVSwitch::Compression) {
+    const CompressionIndicator ci = compression_indicator(D, G, cs, H, cfg_.compression_epsilon);
+    if (out.comp_indicator) out.comp_indicator[i] = ci.indicator;
+    if (out.comp_mach) out.comp_mach[i] = ci.mach;
+    if (cfg_.av_directional)
+      for (int a = 0; a < D; ++a) fn1_[a][k] = ci.n1[a];
+  }
+  if (out.laplace_u) out.laplace_u[i] = gLap_[k];
+  if (out.alpha_max_ngb) out.alpha_max_ngb[i] = gAmax_[k];
+}
+
+// Sends the compression directions of owned particles to their ghosts (directional viscosity).
+template <int D> PetscErrorCode Hydro<D>::exchange_normals() {
+  PetscFunctionBeginUser;
+  PetscCall(halo_.exchange(
+      D, [&](int i, const double *, double *out) { for (int a = 0; a < D; ++a) out[a] = fn1_[a][frame_of_[i]]; },
+      recv_));
+  const int ng = halo_.n_ghost();
+  for (int g = 0; g < ng; ++g)
+    for (int a = 0; a < D; ++a) fn1_[a][frame_of_[n_own_ + g]] = recv_[static_cast<size_t>(D) * g + a];
+  const int n_src = n_own_ + ng;
+  for (size_t q = 0; q < mirror_source_.size(); ++q) {
+    const int k = frame_of_[n_src + static_cast<int>(q)], s = frame_of_[mirror_source_[q]];
+    for (int a = 0; a < D; ++a) fn1_[a][k] = (mirror_axes_[q] >> a & 1) ? -fn1_[a][s] : fn1_[a][s];
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOutput &out) {
@@ -817,8 +1113,20 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
   raw_m_.assign(in.m, in.m + n_own_);
   raw_u_.assign(in.u, in.u + n_own_);
   raw_H_.assign(in.H, in.H + n_own_);
-  if (in.alpha) raw_alpha_.assign(in.alpha, in.alpha + n_own_);
-  else raw_alpha_.assign(n_own_, cfg_.av_alpha);
+  // Per-particle extras travelling with the ghosts: alpha, [alpha_D], [previous acceleration].
+  n_extra_ = 1, extra_alphaD_ = -1, extra_accel_ = -1;
+  if (in.alpha_diff) extra_alphaD_ = n_extra_++;
+  if (in.accel_prev) extra_accel_ = n_extra_, n_extra_ += D;
+  raw_extra_.resize(static_cast<size_t>(n_extra_) * n_own_);
+  for (int i = 0; i < n_own_; ++i) {
+    double *ex = &raw_extra_[static_cast<size_t>(n_extra_) * i];
+    ex[0] = in.alpha ? in.alpha[i] : cfg_.av_alpha;
+    if (extra_alphaD_ >= 0) ex[extra_alphaD_] = in.alpha_diff[i];
+    if (extra_accel_ >= 0)
+      for (int a = 0; a < D; ++a) ex[extra_accel_ + a] = in.accel_prev[D * i + a];
+  }
+  need_gradients_ = cfg_.av_switch == AVSwitch::CullenDehnen || cfg_.av_switch == AVSwitch::Compression ||
+                    cfg_.ac_type == ACType::Sphenix;
   for (int i = 0; i < n_own_; ++i) wrap(&raw_x_[static_cast<size_t>(D) * i]);
 
   double local_hmax = 0;
@@ -839,7 +1147,8 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
                r_cut_ / 1.1, limit);
     n_raw_ = n_own_;
     raw_x_.resize(static_cast<size_t>(D) * n_own_), raw_v_.resize(static_cast<size_t>(D) * n_own_);
-    raw_m_.resize(n_own_), raw_u_.resize(n_own_), raw_H_.resize(n_own_), raw_alpha_.resize(n_own_);
+    raw_m_.resize(n_own_), raw_u_.resize(n_own_), raw_H_.resize(n_own_);
+    raw_extra_.resize(static_cast<size_t>(n_extra_) * n_own_);
     PetscCall(build_frame(in));
     double need = 0, gneed;
     PetscCall(dispatch_kernel<D>(cfg_.kernel, [&](auto tag) {
@@ -854,21 +1163,32 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
                "smoothing lengths did not converge within the halo after 20 enlargements");
   }
 
-  // Equation of state and switch factors of owned particles.
+  // Equation of state and switch factors of owned particles. SSPH: P = (gamma-1) rho u; DISPH:
+  // P = (gamma-1) q (METHODS §3b). The sound speed is c = sqrt(gamma P / rho) in both.
   const double g = cfg_.gamma;
-  const bool balsara = cfg_.av_switch == AVSwitch::Balsara;
+  const bool disph = cfg_.formulation == Formulation::DISPH;
+  const bool balsara = cfg_.av_switch == AVSwitch::Balsara || cfg_.av_switch == AVSwitch::Sphenix;
+  const double gk = kernel_info(cfg_.kernel).gamma_K[D - 1];
   for (int c = 0; c < static_cast<int>(cell_owned_.size()); ++c)
     for (int k = cell_start_[c]; k < cell_start_[c] + cell_owned_[c]; ++k) {
-      fP_[k] = (g - 1.0) * frho_[k] * fu_[k];
-      fc_[k] = std::sqrt(g * (g - 1.0) * std::max(fu_[k], 0.0));
+      fP_[k] = disph ? (g - 1.0) * fq_[k] : (g - 1.0) * frho_[k] * fu_[k];
+      fc_[k] = std::sqrt(g * std::max(fP_[k], 0.0) / frho_[k]);
       if (balsara) { // Balsara (1995), METHODS §4.3, h = H / gamma_K (Dehnen-Aly)
-        const double h = fH_[k] / kernel_info(cfg_.kernel).gamma_K[D - 1];
+        const double h = fH_[k] / gk;
         const double ad = std::fabs(fdiv_[k]);
         const double den = ad + fcurl_[k] + cfg_.balsara_epsilon * fc_[k] / h;
         fbalsara_[k] = den > 0 ? ad / den : 0.0;
       }
     }
   PetscCall(exchange_derived());
+  if (need_gradients_) {
+    dispatch_kernel<D>(cfg_.kernel, [&](auto tag) {
+      using K = typename decltype(tag)::type;
+      this->template gradient_pass<K>();
+    });
+    for (int i = 0; i < n_own_; ++i) finish_gradients(frame_of_[i], out, i);
+    if (cfg_.av_switch == AVSwitch::Compression && !cfg_.av_torque_correction) PetscCall(exchange_normals());
+  }
   dispatch_kernel<D>(cfg_.kernel, [&](auto tag) {
     using K = typename decltype(tag)::type;
     this->template force_pass<K>();
@@ -890,6 +1210,7 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
     if (out.v_signal) out.v_signal[i] = fvsig_[k];
     if (out.balsara) out.balsara[i] = fbalsara_[k];
     if (out.neighbours) out.neighbours[i] = fngb_[k];
+    if (out.energy_density && disph) out.energy_density[i] = fq_[k];
     if (fvsig_[k] > 0) dt_local = std::min(dt_local, 2.0 * cfg_.cfl * fH_[k] / fvsig_[k]);
     ngb[0] += fngb_[k];
     ngb[1] = std::min(ngb[1], fngb_[k]);
@@ -912,8 +1233,5 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-template class Hydro<1>;
-template class Hydro<2>;
-template class Hydro<3>;
 
 } // namespace sph
