@@ -59,6 +59,8 @@ std::vector<std::pair<std::string, std::string>> Config::as_pairs() const {
       {"ac_beta", num(ac_beta)},
       {"ac_alpha_max", num(ac_alpha_max)},
       {"cfl", num(cfl)},
+      {"cfl_energy", num(cfl_energy)},
+      {"cfl_force", num(cfl_force)},
       {"ts_max_time", num(t_end)},
       {"ts_max_steps", std::to_string(max_steps)},
       {"output_dir", output_dir},
@@ -154,6 +156,8 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
     PetscInt nv = 3;
     PetscCall(PetscOptionsRealArray("-scene_velocity", "Bulk velocity vx,vy,vz added to every particle", "",
                                     scene_velocity, &nv, nullptr));
+    PetscCall(PetscOptionsReal("-scene_amplitude", "Scene amplitude (shear: velocity amplitude A; <0: default)",
+                               "", scene_amplitude, &scene_amplitude, nullptr));
   }
   PetscOptionsEnd();
   PetscCheck(dim >= 1 && dim <= 3, comm, PETSC_ERR_USER, "-dim %d: the dimension must be 1, 2 or 3", dim);
@@ -269,6 +273,10 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
 
   PetscOptionsBegin(comm, "", "Time stepping and output", "sph");
   PetscCall(PetscOptionsReal("-cfl", "Courant factor C in dt = 2 C H / v_sig", "", cfl, &cfl, nullptr));
+  PetscCall(PetscOptionsReal("-cfl_energy", "Energy criterion dt <= C_u u / |du/dt| (0: off)", "", cfl_energy,
+                             &cfl_energy, nullptr));
+  PetscCall(PetscOptionsReal("-cfl_force", "Force criterion dt <= C_a sqrt(h / |a|) (0: off)", "", cfl_force,
+                             &cfl_force, nullptr));
   PetscCall(PetscOptionsReal("-ts_max_time", "End time (scene default)", "TSSetMaxTime", t_end, &t_end, nullptr));
   PetscCall(PetscOptionsInt("-ts_max_steps", "Maximum number of steps (-1: none)", "TSSetMaxSteps", max_steps,
                             &max_steps, nullptr));

@@ -1195,7 +1195,9 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
   });
 
   // Results in owned order; time step and statistics.
-  double dt_local = kInf, ngb[3] = {0, kInf, 0}, hmax = 0;
+  // Time-step bounds (METHODS §4.8): signal-velocity CFL, energy (u may fall by at most a fraction
+  // C_u per step, essential for DISPH) and force C_a sqrt(h / |a|).
+  double dt_local = kInf, dt_u = kInf, dt_a = kInf, ngb[3] = {0, kInf, 0}, hmax = 0;
   for (int i = 0; i < n_own_; ++i) {
     const int k = frame_of_[i];
     for (int a = 0; a < D; ++a) out.accel[D * i + a] = facc_[a][k];
@@ -1212,17 +1214,25 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
     if (out.neighbours) out.neighbours[i] = fngb_[k];
     if (out.energy_density && disph) out.energy_density[i] = fq_[k];
     if (fvsig_[k] > 0) dt_local = std::min(dt_local, 2.0 * cfg_.cfl * fH_[k] / fvsig_[k]);
+    if (cfg_.cfl_energy > 0 && fdudt_[k] < 0) dt_u = std::min(dt_u, cfg_.cfl_energy * fu_[k] / -fdudt_[k]);
+    if (cfg_.cfl_force > 0) {
+      double a2 = 0;
+      for (int a = 0; a < D; ++a) a2 += facc_[a][k] * facc_[a][k];
+      if (a2 > 0) dt_a = std::min(dt_a, cfg_.cfl_force * std::sqrt(fH_[k] / gk / std::sqrt(a2)));
+    }
     ngb[0] += fngb_[k];
     ngb[1] = std::min(ngb[1], fngb_[k]);
     ngb[2] = std::max(ngb[2], fngb_[k]);
     hmax = std::max(hmax, fH_[k]);
   }
-  double red_min[3] = {dt_local, ngb[1], -ngb[2]}, gmin[3];
+  double red_min[5] = {dt_local, ngb[1], -ngb[2], dt_u, dt_a}, gmin[5];
   double red_sum[2] = {ngb[0], static_cast<double>(n_own_)}, gsum[2];
-  PetscCallMPI(MPI_Allreduce(red_min, gmin, 3, MPI_DOUBLE, MPI_MIN, dom_.comm));
+  PetscCallMPI(MPI_Allreduce(red_min, gmin, 5, MPI_DOUBLE, MPI_MIN, dom_.comm));
   PetscCallMPI(MPI_Allreduce(red_sum, gsum, 2, MPI_DOUBLE, MPI_SUM, dom_.comm));
   PetscCallMPI(MPI_Allreduce(&hmax, &stats_.H_max, 1, MPI_DOUBLE, MPI_MAX, dom_.comm));
   stats_.dt_cfl = gmin[0];
+  stats_.dt_energy = gmin[3];
+  stats_.dt_force = gmin[4];
   stats_.neighbours_min = gmin[1];
   stats_.neighbours_max = -gmin[2];
   stats_.neighbours_mean = gsum[1] > 0 ? gsum[0] / gsum[1] : 0;

@@ -22,6 +22,18 @@ double support_guess(const Config &cfg, double dx) {
   return kernel_info(cfg.kernel).gamma_K[cfg.dim - 1] * cfg.eta * dx;
 }
 
+PetscErrorCode global_sum(MPI_Comm comm, double *values, int n) {
+  PetscFunctionBeginUser;
+  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, values, n, MPI_DOUBLE, MPI_SUM, comm));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode global_max(MPI_Comm comm, double *values, int n) {
+  PetscFunctionBeginUser;
+  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, values, n, MPI_DOUBLE, MPI_MAX, comm));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 double hash_uniform(std::uint64_t id, std::uint64_t stream) {
   std::uint64_t z = id * 0x9E3779B97F4A7C15ull + stream * 0xD1B54A32D192ED03ull + 0x632BE59BD9B4E019ull;
   z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
@@ -350,6 +362,14 @@ const std::vector<SceneEntry> &registry() {
       {"sound", [] { return std::unique_ptr<Scene>(new SoundScene); }},
       {"sod", [] { return std::unique_ptr<Scene>(new SodScene); }},
       {"random", [] { return std::unique_ptr<Scene>(new RandomScene); }},
+      {"square", [] { return make_square_scene(); }},
+      {"kh", [] { return make_kh_scene(); }},
+      {"gresho", [] { return make_gresho_scene(); }},
+      {"sedov", [] { return make_sedov_scene(); }},
+      {"noh", [] { return make_noh_scene(); }},
+      {"shear", [] { return make_shear_scene(); }},
+      {"blob", [] { return make_blob_scene(); }},
+      {"contact", [] { return make_contact_scene(); }},
       {"file", [] { return make_file_scene(); }},
   };
   return r;

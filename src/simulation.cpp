@@ -85,6 +85,7 @@ private:
   PetscErrorCode post_step(bool *need_migrate);
   PetscErrorCode totals(Totals *t);
   PetscErrorCode write_output();
+  PetscErrorCode write_failure_snapshot();
   PetscErrorCode write_summary();
   PetscErrorCode banner();
   PetscErrorCode progress(bool force);
@@ -110,7 +111,7 @@ private:
   long long step_ = 0, rhs_evals_ = 0;
   int snapshot_index_ = 0;
   double next_output_ = 0, next_diag_ = 0;
-  bool series_header_ = false;
+  bool series_header_ = false, failure_ = false;
   double L0_[3] = {0, 0, 0};
   Totals initial_;
   double max_energy_drift_ = 0;
@@ -639,6 +640,31 @@ template <int D> PetscErrorCode Simulation<D>::post_step(bool *need_migrate) {
   PetscFunctionBeginUser;
   double *u;
   PetscCall(VecGetArray(U_, &u));
+  // u <= 0 (or NaN) after a step: stop with a diagnostic snapshot naming the particle.
+  long long bad_id = -1;
+  double bad_u = 0;
+  {
+    std::int64_t *id;
+    PetscCall(parts_.get_ids(&id));
+    for (int i = 0; i < n_; ++i)
+      if (!(u[2 * D * n_ + i] > 0)) {
+        bad_id = id[i], bad_u = u[2 * D * n_ + i];
+        break;
+      }
+    PetscCall(parts_.restore_ids(&id));
+  }
+  long long gbad;
+  PetscCallMPI(MPI_Allreduce(&bad_id, &gbad, 1, MPI_LONG_LONG, MPI_MAX, comm_));
+  if (gbad >= 0) {
+    double gu = bad_id == gbad ? bad_u : 0, gu2;
+    PetscCallMPI(MPI_Allreduce(&gu, &gu2, 1, MPI_DOUBLE, MPI_MIN, comm_));
+    PetscCall(VecRestoreArray(U_, &u));
+    PetscCall(write_failure_snapshot());
+    SETERRQ(comm_, PETSC_ERR_NOT_CONVERGED,
+            "particle id %lld reached u = %g <= 0 at t = %g (step %lld); diagnostic snapshot %s/failure.h5: lower "
+            "-cfl / -cfl_energy, or use -sph_formulation ssph for cold gas",
+            gbad, gu2, t_, step_, cfg_.output_dir.c_str());
+  }
   int out = 0;
   const double skin = hydro_.skin();
   for (int i = 0; i < n_; ++i) {
@@ -748,6 +774,7 @@ template <int D> PetscErrorCode Simulation<D>::write_output() {
     }
   char name[64];
   std::snprintf(name, sizeof name, "/snapshot_%04d.h5", snapshot_index_);
+  if (failure_) std::snprintf(name, sizeof name, "/failure.h5");
   double bytes = 0;
   PetscErrorCode ierr = write_snapshot(comm_, cfg_.output_dir + name, h, n_, fields, id, cfg_.output_single, &bytes);
   for (auto &mf : mod) PetscCall(parts_.restore(mf.first, &mf.second));
@@ -762,10 +789,20 @@ template <int D> PetscErrorCode Simulation<D>::write_output() {
   PetscCall(parts_.restore(field::velocity, &v));
   PetscCall(parts_.restore(field::coordinates, &x));
   PetscCall(ierr);
-  ++snapshot_index_;
+  if (!failure_) ++snapshot_index_;
   bytes_output_ += bytes;
   time_output_ += MPI_Wtime() - t0;
   PetscCall(PetscLogEventEnd(log_events().output, 0, 0, 0, 0));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// The state at a failure, as snapshot "failure.h5" (derived fields of the last evaluation).
+template <int D> PetscErrorCode Simulation<D>::write_failure_snapshot() {
+  PetscFunctionBeginUser;
+  PetscCall(unpack());
+  failure_ = true;
+  PetscCall(write_output());
+  failure_ = false;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -838,8 +875,11 @@ template <int D> PetscErrorCode Simulation<D>::run() {
   double dt_adapt = dt_;
   while (t_ < t_end_ - eps && (cfg_.max_steps < 0 || step_ < cfg_.max_steps)) {
     // Step size: the CFL bound (or the adaptive method's proposal below it), landing exactly on outputs.
-    double dt = hydro_.stats().dt_cfl;
+    const HydroStats &hs = hydro_.stats();
+    double dt = hs.dt_cfl;
     dt_reason_ = "cfl";
+    if (hs.dt_energy < dt) dt = hs.dt_energy, dt_reason_ = "energy";
+    if (hs.dt_force < dt) dt = hs.dt_force, dt_reason_ = "force";
     if (adaptive && dt_adapt < dt) dt = dt_adapt, dt_reason_ = "adapt";
     const double target = std::min({next_output_, next_diag_, t_end_});
     if (t_ + dt >= target - 1e-3 * dt) dt = target - t_, dt_reason_ = "output";

@@ -52,6 +52,7 @@ struct Config {
   int resolution = 32;
   double gamma = 5.0 / 3.0;
   double scene_velocity[3] = {0, 0, 0}; // bulk velocity added to every particle (Galilean tests)
+  double scene_amplitude = -1;          // scene-specific amplitude (shear: A); < 0: the scene default
   // formulation and kernel
   Formulation formulation = Formulation::SSPH;
   KernelType kernel = KernelType::M4;
@@ -79,6 +80,8 @@ struct Config {
   double ac_beta = 1.0, ac_alpha_max = 1.0; // SPHENIX beta_D and alpha_D,max
   // time stepping
   double cfl = 0.1;
+  double cfl_energy = 0.3; // energy criterion C_u (0: off)
+  double cfl_force = 0.25; // force criterion C_a (0: off)
   double t_end = 0.2;
   int max_steps = -1;
   // output

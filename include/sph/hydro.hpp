@@ -38,6 +38,8 @@ struct HydroOutput {
 /// Counters of the last evaluation (local unless stated).
 struct HydroStats {
   double dt_cfl = 0;          // global minimum of 2 C H / v_sig
+  double dt_energy = 0;       // global minimum of C_u u / |du/dt| (cooling particles)
+  double dt_force = 0;        // global minimum of C_a sqrt(h / |a|)
   double neighbours_mean = 0; // global mean number of neighbours inside H (self included)
   double neighbours_min = 0, neighbours_max = 0;
   double H_max = 0;           // global

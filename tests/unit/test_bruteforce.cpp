@@ -12,6 +12,7 @@
 #include "sph/domain.hpp"
 #include "sph/hydro.hpp"
 #include "sph/scene.hpp"
+#include "sph/viscosity.hpp"
 
 using namespace sph;
 
@@ -21,6 +22,9 @@ struct CaseSetup {
   KernelType kernel;
   bool periodic;
   AVType av;
+  Formulation form = Formulation::SSPH;
+  ACType ac = ACType::None;
+  bool per_particle_alpha = false; // alpha from the state (time-dependent switches)
 };
 
 struct Image {
@@ -44,6 +48,12 @@ template <int D, class K> void run_case(const CaseSetup &s) {
   cfg.av_beta = s.av == AVType::MonaghanGingold ? 1.6 : 3.0;
   cfg.av_switch = AVSwitch::Balsara;
   cfg.gamma = 5.0 / 3.0;
+  cfg.formulation = s.form;
+  cfg.ac_type = s.ac;
+  cfg.ac_alpha = 0.7;
+  // With per-particle alpha the Cullen-Dehnen switch is on: its gradient pass is checked too
+  // (the Balsara factor is then off, as for that switch).
+  if (s.per_particle_alpha) cfg.av_switch = AVSwitch::CullenDehnen;
   Box box;
   for (int a = 0; a < 3; ++a) box.boundary[a] = s.periodic ? Box::Boundary::Periodic : Box::Boundary::Mirror;
 
@@ -52,7 +62,7 @@ template <int D, class K> void run_case(const CaseSetup &s) {
   int N = 1;
   for (int a = 0; a < D; ++a) N *= n1;
   const double dx = 1.0 / n1;
-  std::vector<double> X(3 * N, 0.0), V(3 * N, 0.0), M(N), U(N), Hg(N);
+  std::vector<double> X(3 * N, 0.0), V(3 * N, 0.0), M(N), U(N), Hg(N), AL(N), AD(N), AP(3 * N, 0.0);
   for (int p = 0; p < N; ++p) {
     int c[3] = {p % n1, (p / n1) % n1, p / (n1 * n1)};
     for (int a = 0; a < D; ++a) {
@@ -62,6 +72,9 @@ template <int D, class K> void run_case(const CaseSetup &s) {
     M[p] = std::pow(dx, D) * (1.0 + 0.4 * (hash_uniform(p, 9) - 0.5));
     U[p] = 1.0 + 0.8 * hash_uniform(p, 10);
     Hg[p] = K::gamma_K * cfg.eta * dx * (1.0 + 0.3 * (hash_uniform(p, 11) - 0.5));
+    AL[p] = s.per_particle_alpha ? 0.2 + 1.5 * hash_uniform(p, 12) : cfg.av_alpha;
+    AD[p] = 0.1 + 0.8 * hash_uniform(p, 13);
+    for (int a = 0; a < D; ++a) AP[3 * p + a] = hash_uniform(p, 14 + a) - 0.5;
   }
   double hmax = *std::max_element(Hg.begin(), Hg.end());
   Domain dom;
@@ -70,21 +83,26 @@ template <int D, class K> void run_case(const CaseSetup &s) {
   for (int p = 0; p < N; ++p)
     if (dom.owner(&X[3 * p]) == rank) mine.push_back(p);
   const int n = static_cast<int>(mine.size());
-  std::vector<double> x(D * n), v(D * n), m(n), u(n), H(n);
+  std::vector<double> x(D * n), v(D * n), m(n), u(n), H(n), al(n), ad(n), ap(D * n);
   for (int k = 0; k < n; ++k) {
     const int p = mine[k];
-    for (int a = 0; a < D; ++a) x[D * k + a] = X[3 * p + a], v[D * k + a] = V[3 * p + a];
-    m[k] = M[p], u[k] = U[p], H[k] = Hg[p];
+    for (int a = 0; a < D; ++a) x[D * k + a] = X[3 * p + a], v[D * k + a] = V[3 * p + a], ap[D * k + a] = AP[3 * p + a];
+    m[k] = M[p], u[k] = U[p], H[k] = Hg[p], al[k] = AL[p], ad[k] = AD[p];
   }
   std::vector<double> acc(D * n), du(n), rho(n), P(n), c(n), gradh(n), div(n), curl(n), vsig(n), bal(n);
+  std::vector<double> gv(D * D * n), lap(n), aloc(n), vcd(n), amax(n), q(n);
   Hydro<D> hydro(cfg, box, dom);
   hydro.set_r_cut(1.1 * hmax);
   HydroState in;
   in.n = n, in.x = x.data(), in.v = v.data(), in.u = u.data(), in.m = m.data(), in.H = H.data();
+  if (s.per_particle_alpha) in.alpha = al.data(), in.accel_prev = ap.data();
+  if (s.ac == ACType::Sphenix) in.alpha_diff = ad.data();
   HydroOutput out;
   out.accel = acc.data(), out.dudt = du.data(), out.rho = rho.data(), out.P = P.data(), out.c = c.data();
   out.gradh = gradh.data(), out.div_v = div.data(), out.curl_v = curl.data(), out.v_signal = vsig.data();
   out.balsara = bal.data();
+  out.grad_v = gv.data(), out.laplace_u = lap.data(), out.alpha_loc = aloc.data(), out.vsig_cd = vcd.data();
+  out.alpha_max_ngb = amax.data(), out.energy_density = q.data();
   ASSERT_EQ(hydro.evaluate(in, out), 0);
 
   // Gather the production results by particle index.
@@ -97,6 +115,8 @@ template <int D, class K> void run_case(const CaseSetup &s) {
   };
   const std::vector<double> gH = gather(H, 1), grho = gather(rho, 1), ggh = gather(gradh, 1), gdiv = gather(div, 1),
                             gcurl = gather(curl, 1), gacc = gather(acc, D), gdu = gather(du, 1);
+  const std::vector<double> ggv = gather(gv, D * D), glap = gather(lap, 1), gq = gather(q, 1);
+  const bool disph = s.form == Formulation::DISPH;
 
   // Images: periodic shifts or mirror reflections in every combination of axes.
   std::vector<Image> img;
@@ -122,12 +142,12 @@ template <int D, class K> void run_case(const CaseSetup &s) {
 
   // Reference density pass at the production H.
   const double g = cfg.gamma;
-  std::vector<double> Rrho(N), Rgh(N), Rdiv(N), Rcurl(N), RP(N), Rc(N), RB(N);
+  std::vector<double> Rrho(N), Rgh(N), Rdiv(N), Rcurl(N), RP(N), Rc(N), RB(N), RQ(N);
   double worst_constraint = 0;
   const double target = std::pow(K::gamma_K * cfg.eta, D) / K::C;
   for (int i = 0; i < N; ++i) {
     const double Hi = gH[i];
-    double S = 0, Sq = 0, Sr = 0, Sdr = 0, Sd = 0, C3[3] = {0, 0, 0};
+    double S = 0, Sq = 0, Sr = 0, Sdr = 0, Sd = 0, C3[3] = {0, 0, 0}, SU = 0, SdU = 0;
     for (const Image &im : img) {
       double d[3] = {0, 0, 0}, dv[3] = {0, 0, 0}, r2 = 0;
       for (int a = 0; a < D; ++a) {
@@ -139,6 +159,7 @@ template <int D, class K> void run_case(const CaseSetup &s) {
       if (r >= Hi) continue;
       const double q = r / Hi, w = K::w(q), dw = K::dw(q), mj = M[im.src];
       S += w, Sq += q * dw, Sr += mj * w, Sdr += mj * (D * w + q * dw);
+      SU += mj * U[im.src] * w, SdU += mj * U[im.src] * (D * w + q * dw);
       if (r > 0) {
         const double f = mj * dw / r;
         Sd += f * (dv[0] * d[0] + dv[1] * d[1] + dv[2] * d[2]);
@@ -150,20 +171,29 @@ template <int D, class K> void run_case(const CaseSetup &s) {
     worst_constraint = std::max(worst_constraint, std::fabs(S - target) / target);
     const double CH = K::C / std::pow(Hi, D);
     Rrho[i] = CH * Sr;
-    Rgh[i] = -Sdr / (D * S - (D * S + Sq));
+    Rgh[i] = (disph ? -SdU : -Sdr) / (D * S - (D * S + Sq));
+    RQ[i] = CH * SU;
     Rdiv[i] = -(CH / Hi) * Sd / Rrho[i];
     Rcurl[i] = D == 1 ? 0.0 : (CH / Hi) * std::sqrt(C3[0] * C3[0] + C3[1] * C3[1] + C3[2] * C3[2]) / Rrho[i];
-    RP[i] = (g - 1) * Rrho[i] * U[i];
-    Rc[i] = std::sqrt(g * (g - 1) * U[i]);
+    RP[i] = disph ? (g - 1) * RQ[i] : (g - 1) * Rrho[i] * U[i];
+    Rc[i] = std::sqrt(g * RP[i] / Rrho[i]);
     const double h = Hi / K::gamma_K;
-    RB[i] = std::fabs(Rdiv[i]) / (std::fabs(Rdiv[i]) + Rcurl[i] + cfg.balsara_epsilon * Rc[i] / h);
+    RB[i] = s.per_particle_alpha ? 1.0
+                                 : std::fabs(Rdiv[i]) / (std::fabs(Rdiv[i]) + Rcurl[i] + cfg.balsara_epsilon * Rc[i] / h);
   }
   EXPECT_LT(worst_constraint, 1e-8) << "smoothing lengths do not satisfy the number-density constraint";
 
   // Reference force pass.
   std::vector<double> Racc(D * N, 0.0), Rdu(N, 0.0);
+  // Formulation weights: X = m (SSPH) or U = m u (DISPH); A = P/rho^2 or (gamma-1) u / q.
+  std::vector<double> XW(N), AW(N);
   for (int i = 0; i < N; ++i) {
-    const double Hi = gH[i], Ai = RP[i] / (Rrho[i] * Rrho[i]);
+    XW[i] = disph ? M[i] * U[i] : M[i];
+    AW[i] = disph ? (g - 1) * U[i] / RQ[i] : RP[i] / (Rrho[i] * Rrho[i]);
+  }
+  std::vector<double> RG(static_cast<size_t>(D) * D * N, 0.0), RT(static_cast<size_t>(D) * D * N, 0.0), Rlap(N, 0.0);
+  for (int i = 0; i < N; ++i) {
+    const double Hi = gH[i], Ai = AW[i];
     for (const Image &im : img) {
       const int j = im.src;
       double d[3] = {0, 0, 0}, dv[3] = {0, 0, 0}, r2 = 0;
@@ -177,13 +207,31 @@ template <int D, class K> void run_case(const CaseSetup &s) {
       const double wi = r < Hi ? K::C / std::pow(Hi, D + 1) * K::dw(r / Hi) : 0.0;
       const double wj = r < Hj ? K::C / std::pow(Hj, D + 1) * K::dw(r / Hj) : 0.0;
       const double vr = (dv[0] * d[0] + dv[1] * d[1] + dv[2] * d[2]) / r;
-      const double mi = M[i], mj = M[j], Aj = RP[j] / (Rrho[j] * Rrho[j]);
-      const double ti = (mj - Rgh[i]) * Ai * wi, tj = (mi - Rgh[j]) * Aj * wj;
+      const double mi = M[i], mj = M[j], Aj = AW[j];
+      const double ti = (XW[j] - Rgh[i]) * Ai * wi, tj = (XW[i] - Rgh[j]) * Aj * wj;
       double F = mi * ti + mj * tj, dui = ti * vr;
+      const double fij = 1 - Rgh[i] / XW[j], fji = 1 - Rgh[j] / XW[i];
+      // Gradient-pass sums of particle i (matrix-corrected grad v, Laplacian of u).
+      if (r < Hi)
+        for (int a = 0; a < D; ++a)
+          for (int b = 0; b < D; ++b) {
+            RG[D * D * i + D * a + b] -= mj * dv[a] * d[b] * wi / r;
+            RT[D * D * i + D * a + b] -= mj * d[a] * d[b] * wi / r;
+          }
+      if (r < Hi) Rlap[i] += 2.0 * mj / Rrho[j] * (U[i] - U[j]) * wi / r;
+      if (s.ac == ACType::Price08) {
+        const double rb = 0.5 * (Rrho[i] + Rrho[j]);
+        dui += mj * cfg.ac_alpha * std::sqrt(std::fabs(RP[i] - RP[j]) / rb) * (U[i] - U[j]) * 0.5 * (wi + wj) / rb;
+      }
+      if (s.ac == ACType::Sphenix) {
+        const double ab = (RP[i] * AD[i] + RP[j] * AD[j]) / (RP[i] + RP[j]);
+        const double vD = ab * 0.5 * (std::sqrt(2 * std::fabs(RP[i] - RP[j]) / (Rrho[i] + Rrho[j])) + std::fabs(vr));
+        dui += mj * vD * (U[i] - U[j]) * (fij * wi / Rrho[i] + fji * wj / Rrho[j]);
+      }
       if (s.av != AVType::None && vr < 0) {
-        const double gbar = 0.5 * ((1 - Rgh[i] / mj) * wi + (1 - Rgh[j] / mi) * wj);
+        const double gbar = 0.5 * (fij * wi + fji * wj);
         const double sw = 0.5 * (RB[i] + RB[j]);
-        const double al = cfg.av_alpha * sw, rbar = 0.5 * (Rrho[i] + Rrho[j]);
+        const double al = 0.5 * (AL[i] + AL[j]) * sw, rbar = 0.5 * (Rrho[i] + Rrho[j]);
         double Pi;
         if (s.av == AVType::Monaghan97) Pi = -0.5 * al * (Rc[i] + Rc[j] - cfg.av_beta * vr) * vr / rbar;
         else {
@@ -211,6 +259,23 @@ template <int D, class K> void run_case(const CaseSetup &s) {
   }
   EXPECT_LT(rel(gacc, Racc), 1e-12) << "accelerations";
   EXPECT_LT(rel(gdu, Rdu), 1e-12) << "du/dt";
+  if (disph) {
+    EXPECT_LT(rel(gq, RQ), 1e-12) << "energy density q";
+  }
+  if (s.per_particle_alpha) { // Cullen-Dehnen gradient pass: grad v = D T^-1
+    std::vector<double> Rgv(static_cast<size_t>(D) * D * N, 0.0);
+    for (int i = 0; i < N; ++i) {
+      double Ti[9];
+      ASSERT_TRUE(invert_matrix(D, &RT[D * D * i], Ti));
+      for (int a = 0; a < D; ++a)
+        for (int b = 0; b < D; ++b)
+          for (int c2 = 0; c2 < D; ++c2) Rgv[D * D * i + D * a + b] += RG[D * D * i + D * a + c2] * Ti[D * c2 + b];
+    }
+    EXPECT_LT(rel(ggv, Rgv), 1e-11) << "matrix-corrected velocity gradient";
+  }
+  if (s.ac == ACType::Sphenix) {
+    EXPECT_LT(rel(glap, Rlap), 1e-12) << "Laplacian of u";
+  }
 
   // Smoothing lengths vary (the test must exercise the per-particle H).
   const double hmin_f = *std::min_element(gH.begin(), gH.end()), hmax_f = *std::max_element(gH.begin(), gH.end());
@@ -242,11 +307,12 @@ template <int D> void run_all(const CaseSetup &s) {
 
 } // namespace
 
-class BruteForce : public ::testing::TestWithParam<std::tuple<int, int, bool, int>> {};
+class BruteForce : public ::testing::TestWithParam<std::tuple<int, int, bool, int, int, int, bool>> {};
 
 TEST_P(BruteForce, ProductionLoopsMatchDirectSum) {
-  const auto [dim, kernel, periodic, av] = GetParam();
-  CaseSetup s{static_cast<KernelType>(kernel), periodic, static_cast<AVType>(av)};
+  const auto [dim, kernel, periodic, av, form, ac, alpha] = GetParam();
+  CaseSetup s{static_cast<KernelType>(kernel), periodic, static_cast<AVType>(av), static_cast<Formulation>(form),
+              static_cast<ACType>(ac), alpha};
   if (dim == 1) run_all<1>(s);
   else if (dim == 2) run_all<2>(s);
   else run_all<3>(s);
@@ -254,7 +320,13 @@ TEST_P(BruteForce, ProductionLoopsMatchDirectSum) {
 
 INSTANTIATE_TEST_SUITE_P(
     AllDims, BruteForce,
-    ::testing::Values(std::make_tuple(1, 0, true, 1), std::make_tuple(1, 3, false, 2), std::make_tuple(1, 1, true, 0),
-                      std::make_tuple(2, 0, true, 1), std::make_tuple(2, 3, false, 1), std::make_tuple(2, 4, true, 2),
-                      std::make_tuple(3, 0, true, 1), std::make_tuple(3, 2, false, 2), std::make_tuple(3, 1, true, 1),
-                      std::make_tuple(3, 0, false, 1)));
+    // (dim, kernel, periodic, av type, formulation, conduction, per-particle alpha + gradient pass)
+    ::testing::Values(std::make_tuple(1, 0, true, 1, 0, 0, false), std::make_tuple(1, 3, false, 2, 0, 0, false),
+                      std::make_tuple(1, 1, true, 0, 0, 0, false), std::make_tuple(2, 0, true, 1, 0, 0, false),
+                      std::make_tuple(2, 3, false, 1, 0, 0, false), std::make_tuple(2, 4, true, 2, 0, 0, false),
+                      std::make_tuple(3, 0, true, 1, 0, 0, false), std::make_tuple(3, 2, false, 2, 0, 0, false),
+                      std::make_tuple(3, 1, true, 1, 0, 0, false), std::make_tuple(3, 0, false, 1, 0, 0, false),
+                      // DISPH, conduction, per-particle alpha and the Cullen-Dehnen gradient pass
+                      std::make_tuple(1, 0, true, 1, 1, 1, false), std::make_tuple(2, 0, true, 1, 1, 2, true),
+                      std::make_tuple(2, 3, false, 2, 0, 2, true), std::make_tuple(3, 0, true, 1, 1, 0, true),
+                      std::make_tuple(3, 3, false, 1, 0, 1, false), std::make_tuple(3, 0, true, 1, 0, 2, true)));
