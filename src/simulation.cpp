@@ -995,15 +995,23 @@ template <int D> PetscErrorCode Simulation<D>::write_timeseries() {
   PetscCall(with_view([&](const ParticleView &p) -> PetscErrorCode {
     PetscFunctionBeginUser;
     if (p.alpha) {
+      // alpha, and the coefficient that acts in the viscosity: alpha times the Balsara factor
+      // for the switches that apply it (SPHENIX), alpha itself for the others.
+      const bool balsara = cfg_.av_switch == AVSwitch::Sphenix;
+      double *bal = nullptr;
+      if (balsara) PetscCall(parts_.get(field::balsara, &bal));
       double loc[3] = {0, 0, 0}, glob[3], mx = 0, gmx;
       for (int i = 0; i < p.n; ++i) {
         if (p.fixed[i] != 0) continue;
         loc[0] += p.alpha[i], loc[1] += 1, mx = std::max(mx, p.alpha[i]);
+        loc[2] += p.alpha[i] * (bal ? bal[i] : 1.0);
       }
-      PetscCallMPI(MPI_Allreduce(loc, glob, 2, MPI_DOUBLE, MPI_SUM, comm_));
+      if (bal) PetscCall(parts_.restore(field::balsara, &bal));
+      PetscCallMPI(MPI_Allreduce(loc, glob, 3, MPI_DOUBLE, MPI_SUM, comm_));
       PetscCallMPI(MPI_Allreduce(&mx, &gmx, 1, MPI_DOUBLE, MPI_MAX, comm_));
       row.push_back({"alpha_mean", glob[1] > 0 ? glob[0] / glob[1] : 0.0});
       row.push_back({"alpha_max", gmx});
+      row.push_back({"alpha_effective_mean", glob[1] > 0 ? glob[2] / glob[1] : 0.0});
     }
     PetscCall(scene_.timeseries(comm_, cfg_, box_, p, t_, row));
     PetscFunctionReturn(PETSC_SUCCESS);
