@@ -1187,7 +1187,9 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
       this->template gradient_pass<K>();
     });
     for (int i = 0; i < n_own_; ++i) finish_gradients(frame_of_[i], out, i);
-    if (cfg_.av_switch == AVSwitch::Compression && !cfg_.av_torque_correction) PetscCall(exchange_normals());
+    // Both particles' compression axes enter every pair (ghosts included), with or without the
+    // torque correction.
+    if (cfg_.av_switch == AVSwitch::Compression && cfg_.av_directional) PetscCall(exchange_normals());
   }
   dispatch_kernel<D>(cfg_.kernel, [&](auto tag) {
     using K = typename decltype(tag)::type;

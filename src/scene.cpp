@@ -314,6 +314,22 @@ public:
     errors.set("window", "0.5 < x < 1.5");
     PetscFunctionReturn(PETSC_SUCCESS);
   }
+  /// Largest viscosity alpha near the exact shock front (x_s - 0.08 < x < x_s + 0.02).
+  PetscErrorCode timeseries(MPI_Comm comm, const Config &cfg, const Box &, const ParticleView &p, double t,
+                            SeriesRow &row) const override {
+    PetscFunctionBeginUser;
+    if (!p.alpha) PetscFunctionReturn(PETSC_SUCCESS);
+    const ExactRiemann exact({1.0, 0.0, 1.0}, {0.125, 0.0, 0.1}, cfg.gamma);
+    const double xs = 1.0 + exact.right_wave_speed() * t;
+    double amax = 0;
+    for (int i = 0; i < p.n; ++i) {
+      const double x = p.x[i * p.dim];
+      if (x > xs - 0.08 && x < xs + 0.02) amax = std::max(amax, p.alpha[i]);
+    }
+    PetscCall(global_max(comm, &amax, 1));
+    row.push_back({"alpha_at_shock", amax});
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
 };
 
 // ---------------------------------------------------------------------------------------------

@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# Issue 4: blob smoke test at low resolution (about 2e5 particles) and the contact discontinuity.
+#  - blob (R = 4, DISPH + Cullen-Dehnen as options/blob.opts) to 0.5 tau_KH: the cloud mass
+#    fraction starts near 1 and decreases. (DISPH with a constant alpha = 1 drives a cold cloud
+#    particle to u <= 0 near 0.4 tau_KH at this resolution; the run stops with failure.h5.)
+#  - contact (rho 4 | 1 at P = 2.5, 5 sound crossings): DISPH keeps the pressure blip below 1%;
+#    density-energy SPH shows a larger one (METHODS §6.8a).
+source "$(dirname "$0")/common.sh"
+quiet "$SPH" -scene blob -scene_resolution 4 -sph_formulation disph -av_switch cullen_dehnen -ts_max_time 1.45 -diagnostics_interval 0.145 \
+  -output_dir "$W/blob"
+/usr/bin/python3 - "$W/blob/timeseries.csv" <<'PY'
+import csv, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+f = [float(r["cloud_mass_fraction"]) for r in rows]
+t = [float(r["t_over_tau_kh"]) for r in rows]
+print("cloud mass fraction:", " ".join("%.2f:%.3f" % x for x in zip(t, f)))
+assert t[-1] >= 0.49 and 0.5 < f[0] <= 1.0 and f[-1] < f[0], "blob cloud mass does not behave"
+PY
+quiet "$SPH" -options_file "$ROOT/options/contact.opts" -output_dir "$W/c_disph" &
+quiet "$SPH" -options_file "$ROOT/options/contact.opts" -sph_formulation ssph -output_dir "$W/c_ssph" &
+wait
+$CHECK value "$W/c_disph" errors.max_dP_over_P '<=' 0.01
+$CHECK value "$W/c_ssph" errors.max_dP_over_P '>=' 0.03

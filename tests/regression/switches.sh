@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# Issue 4, acceptance 3, 7 and 8.
+#  3. Gresho 128^2 at the peer settings (options/gresho.opts): binned L1(v_phi) <= 0.15 (peer 0.152).
+#  7. With the Cullen-Dehnen, SPHENIX or compression switch: mean alpha < 0.05 in Gresho (Wendland C4,
+#     eta 1.6) and in the sinusoidal shear at t = 1 (for SPHENIX the acting coefficient alpha times
+#     its Balsara factor); alpha reaches >= alpha_max / 2 at the Sod shock.
+#  8. Sod 3-D (R = 64) with DISPH and with each switch: L1_density <= 0.028.
+source "$(dirname "$0")/common.sh"
+quiet "$SPH" -options_file "$ROOT/options/gresho.opts" -output_dir "$W/gresho"
+$CHECK value "$W/gresho" errors.L1_vphi_binned '<=' 0.15
+last() { /usr/bin/python3 -c "
+import csv,sys; r=list(csv.DictReader(open('$1/timeseries.csv')))[-1]; print(r['$2'])"; }
+peak() { /usr/bin/python3 -c "
+import csv,sys; print(max(float(r['$2']) for r in csv.DictReader(open('$1/timeseries.csv'))))"; }
+for sw in cullen_dehnen sphenix compression; do
+  col=alpha_mean; [ $sw = sphenix ] && col=alpha_effective_mean
+  quiet "$SPH" -scene gresho -av_switch $sw -sph_kernel wendland_c4 -sph_eta 1.6 -ts_max_time 1 -output_dir "$W/g_$sw" &
+  quiet "$SPH" -scene shear -av_switch $sw -ts_max_time 1 -output_dir "$W/s_$sw" &
+  wait
+  for s in g s; do
+    a=$(last "$W/${s}_$sw" $col)
+    echo "$sw $s: $col(t=1) = $a"
+    /usr/bin/python3 -c "import sys; sys.exit(0 if $a < 0.05 else 1)" || { echo "FAIL: $col = $a >= 0.05"; exit 1; }
+  done
+done
+for opt in "-sph_formulation disph" "-sph_formulation disph -av_switch cullen_dehnen" "-av_switch morris_monaghan" \
+           "-av_switch cullen_dehnen" "-av_switch sphenix" "-av_switch compression"; do
+  d="$W/sod_$(echo $opt | tr -d ' -')"
+  quiet "$SPH" -options_file "$ROOT/options/sod3d.opts" $opt -output_dir "$d" -diagnostics_interval 0.01
+  $CHECK value "$d" errors.L1_density '<=' 0.028
+  case "$opt" in
+    *cullen_dehnen*|*sphenix*|*compression*)
+      amax=$(/usr/bin/python3 -c "import json;print(json.load(open('$d/summary.json'))['method']['av_alpha_max'])")
+      a=$(peak "$d" alpha_at_shock)
+      echo "$opt: max alpha at the shock $a (alpha_max $amax)"
+      /usr/bin/python3 -c "import sys; sys.exit(0 if $a >= 0.5 * $amax else 1)" || { echo "FAIL: alpha at shock"; exit 1; } ;;
+  esac
+done
