@@ -1,5 +1,6 @@
 #include "sph/config.hpp"
 
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -17,6 +18,31 @@ static const std::vector<std::string> kSwitchNames = {"none",         "balsara",
 static const std::vector<std::string> kConductionNames = {"none", "price08", "sphenix"};
 const char *av_switch_name(AVSwitch s) { return kSwitchNames[static_cast<int>(s)].c_str(); }
 const char *ac_type_name(ACType t) { return kConductionNames[static_cast<int>(t)].c_str(); }
+
+const char *gravity_name(Gravity g) { return g == Gravity::None ? "none" : g == Gravity::Uniform ? "uniform" : "point"; }
+const char *integrator_name(IntegratorKind k) {
+  return k == IntegratorKind::TS ? "ts" : k == IntegratorKind::Arkode ? "arkode" : "cvode";
+}
+const std::vector<std::string> &erk_table_names() {
+  static const std::vector<std::string> v = {
+      "ARKODE_HEUN_EULER_2_1_2", "ARKODE_BOGACKI_SHAMPINE_4_2_3", "ARKODE_ARK324L2SA_ERK_4_2_3",
+      "ARKODE_ZONNEVELD_5_3_4", "ARKODE_ARK436L2SA_ERK_6_3_4", "ARKODE_SAYFY_ABURUB_6_3_4",
+      "ARKODE_CASH_KARP_6_4_5", "ARKODE_FEHLBERG_6_4_5", "ARKODE_DORMAND_PRINCE_7_4_5",
+      "ARKODE_ARK548L2SA_ERK_8_4_5", "ARKODE_VERNER_8_5_6", "ARKODE_FEHLBERG_13_7_8", "ARKODE_KNOTH_WOLKE_3_3",
+      "ARKODE_ARK437L2SA_ERK_7_3_4", "ARKODE_ARK548L2SAb_ERK_8_4_5"};
+  return v;
+}
+const std::vector<std::string> &dirk_table_names() {
+  static const std::vector<std::string> v = {
+      "ARKODE_SDIRK_2_1_2", "ARKODE_BILLINGTON_3_3_2", "ARKODE_TRBDF2_3_3_2", "ARKODE_KVAERNO_4_2_3",
+      "ARKODE_ARK324L2SA_DIRK_4_2_3", "ARKODE_CASH_5_2_4", "ARKODE_CASH_5_3_4", "ARKODE_SDIRK_5_3_4",
+      "ARKODE_KVAERNO_5_3_4", "ARKODE_ARK436L2SA_DIRK_6_3_4", "ARKODE_KVAERNO_7_4_5", "ARKODE_ARK548L2SA_DIRK_8_4_5",
+      "ARKODE_ARK437L2SA_DIRK_7_3_4", "ARKODE_ARK548L2SAb_DIRK_8_4_5", "ARKODE_ESDIRK324L2SA_4_2_3",
+      "ARKODE_ESDIRK325L2SA_5_2_3", "ARKODE_ESDIRK32I5L2SA_5_2_3", "ARKODE_ESDIRK436L2SA_6_3_4",
+      "ARKODE_ESDIRK43I6L2SA_6_3_4", "ARKODE_QESDIRK436L2SA_6_3_4", "ARKODE_ESDIRK437L2SA_7_3_4",
+      "ARKODE_ESDIRK547L2SA_7_4_5", "ARKODE_ESDIRK547L2SA2_7_4_5"};
+  return v;
+}
 
 static std::string join(const std::vector<std::string> &v) {
   std::string s;
@@ -58,6 +84,25 @@ std::vector<std::pair<std::string, std::string>> Config::as_pairs() const {
       {"ac_alpha", num(ac_alpha)},
       {"ac_beta", num(ac_beta)},
       {"ac_alpha_max", num(ac_alpha_max)},
+      {"eos_type", isothermal ? "isothermal" : "ideal"},
+      {"gravity", gravity_name(gravity)},
+      {"gravity_g", num(gravity_g[0]) + "," + num(gravity_g[1]) + "," + num(gravity_g[2])},
+      {"gravity_mass", num(gravity_mass)},
+      {"gravity_centre", num(gravity_centre[0]) + "," + num(gravity_centre[1]) + "," + num(gravity_centre[2])},
+      {"gravity_softening", num(gravity_softening)},
+      {"integrator", integrator_name(integrator)},
+      {"arkode_method", arkode_method},
+      {"arkode_erk_table", arkode_erk_table},
+      {"arkode_dirk_table", arkode_dirk_table},
+      {"arkode_rtol", num(arkode_rtol)},
+      {"arkode_atol", num(arkode_atol)},
+      {"arkode_fixed_step", arkode_fixed_step ? "true" : "false"},
+      {"cvode_method", cvode_method},
+      {"cvode_rtol", num(cvode_rtol)},
+      {"cvode_atol", num(cvode_atol)},
+      {"cvode_max_order", std::to_string(cvode_max_order)},
+      {"ts_dt_min", num(ts_dt_min)},
+      {"ts_fixed_dt", num(ts_fixed_dt)},
       {"cfl", num(cfl)},
       {"cfl_energy", num(cfl_energy)},
       {"cfl_force", num(cfl_force)},
@@ -146,12 +191,37 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
   h_tolerance = sd.h_tolerance;
   formulation = sd.formulation;
   ac_type = sd.ac_type;
+  gravity = sd.gravity;
+  for (int a = 0; a < 3; ++a) gravity_g[a] = sd.gravity_g[a], gravity_centre[a] = sd.gravity_centre[a];
+  gravity_mass = sd.gravity_mass, gravity_softening = sd.gravity_softening;
+  isothermal = sd.isothermal;
+  cfl = sd.cfl;
 
   PetscOptionsBegin(comm, "", "Scene geometry and equation of state", "sph");
   PetscCall(PetscOptionsInt("-dim", "Dimension (1, 2 or 3)", "", dim, &dim, nullptr));
   PetscCall(PetscOptionsInt("-scene_resolution", "Particles per unit length of the scene's reference region",
                             "", resolution, &resolution, nullptr));
   PetscCall(PetscOptionsReal("-eos_gamma", "Adiabatic index of the ideal gas", "", gamma, &gamma, nullptr));
+  {
+    int ei = isothermal ? 1 : 0;
+    PetscCall(choice_option(PetscOptionsObject, comm, "-eos_type",
+                            "Equation of state: ideal gas, or isothermal (u fixed, c^2 = (gamma-1) u)",
+                            {"ideal", "isothermal"}, &ei));
+    isothermal = ei == 1;
+    int gi = static_cast<int>(gravity);
+    PetscCall(choice_option(PetscOptionsObject, comm, "-gravity", "External gravity", {"none", "uniform", "point"},
+                            &gi));
+    gravity = static_cast<Gravity>(gi);
+    PetscInt nv = 3;
+    PetscCall(PetscOptionsRealArray("-gravity_g", "Uniform gravity: acceleration gx,gy,gz", "", gravity_g, &nv,
+                                    nullptr));
+    nv = 3;
+    PetscCall(PetscOptionsRealArray("-gravity_centre", "Point mass: position x,y,z", "", gravity_centre, &nv,
+                                    nullptr));
+    PetscCall(PetscOptionsReal("-gravity_mass", "Point mass: G M", "", gravity_mass, &gravity_mass, nullptr));
+    PetscCall(PetscOptionsReal("-gravity_softening", "Point mass: Plummer softening length", "", gravity_softening,
+                               &gravity_softening, nullptr));
+  }
   {
     PetscInt nv = 3;
     PetscCall(PetscOptionsRealArray("-scene_velocity", "Bulk velocity vx,vy,vz added to every particle", "",
@@ -164,6 +234,10 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
   PetscCheck(resolution > 0, comm, PETSC_ERR_USER, "-scene_resolution %d: must be a positive integer",
              resolution);
   PetscCheck(gamma > 1.0, comm, PETSC_ERR_USER, "-eos_gamma %g: must be > 1", gamma);
+  PetscCheck(gravity_mass > 0 && std::isfinite(gravity_mass), comm, PETSC_ERR_USER, "-gravity_mass %g: must be > 0",
+             gravity_mass);
+  PetscCheck(gravity_softening >= 0, comm, PETSC_ERR_USER, "-gravity_softening %g: must be >= 0",
+             gravity_softening);
 
   PetscOptionsBegin(comm, "", "SPH formulation and kernel", "sph");
   {
@@ -270,6 +344,74 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
              PETSC_ERR_USER, "-av_directional needs -av_switch compression with -av_type monaghan97");
   PetscCheck(ac_alpha >= 0 && ac_beta >= 0 && ac_alpha_max >= 0, comm, PETSC_ERR_USER,
              "-ac_alpha/-ac_beta/-ac_alpha_max: must be >= 0");
+
+  PetscOptionsBegin(comm, "", "Time integrator", "sph");
+  {
+    int ii = static_cast<int>(integrator);
+    PetscCall(choice_option(PetscOptionsObject, comm, "-integrator",
+                            "Time integrator: PETSc TS (-ts_type kdk, rk, ssp, ...), SUNDIALS ARKODE or CVODE",
+                            {"ts", "arkode", "cvode"}, &ii));
+    integrator = static_cast<IntegratorKind>(ii);
+    const std::vector<std::string> am = {"erk", "dirk", "imex"};
+    int mi = 0;
+    for (size_t k = 0; k < am.size(); ++k)
+      if (am[k] == arkode_method) mi = static_cast<int>(k);
+    PetscCall(choice_option(PetscOptionsObject, comm, "-arkode_method",
+                            "ARKODE: explicit ERKStep, implicit (DIRK) or IMEX ARKStep with a PETSc SNES", am, &mi));
+    arkode_method = am[mi];
+    auto table = [&](const char *opt, const char *help, const std::vector<std::string> &names,
+                     std::string *value) -> PetscErrorCode {
+      PetscFunctionBeginUser;
+      char buf[128] = "";
+      PetscBool set;
+      PetscCall(PetscStrncpy(buf, value->c_str(), sizeof buf));
+      PetscCall(PetscOptionsString(opt, help, "", buf, buf, sizeof buf, &set));
+      if (set) {
+        std::string v = buf;
+        for (char &ch : v) ch = static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
+        if (v.rfind("ARKODE_", 0) != 0) v = "ARKODE_" + v;
+        int k;
+        std::vector<std::string> upper = names;
+        for (auto &nm : upper)
+          for (char &ch : nm) ch = static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
+        PetscCall(choose(comm, opt, v, upper, &k));
+        *value = names[k];
+      }
+      PetscFunctionReturn(PETSC_SUCCESS);
+    };
+    PetscCall(table("-arkode_erk_table", "ARKODE explicit Butcher table (e.g. dormand_prince_7_4_5)",
+                    erk_table_names(), &arkode_erk_table));
+    PetscCall(table("-arkode_dirk_table", "ARKODE implicit Butcher table (e.g. sdirk_5_3_4)", dirk_table_names(),
+                    &arkode_dirk_table));
+    PetscCall(PetscOptionsReal("-arkode_rtol", "ARKODE relative tolerance", "", arkode_rtol, &arkode_rtol, nullptr));
+    PetscCall(PetscOptionsReal("-arkode_atol", "ARKODE absolute tolerance", "", arkode_atol, &arkode_atol, nullptr));
+    PetscBool fs = arkode_fixed_step ? PETSC_TRUE : PETSC_FALSE;
+    PetscCall(PetscOptionsBool("-arkode_fixed_step", "ARKODE: fixed steps set by the CFL/energy/force bounds", "", fs,
+                               &fs, nullptr));
+    arkode_fixed_step = fs;
+    int ci = cvode_method == "adams" ? 1 : 0;
+    PetscCall(choice_option(PetscOptionsObject, comm, "-cvode_method", "CVODE linear multistep family",
+                            {"bdf", "adams"}, &ci));
+    cvode_method = ci ? "adams" : "bdf";
+    PetscCall(PetscOptionsReal("-cvode_rtol", "CVODE relative tolerance", "", cvode_rtol, &cvode_rtol, nullptr));
+    PetscCall(PetscOptionsReal("-cvode_atol", "CVODE absolute tolerance", "", cvode_atol, &cvode_atol, nullptr));
+    PetscCall(PetscOptionsInt("-cvode_max_order", "CVODE maximum order (0: 5 for BDF, 12 for Adams)", "",
+                              cvode_max_order, &cvode_max_order, nullptr));
+    PetscCall(PetscOptionsReal("-ts_dt_min", "Stop with a diagnostic snapshot if the step falls below this", "",
+                               ts_dt_min, &ts_dt_min, nullptr));
+    PetscCall(PetscOptionsReal("-ts_fixed_dt", "Fixed step (all integrators) instead of the CFL/energy/force bounds",
+                               "", ts_fixed_dt, &ts_fixed_dt, nullptr));
+  }
+  PetscOptionsEnd();
+  PetscCheck(arkode_rtol > 0 && arkode_atol > 0, comm, PETSC_ERR_USER, "-arkode_rtol/-arkode_atol: must be > 0");
+  PetscCheck(cvode_rtol > 0 && cvode_atol > 0, comm, PETSC_ERR_USER, "-cvode_rtol/-cvode_atol: must be > 0");
+  PetscCheck(cvode_max_order >= 0 && cvode_max_order <= (cvode_method == "bdf" ? 5 : 12), comm, PETSC_ERR_USER,
+             "-cvode_max_order %d: must lie in [0, %d] for %s", cvode_max_order, cvode_method == "bdf" ? 5 : 12,
+             cvode_method.c_str());
+  PetscCheck(ts_dt_min >= 0 && ts_fixed_dt >= 0, comm, PETSC_ERR_USER, "-ts_dt_min/-ts_fixed_dt: must be >= 0");
+  PetscCheck(!(integrator == IntegratorKind::Arkode && arkode_method == "imex" && gravity == Gravity::None), comm,
+             PETSC_ERR_USER,
+             "-arkode_method imex: the implicit part is the external gravity; use it with -gravity uniform|point");
 
   PetscOptionsBegin(comm, "", "Time stepping and output", "sph");
   PetscCall(PetscOptionsReal("-cfl", "Courant factor C in dt = 2 C H / v_sig", "", cfl, &cfl, nullptr));

@@ -1164,15 +1164,16 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
   }
 
   // Equation of state and switch factors of owned particles. SSPH: P = (gamma-1) rho u; DISPH:
-  // P = (gamma-1) q (METHODS §3b). The sound speed is c = sqrt(gamma P / rho) in both.
-  const double g = cfg_.gamma;
+  // P = (gamma-1) q (METHODS §3b). The sound speed is c = sqrt(gamma P / rho) in both (isothermal:
+  // c = sqrt(P / rho), u held fixed).
+  const double g = cfg_.gamma, gc = cfg_.isothermal ? 1.0 : cfg_.gamma;
   const bool disph = cfg_.formulation == Formulation::DISPH;
   const bool balsara = cfg_.av_switch == AVSwitch::Balsara || cfg_.av_switch == AVSwitch::Sphenix;
   const double gk = kernel_info(cfg_.kernel).gamma_K[D - 1];
   for (int c = 0; c < static_cast<int>(cell_owned_.size()); ++c)
     for (int k = cell_start_[c]; k < cell_start_[c] + cell_owned_[c]; ++k) {
       fP_[k] = disph ? (g - 1.0) * fq_[k] : (g - 1.0) * frho_[k] * fu_[k];
-      fc_[k] = std::sqrt(g * std::max(fP_[k], 0.0) / frho_[k]);
+      fc_[k] = std::sqrt(gc * std::max(fP_[k], 0.0) / frho_[k]);
       if (balsara) { // Balsara (1995), METHODS §4.3, h = H / gamma_K (Dehnen-Aly)
         const double h = fH_[k] / gk;
         const double ad = std::fabs(fdiv_[k]);
@@ -1200,9 +1201,11 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
   // Time-step bounds (METHODS §4.8): signal-velocity CFL, energy (u may fall by at most a fraction
   // C_u per step, essential for DISPH) and force C_a sqrt(h / |a|).
   double dt_local = kInf, dt_u = kInf, dt_a = kInf, ngb[3] = {0, kInf, 0}, hmax = 0;
+  for (int &w : stats_.dt_argmin) w = -1;
   for (int i = 0; i < n_own_; ++i) {
     const int k = frame_of_[i];
     for (int a = 0; a < D; ++a) out.accel[D * i + a] = facc_[a][k];
+    if (cfg_.isothermal) fdudt_[k] = 0.0;
     out.dudt[i] = fdudt_[k];
     in.H[i] = fH_[k];
     if (out.rho) out.rho[i] = frho_[k];
@@ -1215,12 +1218,21 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
     if (out.balsara) out.balsara[i] = fbalsara_[k];
     if (out.neighbours) out.neighbours[i] = fngb_[k];
     if (out.energy_density && disph) out.energy_density[i] = fq_[k];
-    if (fvsig_[k] > 0) dt_local = std::min(dt_local, 2.0 * cfg_.cfl * fH_[k] / fvsig_[k]);
-    if (cfg_.cfl_energy > 0 && fdudt_[k] < 0) dt_u = std::min(dt_u, cfg_.cfl_energy * fu_[k] / -fdudt_[k]);
+    if (fvsig_[k] > 0) {
+      const double d = 2.0 * cfg_.cfl * fH_[k] / fvsig_[k];
+      if (d < dt_local) dt_local = d, stats_.dt_argmin[0] = i;
+    }
+    if (cfg_.cfl_energy > 0 && fdudt_[k] < 0) {
+      const double d = cfg_.cfl_energy * fu_[k] / -fdudt_[k];
+      if (d < dt_u) dt_u = d, stats_.dt_argmin[1] = i;
+    }
     if (cfg_.cfl_force > 0) {
       double a2 = 0;
       for (int a = 0; a < D; ++a) a2 += facc_[a][k] * facc_[a][k];
-      if (a2 > 0) dt_a = std::min(dt_a, cfg_.cfl_force * std::sqrt(fH_[k] / gk / std::sqrt(a2)));
+      if (a2 > 0) {
+        const double d = cfg_.cfl_force * std::sqrt(fH_[k] / gk / std::sqrt(a2));
+        if (d < dt_a) dt_a = d, stats_.dt_argmin[2] = i;
+      }
     }
     ngb[0] += fngb_[k];
     ngb[1] = std::min(ngb[1], fngb_[k]);
@@ -1232,6 +1244,7 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
   PetscCallMPI(MPI_Allreduce(red_min, gmin, 5, MPI_DOUBLE, MPI_MIN, dom_.comm));
   PetscCallMPI(MPI_Allreduce(red_sum, gsum, 2, MPI_DOUBLE, MPI_SUM, dom_.comm));
   PetscCallMPI(MPI_Allreduce(&hmax, &stats_.H_max, 1, MPI_DOUBLE, MPI_MAX, dom_.comm));
+  stats_.dt_local_min[0] = dt_local, stats_.dt_local_min[1] = dt_u, stats_.dt_local_min[2] = dt_a;
   stats_.dt_cfl = gmin[0];
   stats_.dt_energy = gmin[3];
   stats_.dt_force = gmin[4];

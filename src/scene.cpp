@@ -386,6 +386,9 @@ const std::vector<SceneEntry> &registry() {
       {"shear", [] { return make_shear_scene(); }},
       {"blob", [] { return make_blob_scene(); }},
       {"contact", [] { return make_contact_scene(); }},
+      {"ring", [] { return make_ring_scene(); }},
+      {"rt", [] { return make_rt_scene(); }},
+      {"atmosphere", [] { return make_atmosphere_scene(); }},
       {"file", [] { return make_file_scene(); }},
   };
   return r;

@@ -19,6 +19,7 @@
 #include "sph/log.hpp"
 #include "sph/particles.hpp"
 #include "sph/snapshot.hpp"
+#include "sph/sundials.hpp"
 #include "sph/version.hpp"
 #include "sph/viscosity.hpp"
 
@@ -50,9 +51,9 @@ PetscErrorCode make_dirs(MPI_Comm comm, const std::string &path) {
 PetscErrorCode check_unused_options(MPI_Comm comm);
 
 struct Totals {
-  double kinetic = 0, thermal = 0, momentum[3] = {0, 0, 0}, mass = 0;
-  double L[3] = {0, 0, 0}; // angular momentum about the box centre
-  double energy() const { return kinetic + thermal; }
+  double kinetic = 0, thermal = 0, potential = 0, momentum[3] = {0, 0, 0}, mass = 0;
+  double L[3] = {0, 0, 0}; // angular momentum about the box centre (the point mass if there is one)
+  double energy() const { return kinetic + thermal + potential; }
 };
 
 template <int D> class Simulation {
@@ -63,6 +64,7 @@ public:
     MPI_Comm_size(comm_, &size_);
   }
   ~Simulation() {
+    sun_.reset();
     if (ts_) TSDestroy(&ts_);
     if (U_) VecDestroy(&U_);
     if (F_) VecDestroy(&F_);
@@ -75,14 +77,25 @@ private:
   static PetscErrorCode rhs_callback(TS, PetscReal t, Vec U, Vec F, void *ctx) {
     return static_cast<Simulation *>(ctx)->evaluate(U, F, t);
   }
-  PetscErrorCode evaluate(Vec U, Vec F, double t);
+  static PetscErrorCode sundials_callback(void *ctx, double t, Vec U, Vec F, int part) {
+    return static_cast<Simulation *>(ctx)->evaluate(U, F, t, part);
+  }
+  /// part: 0 everything, 1 all but the external gravity, 2 the external gravity only (IMEX split).
+  PetscErrorCode evaluate(Vec U, Vec F, double t, int part = 0);
+  /// External gravity: adds its accelerations for positions x (owned particles), returns the
+  /// force time-step bound of the total accelerations.
+  void body_force(const double *x, double *acc, const double *H, double *dt_bound) const;
+  double potential(const double *x) const;
+  PetscErrorCode create_integrator();
+  /// Stops with a diagnostic snapshot when the step falls below -ts_dt_min.
+  PetscErrorCode check_dt_min(double dt, const char *constraint);
   PetscErrorCode create_state();
   PetscErrorCode pack();
   PetscErrorCode unpack();
   PetscErrorCode create_ts();
   PetscErrorCode rebuild(bool migrate, bool rebalance = false);
   PetscErrorCode balanced_domain();
-  PetscErrorCode post_step(bool *need_migrate);
+  PetscErrorCode post_step(bool wrap_periodic, bool *need_migrate, bool *changed);
   PetscErrorCode totals(Totals *t);
   PetscErrorCode write_output();
   PetscErrorCode write_failure_snapshot();
@@ -104,7 +117,11 @@ private:
   Particles parts_;
   Hydro<D> hydro_;
   TS ts_ = nullptr;
+  std::unique_ptr<SundialsStepper> sun_; // -integrator arkode|cvode
   Vec U_ = nullptr, F_ = nullptr;
+  double dt_body_ = std::numeric_limits<double>::infinity(); // force bound including gravity
+  long long ts_rejected_ = 0, ts_nonlinear_ = 0, ts_linear_ = 0; // counters of destroyed TS objects
+  bool body_ = false;
   int n_ = 0;
   PetscInt n_total_ = 0;
   double t_ = 0, dt_ = 0, t_end_ = 0, t_last_eval_ = 0, t_prev_eval_ = 0;
@@ -255,6 +272,7 @@ template <int D> PetscErrorCode Simulation<D>::setup() {
   imbalance_max_ = imbalance_;
   t_ = 0;
   t_end_ = cfg_.t_end;
+  body_ = cfg_.gravity != Gravity::None;
   PetscCall(create_state());
   PetscCall(VecDuplicate(U_, &F_));
   PetscCall(evaluate(U_, F_, t_));
@@ -321,8 +339,57 @@ template <int D> PetscErrorCode Simulation<D>::unpack() {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-template <int D> PetscErrorCode Simulation<D>::evaluate(Vec U, Vec F, double t) {
+template <int D>
+void Simulation<D>::body_force(const double *x, double *acc, const double *H, double *dt_bound) const {
+  const double gk = kernel_info(cfg_.kernel).gamma_K[D - 1];
+  double dt = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < n_; ++i) {
+    double *a = acc + D * i, a2 = 0;
+    if (cfg_.gravity == Gravity::Uniform) {
+      for (int k = 0; k < D; ++k) a[k] += cfg_.gravity_g[k];
+    } else {
+      double r2 = cfg_.gravity_softening * cfg_.gravity_softening, d[3] = {0, 0, 0};
+      for (int k = 0; k < D; ++k) d[k] = x[D * i + k] - cfg_.gravity_centre[k], r2 += d[k] * d[k];
+      const double f = -cfg_.gravity_mass / (r2 * std::sqrt(r2));
+      for (int k = 0; k < D; ++k) a[k] += f * d[k];
+    }
+    for (int k = 0; k < D; ++k) a2 += a[k] * a[k];
+    if (cfg_.cfl_force > 0 && a2 > 0) dt = std::min(dt, cfg_.cfl_force * std::sqrt(H[i] / gk / std::sqrt(a2)));
+  }
+  *dt_bound = dt;
+}
+
+template <int D> double Simulation<D>::potential(const double *x) const {
+  if (cfg_.gravity == Gravity::Uniform) {
+    double phi = 0;
+    for (int k = 0; k < D; ++k) phi -= cfg_.gravity_g[k] * x[k];
+    return phi;
+  }
+  double r2 = cfg_.gravity_softening * cfg_.gravity_softening;
+  for (int k = 0; k < D; ++k) r2 += (x[k] - cfg_.gravity_centre[k]) * (x[k] - cfg_.gravity_centre[k]);
+  return -cfg_.gravity_mass / std::sqrt(r2);
+}
+
+template <int D> PetscErrorCode Simulation<D>::evaluate(Vec U, Vec F, double t, int part) {
   PetscFunctionBeginUser;
+  if (part == 2) { // IMEX implicit part: the external gravity alone (no hydro evaluation)
+    const double *u, *H;
+    double *f, *fx, dt;
+    PetscCall(VecGetArrayRead(U, &u));
+    PetscCall(VecGetArray(F, &f));
+    PetscCall(VecSet(F, 0.0));
+    PetscCall(parts_.get(field::H, const_cast<double **>(&H)));
+    PetscCall(parts_.get(field::fixed, &fx));
+    body_force(u, f + D * n_, H, &dt);
+    for (int i = 0; i < n_; ++i)
+      if (fx[i] != 0.0)
+        for (int a = 0; a < D; ++a) f[D * n_ + D * i + a] = 0.0;
+    PetscCall(parts_.restore(field::fixed, &fx));
+    PetscCall(parts_.restore(field::H, const_cast<double **>(&H)));
+    PetscCall(VecRestoreArray(F, &f));
+    PetscCall(VecRestoreArrayRead(U, &u));
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
   const double t0 = MPI_Wtime();
   const double *u;
   double *f, *m, *H, *rho, *P, *c, *gradh, *div, *curl, *vsig, *bal, *ngb;
@@ -408,6 +475,14 @@ template <int D> PetscErrorCode Simulation<D>::evaluate(Vec U, Vec F, double t) 
     if (acc_prev) std::copy(out.accel, out.accel + D * n_, acc_prev);
   }
   for (auto it = mods.rbegin(); it != mods.rend(); ++it) PetscCall(parts_.restore(it->first, &it->second));
+  if (!ierr && body_) { // external gravity (not in the explicit part of an IMEX split)
+    if (part == 0) body_force(u, out.accel, H, &dt_body_);
+    else {
+      std::vector<double> tmp(out.accel, out.accel + D * n_);
+      body_force(u, tmp.data(), H, &dt_body_);
+    }
+    PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &dt_body_, 1, MPI_DOUBLE, MPI_MIN, comm_));
+  }
   if (!ierr && n_fixed_ > 0) { // boundary particles: no motion, no heating
     double *fx;
     PetscCall(parts_.get(field::fixed, &fx));
@@ -438,9 +513,69 @@ template <int D> PetscErrorCode Simulation<D>::evaluate(Vec U, Vec F, double t) 
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+template <int D> PetscErrorCode Simulation<D>::create_integrator() {
+  PetscFunctionBeginUser;
+  if (cfg_.integrator == IntegratorKind::TS) {
+    PetscCall(create_ts());
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+  if (!sun_) sun_ = std::make_unique<SundialsStepper>(comm_, cfg_, sundials_callback, this);
+  double h0 = sun_->next_step() > 0 ? sun_->next_step() : dt_;
+  if (!(h0 > 0)) { // first creation: start from the explicit bounds
+    const HydroStats &hs = hydro_.stats();
+    h0 = std::min({hs.dt_cfl, hs.dt_energy, hs.dt_force, dt_body_});
+    if (cfg_.ts_fixed_dt > 0) h0 = cfg_.ts_fixed_dt;
+  }
+  PetscCall(sun_->setup(U_, t_, h0));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode Simulation<D>::check_dt_min(double dt, const char *constraint) {
+  PetscFunctionBeginUser;
+  if (!(cfg_.ts_dt_min > 0) || dt >= cfg_.ts_dt_min) PetscFunctionReturn(PETSC_SUCCESS);
+  // The particle that sets the constraint (smallest local bound, then the global minimum).
+  const int which = !std::strcmp(constraint, "cfl") ? 0 : !std::strcmp(constraint, "energy") ? 1
+                    : !std::strcmp(constraint, "force") ? 2 : -1;
+  const HydroStats &hs = hydro_.stats();
+  struct {
+    double v;
+    int rank;
+  } loc = {which >= 0 ? hs.dt_local_min[which] : 0.0, rank_}, glob;
+  PetscCallMPI(MPI_Allreduce(&loc, &glob, 1, MPI_DOUBLE_INT, MPI_MINLOC, comm_));
+  double info[4] = {-1, 0, 0, 0};
+  if (which >= 0 && rank_ == glob.rank && hs.dt_argmin[which] >= 0 && hs.dt_argmin[which] < n_) {
+    std::int64_t *id;
+    const double *u;
+    PetscCall(parts_.get_ids(&id));
+    PetscCall(VecGetArrayRead(U_, &u));
+    const int i = hs.dt_argmin[which];
+    info[0] = static_cast<double>(id[i]);
+    for (int a = 0; a < D; ++a) info[1 + a] = u[D * i + a];
+    PetscCall(VecRestoreArrayRead(U_, &u));
+    PetscCall(parts_.restore_ids(&id));
+  }
+  PetscCallMPI(MPI_Bcast(info, 4, MPI_DOUBLE, glob.rank, comm_));
+  PetscCall(write_failure_snapshot());
+  char where[160] = "";
+  if (info[0] >= 0)
+    std::snprintf(where, sizeof where, ", set by particle id %lld at (%g, %g, %g)", static_cast<long long>(info[0]),
+                  info[1], info[2], info[3]);
+  SETERRQ(comm_, PETSC_ERR_NOT_CONVERGED,
+          "-ts_dt_min %g: the time step fell to %g at t = %g (step %lld; constraint: %s%s); diagnostic snapshot "
+          "%s/failure.h5",
+          cfg_.ts_dt_min, dt, t_, step_, constraint, where, cfg_.output_dir.c_str());
+}
+
 template <int D> PetscErrorCode Simulation<D>::create_ts() {
   PetscFunctionBeginUser;
-  if (ts_) PetscCall(TSDestroy(&ts_));
+  if (ts_) {
+    PetscInt rej = 0, nl = 0, lin = 0;
+    PetscCall(TSGetStepRejections(ts_, &rej));
+    PetscCall(TSGetSNESIterations(ts_, &nl));
+    PetscCall(TSGetKSPIterations(ts_, &lin));
+    ts_rejected_ += rej, ts_nonlinear_ += nl, ts_linear_ += lin;
+    PetscCall(TSDestroy(&ts_));
+  }
   PetscCall(TSCreate(comm_, &ts_));
   PetscCall(TSSetProblemType(ts_, TS_NONLINEAR));
   PetscCall(TSSetType(ts_, TSKDK));
@@ -457,6 +592,27 @@ template <int D> PetscErrorCode Simulation<D>::create_ts() {
   PetscCall(TSSetSolution(ts_, U_));
   PetscCall(TSSetFromOptions(ts_));
   PetscCall(TSSetMaxTime(ts_, t_end_));
+  {
+    // Implicit TS types solve their stages with a matrix-free Newton-Krylov SNES (finite-difference
+    // Jacobian products of the SPH right-hand side; no preconditioner unless -pc_type asks).
+    TSType tt;
+    PetscCall(TSGetType(ts_, &tt));
+    bool implicit = false;
+    for (const char *ti : {TSTHETA, TSBEULER, TSCN, TSARKIMEX, TSBDF, TSALPHA, TSGLLE, TSIRK, TSROSW})
+      implicit = implicit || std::strcmp(tt, ti) == 0;
+    if (implicit) {
+      SNES snes;
+      KSP ksp;
+      PC pc;
+      PetscBool user_pc;
+      PetscCall(TSGetSNES(ts_, &snes));
+      PetscCall(SNESSetUseMatrixFree(snes, PETSC_TRUE, PETSC_FALSE)); // after SetFromOptions (DESIGN §12)
+      PetscCall(SNESGetKSP(snes, &ksp));
+      PetscCall(KSPGetPC(ksp, &pc));
+      PetscCall(PetscOptionsHasName(nullptr, nullptr, "-pc_type", &user_pc));
+      if (!user_pc) PetscCall(PCSetType(pc, PCNONE));
+    }
+  }
   PetscCall(TSKDKSetLayout(ts_, D * n_));
   PetscCall(TSSetUp(ts_));
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -537,8 +693,8 @@ template <int D> PetscErrorCode Simulation<D>::rebuild(bool migrate, bool rebala
   PetscCall(create_state());
   if (F_) PetscCall(VecDestroy(&F_));
   PetscCall(VecDuplicate(U_, &F_));
-  PetscCall(create_ts());
-  if (valid) {
+  PetscCall(create_integrator());
+  if (valid && ts_) {
     double *f, *v, *acc, *du;
     PetscCall(VecGetArray(F_, &f));
     PetscCall(parts_.get(field::velocity, &v));
@@ -636,7 +792,7 @@ template <int D> PetscErrorCode Simulation<D>::update_switches(double dt) {
 
 /// Wraps periodic coordinates and reflects particles that crossed a wall; reports whether any
 /// particle left this rank's subdomain (collective).
-template <int D> PetscErrorCode Simulation<D>::post_step(bool *need_migrate) {
+template <int D> PetscErrorCode Simulation<D>::post_step(bool wrap_periodic, bool *need_migrate, bool *changed) {
   PetscFunctionBeginUser;
   double *u;
   PetscCall(VecGetArray(U_, &u));
@@ -665,14 +821,15 @@ template <int D> PetscErrorCode Simulation<D>::post_step(bool *need_migrate) {
             "-cfl / -cfl_energy, or use -sph_formulation ssph for cold gas",
             gbad, gu2, t_, step_, cfg_.output_dir.c_str());
   }
-  int out = 0;
+  int out = 0, moved = 0;
   const double skin = hydro_.skin();
   for (int i = 0; i < n_; ++i) {
     double *x = u + D * i, *v = u + D * n_ + D * i;
     for (int a = 0; a < D; ++a) {
       if (box_.periodic(a)) {
         const double L = box_.length[a];
-        if (x[a] < box_.lo[a] || x[a] >= box_.hi(a)) {
+        if (wrap_periodic && (x[a] < box_.lo[a] || x[a] >= box_.hi(a))) {
+          moved = 1;
           double y = std::fmod(x[a] - box_.lo[a], L);
           if (y < 0) y += L;
           if (y >= L) y = 0;
@@ -681,14 +838,16 @@ template <int D> PetscErrorCode Simulation<D>::post_step(bool *need_migrate) {
       } else if (box_.mirror(a) && (x[a] < box_.lo[a] || x[a] > box_.hi(a))) {
         x[a] = x[a] < box_.lo[a] ? 2 * box_.lo[a] - x[a] : 2 * box_.hi(a) - x[a];
         v[a] = -v[a];
+        moved = 1;
       }
       if (x[a] < dom_.lo[a] - skin || x[a] >= dom_.hi[a] + skin) out = 1;
     }
   }
   PetscCall(VecRestoreArray(U_, &u));
-  int any = 0;
-  if (size_ > 1) PetscCallMPI(MPI_Allreduce(&out, &any, 1, MPI_INT, MPI_MAX, comm_));
-  *need_migrate = any;
+  int flags[2] = {out, moved}, any[2] = {out, moved};
+  if (size_ > 1) PetscCallMPI(MPI_Allreduce(flags, any, 2, MPI_INT, MPI_MAX, comm_));
+  *need_migrate = size_ > 1 && any[0];
+  *changed = any[1];
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -697,7 +856,11 @@ template <int D> PetscErrorCode Simulation<D>::totals(Totals *t) {
   const double *u, *m;
   PetscCall(VecGetArrayRead(U_, &u));
   PetscCall(parts_.get(field::mass, const_cast<double **>(&m)));
-  double loc[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+  double loc[10] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+  // Angular momentum about the point mass, or the box centre.
+  double centre[3];
+  for (int a = 0; a < 3; ++a)
+    centre[a] = cfg_.gravity == Gravity::Point ? cfg_.gravity_centre[a] : box_.lo[a] + 0.5 * box_.length[a];
   for (int i = 0; i < n_; ++i) {
     double v2 = 0, r[3] = {0, 0, 0}, vv[3] = {0, 0, 0};
     for (int a = 0; a < D; ++a) {
@@ -705,10 +868,11 @@ template <int D> PetscErrorCode Simulation<D>::totals(Totals *t) {
       v2 += v * v;
       loc[2 + a] += m[i] * v;
       vv[a] = v;
-      r[a] = u[D * i + a] - (box_.lo[a] + 0.5 * box_.length[a]);
+      r[a] = u[D * i + a] - centre[a];
     }
     loc[0] += 0.5 * m[i] * v2;
     loc[1] += m[i] * u[2 * D * n_ + i];
+    if (body_) loc[9] += m[i] * potential(u + D * i);
     loc[5] += m[i];
     loc[6] += m[i] * (r[1] * vv[2] - r[2] * vv[1]);
     loc[7] += m[i] * (r[2] * vv[0] - r[0] * vv[2]);
@@ -716,8 +880,9 @@ template <int D> PetscErrorCode Simulation<D>::totals(Totals *t) {
   }
   PetscCall(parts_.restore(field::mass, const_cast<double **>(&m)));
   PetscCall(VecRestoreArrayRead(U_, &u));
-  double glob[9];
-  PetscCallMPI(MPI_Allreduce(loc, glob, 9, MPI_DOUBLE, MPI_SUM, comm_));
+  double glob[10];
+  PetscCallMPI(MPI_Allreduce(loc, glob, 10, MPI_DOUBLE, MPI_SUM, comm_));
+  t->potential = glob[9];
   for (int a = 0; a < 3; ++a) t->L[a] = glob[6 + a];
   t->kinetic = glob[0];
   t->thermal = glob[1];
@@ -817,22 +982,34 @@ template <int D> PetscErrorCode Simulation<D>::banner() {
   for (int a = 0; a < D; ++a) mirror |= box_.mirror(a);
   if (mirror) modules += " walls(mirror ghosts)";
   if (n_fixed_ > 0) modules += " walls(" + std::to_string(n_fixed_) + " fixed particles)";
-  char tstype[64] = "kdk";
+  if (body_) {
+    char g[160];
+    if (cfg_.gravity == Gravity::Uniform)
+      std::snprintf(g, sizeof g, " gravity(uniform, g = %g,%g,%g)", cfg_.gravity_g[0], cfg_.gravity_g[1],
+                    cfg_.gravity_g[2]);
+    else
+      std::snprintf(g, sizeof g, " gravity(point, GM = %g at %g,%g,%g, softening %g)", cfg_.gravity_mass,
+                    cfg_.gravity_centre[0], cfg_.gravity_centre[1], cfg_.gravity_centre[2], cfg_.gravity_softening);
+    modules += g;
+  }
+  if (cfg_.isothermal) modules += " eos(isothermal)";
+  if (cfg_.ac_type != ACType::None) modules += " conduction(" + std::string(ac_type_name(cfg_.ac_type)) + ")";
+  std::string tstype = "TS kdk";
   if (ts_) {
     TSType tt;
     PetscCall(TSGetType(ts_, &tt));
-    std::snprintf(tstype, sizeof tstype, "%s", tt);
-  }
+    tstype = std::string("TS ") + tt;
+  } else if (sun_) tstype = sun_->describe();
   PetscCall(PetscPrintf(comm_,
                         "sph %s (%s): scene %s%s%s, %dD, %lld particles on %d rank%s (grid %dx%dx%d)\n"
                         "  formulation %s, kernel %s, eta %.4g: neighbours target %.1f, measured %.1f "
                         "(min %.0f, max %.0f)\n"
-                        "  modules: %s\n  integrator: TS %s, cfl %.3g, t_end %.4g; output to %s\n",
+                        "  modules: %s\n  integrator: %s, cfl %.3g, t_end %.4g; output to %s\n",
                         kVersion, kGitHash, cfg_.scene.c_str(), cfg_.scene_variant.empty() ? "" : "/",
                         cfg_.scene_variant.c_str(), D, static_cast<long long>(n_total_), size_, size_ > 1 ? "s" : "",
                         dom_.procs[0], dom_.procs[1], dom_.procs[2], formulation_name(cfg_.formulation),
                         kernel_info(cfg_.kernel).name, cfg_.eta, cfg_.target_neighbours(), s.neighbours_mean,
-                        s.neighbours_min, s.neighbours_max, modules.c_str(), tstype, cfg_.cfl, t_end_,
+                        s.neighbours_min, s.neighbours_max, modules.c_str(), tstype.c_str(), cfg_.cfl, t_end_,
                         cfg_.output_dir.c_str()));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -856,7 +1033,7 @@ template <int D> PetscErrorCode Simulation<D>::progress(bool force) {
 
 template <int D> PetscErrorCode Simulation<D>::run() {
   PetscFunctionBeginUser;
-  PetscCall(create_ts());
+  PetscCall(create_integrator());
   PetscCall(check_unused_options(comm_));
   PetscCall(banner());
   PetscCall(write_output());
@@ -865,64 +1042,98 @@ template <int D> PetscErrorCode Simulation<D>::run() {
   next_diag_ = cfg_.diagnostics_interval > 0 ? cfg_.diagnostics_interval : t_end_;
   last_progress_ = MPI_Wtime();
   const double eps = 1e-12 * std::max(1.0, t_end_);
-  TSType tstype;
-  PetscCall(TSGetType(ts_, &tstype));
-  TSAdapt adapt;
-  PetscCall(TSGetAdapt(ts_, &adapt));
-  PetscBool adaptive;
-  PetscCall(PetscObjectTypeCompare((PetscObject)adapt, TSADAPTNONE, &adaptive));
-  adaptive = adaptive ? PETSC_FALSE : PETSC_TRUE;
+  const bool sundials = sun_ != nullptr;
+  bool adaptive = false;
+  if (sundials) adaptive = sun_->adaptive() && !(cfg_.ts_fixed_dt > 0);
+  else {
+    TSAdapt adapt;
+    PetscCall(TSGetAdapt(ts_, &adapt));
+    PetscBool none;
+    PetscCall(PetscObjectTypeCompare((PetscObject)adapt, TSADAPTNONE, &none));
+    adaptive = !none;
+  }
+  // Switches updated once per step change the state outside an integrator's knowledge.
+  const bool switch_updates = cfg_.av_switch == AVSwitch::CullenDehnen || cfg_.av_switch == AVSwitch::Sphenix ||
+                              cfg_.av_switch == AVSwitch::Compression || cfg_.ac_type == ACType::Sphenix;
   double dt_adapt = dt_;
   while (t_ < t_end_ - eps && (cfg_.max_steps < 0 || step_ < cfg_.max_steps)) {
-    // Step size: the CFL bound (or the adaptive method's proposal below it), landing exactly on outputs.
+    // Step size: the explicit bounds (CFL, energy, force incl. gravity), or a fixed step; an adaptive
+    // method may take less. Outputs and diagnostics are landed on exactly.
     const HydroStats &hs = hydro_.stats();
     double dt = hs.dt_cfl;
     dt_reason_ = "cfl";
     if (hs.dt_energy < dt) dt = hs.dt_energy, dt_reason_ = "energy";
     if (hs.dt_force < dt) dt = hs.dt_force, dt_reason_ = "force";
-    if (adaptive && dt_adapt < dt) dt = dt_adapt, dt_reason_ = "adapt";
+    if (body_ && dt_body_ < dt) dt = dt_body_, dt_reason_ = "gravity";
+    if (cfg_.ts_fixed_dt > 0) dt = cfg_.ts_fixed_dt, dt_reason_ = "fixed";
+    PetscCall(check_dt_min(dt, dt_reason_.c_str()));
+    const double bound = dt;
+    if (!sundials && adaptive && dt_adapt < dt) dt = dt_adapt, dt_reason_ = "adapt";
     const double target = std::min({next_output_, next_diag_, t_end_});
-    if (t_ + dt >= target - 1e-3 * dt) dt = target - t_, dt_reason_ = "output";
-    dt_ = dt;
-    PetscCall(TSSetTimeStep(ts_, dt));
+    bool landing = false;
+    if (t_ + dt >= target - 1e-3 * dt) dt = target - t_, dt_reason_ = "output", landing = true;
+    const double t_before = t_;
     PetscCall(PetscLogEventBegin(log_events().integrate, 0, 0, 0, 0));
-    PetscCall(TSStep(ts_));
+    if (sundials) {
+      double tnew;
+      PetscCall(sun_->step(bound, target, !adaptive, &tnew));
+      t_ = tnew;
+      dt_ = t_ - t_before;
+      if (adaptive && dt_ < bound * (1 - 1e-9) && !(landing && std::fabs(t_ - target) <= eps)) {
+        dt_reason_ = "adapt";
+        PetscCall(check_dt_min(dt_, "adapt"));
+      }
+    } else {
+      dt_ = dt;
+      PetscCall(TSSetTimeStep(ts_, dt));
+      PetscCall(TSStep(ts_));
+      TSConvergedReason reason;
+      PetscCall(TSGetConvergedReason(ts_, &reason));
+      PetscCheck(reason >= 0, comm_, PETSC_ERR_NOT_CONVERGED, "the time step failed at t = %g (TS reason %s)", t_,
+                 TSConvergedReasons[reason]);
+      PetscReal tnow;
+      PetscCall(TSGetTime(ts_, &tnow));
+      dt_ = tnow - t_;
+      t_ = tnow;
+      if (adaptive) {
+        PetscReal next;
+        PetscCall(TSGetTimeStep(ts_, &next));
+        dt_adapt = next;
+        if (!landing) PetscCall(check_dt_min(dt_, "adapt"));
+      }
+    }
     PetscCall(PetscLogEventEnd(log_events().integrate, 0, 0, 0, 0));
-    TSConvergedReason reason;
-    PetscCall(TSGetConvergedReason(ts_, &reason));
-    PetscCheck(reason >= 0, comm_, PETSC_ERR_NOT_CONVERGED, "the time step failed at t = %g (TS reason %s)", t_,
-               TSConvergedReasons[reason]);
-    PetscReal tnow;
-    PetscCall(TSGetTime(ts_, &tnow));
-    dt_ = tnow - t_;
-    t_ = tnow;
     if (std::fabs(t_ - target) < 1e-9 * std::max(1.0, target)) t_ = target;
     ++step_;
-    if (adaptive) {
-      PetscReal next;
-      PetscCall(TSGetTimeStep(ts_, &next));
-      dt_adapt = next;
-    }
-    bool migrate = false;
+    bool migrate = false, changed = false;
     PetscCall(update_switches(dt_));
-    PetscCall(post_step(&migrate));
+    // SUNDIALS keeps its own copy of the state: periodic coordinates are wrapped only when the
+    // particles are reorganised anyway (the RHS wraps them itself).
+    PetscCall(post_step(!sundials, &migrate, &changed));
     bool rebalance = false;
     if (size_ > 1 && cfg_.balance_interval > 0 && step_ % cfg_.balance_interval == 0) {
       PetscCall(Domain::imbalance(comm_, n_, &imbalance_));
       rebalance = imbalance_ > cfg_.balance_threshold;
     }
     if (migrate || rebalance || (cfg_.sort_interval > 0 && step_ % cfg_.sort_interval == 0)) {
-      PetscCall(TSSetTime(ts_, t_));
+      if (sundials) PetscCall(post_step(true, &migrate, &changed));
+      if (ts_) PetscCall(TSSetTime(ts_, t_));
       PetscCall(rebuild(migrate, rebalance));
       if (size_ > 1) {
         PetscCall(Domain::imbalance(comm_, n_, &imbalance_));
         imbalance_max_ = std::max(imbalance_max_, imbalance_);
       }
+    } else if (sundials && (changed || switch_updates)) {
+      PetscCall(sun_->reset(t_));
     }
     Totals now;
     PetscCall(totals(&now));
     max_energy_drift_ = std::max(max_energy_drift_, std::fabs(now.energy() - initial_.energy()) /
                                                         std::fabs(initial_.energy()));
+    if (sundials && ((t_ >= next_output_ - eps && t_ < t_end_ - eps) || t_ >= t_end_ - eps)) {
+      PetscCall(post_step(true, &migrate, &changed)); // snapshots hold wrapped coordinates
+      if (changed) PetscCall(sun_->reset(t_));
+    }
     if (t_ >= next_output_ - eps && t_ < t_end_ - eps) {
       PetscCall(unpack());
       PetscCall(evaluate(U_, F_, t_)); // derived fields consistent with the output state
@@ -936,6 +1147,10 @@ template <int D> PetscErrorCode Simulation<D>::run() {
     PetscCall(progress(cfg_.progress_interval <= 0));
   }
   // Final state: consistent derived fields, snapshot, diagnostics.
+  if (sundials) {
+    bool m = false, c = false;
+    PetscCall(post_step(true, &m, &c));
+  }
   PetscCall(unpack());
   PetscCall(evaluate(U_, F_, t_));
   PetscCall(write_output());
@@ -986,7 +1201,7 @@ template <int D> PetscErrorCode Simulation<D>::write_timeseries() {
   Totals now;
   PetscCall(totals(&now));
   SeriesRow row = {{"time", t_}, {"step", static_cast<double>(step_)}, {"kinetic", now.kinetic},
-                   {"thermal", now.thermal}, {"energy", now.energy()},
+                   {"thermal", now.thermal}, {"potential", now.potential}, {"energy", now.energy()},
                    {"energy_rel_drift", (now.energy() - initial_.energy()) / std::fabs(initial_.energy())}};
   for (int a = 0; a < D; ++a) row.push_back({std::string("momentum_") + "xyz"[a], now.momentum[a]});
   if (D == 2) row.push_back({"angular_momentum", now.L[2]});
@@ -1076,10 +1291,73 @@ template <int D> PetscErrorCode Simulation<D>::write_summary() {
   m.set("av_beta", cfg_.av_beta);
   m.set("av_switch", av_switch_name(cfg_.av_switch));
   m.set("cfl", cfg_.cfl);
-  TSType tt;
-  PetscCall(TSGetType(ts_, &tt));
-  m.set("integrator", "ts");
-  m.set("ts_type", tt);
+  m.set("integrator", integrator_name(cfg_.integrator));
+  m.set("cfl_energy", cfg_.cfl_energy);
+  m.set("cfl_force", cfg_.cfl_force);
+  if (cfg_.ts_fixed_dt > 0) m.set("ts_fixed_dt", cfg_.ts_fixed_dt);
+  if (alpha_is_state(cfg_.av_switch)) {
+    m.set("av_alpha_min", cfg_.av_alpha_min);
+    m.set("av_alpha_max", cfg_.av_alpha_max);
+    m.set("av_decay", cfg_.av_decay);
+  }
+  if (cfg_.ac_type != ACType::None) m.set("ac_type", ac_type_name(cfg_.ac_type));
+  if (cfg_.isothermal) m.set("eos_type", "isothermal");
+  if (body_) {
+    m.set("gravity", gravity_name(cfg_.gravity));
+    if (cfg_.gravity == Gravity::Point) {
+      m.set("gravity_mass", cfg_.gravity_mass);
+      m.set("gravity_softening", cfg_.gravity_softening);
+    }
+  }
+  // Trade data (DESIGN §7, issue 5): what the integrator cost.
+  Json &it = j.child("integrator");
+  it.set("name", integrator_name(cfg_.integrator));
+  it.set("steps", step_);
+  it.set("rhs_evaluations", rhs_evals_);
+  it.set("rhs_per_step", step_ > 0 ? static_cast<double>(rhs_evals_) / step_ : 0.0);
+  if (ts_) {
+    TSType tt;
+    PetscCall(TSGetType(ts_, &tt));
+    m.set("ts_type", tt);
+    it.set("ts_type", tt);
+    PetscInt rej = 0, nl = 0, lin = 0;
+    PetscCall(TSGetStepRejections(ts_, &rej));
+    PetscCall(TSGetSNESIterations(ts_, &nl));
+    PetscCall(TSGetKSPIterations(ts_, &lin));
+    it.set("rejected_steps", static_cast<long long>(rej + ts_rejected_));
+    it.set("nonlinear_iterations", static_cast<long long>(nl + ts_nonlinear_));
+    it.set("linear_iterations", static_cast<long long>(lin + ts_linear_));
+    TSAdapt adapt;
+    PetscCall(TSGetAdapt(ts_, &adapt));
+    TSAdaptType at;
+    PetscCall(TSAdaptGetType(adapt, &at));
+    it.set("adapt", at);
+    PetscReal rt, at_;
+    PetscCall(TSGetTolerances(ts_, &at_, nullptr, &rt, nullptr));
+    it.set("rtol", rt);
+    it.set("atol", at_);
+  } else {
+    const StepperStats &st = sun_->stats();
+    it.set("method", sun_->describe());
+    m.set("sundials", sun_->describe());
+    it.set("adaptive", sun_->adaptive() && !(cfg_.ts_fixed_dt > 0));
+    it.set("internal_steps", st.steps);
+    it.set("step_attempts", st.attempts);
+    it.set("rejected_steps", st.attempts - st.steps);
+    it.set("error_test_failures", st.error_failures);
+    it.set("rhs_explicit", st.rhs_explicit);
+    it.set("rhs_implicit", st.rhs_implicit);
+    it.set("nonlinear_iterations", st.nonlinear_iterations);
+    it.set("linear_iterations", st.linear_iterations);
+    it.set("nonlinear_failures", st.nonlinear_failures);
+    it.set("resets", st.resets);
+    it.set("recreations", st.recreations);
+    const bool ark = cfg_.integrator == IntegratorKind::Arkode;
+    it.set("rtol", ark ? cfg_.arkode_rtol : cfg_.cvode_rtol);
+    it.set("atol", ark ? cfg_.arkode_atol : cfg_.cvode_atol);
+  }
+  it.set("wall_seconds", wall);
+  it.set("rhs_seconds", time_rhs_);
   j.set("errors", errors_);
   Json &c = j.child("conservation");
   const double e0 = initial_.energy();
@@ -1162,7 +1440,8 @@ PetscErrorCode check_unused_options(MPI_Comm comm) {
     const std::string o = names[i];
     bool mine = false;
     for (const char *p : {"sph_", "av_", "ac_", "scene", "output_", "eos_", "cfl", "dim", "progress_", "bench_",
-                          "sort_", "check_", "integrator", "gravity", "velocity_separation", "ic", "restart"})
+                          "sort_", "check_", "integrator", "gravity", "velocity_separation", "ic", "restart",
+                          "arkode_", "cvode_", "ts_dt_min", "ts_fixed_dt"})
       mine = mine || o.rfind(p, 0) == 0;
     (mine ? ours : others) += " -" + o;
   }

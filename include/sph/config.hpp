@@ -13,6 +13,8 @@ enum class Formulation { SSPH, DISPH };
 enum class AVType { None, Monaghan97, MonaghanGingold };
 enum class AVSwitch { None, Balsara, MorrisMonaghan, CullenDehnen, Sphenix, Compression };
 enum class ACType { None, Price08, Sphenix };
+enum class Gravity { None, Uniform, Point };
+enum class IntegratorKind { TS, Arkode, Cvode };
 
 /// Geometry of the global box: per axis its lower corner, length and boundary kind.
 /// Axes beyond the dimension are unused (length 1, periodic) so loops can run over 3 axes.
@@ -42,6 +44,13 @@ struct SceneDefaults {
   double h_tolerance = 1e-4;
   Formulation formulation = Formulation::SSPH;
   ACType ac_type = ACType::None;
+  // physics the scene needs (DESIGN §6): body force and equation of state
+  Gravity gravity = Gravity::None;
+  double gravity_g[3] = {0, 0, 0};
+  double gravity_mass = 1.0, gravity_softening = 0.0;
+  double gravity_centre[3] = {0, 0, 0};
+  bool isothermal = false;
+  double cfl = 0.1;
 };
 
 struct Config {
@@ -78,6 +87,26 @@ struct Config {
   ACType ac_type = ACType::None;
   double ac_alpha = 1.0;                  // Price (2008) alpha_u; SPHENIX initial alpha_D
   double ac_beta = 1.0, ac_alpha_max = 1.0; // SPHENIX beta_D and alpha_D,max
+  // equation of state: ideal gas P = (gamma - 1) rho u, c^2 = gamma P / rho; isothermal keeps u
+  // fixed (du/dt = 0) with c^2 = P / rho = (gamma - 1) u
+  bool isothermal = false;
+  // body forces (a module: off unless a scene or -gravity asks)
+  Gravity gravity = Gravity::None;
+  double gravity_g[3] = {0, 0, 0};            // uniform: acceleration vector
+  double gravity_mass = 1.0;                  // point: G M
+  double gravity_centre[3] = {0, 0, 0};       // point: position of the mass
+  double gravity_softening = 0.0;             // point: Plummer softening length
+  // time integrator (DESIGN §7)
+  IntegratorKind integrator = IntegratorKind::TS;
+  std::string arkode_method = "erk";          // erk | dirk | imex
+  std::string arkode_erk_table, arkode_dirk_table; // SUNDIALS table names (empty: default of the method)
+  double arkode_rtol = 1e-6, arkode_atol = 1e-9;
+  bool arkode_fixed_step = false;             // take the CFL/energy/force step, no error control
+  std::string cvode_method = "bdf";           // bdf | adams
+  double cvode_rtol = 1e-6, cvode_atol = 1e-9;
+  int cvode_max_order = 0;                    // 0: CVODE's default (5 BDF, 12 Adams)
+  double ts_dt_min = 0.0;                     // stop with a diagnostic if the step falls below this
+  double ts_fixed_dt = 0.0;                   // > 0: this step instead of the CFL/energy/force bounds
   // time stepping
   double cfl = 0.1;
   double cfl_energy = 0.3; // energy criterion C_u (0: off)
@@ -112,6 +141,11 @@ const char *formulation_name(Formulation f);
 const char *av_type_name(AVType t);
 const char *av_switch_name(AVSwitch s);
 const char *ac_type_name(ACType t);
+const char *gravity_name(Gravity g);
+const char *integrator_name(IntegratorKind k);
+/// Valid SUNDIALS Butcher-table names (ERK or DIRK), with the ARKODE_ prefix.
+const std::vector<std::string> &erk_table_names();
+const std::vector<std::string> &dirk_table_names();
 /// Whether alpha is a per-particle state variable (time-dependent switches).
 inline bool alpha_is_state(AVSwitch s) {
   return s == AVSwitch::MorrisMonaghan || s == AVSwitch::CullenDehnen || s == AVSwitch::Sphenix ||

@@ -40,6 +40,8 @@ struct HydroStats {
   double dt_cfl = 0;          // global minimum of 2 C H / v_sig
   double dt_energy = 0;       // global minimum of C_u u / |du/dt| (cooling particles)
   double dt_force = 0;        // global minimum of C_a sqrt(h / |a|)
+  double dt_local_min[3] = {0, 0, 0}; // this rank's minima of the cfl, energy and force bounds
+  int dt_argmin[3] = {-1, -1, -1};    // owned index of the particle that sets each (or -1)
   double neighbours_mean = 0; // global mean number of neighbours inside H (self included)
   double neighbours_min = 0, neighbours_max = 0;
   double H_max = 0;           // global

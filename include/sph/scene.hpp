@@ -77,6 +77,10 @@ std::unique_ptr<Scene> make_noh_scene();
 std::unique_ptr<Scene> make_shear_scene();
 std::unique_ptr<Scene> make_blob_scene();
 std::unique_ptr<Scene> make_contact_scene();
+/// The scenes with external gravity (scenes_gravity.cpp).
+std::unique_ptr<Scene> make_ring_scene();
+std::unique_ptr<Scene> make_atmosphere_scene();
+std::unique_ptr<Scene> make_rt_scene();
 
 /// Calls f(i, j, k, x) for the cell centres of an n[0] x n[1] x n[2] lattice of spacing dx from lo;
 /// axes beyond dim have one point at coordinate 0.

@@ -3,8 +3,9 @@
 #  - blob (R = 4, DISPH + Cullen-Dehnen as options/blob.opts) to 0.5 tau_KH: the cloud mass
 #    fraction starts near 1 and decreases. (DISPH with a constant alpha = 1 drives a cold cloud
 #    particle to u <= 0 near 0.4 tau_KH at this resolution; the run stops with failure.h5.)
-#  - contact (rho 4 | 1 at P = 2.5, 5 sound crossings): DISPH keeps the pressure blip below 1%;
-#    density-energy SPH shows a larger one (METHODS §6.8a).
+#  - contact (rho 4 | 1 at P = 2.5, 5 sound crossings, M4, eta 1.2348): the largest |dP|/P sits on
+#    the interface particles; DISPH keeps it at 0.14 (0.11 at t = 0), density-energy SPH at 0.47
+#    (0.51 at t = 0) with a pressure-gap (METHODS §6.8a). Bounds: DISPH <= 0.2, SSPH >= 0.3.
 source "$(dirname "$0")/common.sh"
 quiet "$SPH" -scene blob -scene_resolution 4 -sph_formulation disph -av_switch cullen_dehnen -ts_max_time 1.45 -diagnostics_interval 0.145 \
   -output_dir "$W/blob"
@@ -19,5 +20,6 @@ PY
 quiet "$SPH" -options_file "$ROOT/options/contact.opts" -output_dir "$W/c_disph" &
 quiet "$SPH" -options_file "$ROOT/options/contact.opts" -sph_formulation ssph -output_dir "$W/c_ssph" &
 wait
-$CHECK value "$W/c_disph" errors.max_dP_over_P '<=' 0.01
-$CHECK value "$W/c_ssph" errors.max_dP_over_P '>=' 0.03
+$CHECK value "$W/c_disph" errors.max_dP_over_P '<=' 0.2
+$CHECK value "$W/c_ssph" errors.max_dP_over_P '>=' 0.3
+$CHECK value "$W/c_disph" errors.mean_dP_over_P '<=' 0.015

@@ -1,0 +1,421 @@
+// Scenes that need an external body force (DESIGN §6, METHODS §6.8b, §6.10, §6.12): the Keplerian
+// ring about a point mass, the isothermal atmosphere and the Rayleigh-Taylor instability in uniform
+// gravity. Each turns on only the gravity module it needs; the options can still override it.
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "sph/scene.hpp"
+
+namespace sph {
+
+namespace {
+
+constexpr double kTwoPi = 6.283185307179586;
+
+/// Inward radial acceleration of the (softened) point mass at radius r.
+double point_gravity(const Config &cfg, double r) {
+  const double e2 = cfg.gravity_softening * cfg.gravity_softening;
+  return cfg.gravity_mass * r / std::pow(r * r + e2, 1.5);
+}
+
+// ---------------------------------------------------------------------------------------------
+/// Keplerian ring (METHODS §6.10): 2-D, point mass GM at the origin, isothermal gas on concentric
+/// rings of spacing dr with about r dphi = dr between particles. Variant "gaussian" (default):
+/// surface density exp(-(r-1)^2 / (2 w^2)), w = 0.1, truncated at 3 w, with the pressure-corrected
+/// rotation; variant "annulus": uniform surface density in 0.5 <= r <= 1.5 on Kepler orbits.
+/// -scene_resolution is the number of rings, -scene_amplitude the sound speed (default 0.05 v_K(1)).
+class RingScene : public Scene {
+public:
+  struct Ring {
+    double r, m, phase;
+    int n;
+    std::int64_t id0;
+  };
+  const char *name() const override { return "ring"; }
+  const char *description() const override { return "Keplerian ring about a point mass, isothermal, 2-D"; }
+  std::vector<std::string> variants() const override { return {"gaussian", "annulus"}; }
+  SceneDefaults defaults(const std::string &) const override {
+    SceneDefaults d;
+    d.dim = 2;
+    d.resolution = 32;
+    d.t_end = 20 * kTwoPi;
+    d.diagnostics_interval = kTwoPi / 10;
+    d.gravity = Gravity::Point;
+    d.gravity_mass = 1.0;
+    d.isothermal = true;
+    return d;
+  }
+  PetscErrorCode check(MPI_Comm comm, const Config &cfg) const override {
+    PetscFunctionBeginUser;
+    PetscCheck(cfg.dim == 2, comm, PETSC_ERR_USER, "-scene ring is 2-D (-dim 2)");
+    PetscCheck(cfg.gravity == Gravity::Point, comm, PETSC_ERR_USER,
+               "-scene ring needs the point-mass potential (-gravity point)");
+    PetscCheck(cfg.resolution >= 4, comm, PETSC_ERR_USER, "-scene_resolution %d: the ring needs >= 4 rings",
+               cfg.resolution);
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+  Box box(const Config &) const override {
+    Box b;
+    for (int a = 0; a < 2; ++a) b.lo[a] = -2.5, b.length[a] = 5.0, b.boundary[a] = Box::Boundary::Open;
+    return b;
+  }
+  static constexpr double kWidth = 0.1;
+  static bool gaussian(const Config &cfg) { return cfg.scene_variant != "annulus"; }
+  static double sound_speed(const Config &cfg) { return cfg.scene_amplitude > 0 ? cfg.scene_amplitude : 0.05; }
+  static double sigma(const Config &cfg, double r) {
+    return gaussian(cfg) ? std::exp(-(r - 1) * (r - 1) / (2 * kWidth * kWidth)) : 1.0;
+  }
+  static double spacing(const Config &cfg) { return (gaussian(cfg) ? 6 * kWidth : 1.0) / cfg.resolution; }
+  /// Rotation speed in radial equilibrium: v^2 / r = g(r) + (1/Sigma) dP/dr with P = c^2 Sigma.
+  static double v_equilibrium(const Config &cfg, double r) {
+    const double c = sound_speed(cfg);
+    const double press = gaussian(cfg) ? -c * c * (r - 1) / (kWidth * kWidth) : 0.0;
+    return std::sqrt(std::max(0.0, r * (point_gravity(cfg, r) + press)));
+  }
+  static std::vector<Ring> rings(const Config &cfg) {
+    const double dr = spacing(cfg), r_in = gaussian(cfg) ? 1 - 3 * kWidth : 0.5;
+    std::vector<Ring> out;
+    std::int64_t id = 0;
+    for (int k = 0; k < cfg.resolution; ++k) {
+      Ring g;
+      g.r = r_in + (k + 0.5) * dr;
+      g.n = std::max(8, static_cast<int>(std::lround(kTwoPi * g.r / dr)));
+      g.m = sigma(cfg, g.r) * dr * kTwoPi * g.r / g.n;
+      g.phase = (k % 2) * 0.5 * kTwoPi / g.n; // staggered rings
+      g.id0 = id;
+      id += g.n;
+      out.push_back(g);
+    }
+    return out;
+  }
+  void generate(const Config &cfg, const Box &, const Emit &emit) const override {
+    const double c = sound_speed(cfg), dr = spacing(cfg);
+    for (const Ring &g : rings(cfg)) {
+      const double v = v_equilibrium(cfg, g.r);
+      for (int i = 0; i < g.n; ++i) {
+        const double phi = g.phase + kTwoPi * i / g.n;
+        ParticleInit p;
+        p.x[0] = g.r * std::cos(phi), p.x[1] = g.r * std::sin(phi);
+        p.v[0] = -v * std::sin(phi), p.v[1] = v * std::cos(phi);
+        p.m = g.m;
+        p.u = c * c / (cfg.gamma - 1.0); // isothermal: c^2 = (gamma - 1) u
+        p.H = support_guess(cfg, dr);
+        p.id = g.id0 + i;
+        emit(p);
+      }
+    }
+  }
+  struct Measure {
+    double rms_dev = 0, displaced = 0, var_r = 0, L = 0, alpha = 0;
+  };
+  PetscErrorCode measure(MPI_Comm comm, const Config &cfg, const ParticleView &p, Measure *out) const {
+    PetscFunctionBeginUser;
+    const std::vector<Ring> rs = rings(cfg);
+    const double dr = spacing(cfg);
+    double s[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+    for (int i = 0; i < p.n; ++i) {
+      const double X = p.x[2 * i], Y = p.x[2 * i + 1], r = std::hypot(X, Y);
+      const double vphi = r > 0 ? (X * p.v[2 * i + 1] - Y * p.v[2 * i]) / r : 0.0;
+      // the ring this particle started on (ids are contiguous per ring)
+      auto it = std::upper_bound(rs.begin(), rs.end(), p.id[i],
+                                 [](std::int64_t id, const Ring &g) { return id < g.id0; });
+      const double r0 = (it == rs.begin() ? rs.front() : *(it - 1)).r;
+      const double dev = vphi / v_equilibrium(cfg, std::max(r, 1e-3)) - 1;
+      s[0] += dev * dev, s[1] += 1;
+      s[2] += std::fabs(r - r0) > 3 * dr;
+      s[3] += p.m[i], s[4] += p.m[i] * r, s[5] += p.m[i] * r * r;
+      s[6] += p.m[i] * (X * p.v[2 * i + 1] - Y * p.v[2 * i]);
+      s[7] += p.alpha ? p.alpha[i] : 0.0;
+    }
+    PetscCall(global_sum(comm, s, 8));
+    const double mean = s[4] / s[3];
+    out->rms_dev = std::sqrt(s[0] / s[1]);
+    out->displaced = s[2] / s[1];
+    out->var_r = s[5] / s[3] - mean * mean;
+    out->L = s[6];
+    out->alpha = s[7] / s[1];
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+  static bool broken(const Measure &m) { return m.rms_dev > 0.1 || m.displaced > 0.1; }
+  // History of the run (collective values, identical on every rank).
+  mutable std::vector<double> t_, var_;
+  mutable double L0_ = 0, L_drift_max_ = 0, t_break_ = -1, alpha_sum_ = 0;
+  mutable int rows_ = 0;
+  PetscErrorCode record(MPI_Comm comm, const Config &cfg, const ParticleView &p, double t, Measure *m) const {
+    PetscFunctionBeginUser;
+    PetscCall(measure(comm, cfg, p, m));
+    if (!t_.empty() && t <= t_.back()) PetscFunctionReturn(PETSC_SUCCESS); // already recorded
+    if (t_.empty()) L0_ = m->L;
+    t_.push_back(t), var_.push_back(m->var_r);
+    L_drift_max_ = std::max(L_drift_max_, std::fabs(m->L - L0_) / std::fabs(L0_));
+    if (t_break_ < 0 && broken(*m)) t_break_ = t;
+    alpha_sum_ += m->alpha, ++rows_;
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+  PetscErrorCode timeseries(MPI_Comm comm, const Config &cfg, const Box &, const ParticleView &p, double t,
+                            SeriesRow &row) const override {
+    PetscFunctionBeginUser;
+    Measure m;
+    PetscCall(record(comm, cfg, p, t, &m));
+    row.push_back({"orbits", t / kTwoPi});
+    row.push_back({"rms_vphi_deviation", m.rms_dev});
+    row.push_back({"displaced_fraction", m.displaced});
+    row.push_back({"radial_variance", m.var_r});
+    row.push_back({"angular_momentum_rel_drift", std::fabs(m.L - L0_) / std::fabs(L0_)});
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+  PetscErrorCode diagnostics(MPI_Comm comm, const Config &cfg, const Box &, const ParticleView &p, double t,
+                             Json &errors) const override {
+    PetscFunctionBeginUser;
+    Measure m;
+    PetscCall(record(comm, cfg, p, t, &m));
+    const double orbits = t / kTwoPi;
+    // Ring-spreading viscosity: a narrow viscous ring spreads as var(r) = var0 + 6 nu t (the
+    // Lynden-Bell & Pringle solution near r0); least-squares slope while the ring is intact.
+    double sw = 0, st = 0, sv = 0, stt = 0, stv = 0;
+    for (std::size_t k = 0; k < t_.size(); ++k) {
+      if (t_break_ >= 0 && t_[k] > t_break_) break;
+      sw += 1, st += t_[k], sv += var_[k], stt += t_[k] * t_[k], stv += t_[k] * var_[k];
+    }
+    const double den = sw * stt - st * st;
+    const double slope = sw > 2 && den > 0 ? (sw * stv - st * sv) / den : 0.0;
+    errors.set("orbits", orbits);
+    errors.set("intact", t_break_ < 0);
+    errors.set("survival_orbits", (t_break_ < 0 ? t : t_break_) / kTwoPi);
+    errors.set("rms_vphi_deviation", m.rms_dev);
+    errors.set("displaced_fraction", m.displaced);
+    errors.set("nu_eff", slope / 6.0);
+    errors.set("angular_momentum_rel_drift_max", L_drift_max_);
+    errors.set("angular_momentum_drift_per_orbit", orbits > 0 ? L_drift_max_ / orbits : 0.0);
+    errors.set("alpha_mean", m.alpha);
+    errors.set("alpha_mean_over_run", rows_ ? alpha_sum_ / rows_ : 0.0);
+    errors.set("sound_speed", sound_speed(cfg));
+    errors.set("ring_spacing", spacing(cfg));
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+};
+
+// ---------------------------------------------------------------------------------------------
+/// Shared by the uniform-gravity scenes: the vertical axis is the last one; fluid fills
+/// [0, 1] along it, with layers of fixed particles (2.2 kernel supports) beyond both walls that
+/// continue the initial profile. Lattice of spacing 1/R, particle masses rho(y) dx^d.
+struct Layered {
+  static int layers(const Config &cfg) {
+    const double dx = 1.0 / cfg.resolution;
+    return static_cast<int>(std::ceil(2.2 * support_guess(cfg, dx) / dx));
+  }
+  static Box box(const Config &cfg, double width) {
+    Box b;
+    const int v = cfg.dim - 1, nl = layers(cfg);
+    const double dx = 1.0 / cfg.resolution;
+    for (int a = 0; a < v; ++a) b.length[a] = width;
+    b.lo[v] = -nl * dx, b.length[v] = 1 + 2 * nl * dx, b.boundary[v] = Box::Boundary::Open;
+    return b;
+  }
+  /// f(x, fixed, id) for every lattice site of the fluid and the walls.
+  template <class F> static void sites(const Config &cfg, double width, F &&f) {
+    const int R = cfg.resolution, nl = layers(cfg), v = cfg.dim - 1;
+    const double dx = 1.0 / R;
+    const int nh = std::max(1, static_cast<int>(std::lround(width * R)));
+    const int nx = v >= 1 ? nh : 1, ny = v >= 2 ? nh : 1;
+    std::int64_t id = 0;
+    for (int k = -nl; k < R + nl; ++k)
+      for (int j = 0; j < ny; ++j)
+        for (int i = 0; i < nx; ++i) {
+          double x[3] = {0, 0, 0};
+          if (v >= 1) x[0] = (i + 0.5) * dx;
+          if (v >= 2) x[1] = (j + 0.5) * dx;
+          x[v] = (k + 0.5) * dx;
+          f(x, k < 0 || k >= R, id++);
+        }
+  }
+};
+
+// ---------------------------------------------------------------------------------------------
+/// Isothermal atmosphere (METHODS §6.8b): rho = exp(-y / H_s) in uniform gravity g = c^2 / H_s
+/// along -y (the last axis), c = 1, H_s = 0.5, between fixed-particle walls at y = 0 and 1; it
+/// must stay static. Horizontal axes periodic, width 1/4.
+class AtmosphereScene : public Scene {
+public:
+  const char *name() const override { return "atmosphere"; }
+  const char *description() const override {
+    return "isothermal stratified layer in uniform gravity between fixed-particle walls";
+  }
+  static constexpr double kScale = 0.5, kWidth = 0.25;
+  SceneDefaults defaults(const std::string &) const override {
+    SceneDefaults d;
+    d.dim = 2;
+    d.resolution = 64;
+    d.t_end = 10.0; // ten sound crossings of the unit height at c = 1
+    d.diagnostics_interval = 0.25;
+    d.gravity = Gravity::Uniform;
+    d.gravity_g[1] = -1.0 / kScale; // overwritten for the dimension in check()
+    d.isothermal = true;
+    return d;
+  }
+  static double g(const Config &cfg) { return -cfg.gravity_g[cfg.dim - 1]; }
+  PetscErrorCode check(MPI_Comm comm, const Config &cfg) const override {
+    PetscFunctionBeginUser;
+    PetscCheck(cfg.gravity == Gravity::Uniform, comm, PETSC_ERR_USER,
+               "-scene atmosphere needs uniform gravity (-gravity uniform)");
+    PetscCheck(g(cfg) > 0, comm, PETSC_ERR_USER,
+               "-gravity_g: the atmosphere needs gravity pointing down the last axis (component %d < 0)",
+               cfg.dim - 1);
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+  static double scale_height(const Config &cfg) { return 1.0 / g(cfg); } // H_s = c^2 / g, c = 1
+  Box box(const Config &cfg) const override { return Layered::box(cfg, kWidth); }
+  void generate(const Config &cfg, const Box &, const Emit &emit) const override {
+    const double dx = 1.0 / cfg.resolution, vol = std::pow(dx, cfg.dim), Hs = scale_height(cfg);
+    Layered::sites(cfg, kWidth, [&](const double *x, bool fixed, std::int64_t id) {
+      ParticleInit p;
+      for (int a = 0; a < 3; ++a) p.x[a] = x[a];
+      p.m = std::exp(-x[cfg.dim - 1] / Hs) * vol;
+      p.u = 1.0 / (cfg.gamma - 1.0); // c^2 = (gamma - 1) u = 1
+      p.H = support_guess(cfg, dx);
+      p.id = id;
+      p.fixed = fixed;
+      emit(p);
+    });
+  }
+  static PetscErrorCode measure(MPI_Comm comm, const Config &cfg, const ParticleView &p, double *vmax,
+                                double *crossed, double *l1) {
+    PetscFunctionBeginUser;
+    const int v = p.dim - 1;
+    double mx = 0, s[3] = {0, 0, 0};
+    for (int i = 0; i < p.n; ++i) {
+      if (p.fixed[i] != 0) continue;
+      double v2 = 0;
+      for (int a = 0; a < p.dim; ++a) v2 += p.v[p.dim * i + a] * p.v[p.dim * i + a];
+      mx = std::max(mx, std::sqrt(v2));
+      const double y = p.x[p.dim * i + v];
+      s[0] += y < 0 || y > 1;
+      s[1] += std::fabs(p.rho[i] / std::exp(-y / scale_height(cfg)) - 1), s[2] += 1;
+    }
+    PetscCall(global_max(comm, &mx, 1));
+    PetscCall(global_sum(comm, s, 3));
+    *vmax = mx, *crossed = s[0], *l1 = s[1] / s[2];
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+  mutable double vmax_run_ = 0;
+  PetscErrorCode timeseries(MPI_Comm comm, const Config &cfg, const Box &, const ParticleView &p, double,
+                            SeriesRow &row) const override {
+    PetscFunctionBeginUser;
+    double vm = 0, cr = 0, l1 = 0;
+    PetscCall(measure(comm, cfg, p, &vm, &cr, &l1));
+    vmax_run_ = std::max(vmax_run_, vm);
+    row.push_back({"max_speed_over_c", vm}), row.push_back({"crossed_walls", cr}), row.push_back({"density_L1", l1});
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+  PetscErrorCode diagnostics(MPI_Comm comm, const Config &cfg, const Box &, const ParticleView &p, double t,
+                             Json &errors) const override {
+    PetscFunctionBeginUser;
+    double vm = 0, cr = 0, l1 = 0;
+    PetscCall(measure(comm, cfg, p, &vm, &cr, &l1));
+    errors.set("max_speed_over_c", vm);
+    errors.set("max_speed_over_c_during_run", std::max(vmax_run_, vm));
+    errors.set("crossed_walls", cr);
+    errors.set("density_L1_rel", l1);
+    errors.set("sound_crossings", t);
+    errors.set("scale_height", scale_height(cfg));
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+};
+
+// ---------------------------------------------------------------------------------------------
+/// Rayleigh-Taylor instability (METHODS §6.12): [0, 1/2] x [0, 1], periodic in x, fixed-particle
+/// walls at y = 0 and 1; rho = 2 above y = 1/2, 1 below (tanh width 0.025), g = -0.5 y, hydrostatic
+/// pressure from P_0 = 2.5, gamma = 1.4, single-mode velocity perturbation of amplitude 0.025.
+class RayleighTaylorScene : public Scene {
+public:
+  const char *name() const override { return "rt"; }
+  const char *description() const override { return "Rayleigh-Taylor instability, 2-D, fixed-particle walls"; }
+  static constexpr double kWidth = 0.5, kDelta = 0.025, kP0 = 2.5;
+  SceneDefaults defaults(const std::string &) const override {
+    SceneDefaults d;
+    d.dim = 2;
+    d.resolution = 64;
+    d.gamma = 1.4;
+    d.t_end = 3.0;
+    d.diagnostics_interval = 0.1;
+    d.gravity = Gravity::Uniform;
+    d.gravity_g[1] = -0.5;
+    return d;
+  }
+  PetscErrorCode check(MPI_Comm comm, const Config &cfg) const override {
+    PetscFunctionBeginUser;
+    PetscCheck(cfg.dim == 2, comm, PETSC_ERR_USER, "-scene rt is 2-D (-dim 2)");
+    PetscCheck(cfg.gravity == Gravity::Uniform && cfg.gravity_g[1] < 0, comm, PETSC_ERR_USER,
+               "-scene rt needs uniform gravity along -y (-gravity uniform -gravity_g 0,-0.5)");
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+  static double rho(double y) { return 1.5 + 0.5 * std::tanh((y - 0.5) / kDelta); }
+  /// P(y) = P_0 - g_y-magnitude * integral_{1/2}^{y} rho (analytic integral of the tanh profile).
+  static double pressure(const Config &cfg, double y) {
+    const double g = -cfg.gravity_g[1];
+    const double I = 1.5 * (y - 0.5) + 0.5 * kDelta * std::log(std::cosh((y - 0.5) / kDelta));
+    return kP0 - g * I;
+  }
+  Box box(const Config &cfg) const override { return Layered::box(cfg, kWidth); }
+  void generate(const Config &cfg, const Box &, const Emit &emit) const override {
+    const double dx = 1.0 / cfg.resolution;
+    Layered::sites(cfg, kWidth, [&](const double *x, bool fixed, std::int64_t id) {
+      ParticleInit p;
+      p.x[0] = x[0], p.x[1] = x[1];
+      const double y = x[1], r = rho(y);
+      p.m = r * dx * dx;
+      p.u = pressure(cfg, y) / ((cfg.gamma - 1.0) * r);
+      p.H = support_guess(cfg, dx);
+      p.id = id;
+      p.fixed = fixed;
+      if (!fixed && y > 0.3 && y < 0.7)
+        p.v[1] = kDelta * (1 + std::cos(8 * M_PI * (x[0] + 0.25))) * (1 + std::cos(5 * M_PI * (y - 0.5))) / 4;
+      emit(p);
+    });
+  }
+  /// Bubble height (light fluid above y = 1/2) and spike depth (heavy fluid below it); particles
+  /// are labelled by their initial side (ids run row by row from the bottom wall).
+  static PetscErrorCode heights(MPI_Comm comm, const Config &cfg, const ParticleView &p, double *bubble,
+                                double *spike) {
+    PetscFunctionBeginUser;
+    const int R = cfg.resolution, nl = Layered::layers(cfg);
+    const std::int64_t per_row = std::max(1L, std::lround(kWidth * R));
+    double mx[2] = {0, 0};
+    for (int i = 0; i < p.n; ++i) {
+      if (p.fixed[i] != 0) continue;
+      const double y0 = (static_cast<double>(p.id[i] / per_row - nl) + 0.5) / R, y = p.x[2 * i + 1];
+      if (y0 < 0.5) mx[0] = std::max(mx[0], y - 0.5);
+      else mx[1] = std::max(mx[1], 0.5 - y);
+    }
+    PetscCall(global_max(comm, mx, 2));
+    *bubble = mx[0], *spike = mx[1];
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+  PetscErrorCode timeseries(MPI_Comm comm, const Config &cfg, const Box &, const ParticleView &p, double,
+                            SeriesRow &row) const override {
+    PetscFunctionBeginUser;
+    double b = 0, s = 0;
+    PetscCall(heights(comm, cfg, p, &b, &s));
+    row.push_back({"bubble_height", b}), row.push_back({"spike_depth", s}), row.push_back({"amplitude", 0.5 * (b + s)});
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+  PetscErrorCode diagnostics(MPI_Comm comm, const Config &cfg, const Box &, const ParticleView &p, double,
+                             Json &errors) const override {
+    PetscFunctionBeginUser;
+    double b = 0, s = 0;
+    PetscCall(heights(comm, cfg, p, &b, &s));
+    errors.set("bubble_height", b);
+    errors.set("spike_depth", s);
+    errors.set("amplitude", 0.5 * (b + s));
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+};
+
+} // namespace
+
+std::unique_ptr<Scene> make_ring_scene() { return std::unique_ptr<Scene>(new RingScene); }
+std::unique_ptr<Scene> make_atmosphere_scene() { return std::unique_ptr<Scene>(new AtmosphereScene); }
+std::unique_ptr<Scene> make_rt_scene() { return std::unique_ptr<Scene>(new RayleighTaylorScene); }
+
+} // namespace sph
