@@ -195,6 +195,7 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
   for (int a = 0; a < 3; ++a) gravity_g[a] = sd.gravity_g[a], gravity_centre[a] = sd.gravity_centre[a];
   gravity_mass = sd.gravity_mass, gravity_softening = sd.gravity_softening;
   isothermal = sd.isothermal;
+  h_max = sd.h_max;
   cfl = sd.cfl;
 
   PetscOptionsBegin(comm, "", "Scene geometry and equation of state", "sph");

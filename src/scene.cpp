@@ -138,8 +138,8 @@ public:
 class SoundScene : public Scene {
 public:
   const char *name() const override { return "sound"; }
-  const char *description() const override { return "linear sound wave along x, A = 1e-4, c = 1"; }
-  static constexpr double kAmplitude = 1e-4;
+  const char *description() const override { return "linear sound wave along x, A = 1e-4 (-scene_amplitude), c = 1"; }
+  static double amp(const Config &cfg) { return cfg.scene_amplitude > 0 ? cfg.scene_amplitude : 1e-4; }
   SceneDefaults defaults(const std::string &) const override {
     SceneDefaults d;
     d.dim = 1;
@@ -165,7 +165,7 @@ public:
     const double N = R * std::pow(8.0, cfg.dim - 1);
     const double m = vol / N;
     const double P0 = 1.0 / cfg.gamma; // c = 1 at rho = 1
-    const double A = kAmplitude;
+    const double A = amp(cfg);
     lattice(cfg.dim, n, box.lo, dx, [&](int i, int j, int k, const double *xl) {
       // Equal masses: place x so that the cumulative mass matches the lattice point's,
       // x + A (1 - cos 2 pi x) / (2 pi) = s  (Newton).
@@ -206,9 +206,9 @@ public:
     for (int i = 0; i < p.n; ++i) {
       const double x = p.x[i * p.dim];
       const double phase = std::sin(2 * kPi * (x - t));
-      local[0] += std::fabs(p.rho[i] - (1.0 + kAmplitude * phase));
-      local[1] += std::fabs(p.v[i * p.dim] - kAmplitude * phase);
-      local[2] += std::fabs(p.rho[i] / mean - 1.0 - kAmplitude * phase);
+      local[0] += std::fabs(p.rho[i] - (1.0 + amp(cfg) * phase));
+      local[1] += std::fabs(p.v[i * p.dim] - amp(cfg) * phase);
+      local[2] += std::fabs(p.rho[i] / mean - 1.0 - amp(cfg) * phase);
     }
     PetscCallMPI(MPI_Allreduce(local, global, 3, MPI_DOUBLE, MPI_SUM, comm));
     const double n = gsums[1];

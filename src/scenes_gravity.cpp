@@ -22,13 +22,14 @@ double point_gravity(const Config &cfg, double r) {
 // ---------------------------------------------------------------------------------------------
 /// Keplerian ring (METHODS §6.10): 2-D, point mass GM at the origin, isothermal gas on concentric
 /// rings of spacing dr with about r dphi = dr between particles. Variant "gaussian" (default):
-/// surface density exp(-(r-1)^2 / (2 w^2)), w = 0.1, truncated at 3 w, with the pressure-corrected
+/// surface density exp(-(r-1)^2 / (2 w^2)), w = 0.1, truncated at 2.45 w (Sigma = 0.05), with the pressure-corrected
 /// rotation; variant "annulus": uniform surface density in 0.5 <= r <= 1.5 on Kepler orbits.
-/// -scene_resolution is the number of rings, -scene_amplitude the sound speed (default 0.05 v_K(1)).
+/// -scene_resolution R sets the peak spacing (Gaussian 4w/R, equal-mass particles with spacing
+/// growing as Sigma^-1/2 outwards; annulus 1/R), -scene_amplitude the sound speed (default 0.05 v_K(1)).
 class RingScene : public Scene {
 public:
   struct Ring {
-    double r, m, phase;
+    double r, m, phase, dr;
     int n;
     std::int64_t id0;
   };
@@ -44,6 +45,7 @@ public:
     d.gravity = Gravity::Point;
     d.gravity_mass = 1.0;
     d.isothermal = true;
+    d.h_max = 0.25; // particles thrown out of the ring must not grow a support the halo cannot hold
     return d;
   }
   PetscErrorCode check(MPI_Comm comm, const Config &cfg) const override {
@@ -60,28 +62,57 @@ public:
     for (int a = 0; a < 2; ++a) b.lo[a] = -2.5, b.length[a] = 5.0, b.boundary[a] = Box::Boundary::Open;
     return b;
   }
-  static constexpr double kWidth = 0.1;
+  static constexpr double kWidth = 0.1, kTruncate = 2.45; // Gaussian truncated where Sigma = 0.05
   static bool gaussian(const Config &cfg) { return cfg.scene_variant != "annulus"; }
   static double sound_speed(const Config &cfg) { return cfg.scene_amplitude > 0 ? cfg.scene_amplitude : 0.05; }
   static double sigma(const Config &cfg, double r) {
     return gaussian(cfg) ? std::exp(-(r - 1) * (r - 1) / (2 * kWidth * kWidth)) : 1.0;
   }
-  static double spacing(const Config &cfg) { return (gaussian(cfg) ? 6 * kWidth : 1.0) / cfg.resolution; }
+  /// Particle spacing where the surface density peaks (Gaussian: 4 w / R; annulus: 1 / R).
+  static double spacing(const Config &cfg) { return (gaussian(cfg) ? 4 * kWidth : 1.0) / cfg.resolution; }
   /// Rotation speed in radial equilibrium: v^2 / r = g(r) + (1/Sigma) dP/dr with P = c^2 Sigma.
   static double v_equilibrium(const Config &cfg, double r) {
     const double c = sound_speed(cfg);
     const double press = gaussian(cfg) ? -c * c * (r - 1) / (kWidth * kWidth) : 0.0;
     return std::sqrt(std::max(0.0, r * (point_gravity(cfg, r) + press)));
   }
+  /// Ring edges: annulus, uniform spacing over [0.5, 1.5]; Gaussian, equal-mass particles with the
+  /// local spacing s0 / sqrt(Sigma): edges where xi(x) = int_0^x sqrt(Sigma) / s0 is a half-integer
+  /// multiple, xi(x) = w sqrt(pi) erf(x / 2w) / s0 (x = r - 1).
+  static std::vector<double> edges(const Config &cfg) {
+    const double s0 = spacing(cfg);
+    std::vector<double> e;
+    if (!gaussian(cfg)) {
+      for (int k = 0; k <= cfg.resolution; ++k) e.push_back(0.5 + k * s0);
+      return e;
+    }
+    const double scale = kWidth * std::sqrt(M_PI) / s0;
+    const double xi_max = scale * std::erf(kTruncate / 2);
+    const int n = static_cast<int>(std::floor(xi_max));
+    for (int j = -n; j <= n; j += 1) {
+      // invert xi(x) = j by Newton on erf
+      const double target = j / scale; // erf(x / 2w)
+      double z = 0;
+      for (int it = 0; it < 60; ++it) {
+        const double f = std::erf(z) - target, df = 2 / std::sqrt(M_PI) * std::exp(-z * z);
+        z -= f / df;
+        if (std::fabs(f) < 1e-15) break;
+      }
+      e.push_back(1 + 2 * kWidth * z);
+    }
+    return e;
+  }
   static std::vector<Ring> rings(const Config &cfg) {
-    const double dr = spacing(cfg), r_in = gaussian(cfg) ? 1 - 3 * kWidth : 0.5;
+    const std::vector<double> e = edges(cfg);
     std::vector<Ring> out;
     std::int64_t id = 0;
-    for (int k = 0; k < cfg.resolution; ++k) {
+    for (size_t k = 0; k + 1 < e.size(); ++k) {
       Ring g;
-      g.r = r_in + (k + 0.5) * dr;
+      const double dr = e[k + 1] - e[k];
+      g.r = 0.5 * (e[k] + e[k + 1]);
       g.n = std::max(8, static_cast<int>(std::lround(kTwoPi * g.r / dr)));
       g.m = sigma(cfg, g.r) * dr * kTwoPi * g.r / g.n;
+      g.dr = dr;
       g.phase = (k % 2) * 0.5 * kTwoPi / g.n; // staggered rings
       g.id0 = id;
       id += g.n;
@@ -90,7 +121,7 @@ public:
     return out;
   }
   void generate(const Config &cfg, const Box &, const Emit &emit) const override {
-    const double c = sound_speed(cfg), dr = spacing(cfg);
+    const double c = sound_speed(cfg);
     for (const Ring &g : rings(cfg)) {
       const double v = v_equilibrium(cfg, g.r);
       for (int i = 0; i < g.n; ++i) {
@@ -100,7 +131,7 @@ public:
         p.v[0] = -v * std::sin(phi), p.v[1] = v * std::cos(phi);
         p.m = g.m;
         p.u = c * c / (cfg.gamma - 1.0); // isothermal: c^2 = (gamma - 1) u
-        p.H = support_guess(cfg, dr);
+        p.H = support_guess(cfg, g.dr);
         p.id = g.id0 + i;
         emit(p);
       }
@@ -112,7 +143,6 @@ public:
   PetscErrorCode measure(MPI_Comm comm, const Config &cfg, const ParticleView &p, Measure *out) const {
     PetscFunctionBeginUser;
     const std::vector<Ring> rs = rings(cfg);
-    const double dr = spacing(cfg);
     double s[8] = {0, 0, 0, 0, 0, 0, 0, 0};
     for (int i = 0; i < p.n; ++i) {
       const double X = p.x[2 * i], Y = p.x[2 * i + 1], r = std::hypot(X, Y);
@@ -120,10 +150,11 @@ public:
       // the ring this particle started on (ids are contiguous per ring)
       auto it = std::upper_bound(rs.begin(), rs.end(), p.id[i],
                                  [](std::int64_t id, const Ring &g) { return id < g.id0; });
-      const double r0 = (it == rs.begin() ? rs.front() : *(it - 1)).r;
-      const double dev = vphi / v_equilibrium(cfg, std::max(r, 1e-3)) - 1;
+      const Ring &g0 = it == rs.begin() ? rs.front() : *(it - 1);
+      const double r0 = g0.r;
+      const double dev = r > 0 ? vphi / std::sqrt(r * point_gravity(cfg, r)) - 1 : 1.0; // against v_K
       s[0] += dev * dev, s[1] += 1;
-      s[2] += std::fabs(r - r0) > 3 * dr;
+      s[2] += std::fabs(r - r0) > 3 * g0.dr;
       s[3] += p.m[i], s[4] += p.m[i] * r, s[5] += p.m[i] * r * r;
       s[6] += p.m[i] * (X * p.v[2 * i + 1] - Y * p.v[2 * i]);
       s[7] += p.alpha ? p.alpha[i] : 0.0;
@@ -351,6 +382,8 @@ public:
     PetscFunctionReturn(PETSC_SUCCESS);
   }
   static double rho(double y) { return 1.5 + 0.5 * std::tanh((y - 0.5) / kDelta); }
+  /// Perturbation amplitude (-scene_amplitude, default 0.025; 0 gives the unperturbed equilibrium).
+  static double amplitude(const Config &cfg) { return cfg.scene_amplitude >= 0 ? cfg.scene_amplitude : 0.025; }
   /// P(y) = P_0 - g_y-magnitude * integral_{1/2}^{y} rho (analytic integral of the tanh profile).
   static double pressure(const Config &cfg, double y) {
     const double g = -cfg.gravity_g[1];
@@ -370,7 +403,7 @@ public:
       p.id = id;
       p.fixed = fixed;
       if (!fixed && y > 0.3 && y < 0.7)
-        p.v[1] = kDelta * (1 + std::cos(8 * M_PI * (x[0] + 0.25))) * (1 + std::cos(5 * M_PI * (y - 0.5))) / 4;
+        p.v[1] = amplitude(cfg) * (1 + std::cos(8 * M_PI * (x[0] + 0.25))) * (1 + std::cos(5 * M_PI * (y - 0.5))) / 4;
       emit(p);
     });
   }

@@ -472,17 +472,19 @@ template <int D> PetscErrorCode Simulation<D>::evaluate(Vec U, Vec F, double t, 
       for (int i = 0; i < n_; ++i)
         f[block(ia) + i] = morris_monaghan_rate(u[block(ia) + i], div[i], c[i], H[i], cfg_.av_alpha_min,
                                                 cfg_.av_alpha_max, cfg_.av_decay);
-    if (acc_prev) std::copy(out.accel, out.accel + D * n_, acc_prev);
   }
-  for (auto it = mods.rbegin(); it != mods.rend(); ++it) PetscCall(parts_.restore(it->first, &it->second));
   if (!ierr && body_) { // external gravity (not in the explicit part of an IMEX split)
     if (part == 0) body_force(u, out.accel, H, &dt_body_);
     else {
       std::vector<double> tmp(out.accel, out.accel + D * n_);
       body_force(u, tmp.data(), H, &dt_body_);
+      if (acc_prev) std::copy(tmp.begin(), tmp.end(), acc_prev);
     }
     PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &dt_body_, 1, MPI_DOUBLE, MPI_MIN, comm_));
   }
+  // Cullen-Dehnen's d(div v)/dt uses the divergence of the total acceleration (body forces too).
+  if (!ierr && acc_prev && !(body_ && part != 0)) std::copy(out.accel, out.accel + D * n_, acc_prev);
+  for (auto it = mods.rbegin(); it != mods.rend(); ++it) PetscCall(parts_.restore(it->first, &it->second));
   if (!ierr && n_fixed_ > 0) { // boundary particles: no motion, no heating
     double *fx;
     PetscCall(parts_.get(field::fixed, &fx));
@@ -1309,6 +1311,7 @@ template <int D> PetscErrorCode Simulation<D>::write_summary() {
       m.set("gravity_softening", cfg_.gravity_softening);
     }
   }
+  // (m above is invalid from here: adding a child to j may move it.)
   // Trade data (DESIGN §7, issue 5): what the integrator cost.
   Json &it = j.child("integrator");
   it.set("name", integrator_name(cfg_.integrator));
@@ -1318,7 +1321,7 @@ template <int D> PetscErrorCode Simulation<D>::write_summary() {
   if (ts_) {
     TSType tt;
     PetscCall(TSGetType(ts_, &tt));
-    m.set("ts_type", tt);
+    j.child("method").set("ts_type", tt);
     it.set("ts_type", tt);
     PetscInt rej = 0, nl = 0, lin = 0;
     PetscCall(TSGetStepRejections(ts_, &rej));
@@ -1339,7 +1342,7 @@ template <int D> PetscErrorCode Simulation<D>::write_summary() {
   } else {
     const StepperStats &st = sun_->stats();
     it.set("method", sun_->describe());
-    m.set("sundials", sun_->describe());
+    j.child("method").set("sundials", sun_->describe());
     it.set("adaptive", sun_->adaptive() && !(cfg_.ts_fixed_dt > 0));
     it.set("internal_steps", st.steps);
     it.set("step_attempts", st.attempts);

@@ -42,6 +42,7 @@ struct SceneDefaults {
   double av_alpha = 1.0;
   AVSwitch av_switch = AVSwitch::Balsara;
   double h_tolerance = 1e-4;
+  double h_max = 0.0; // 0: unlimited
   Formulation formulation = Formulation::SSPH;
   ACType ac_type = ACType::None;
   // physics the scene needs (DESIGN §6): body force and equation of state

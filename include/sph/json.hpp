@@ -2,6 +2,8 @@
 // A minimal ordered JSON writer for summary.json and time-series headers (no parsing needed).
 #include <cmath>
 #include <cstdio>
+#include <iterator>
+#include <list>
 #include <memory>
 #include <string>
 #include <utility>
@@ -88,12 +90,12 @@ private:
     case Kind::Object:
       if (members_.empty()) { out += "{}"; break; }
       out += "{\n";
-      for (size_t k = 0; k < members_.size(); ++k) {
+      for (auto kv = members_.begin(); kv != members_.end(); ++kv) {
         out += pad;
-        escape(out, members_[k].first);
+        escape(out, kv->first);
         out += ": ";
-        members_[k].second.write(out, indent, level + 1);
-        out += k + 1 < members_.size() ? ",\n" : "\n";
+        kv->second.write(out, indent, level + 1);
+        out += std::next(kv) != members_.end() ? ",\n" : "\n";
       }
       out += pad0 + "}";
       break;
@@ -113,7 +115,8 @@ private:
   double num_ = 0;
   long long int_ = 0;
   std::string str_;
-  std::vector<std::pair<std::string, Json>> members_;
+  // a list: references returned by set()/child() stay valid while members are added
+  std::list<std::pair<std::string, Json>> members_;
   std::vector<Json> items_;
 };
 

@@ -39,4 +39,25 @@ grep "^sph:" "$W/stderr" > "$W/stderr.sph" || true
 echo "2 ranks -> exit $rc: $(cat "$W/stderr.sph")"
 [ $rc -ne 0 ] && [ "$(grep -c . "$W/stderr.sph")" -eq 1 ] && grep -q "halo" "$W/stderr.sph" && [ ! -e "$W/np4" ] &&
   ! grep -q "PETSC ERROR" "$W/stderr" || { echo "FAIL: halo-does-not-fit error"; cat "$W/stderr"; exit 1; }
+# Issue 5, acceptance 7: integrator choices are validated before any step ...
+expect_error "-integrator" -integrator euler
+expect_error "-arkode_erk_table" -integrator arkode -arkode_erk_table NO_SUCH_TABLE
+expect_error "-arkode_dirk_table" -integrator arkode -arkode_method dirk -arkode_dirk_table HEUN_EULER_2_1_2
+expect_error "-cvode_method" -integrator cvode -cvode_method euler
+expect_error "-arkode_method imex" -scene sod -integrator arkode -arkode_method imex
+# ... and in-run failures stop with one line and a diagnostic snapshot in the output directory.
+in_run_error() { # pattern, then the sph arguments
+  local pattern=$1; shift
+  local out="$W/run_$RANDOM"
+  set +e
+  "$SPH" -output_dir "$out" "$@" > "$W/stdout" 2> "$W/stderr"
+  local rc=$?
+  set -e
+  echo "sph $* -> exit $rc: $(cat "$W/stderr")"
+  [ $rc -ne 0 ] && [ "$(grep -c . "$W/stderr")" -eq 1 ] && grep -q -- "$pattern" "$W/stderr" &&
+    [ -s "$out/failure.h5" ] && [ ! -e "$out/summary.json" ] || { echo "FAIL: in-run error for $pattern"; exit 1; }
+}
+in_run_error "-ts_dt_min" -scene sod -dim 1 -scene_resolution 64 -ts_dt_min 0.01
+in_run_error "-ts_dt_min" -scene sod -dim 1 -scene_resolution 64 -ts_type rk -ts_dt_min 0.01
+in_run_error "u = .* <= 0" -scene noh -sph_formulation disph -scene_resolution 32 -cfl_energy 0
 echo "all bad-input cases rejected cleanly"

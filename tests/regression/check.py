@@ -41,7 +41,7 @@ def main(argv):
     if cmd == "value":
         _, _, path, key, op, num = argv
         v = get(summary(path), key)
-        ops = {"<=": operator.le, "<": operator.lt, ">=": operator.ge, ">": operator.gt}
+        ops = {"<=": operator.le, "<": operator.lt, ">=": operator.ge, ">": operator.gt, "==": operator.eq}
         ok = ops[op](v, float(num))
         print("%s %s = %.6g (required %s %s)" % (path, key, v, op, num))
         if not ok or math.isnan(v):

@@ -1,0 +1,65 @@
+#!/usr/bin/python3
+"""Draw the Keplerian ring (scene ring) at chosen orbits: one panel per orbit, particles coloured
+by surface density, plus the ring diagnostics from timeseries.csv when present.
+
+Usage: plot_ring.py OUTPUT_DIR [--orbits 0 5 10] [--out ring.png]
+The snapshot nearest to each requested orbit (T = 2 pi) is used; write snapshots every orbit with
+-output_interval 6.283185307179586.
+"""
+import argparse
+import csv
+import glob
+import math
+import os
+import sys
+
+import matplotlib
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import sphio  # noqa: E402
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("run")
+    p.add_argument("--orbits", type=float, nargs="+", default=None)
+    p.add_argument("--out", default=None)
+    a = p.parse_args()
+    snaps = [sphio.load(f) for f in sorted(glob.glob(os.path.join(a.run, "snapshot_*.h5")))]
+    if not snaps:
+        sys.exit("plot_ring.py: no snapshot_*.h5 in %s" % a.run)
+    times = np.array([s.time for s in snaps]) / (2 * math.pi)
+    wanted = a.orbits if a.orbits else list(times[:: max(1, len(times) // 4)])[:4]
+    chosen = [snaps[int(np.argmin(np.abs(times - w)))] for w in wanted]
+    series = os.path.join(a.run, "timeseries.csv")
+    rows = list(csv.DictReader(open(series))) if os.path.exists(series) else []
+    ncol = len(chosen) + (1 if rows else 0)
+    fig, axes = plt.subplots(1, ncol, figsize=(4.2 * ncol, 4.4), squeeze=False)
+    vmax = max(float(np.percentile(s.rho, 99)) for s in chosen)
+    for ax, s in zip(axes[0], chosen):
+        sc = ax.scatter(s.x[:, 0], s.x[:, 1], c=s.rho, s=0.6, cmap="viridis", vmin=0, vmax=vmax, linewidths=0)
+        ax.set_aspect("equal")
+        ax.set_xlim(-1.6, 1.6)
+        ax.set_ylim(-1.6, 1.6)
+        ax.set_title("%.1f orbits" % (s.time / (2 * math.pi)))
+    fig.colorbar(sc, ax=axes[0, len(chosen) - 1], shrink=0.8, label="surface density")
+    if rows:
+        ax = axes[0, -1]
+        t = [float(r["orbits"]) for r in rows]
+        for key in ("rms_vphi_deviation", "displaced_fraction", "alpha_mean"):
+            if key in rows[0]:
+                ax.plot(t, [float(r[key]) for r in rows], label=key)
+        ax.axhline(0.1, color="k", lw=0.6, ls=":")
+        ax.set_xlabel("orbits")
+        ax.legend(fontsize=7)
+        ax.set_title("break criterion: 0.1")
+    out = a.out or os.path.join(a.run, "ring.png")
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    print(out)
+
+
+main()

@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# Issue 5, acceptance 2: Sod 3-D (foundation setup, R = 32) with every integrator family — kdk,
+# rk4, ssp, ARKODE ERK (adaptive), ARKODE implicit (SDIRK + SNES), CVODE BDF (+ SNES) — on 1 and 2
+# ranks: L1_density within 10% of kdk's, and the summary records the integrator's cost.
+source "$(dirname "$0")/common.sh"
+base=(-options_file "$ROOT/options/sod3d.opts" -scene_resolution 32)
+declare -A opts=(
+  [kdk]="-ts_type kdk"
+  [rk4]="-ts_type rk -ts_rk_type 4"
+  [ssp]="-ts_type ssp"
+  [arkode_erk]="-integrator arkode -arkode_rtol 1e-3 -arkode_atol 1e-4"
+  [arkode_dirk]="-integrator arkode -arkode_method dirk -arkode_rtol 1e-3 -arkode_atol 1e-4"
+  [cvode_bdf]="-integrator cvode -cvode_method bdf -cvode_rtol 1e-3 -cvode_atol 1e-4"
+)
+for name in kdk rk4 ssp arkode_erk arkode_dirk cvode_bdf; do
+  # shellcheck disable=SC2086
+  quiet "$SPH" "${base[@]}" ${opts[$name]} -output_dir "$W/${name}_1"
+  # shellcheck disable=SC2086
+  quiet mpirun_n 2 "$SPH" "${base[@]}" ${opts[$name]} -output_dir "$W/${name}_2"
+done
+/usr/bin/python3 - "$W" <<'PY'
+import json, sys
+w = sys.argv[1]
+ref = json.load(open(w + "/kdk_1/summary.json"))["errors"]["L1_density"]
+bad = []
+for name in ["kdk", "rk4", "ssp", "arkode_erk", "arkode_dirk", "cvode_bdf"]:
+    for p in (1, 2):
+        s = json.load(open("%s/%s_%d/summary.json" % (w, name, p)))
+        l1, it = s["errors"]["L1_density"], s["integrator"]
+        for key in ("steps", "rhs_evaluations", "wall_seconds"):
+            if key not in it:
+                bad.append("%s_%d: summary integrator lacks %s" % (name, p, key))
+        print("%-12s P=%d L1 %.5f (kdk %.5f, ratio %.3f) steps %d rhs %d nonlinear %s linear %s %.1f s" % (
+            name, p, l1, ref, l1 / ref, it["steps"], it["rhs_evaluations"], it.get("nonlinear_iterations", 0),
+            it.get("linear_iterations", 0), it["wall_seconds"]))
+        if not abs(l1 / ref - 1) <= 0.10:
+            bad.append("%s on %d ranks: L1_density %.5f not within 10%% of kdk's %.5f" % (name, p, l1, ref))
+if bad:
+    sys.exit("FAIL: " + "; ".join(bad))
+PY
