@@ -1131,6 +1131,15 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
 
   double local_hmax = 0;
   for (int i = 0; i < n_own_; ++i) local_hmax = std::max(local_hmax, raw_H_[i]);
+  if (dom_.size > 1) {
+    double over = 0;
+    for (int i = 0; i < n_own_; ++i)
+      for (int a = 0; a < D; ++a) {
+        const double xa = raw_x_[static_cast<size_t>(D) * i + a];
+        over = std::max(over, std::max(dom_.lo[a] - xa, xa - dom_.hi[a]));
+      }
+    PetscCallMPI(MPI_Allreduce(&over, &overhang_, 1, MPI_DOUBLE, MPI_MAX, dom_.comm));
+  }
   if (r_cut_ <= 0) {
     PetscCallMPI(MPI_Allreduce(&local_hmax, &r_cut_, 1, MPI_DOUBLE, MPI_MAX, dom_.comm));
     r_cut_ *= 1.1;

@@ -22,10 +22,11 @@ double point_gravity(const Config &cfg, double r) {
 // ---------------------------------------------------------------------------------------------
 /// Keplerian ring (METHODS §6.10): 2-D, point mass GM at the origin, isothermal gas on concentric
 /// rings of spacing dr with about r dphi = dr between particles. Variant "gaussian" (default):
-/// surface density exp(-(r-1)^2 / (2 w^2)), w = 0.1, truncated at 2.45 w (Sigma = 0.05), with the pressure-corrected
-/// rotation; variant "annulus": uniform surface density in 0.5 <= r <= 1.5 on Kepler orbits.
-/// -scene_resolution R sets the peak spacing (Gaussian 4w/R, equal-mass particles with spacing
-/// growing as Sigma^-1/2 outwards; annulus 1/R), -scene_amplitude the sound speed (default 0.05 v_K(1)).
+/// surface density exp(-(r-1)^2 / (2 w^2)), w = 0.1, truncated at 3.03 w (Sigma = 0.01), with
+/// the pressure-corrected rotation; variant "annulus": uniform surface density in 0.5 <= r <= 1.5
+/// on Kepler orbits. -scene_resolution R sets the peak spacing (Gaussian 4w/R, equal-mass
+/// particles with spacing growing as Sigma^-1/2 outwards; annulus 1/R), -scene_amplitude the
+/// sound speed (default 0.05 v_K(1)).
 class RingScene : public Scene {
 public:
   struct Ring {
@@ -62,7 +63,7 @@ public:
     for (int a = 0; a < 2; ++a) b.lo[a] = -2.5, b.length[a] = 5.0, b.boundary[a] = Box::Boundary::Open;
     return b;
   }
-  static constexpr double kWidth = 0.1, kTruncate = 2.45; // Gaussian truncated where Sigma = 0.05
+  static constexpr double kWidth = 0.1, kTruncate = 3.03; // Gaussian truncated where Sigma = 0.01
   static bool gaussian(const Config &cfg) { return cfg.scene_variant != "annulus"; }
   static double sound_speed(const Config &cfg) { return cfg.scene_amplitude > 0 ? cfg.scene_amplitude : 0.05; }
   static double sigma(const Config &cfg, double r) {
@@ -358,6 +359,8 @@ public:
 /// Rayleigh-Taylor instability (METHODS §6.12): [0, 1/2] x [0, 1], periodic in x, fixed-particle
 /// walls at y = 0 and 1; rho = 2 above y = 1/2, 1 below (tanh width 0.025), g = -0.5 y, hydrostatic
 /// pressure from P_0 = 2.5, gamma = 1.4, single-mode velocity perturbation of amplitude 0.025.
+/// The lattice has spacing 1/R on both sides (masses rho(y) dx^2). With M4 at eta = 1.2348 (13
+/// neighbours in 2-D) the interface locks after ~2 dx; Wendland C4 at eta = 1.6 lets the mode grow.
 class RayleighTaylorScene : public Scene {
 public:
   const char *name() const override { return "rt"; }
@@ -407,40 +410,45 @@ public:
       emit(p);
     });
   }
-  /// Bubble height (light fluid above y = 1/2) and spike depth (heavy fluid below it); particles
-  /// are labelled by their initial side (ids run row by row from the bottom wall).
+  /// Bubble height (light fluid above y = 1/2) and spike depth (heavy fluid below it), and the
+  /// amplitude of the seeded mode: 2 <(y - y0) cos(8 pi (x0 + 1/4))> over the particles that
+  /// started within 0.06 of the interface. Ids run row by row from the bottom wall, so the initial
+  /// lattice site (x0, y0) follows from the id.
   static PetscErrorCode heights(MPI_Comm comm, const Config &cfg, const ParticleView &p, double *bubble,
-                                double *spike) {
+                                double *spike, double *mode) {
     PetscFunctionBeginUser;
     const int R = cfg.resolution, nl = Layered::layers(cfg);
     const std::int64_t per_row = std::max(1L, std::lround(kWidth * R));
-    double mx[2] = {0, 0};
+    double mx[2] = {0, 0}, s[2] = {0, 0};
     for (int i = 0; i < p.n; ++i) {
       if (p.fixed[i] != 0) continue;
+      const double x0 = (static_cast<double>(p.id[i] % per_row) + 0.5) / R;
       const double y0 = (static_cast<double>(p.id[i] / per_row - nl) + 0.5) / R, y = p.x[2 * i + 1];
       if (y0 < 0.5) mx[0] = std::max(mx[0], y - 0.5);
       else mx[1] = std::max(mx[1], 0.5 - y);
+      if (std::fabs(y0 - 0.5) < 0.06) s[0] += 2 * (y - y0) * std::cos(8 * M_PI * (x0 + 0.25)), s[1] += 1;
     }
     PetscCall(global_max(comm, mx, 2));
-    *bubble = mx[0], *spike = mx[1];
+    PetscCall(global_sum(comm, s, 2));
+    *bubble = mx[0], *spike = mx[1], *mode = s[1] > 0 ? s[0] / s[1] : 0.0;
     PetscFunctionReturn(PETSC_SUCCESS);
   }
   PetscErrorCode timeseries(MPI_Comm comm, const Config &cfg, const Box &, const ParticleView &p, double,
                             SeriesRow &row) const override {
     PetscFunctionBeginUser;
-    double b = 0, s = 0;
-    PetscCall(heights(comm, cfg, p, &b, &s));
-    row.push_back({"bubble_height", b}), row.push_back({"spike_depth", s}), row.push_back({"amplitude", 0.5 * (b + s)});
+    double b = 0, s = 0, m = 0;
+    PetscCall(heights(comm, cfg, p, &b, &s, &m));
+    row.push_back({"bubble_height", b}), row.push_back({"spike_depth", s}), row.push_back({"mode_amplitude", m});
     PetscFunctionReturn(PETSC_SUCCESS);
   }
   PetscErrorCode diagnostics(MPI_Comm comm, const Config &cfg, const Box &, const ParticleView &p, double,
                              Json &errors) const override {
     PetscFunctionBeginUser;
-    double b = 0, s = 0;
-    PetscCall(heights(comm, cfg, p, &b, &s));
+    double b = 0, s = 0, m = 0;
+    PetscCall(heights(comm, cfg, p, &b, &s, &m));
     errors.set("bubble_height", b);
     errors.set("spike_depth", s);
-    errors.set("amplitude", 0.5 * (b + s));
+    errors.set("mode_amplitude", m);
     PetscFunctionReturn(PETSC_SUCCESS);
   }
 };

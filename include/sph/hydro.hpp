@@ -2,6 +2,7 @@
 // The SPH right-hand side (DESIGN §3): wrap -> halo -> cell-sorted frame -> density pass (h by
 // Newton) -> derived-field halo update -> symmetric force pass -> time-step estimate.
 // Templated on the dimension; the kernel is a compile-time parameter of the passes.
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
@@ -67,7 +68,9 @@ public:
   /// How far an owned particle may stray outside its subdomain before it must migrate; the ghost
   /// depth is r_cut + skin. Zero on a single rank, where positions are simply wrapped.
   double skin() const { return skin_fraction() * r_cut_; }
-  double halo_depth() const { return r_cut_ + skin(); }
+  /// An owned particle may have drifted beyond the subdomain by more than the skin within a step
+  /// (fast bulk flow, large steps): the halo then grows by that overhang, so every pair is seen.
+  double halo_depth() const { return r_cut_ + std::max(skin(), overhang_); }
 
 private:
   PetscErrorCode build_frame(const HydroState &in);
@@ -106,6 +109,7 @@ private:
   Domain &dom_;
   Halo halo_;
   double r_cut_ = 0;
+  double overhang_ = 0; // largest distance of an owned particle outside its subdomain (all ranks)
   HydroStats stats_;
 
   // Raw (unsorted) particle list of one evaluation: [owned | halo ghosts | mirror ghosts].

@@ -2,7 +2,7 @@
 # Issue 5, acceptance 4-5 (what holds today): the Keplerian ring with the Cullen-Dehnen switch
 # conserves angular momentum to < 1e-8 per orbit on 1 and 2 ranks and is intact after 2 orbits by
 # the METHODS §6.10 criteria; the isothermal atmosphere stays static (max |v| < 1e-3 c after 10
-# sound crossings) and no particle crosses a wall, on 1 and 2 ranks.
+# sound crossings) and no particle crosses a wall, on 1 and 2 ranks; Rayleigh-Taylor grows with DISPH.
 source "$(dirname "$0")/common.sh"
 ring=(-options_file "$ROOT/options/ring.opts" -ts_max_time 12.566370614359172 -output_interval 0)
 quiet "$SPH" "${ring[@]}" -output_dir "$W/ring1"
@@ -19,3 +19,17 @@ for d in atm1 atm2; do
   $CHECK value "$W/$d" errors.max_speed_over_c '<' 1e-3
   $CHECK value "$W/$d" errors.crossed_walls '==' 0
 done
+# Issue 5, acceptance 6: Rayleigh-Taylor (options/rt.opts: DISPH, Wendland C4, t = 3): the seeded
+# mode grows from 0.005 (t = 0.5) to >= 0.05, and standard SPH — which suppresses the instability
+# at this resolution — stays below half of DISPH's amplitude.
+quiet "$SPH" -options_file "$ROOT/options/rt.opts" -output_interval 0 -output_dir "$W/rt_disph"
+quiet "$SPH" -options_file "$ROOT/options/rt.opts" -output_interval 0 -sph_formulation ssph -output_dir "$W/rt_ssph"
+$CHECK value "$W/rt_disph" errors.mode_amplitude '>=' 0.05
+$CHECK value "$W/rt_disph" errors.bubble_height '>=' 0.03
+/usr/bin/python3 - "$W" <<'PY'
+import json, sys
+d, s = (json.load(open("%s/rt_%s/summary.json" % (sys.argv[1], f)))["errors"]["mode_amplitude"] for f in ("disph", "ssph"))
+print("RT mode amplitude at t = 3: DISPH %.4f, SSPH %.4f" % (d, s))
+if not s < 0.5 * d:
+    sys.exit("FAIL: SSPH mode %.4f not below half of DISPH's %.4f" % (s, d))
+PY
