@@ -90,6 +90,7 @@ std::vector<std::pair<std::string, std::string>> Config::as_pairs() const {
       {"gravity_mass", num(gravity_mass)},
       {"gravity_centre", num(gravity_centre[0]) + "," + num(gravity_centre[1]) + "," + num(gravity_centre[2])},
       {"gravity_softening", num(gravity_softening)},
+      {"gravity_rotation_equilibrium", rotation_equilibrium ? "true" : "false"},
       {"integrator", integrator_name(integrator)},
       {"arkode_method", arkode_method},
       {"arkode_erk_table", arkode_erk_table},
@@ -220,6 +221,11 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
     PetscCall(PetscOptionsRealArray("-gravity_centre", "Point mass: position x,y,z", "", gravity_centre, &nv,
                                     nullptr));
     PetscCall(PetscOptionsReal("-gravity_mass", "Point mass: G M", "", gravity_mass, &gravity_mass, nullptr));
+    PetscBool req = rotation_equilibrium ? PETSC_TRUE : PETSC_FALSE;
+    PetscCall(PetscOptionsBool("-gravity_rotation_equilibrium",
+                               "Discs: set v_phi from the measured radial acceleration at t = 0", "", req, &req,
+                               nullptr));
+    rotation_equilibrium = req == PETSC_TRUE;
     PetscCall(PetscOptionsReal("-gravity_softening", "Point mass: Plummer softening length", "", gravity_softening,
                                &gravity_softening, nullptr));
   }

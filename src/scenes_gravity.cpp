@@ -58,6 +58,7 @@ public:
                cfg.resolution);
     PetscFunctionReturn(PETSC_SUCCESS);
   }
+  bool rotation_equilibrium() const override { return true; }
   Box box(const Config &) const override {
     Box b;
     for (int a = 0; a < 2; ++a) b.lo[a] = -2.5, b.length[a] = 5.0, b.boundary[a] = Box::Boundary::Open;

@@ -276,6 +276,27 @@ template <int D> PetscErrorCode Simulation<D>::setup() {
   PetscCall(create_state());
   PetscCall(VecDuplicate(U_, &F_));
   PetscCall(evaluate(U_, F_, t_));
+  if (D == 2 && cfg_.gravity == Gravity::Point && scene_.rotation_equilibrium() && cfg_.rotation_equilibrium) {
+    // v_phi from the measured radial acceleration (twice: the viscosity sees the new velocities).
+    for (int pass = 0; pass < 2; ++pass) {
+      double *u;
+      const double *f;
+      PetscCall(VecGetArray(U_, &u));
+      PetscCall(VecGetArrayRead(F_, &f));
+      for (int i = 0; i < n_; ++i) {
+        const double dx = u[D * i] - cfg_.gravity_centre[0], dy = u[D * i + 1] - cfg_.gravity_centre[1];
+        const double r = std::hypot(dx, dy);
+        if (!(r > 0)) continue;
+        const double ar = (f[D * n_ + D * i] * dx + f[D * n_ + D * i + 1] * dy) / r;
+        const double vphi = std::sqrt(std::max(0.0, -ar * r));
+        u[D * n_ + D * i] = -vphi * dy / r, u[D * n_ + D * i + 1] = vphi * dx / r;
+      }
+      PetscCall(VecRestoreArrayRead(F_, &f));
+      PetscCall(VecRestoreArray(U_, &u));
+      PetscCall(evaluate(U_, F_, t_));
+    }
+    PetscCall(unpack());
+  }
   PetscCall(totals(&initial_));
   dt_ = hydro_.stats().dt_cfl;
   wall_setup_ = MPI_Wtime() - wall_start_;

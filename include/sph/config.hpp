@@ -91,6 +91,7 @@ struct Config {
   // equation of state: ideal gas P = (gamma - 1) rho u, c^2 = gamma P / rho; isothermal keeps u
   // fixed (du/dt = 0) with c^2 = P / rho = (gamma - 1) u
   bool isothermal = false;
+  bool rotation_equilibrium = false; // discs: v_phi from the measured radial acceleration at t = 0
   // body forces (a module: off unless a scene or -gravity asks)
   Gravity gravity = Gravity::None;
   double gravity_g[3] = {0, 0, 0};            // uniform: acceleration vector

@@ -58,6 +58,10 @@ public:
   virtual void generate(const Config &cfg, const Box &box, const Emit &emit) const = 0;
   /// Whether generate() emits a disjoint per-rank share instead of the whole set (file input).
   virtual bool distributed() const { return false; }
+  /// Whether the code sets each particle's rotation about the point mass from its measured
+  /// radial acceleration at t = 0 (v_phi^2 = -r a_r: centrifugal balance with the SPH pressure
+  /// force as the code computes it, not the continuum one). Discs and rings ask for it.
+  virtual bool rotation_equilibrium() const { return false; }
   /// Adds error norms against the exact solution to `errors` (collective over comm).
   virtual PetscErrorCode diagnostics(MPI_Comm comm, const Config &cfg, const Box &box,
                                      const ParticleView &p, double t, Json &errors) const;
