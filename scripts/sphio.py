@@ -29,6 +29,8 @@ class Snapshot:
             self.time = float(hdr["Time"])
             self.dim = int(hdr["Dimension"])
             self.box = np.array(hdr["BoxSize"], dtype=float)[: self.dim]
+            self.origin = (np.array(hdr["BoxOrigin"], dtype=float)[: self.dim] if "BoxOrigin" in hdr
+                           else np.zeros(self.dim))
             self.scene = hdr["Scene"].decode() if isinstance(hdr["Scene"], bytes) else str(hdr["Scene"])
             self.n = int(hdr["NumPart_Total"][0]) + (int(hdr["NumPart_Total_HighWord"][0]) << 32)
             self.parameters = {k: (v.decode() if isinstance(v, bytes) else str(v))
@@ -119,11 +121,12 @@ def interpolate_map(snap, field="Density", npix=256, axis=2, level=None, extent=
     ny = max(1, int(round(npix * L1 / L0)))
     dx0, dx1 = L0 / nx, L1 / ny
     img = np.zeros((ny, nx))
-    px, py = x[:, ax0], x[:, ax1]
+    o0, o1 = snap.origin[ax0], snap.origin[ax1]
+    px, py = x[:, ax0] - o0, x[:, ax1] - o1
     weight = f.copy()
     Hp = H.copy()
     if dim == 3:
-        z0 = box[axis] / 2 if level is None else level
+        z0 = snap.origin[axis] + box[axis] / 2 if level is None else level
         dz = x[:, axis] - z0
         dz -= box[axis] * np.round(dz / box[axis])
         near = np.abs(dz) < H
@@ -144,4 +147,4 @@ def interpolate_map(snap, field="Density", npix=256, axis=2, level=None, extent=
                 continue
             val = weight[ok] * C / Hp[ok] ** dim * w(q[ok])
             np.add.at(img, (np.mod(jj[ok], ny), np.mod(ii[ok], nx)), val)
-    return img, (0, L0, 0, L1)
+    return img, (o0, o0 + L0, o1, o1 + L1)

@@ -39,6 +39,7 @@ struct ICHeader {
   std::string problem; // empty when ok
   int dim = 3;
   double box[3] = {1, 1, 1};
+  double origin[3] = {0, 0, 0}; // Header/BoxOrigin when present (our snapshots of boxes not at 0)
   long long n = 0;
   double mass_table = 0;
   bool has_h = false, has_ids = false, has_v = false, has_masses = false;
@@ -101,6 +102,13 @@ ICHeader read_header(const std::string &path) {
         H5Aclose(a);
       } else {
         h.problem = "-ic " + path + ": missing attribute /Header/BoxSize";
+      }
+      if (H5Aexists(g, "BoxOrigin") > 0) {
+        hid_t a = H5Aopen(g, "BoxOrigin", H5P_DEFAULT);
+        hid_t as = H5Aget_space(a);
+        if (H5Sget_simple_extent_npoints(as) == 3) H5Aread(a, H5T_NATIVE_DOUBLE, h.origin);
+        H5Sclose(as);
+        H5Aclose(a);
       }
       if (H5Aexists(g, "MassTable") > 0) {
         hid_t a = H5Aopen(g, "MassTable", H5P_DEFAULT);
@@ -171,7 +179,7 @@ public:
   Box box(const Config &cfg) const override {
     Box b;
     const ICHeader h = read_header(ic_path());
-    for (int a = 0; a < 3; ++a) b.length[a] = a < cfg.dim ? h.box[a] : 1.0;
+    for (int a = 0; a < 3; ++a) b.length[a] = a < cfg.dim ? h.box[a] : 1.0, b.lo[a] = a < cfg.dim ? h.origin[a] : 0.0;
     char kind[32] = "periodic";
     PetscOptionsGetString(nullptr, nullptr, "-ic_boundary", kind, sizeof kind, nullptr);
     for (int a = 0; a < cfg.dim; ++a)

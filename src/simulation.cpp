@@ -924,7 +924,7 @@ template <int D> PetscErrorCode Simulation<D>::write_output() {
   h.dt = dt_;
   h.step = step_;
   h.dim = D;
-  for (int a = 0; a < 3; ++a) h.box[a] = box_.length[a];
+  for (int a = 0; a < 3; ++a) h.box[a] = box_.length[a], h.origin[a] = box_.lo[a];
   h.scene = cfg_.scene;
   h.parameters = cfg_.as_pairs();
   h.runtime_pars = options_as_pairs();

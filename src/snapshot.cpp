@@ -94,6 +94,7 @@ PetscErrorCode write_snapshot(MPI_Comm comm, const std::string &path, const Snap
     write_attr(g, "Time", H5T_NATIVE_DOUBLE, 1, &header.time);
     write_attr(g, "Redshift", H5T_NATIVE_DOUBLE, 1, &zero_d);
     write_attr(g, "BoxSize", H5T_NATIVE_DOUBLE, 3, header.box);
+    write_attr(g, "BoxOrigin", H5T_NATIVE_DOUBLE, 3, header.origin);
     write_attr(g, "Dimension", H5T_NATIVE_INT, 1, &header.dim);
     write_attr(g, "NumPart_ThisFile", H5T_NATIVE_LLONG, 6, this_file);
     write_attr(g, "NumPart_Total", H5T_NATIVE_UINT, 6, total);

@@ -22,6 +22,7 @@ struct SnapshotHeader {
   long long step = 0;
   int dim = 3;
   double box[3] = {1, 1, 1};
+  double origin[3] = {0, 0, 0}; // lower box corner (Header/BoxOrigin; 0 for the usual [0, L) boxes)
   std::string scene;
   std::vector<std::pair<std::string, std::string>> parameters;  // effective settings, defaults included
   std::vector<std::pair<std::string, std::string>> runtime_pars; // the options database as given
