@@ -145,6 +145,14 @@ PetscErrorCode choice_option(PetscOptionItems *PetscOptionsObject, MPI_Comm comm
   PetscCall(choose(comm, opt, buf, choices, index));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
+/// Reads a boolean option into a bool.
+PetscErrorCode bool_option(PetscOptionItems *PetscOptionsObject, const char *opt, const char *help, bool *value) {
+  PetscFunctionBeginUser;
+  PetscBool b = *value ? PETSC_TRUE : PETSC_FALSE;
+  PetscCall(PetscOptionsBool(opt, help, "", b, &b, nullptr));
+  *value = b == PETSC_TRUE;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
 } // namespace
 
 PetscErrorCode Config::from_options(MPI_Comm comm) {
@@ -221,11 +229,8 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
     PetscCall(PetscOptionsRealArray("-gravity_centre", "Point mass: position x,y,z", "", gravity_centre, &nv,
                                     nullptr));
     PetscCall(PetscOptionsReal("-gravity_mass", "Point mass: G M", "", gravity_mass, &gravity_mass, nullptr));
-    PetscBool req = rotation_equilibrium ? PETSC_TRUE : PETSC_FALSE;
-    PetscCall(PetscOptionsBool("-gravity_rotation_equilibrium",
-                               "Discs: set v_phi from the measured radial acceleration at t = 0", "", req, &req,
-                               nullptr));
-    rotation_equilibrium = req == PETSC_TRUE;
+    PetscCall(bool_option(PetscOptionsObject, "-gravity_rotation_equilibrium",
+                          "Discs: set v_phi from the measured radial acceleration at t = 0", &rotation_equilibrium));
     PetscCall(PetscOptionsReal("-gravity_softening", "Point mass: Plummer softening length", "", gravity_softening,
                                &gravity_softening, nullptr));
   }
@@ -300,22 +305,14 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
                              "Morris-Monaghan", "", av_decay, &av_decay, nullptr));
   PetscCall(PetscOptionsReal("-av_alpha_initial", "Initial alpha of time-dependent switches", "", av_alpha_initial,
                              &av_alpha_initial, nullptr));
-  {
-    PetscBool dir = av_directional ? PETSC_TRUE : PETSC_FALSE;
-    PetscCall(PetscOptionsBool("-av_directional",
-                               "Compression switch: viscosity acts along the compression axes (tensor form)", "",
-                               dir, &dir, nullptr));
-    av_directional = dir;
-  }
+  PetscCall(bool_option(PetscOptionsObject, "-av_directional",
+                        "Compression switch: viscosity acts along the compression axes (tensor form)",
+                        &av_directional));
   PetscCall(PetscOptionsReal("-av_compression_epsilon", "Compression switch: eps of the eps c/H floor", "",
                              compression_epsilon, &compression_epsilon, nullptr));
-  {
-    PetscBool tc = av_torque_correction ? PETSC_TRUE : PETSC_FALSE;
-    PetscCall(PetscOptionsBool("-av_torque_correction",
-                               "Compression switch: project its directional pair force onto x_ij (central forces)", "",
-                               tc, &tc, nullptr));
-    av_torque_correction = tc;
-  }
+  PetscCall(bool_option(PetscOptionsObject, "-av_torque_correction",
+                        "Compression switch: project its directional pair force onto x_ij (central forces)",
+                        &av_torque_correction));
   PetscCall(PetscOptionsReal("-av_compression_on", "Compression switch: indicator threshold to turn on", "",
                              compression_on, &compression_on, nullptr));
   PetscCall(PetscOptionsReal("-av_compression_off", "Compression switch: indicator threshold to turn off", "",
@@ -392,10 +389,8 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
                     &arkode_dirk_table));
     PetscCall(PetscOptionsReal("-arkode_rtol", "ARKODE relative tolerance", "", arkode_rtol, &arkode_rtol, nullptr));
     PetscCall(PetscOptionsReal("-arkode_atol", "ARKODE absolute tolerance", "", arkode_atol, &arkode_atol, nullptr));
-    PetscBool fs = arkode_fixed_step ? PETSC_TRUE : PETSC_FALSE;
-    PetscCall(PetscOptionsBool("-arkode_fixed_step", "ARKODE: fixed steps set by the CFL/energy/force bounds", "", fs,
-                               &fs, nullptr));
-    arkode_fixed_step = fs;
+    PetscCall(bool_option(PetscOptionsObject, "-arkode_fixed_step",
+                          "ARKODE: fixed steps set by the CFL/energy/force bounds", &arkode_fixed_step));
     int ci = cvode_method == "adams" ? 1 : 0;
     PetscCall(choice_option(PetscOptionsObject, comm, "-cvode_method", "CVODE linear multistep family",
                             {"bdf", "adams"}, &ci));
@@ -460,9 +455,8 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
                             balance_interval, &balance_interval, nullptr));
   PetscCall(PetscOptionsReal("-balance_threshold", "Rebalance when max/mean particles per rank exceeds this", "",
                              balance_threshold, &balance_threshold, nullptr));
-  PetscCall(PetscOptionsBool("-check_counts", "Verify the global particle count after every migrate", "",
-                             check_counts ? PETSC_TRUE : PETSC_FALSE, &flg, nullptr));
-  check_counts = flg;
+  PetscCall(bool_option(PetscOptionsObject, "-check_counts", "Verify the global particle count after every migrate",
+                        &check_counts));
   PetscOptionsEnd();
   PetscCheck(cfl > 0 && cfl <= 1.0, comm, PETSC_ERR_USER, "-cfl %g: must lie in (0, 1]", cfl);
   PetscCheck(t_end >= 0 && std::isfinite(t_end), comm, PETSC_ERR_USER, "-ts_max_time %g: must be >= 0", t_end);

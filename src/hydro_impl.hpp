@@ -240,6 +240,26 @@ void Hydro<D>::for_each_cell_run(Visit &&visit) const {
       }
 }
 
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+/// Squared distances from (xi0, xi1, xi2) to the eight candidates j..j+7; lanes outside `valid`
+/// are loaded as zero (the caller masks them out).
+template <int D>
+inline __m512d lane_r2(__m512d vxi0, __m512d vxi1, __m512d vxi2, const double *x0, const double *x1, const double *x2,
+                       int j, __mmask8 valid) {
+  const __m512d d0 = _mm512_sub_pd(vxi0, _mm512_maskz_loadu_pd(valid, x0 + j));
+  __m512d r2 = _mm512_mul_pd(d0, d0);
+  if constexpr (D > 1) {
+    const __m512d d1 = _mm512_sub_pd(vxi1, _mm512_maskz_loadu_pd(valid, x1 + j));
+    r2 = _mm512_fmadd_pd(d1, d1, r2);
+  }
+  if constexpr (D > 2) {
+    const __m512d d2 = _mm512_sub_pd(vxi2, _mm512_maskz_loadu_pd(valid, x2 + j));
+    r2 = _mm512_fmadd_pd(d2, d2, r2);
+  }
+  return r2;
+}
+#endif
+
 // Compacts the indices j of [j0, j1) that interact with i (r < max(H_i, H_j)) into list.
 template <int D> inline int compact_pairs(const std::vector<double> *x, const double *H2, int i, int j0, int j1,
                                           int *list, int n) {
@@ -252,16 +272,7 @@ template <int D> inline int compact_pairs(const std::vector<double> *x, const do
   const __m512d vHi2 = _mm512_set1_pd(Hi2), zero = _mm512_setzero_pd();
   const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
   for (; j + 8 <= j1; j += 8) {
-    const __m512d d0 = _mm512_sub_pd(vxi0, _mm512_loadu_pd(x0 + j));
-    __m512d r2 = _mm512_mul_pd(d0, d0);
-    if constexpr (D > 1) {
-      const __m512d d1 = _mm512_sub_pd(vxi1, _mm512_loadu_pd(x1 + j));
-      r2 = _mm512_fmadd_pd(d1, d1, r2);
-    }
-    if constexpr (D > 2) {
-      const __m512d d2 = _mm512_sub_pd(vxi2, _mm512_loadu_pd(x2 + j));
-      r2 = _mm512_fmadd_pd(d2, d2, r2);
-    }
+    const __m512d r2 = lane_r2<D>(vxi0, vxi1, vxi2, x0, x1, x2, j, 0xFF);
     const __mmask8 in = (_mm512_cmp_pd_mask(r2, vHi2, _CMP_LT_OQ) | _mm512_cmp_pd_mask(r2, _mm512_loadu_pd(H2 + j), _CMP_LT_OQ)) &
                         _mm512_cmp_pd_mask(r2, zero, _CMP_GT_OQ);
     _mm256_mask_compressstoreu_epi32(list + n, in, _mm256_add_epi32(lane, _mm256_set1_epi32(j)));
@@ -269,16 +280,7 @@ template <int D> inline int compact_pairs(const std::vector<double> *x, const do
   }
   if (j < j1) { // the tail with masked loads (runs are short, a scalar tail would dominate)
     const __mmask8 valid = static_cast<__mmask8>((1u << (j1 - j)) - 1u);
-    const __m512d d0 = _mm512_sub_pd(vxi0, _mm512_maskz_loadu_pd(valid, x0 + j));
-    __m512d r2 = _mm512_mul_pd(d0, d0);
-    if constexpr (D > 1) {
-      const __m512d d1 = _mm512_sub_pd(vxi1, _mm512_maskz_loadu_pd(valid, x1 + j));
-      r2 = _mm512_fmadd_pd(d1, d1, r2);
-    }
-    if constexpr (D > 2) {
-      const __m512d d2 = _mm512_sub_pd(vxi2, _mm512_maskz_loadu_pd(valid, x2 + j));
-      r2 = _mm512_fmadd_pd(d2, d2, r2);
-    }
+    const __m512d r2 = lane_r2<D>(vxi0, vxi1, vxi2, x0, x1, x2, j, valid);
     const __mmask8 in = valid &
                         (_mm512_cmp_pd_mask(r2, vHi2, _CMP_LT_OQ) |
                          _mm512_cmp_pd_mask(r2, _mm512_maskz_loadu_pd(valid, H2 + j), _CMP_LT_OQ)) &
@@ -433,32 +435,14 @@ template <int D> inline int gather_within(const std::vector<double> *x, const do
   const __m512d vR2 = _mm512_set1_pd(R2);
   const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
   for (; j + 8 <= j1; j += 8) {
-    const __m512d d0 = _mm512_sub_pd(vxi0, _mm512_loadu_pd(x0 + j));
-    __m512d r2 = _mm512_mul_pd(d0, d0);
-    if constexpr (D > 1) {
-      const __m512d d1 = _mm512_sub_pd(vxi1, _mm512_loadu_pd(x1 + j));
-      r2 = _mm512_fmadd_pd(d1, d1, r2);
-    }
-    if constexpr (D > 2) {
-      const __m512d d2 = _mm512_sub_pd(vxi2, _mm512_loadu_pd(x2 + j));
-      r2 = _mm512_fmadd_pd(d2, d2, r2);
-    }
+    const __m512d r2 = lane_r2<D>(vxi0, vxi1, vxi2, x0, x1, x2, j, 0xFF);
     const __mmask8 in = _mm512_cmp_pd_mask(r2, vR2, _CMP_LT_OQ);
     _mm256_mask_compressstoreu_epi32(list + n, in, _mm256_add_epi32(lane, _mm256_set1_epi32(j)));
     n += __builtin_popcount(static_cast<unsigned>(in));
   }
   if (j < j1) {
     const __mmask8 valid = static_cast<__mmask8>((1u << (j1 - j)) - 1u);
-    const __m512d d0 = _mm512_sub_pd(vxi0, _mm512_maskz_loadu_pd(valid, x0 + j));
-    __m512d r2 = _mm512_mul_pd(d0, d0);
-    if constexpr (D > 1) {
-      const __m512d d1 = _mm512_sub_pd(vxi1, _mm512_maskz_loadu_pd(valid, x1 + j));
-      r2 = _mm512_fmadd_pd(d1, d1, r2);
-    }
-    if constexpr (D > 2) {
-      const __m512d d2 = _mm512_sub_pd(vxi2, _mm512_maskz_loadu_pd(valid, x2 + j));
-      r2 = _mm512_fmadd_pd(d2, d2, r2);
-    }
+    const __m512d r2 = lane_r2<D>(vxi0, vxi1, vxi2, x0, x1, x2, j, valid);
     const __mmask8 in = valid & _mm512_cmp_pd_mask(r2, vR2, _CMP_LT_OQ);
     _mm256_mask_compressstoreu_epi32(list + n, in, _mm256_add_epi32(lane, _mm256_set1_epi32(j)));
     n += __builtin_popcount(static_cast<unsigned>(in));

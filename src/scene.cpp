@@ -44,19 +44,6 @@ double hash_uniform(std::uint64_t id, std::uint64_t stream) {
 
 namespace {
 
-/// Calls f(i, j, k, x) for the cell centres of an n0 x n1 x n2 lattice of spacing dx starting at lo;
-/// axes beyond dim have one point at coordinate 0.
-template <class F> void lattice(int dim, const int n[3], const double lo[3], const double dx[3], F &&f) {
-  const int nk = dim > 2 ? n[2] : 1, nj = dim > 1 ? n[1] : 1;
-  for (int k = 0; k < nk; ++k)
-    for (int j = 0; j < nj; ++j)
-      for (int i = 0; i < n[0]; ++i) {
-        double x[3] = {lo[0] + (i + 0.5) * dx[0], dim > 1 ? lo[1] + (j + 0.5) * dx[1] : 0.0,
-                       dim > 2 ? lo[2] + (k + 0.5) * dx[2] : 0.0};
-        f(i, j, k, x);
-      }
-}
-
 // ---------------------------------------------------------------------------------------------
 /// Periodic unit box on a lattice at rest: the "does nothing move" test and the benchmark load.
 class UniformScene : public Scene {
@@ -92,7 +79,7 @@ public:
     // Fixed variant: two kernel supports of lattice rows at each end of the last axis never move.
     const int layers = cfg.scene_variant == "fixed" ? static_cast<int>(std::ceil(2.2 * H / dx[0])) : 0;
     const int last = cfg.dim - 1;
-    lattice(cfg.dim, n, box.lo, dx, [&](int i, int j, int k, const double *x) {
+    for_lattice(cfg.dim, n, box.lo, dx, [&](int i, int j, int k, const double *x) {
       ParticleInit p;
       for (int d = 0; d < 3; ++d) p.x[d] = x[d];
       p.m = m;
@@ -166,7 +153,7 @@ public:
     const double m = vol / N;
     const double P0 = 1.0 / cfg.gamma; // c = 1 at rho = 1
     const double A = amp(cfg);
-    lattice(cfg.dim, n, box.lo, dx, [&](int i, int j, int k, const double *xl) {
+    for_lattice(cfg.dim, n, box.lo, dx, [&](int i, int j, int k, const double *xl) {
       // Equal masses: place x so that the cumulative mass matches the lattice point's,
       // x + A (1 - cos 2 pi x) / (2 pi) = s  (Newton).
       const double s = xl[0];
@@ -272,7 +259,7 @@ public:
     const double mL = 1.0 * vol / NL, mR = 0.125 * vol / NR;
     const double lo_l[3] = {0, 0, 0}, lo_r[3] = {1, 0, 0};
     std::int64_t id = 0;
-    lattice(cfg.dim, nl, lo_l, dl, [&](int, int, int, const double *x) {
+    for_lattice(cfg.dim, nl, lo_l, dl, [&](int, int, int, const double *x) {
       ParticleInit p;
       for (int d = 0; d < 3; ++d) p.x[d] = x[d];
       p.m = mL;
@@ -281,7 +268,7 @@ public:
       p.id = id++;
       emit(p);
     });
-    lattice(cfg.dim, nr, lo_r, dr, [&](int, int, int, const double *x) {
+    for_lattice(cfg.dim, nr, lo_r, dr, [&](int, int, int, const double *x) {
       ParticleInit p;
       for (int d = 0; d < 3; ++d) p.x[d] = x[d];
       p.m = mR;

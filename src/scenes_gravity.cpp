@@ -246,22 +246,30 @@ struct Layered {
     b.lo[v] = -nl * dx, b.length[v] = 1 + 2 * nl * dx, b.boundary[v] = Box::Boundary::Open;
     return b;
   }
+  /// Ids run row by row (horizontal axes fastest) from the bottom wall: the lattice site of id,
+  /// and whether it is a wall particle.
+  static bool site(const Config &cfg, double width, std::int64_t id, double x[3]) {
+    const int R = cfg.resolution, v = cfg.dim - 1;
+    const double dx = 1.0 / R;
+    const std::int64_t nh = std::max(1L, std::lround(width * R));
+    const std::int64_t nx = v >= 1 ? nh : 1, ny = v >= 2 ? nh : 1;
+    const std::int64_t i = id % nx, j = (id / nx) % ny, k = id / (nx * ny) - layers(cfg);
+    x[0] = x[1] = x[2] = 0;
+    if (v >= 1) x[0] = (i + 0.5) * dx;
+    if (v >= 2) x[1] = (j + 0.5) * dx;
+    x[v] = (k + 0.5) * dx;
+    return k < 0 || k >= R;
+  }
   /// f(x, fixed, id) for every lattice site of the fluid and the walls.
   template <class F> static void sites(const Config &cfg, double width, F &&f) {
-    const int R = cfg.resolution, nl = layers(cfg), v = cfg.dim - 1;
-    const double dx = 1.0 / R;
-    const int nh = std::max(1, static_cast<int>(std::lround(width * R)));
-    const int nx = v >= 1 ? nh : 1, ny = v >= 2 ? nh : 1;
-    std::int64_t id = 0;
-    for (int k = -nl; k < R + nl; ++k)
-      for (int j = 0; j < ny; ++j)
-        for (int i = 0; i < nx; ++i) {
-          double x[3] = {0, 0, 0};
-          if (v >= 1) x[0] = (i + 0.5) * dx;
-          if (v >= 2) x[1] = (j + 0.5) * dx;
-          x[v] = (k + 0.5) * dx;
-          f(x, k < 0 || k >= R, id++);
-        }
+    const std::int64_t nh = std::max(1L, std::lround(width * cfg.resolution));
+    const std::int64_t per_row = cfg.dim >= 2 ? (cfg.dim >= 3 ? nh * nh : nh) : 1;
+    const std::int64_t n = per_row * (cfg.resolution + 2 * layers(cfg));
+    for (std::int64_t id = 0; id < n; ++id) {
+      double x[3];
+      const bool fixed = site(cfg, width, id, x);
+      f(x, fixed, id);
+    }
   }
 };
 
@@ -418,16 +426,15 @@ public:
   static PetscErrorCode heights(MPI_Comm comm, const Config &cfg, const ParticleView &p, double *bubble,
                                 double *spike, double *mode) {
     PetscFunctionBeginUser;
-    const int R = cfg.resolution, nl = Layered::layers(cfg);
-    const std::int64_t per_row = std::max(1L, std::lround(kWidth * R));
     double mx[2] = {0, 0}, s[2] = {0, 0};
     for (int i = 0; i < p.n; ++i) {
       if (p.fixed[i] != 0) continue;
-      const double x0 = (static_cast<double>(p.id[i] % per_row) + 0.5) / R;
-      const double y0 = (static_cast<double>(p.id[i] / per_row - nl) + 0.5) / R, y = p.x[2 * i + 1];
+      double x0[3];
+      Layered::site(cfg, kWidth, p.id[i], x0);
+      const double y0 = x0[1], y = p.x[2 * i + 1];
       if (y0 < 0.5) mx[0] = std::max(mx[0], y - 0.5);
       else mx[1] = std::max(mx[1], 0.5 - y);
-      if (std::fabs(y0 - 0.5) < 0.06) s[0] += 2 * (y - y0) * std::cos(8 * M_PI * (x0 + 0.25)), s[1] += 1;
+      if (std::fabs(y0 - 0.5) < 0.06) s[0] += 2 * (y - y0) * std::cos(8 * M_PI * (x0[0] + 0.25)), s[1] += 1;
     }
     PetscCall(global_max(comm, mx, 2));
     PetscCall(global_sum(comm, s, 2));

@@ -1332,7 +1332,6 @@ template <int D> PetscErrorCode Simulation<D>::write_summary() {
       m.set("gravity_softening", cfg_.gravity_softening);
     }
   }
-  // (m above is invalid from here: adding a child to j may move it.)
   // Trade data (DESIGN §7, issue 5): what the integrator cost.
   Json &it = j.child("integrator");
   it.set("name", integrator_name(cfg_.integrator));
@@ -1342,7 +1341,7 @@ template <int D> PetscErrorCode Simulation<D>::write_summary() {
   if (ts_) {
     TSType tt;
     PetscCall(TSGetType(ts_, &tt));
-    j.child("method").set("ts_type", tt);
+    m.set("ts_type", tt);
     it.set("ts_type", tt);
     PetscInt rej = 0, nl = 0, lin = 0;
     PetscCall(TSGetStepRejections(ts_, &rej));
@@ -1363,7 +1362,7 @@ template <int D> PetscErrorCode Simulation<D>::write_summary() {
   } else {
     const StepperStats &st = sun_->stats();
     it.set("method", sun_->describe());
-    j.child("method").set("sundials", sun_->describe());
+    m.set("sundials", sun_->describe());
     it.set("adaptive", sun_->adaptive() && !(cfg_.ts_fixed_dt > 0));
     it.set("internal_steps", st.steps);
     it.set("step_attempts", st.attempts);

@@ -2,21 +2,6 @@
 # Issue 2, acceptance 8: bad input gets one clear line naming the option or file, a non-zero exit
 # and no output directory.
 source "$(dirname "$0")/common.sh"
-expect_error() { # pattern, then the sph arguments
-  local pattern=$1; shift
-  local out="$W/out_$RANDOM"
-  set +e
-  "$SPH" -output_dir "$out" "$@" > "$W/stdout" 2> "$W/stderr"
-  local rc=$?
-  set -e
-  local lines
-  lines=$(grep -c . "$W/stderr" || true)
-  echo "sph $* -> exit $rc: $(cat "$W/stderr")"
-  [ $rc -ne 0 ] || { echo "FAIL: exit code 0"; exit 1; }
-  [ "$lines" -eq 1 ] || { echo "FAIL: expected one line on stderr, got $lines"; cat "$W/stderr"; exit 1; }
-  grep -q -- "$pattern" "$W/stderr" || { echo "FAIL: message does not name '$pattern'"; exit 1; }
-  [ ! -e "$out" ] || { echo "FAIL: output directory was created"; exit 1; }
-}
 expect_error "-sph_kernel" -sph_kernel gauss
 expect_error "-scene" -scene nowhere
 expect_error "-sph_formulation" -sph_formulation magic
@@ -46,17 +31,6 @@ expect_error "-arkode_dirk_table" -integrator arkode -arkode_method dirk -arkode
 expect_error "-cvode_method" -integrator cvode -cvode_method euler
 expect_error "-arkode_method imex" -scene sod -integrator arkode -arkode_method imex
 # ... and in-run failures stop with one line and a diagnostic snapshot in the output directory.
-in_run_error() { # pattern, then the sph arguments
-  local pattern=$1; shift
-  local out="$W/run_$RANDOM"
-  set +e
-  "$SPH" -output_dir "$out" "$@" > "$W/stdout" 2> "$W/stderr"
-  local rc=$?
-  set -e
-  echo "sph $* -> exit $rc: $(cat "$W/stderr")"
-  [ $rc -ne 0 ] && [ "$(grep -c . "$W/stderr")" -eq 1 ] && grep -q -- "$pattern" "$W/stderr" &&
-    [ -s "$out/failure.h5" ] && [ ! -e "$out/summary.json" ] || { echo "FAIL: in-run error for $pattern"; exit 1; }
-}
 in_run_error "-ts_dt_min" -scene sod -dim 1 -scene_resolution 64 -ts_dt_min 0.01
 in_run_error "-ts_dt_min" -scene sod -dim 1 -scene_resolution 64 -ts_type rk -ts_dt_min 0.01
 in_run_error "u = .* <= 0" -scene noh -sph_formulation disph -scene_resolution 32 -cfl_energy 0

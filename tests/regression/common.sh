@@ -8,3 +8,34 @@ trap 'rm -rf "$W"' EXIT
 CHECK="/usr/bin/python3 $ROOT/tests/regression/check.py"
 mpirun_n() { local n=$1; shift; mpiexec --allow-run-as-root --oversubscribe -n "$n" "$@"; }
 quiet() { "$@" > "$W/last.log" 2>&1 || { cat "$W/last.log"; return 1; }; }
+# Runs sph with a fresh output directory: sets $out and $rc, stderr in $W/stderr.
+run_capture() {
+  out="$W/run_$RANDOM"
+  set +e
+  "$SPH" -output_dir "$out" "$@" > "$W/stdout" 2> "$W/stderr"
+  rc=$?
+  set -e
+  echo "sph $* -> exit $rc: $(cat "$W/stderr")"
+}
+# Fails unless the last run_capture exited non-zero with exactly one stderr line naming $1.
+one_line_error() {
+  local lines
+  lines=$(grep -c . "$W/stderr" || true)
+  [ "$rc" -ne 0 ] || { echo "FAIL: exit code 0"; exit 1; }
+  [ "$lines" -eq 1 ] || { echo "FAIL: expected one line on stderr, got $lines"; cat "$W/stderr"; exit 1; }
+  grep -q -- "$1" "$W/stderr" || { echo "FAIL: message does not name '$1'"; exit 1; }
+}
+# Bad input (pattern, then the sph arguments): one line, non-zero exit, no output directory.
+expect_error() {
+  local pattern=$1; shift
+  run_capture "$@"
+  one_line_error "$pattern"
+  [ ! -e "$out" ] || { echo "FAIL: output directory was created"; exit 1; }
+}
+# In-run failure (pattern, then the sph arguments): one line, a diagnostic snapshot, no summary.
+in_run_error() {
+  local pattern=$1; shift
+  run_capture "$@"
+  one_line_error "$pattern"
+  [ -s "$out/failure.h5" ] && [ ! -e "$out/summary.json" ] || { echo "FAIL: in-run error for $pattern"; exit 1; }
+}

@@ -34,17 +34,6 @@ with h5py.File(sys.argv[1], "r") as f:
 print("datasets and shapes ok")
 PY
 
-expect_error() { # pattern, then the sph arguments
-  local pattern=$1; shift
-  local out="$W/out_$RANDOM"
-  set +e
-  "$SPH" -output_dir "$out" "$@" > "$W/stdout" 2> "$W/stderr"
-  local rc=$?
-  set -e
-  echo "sph $* -> exit $rc: $(cat "$W/stderr")"
-  [ $rc -ne 0 ] && [ "$(grep -c . "$W/stderr")" -eq 1 ] && grep -q -- "$pattern" "$W/stderr" && [ ! -e "$out" ] ||
-    { echo "FAIL: expected one line naming '$pattern', non-zero exit, no output"; exit 1; }
-}
 expect_error "no such file" -scene file -ic "$W/missing.h5"
 echo "not hdf5" > "$W/text.h5"
 expect_error "not an HDF5 file" -scene file -ic "$W/text.h5"
