@@ -113,6 +113,9 @@ std::vector<std::pair<std::string, std::string>> Config::as_pairs() const {
       {"output_interval", num(output_interval)},
       {"diagnostics_interval", num(diagnostics_interval)},
       {"output_precision", output_single ? "single" : "double"},
+      {"output_compression", std::to_string(output_compression)},
+      {"checkpoint_interval", num(checkpoint_interval)},
+      {"restart", restart},
       {"halo_skin", num(halo_skin)},
       {"balance_interval", std::to_string(balance_interval)},
       {"balance_threshold", num(balance_threshold)},
@@ -435,6 +438,15 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
     PetscCall(choice_option(PetscOptionsObject, comm, "-output_precision", "Snapshot floating-point precision",
                             {"double", "single"}, &pi));
     output_single = pi == 1;
+    PetscCall(PetscOptionsInt("-output_compression", "gzip level of the snapshot datasets (0: none, 1-9)", "",
+                              output_compression, &output_compression, nullptr));
+    PetscCall(PetscOptionsReal("-checkpoint_interval",
+                               "Wall-clock seconds between checkpoints (restartable snapshots; the last two kept)",
+                               "", checkpoint_interval, &checkpoint_interval, nullptr));
+    buf[0] = 0;
+    PetscCall(PetscOptionsString("-restart", "Resume the run stored in this snapshot", "", buf, buf, sizeof buf,
+                                 nullptr));
+    restart = buf;
   }
   PetscCall(PetscOptionsReal("-output_interval", "Simulation time between snapshots (0: first and last only)",
                              "", output_interval, &output_interval, nullptr));
@@ -463,6 +475,10 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
   PetscCheck(halo_skin >= 0 && halo_skin <= 2, comm, PETSC_ERR_USER, "-halo_skin %g: must lie in [0, 2]", halo_skin);
   PetscCheck(output_interval >= 0, comm, PETSC_ERR_USER, "-output_interval %g: must be >= 0", output_interval);
   PetscCheck(!output_dir.empty(), comm, PETSC_ERR_USER, "-output_dir: must not be empty");
+  PetscCheck(output_compression >= 0 && output_compression <= 9, comm, PETSC_ERR_USER,
+             "-output_compression %d: must lie in 0..9", output_compression);
+  PetscCheck(checkpoint_interval >= 0, comm, PETSC_ERR_USER, "-checkpoint_interval %g: must be >= 0",
+             checkpoint_interval);
   PetscCall(sc->check(comm, *this));
   PetscFunctionReturn(PETSC_SUCCESS);
 }

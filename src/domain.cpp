@@ -126,6 +126,37 @@ PetscErrorCode Domain::create(MPI_Comm c, const Box &b, int d, double cell_hint,
     } else {
       for (int p = 0; p < procs[a]; ++p) ownership[a][p] = cells[a] / procs[a] + (p < cells[a] % procs[a]);
     }
+  }
+  PetscCall(finish());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Domain::create_fixed(MPI_Comm c, const Box &b, int d, const int cells_in[3], const int procs_in[3],
+                                    const std::array<std::vector<PetscInt>, 3> &own) {
+  PetscFunctionBeginUser;
+  PetscCall(destroy());
+  comm = c;
+  box = b;
+  dim = d;
+  PetscCallMPI(MPI_Comm_rank(comm, &rank));
+  PetscCallMPI(MPI_Comm_size(comm, &size));
+  PetscCheck(procs_in[0] * procs_in[1] * procs_in[2] == size, comm, PETSC_ERR_ARG_WRONG,
+             "the stored process grid %dx%dx%d does not match %d ranks", procs_in[0], procs_in[1], procs_in[2], size);
+  for (int a = 0; a < 3; ++a) {
+    cells[a] = cells_in[a], procs[a] = procs_in[a];
+    ownership[a] = own[a];
+    PetscInt sum = 0;
+    for (PetscInt o : own[a]) sum += o;
+    PetscCheck(static_cast<int>(own[a].size()) == procs[a] && sum == cells[a], comm, PETSC_ERR_ARG_WRONG,
+               "the stored ownership ranges along axis %d do not match the cell grid", a);
+  }
+  PetscCall(finish());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Domain::finish() {
+  PetscFunctionBeginUser;
+  for (int a = 0; a < 3; ++a) {
     edges[a].assign(procs[a] + 1, box.lo[a]);
     PetscInt acc = 0;
     for (int p = 0; p < procs[a]; ++p) {

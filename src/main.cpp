@@ -14,6 +14,7 @@
 #include "sph/log.hpp"
 #include "sph/scene.hpp"
 #include "sph/simulation.hpp"
+#include "sph/snapshot.hpp"
 
 static const char help[] =
     "sph: smoothed particle hydrodynamics on PETSc (DMSwarm particles, DMDA cells, TS integrators).\n"
@@ -57,6 +58,7 @@ bool options_files_exist(int argc, char **argv) {
 PetscErrorCode run() {
   PetscFunctionBeginUser;
   sph::Config cfg;
+  PetscCall(sph::import_restart_options(PETSC_COMM_WORLD)); // -restart: the stored run's options first
   PetscCall(cfg.from_options(PETSC_COMM_WORLD));
   std::unique_ptr<sph::Scene> scene = sph::make_scene(cfg.scene);
   if (cfg.help) {

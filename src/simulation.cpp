@@ -97,8 +97,22 @@ private:
   PetscErrorCode balanced_domain();
   PetscErrorCode post_step(bool wrap_periodic, bool *need_migrate, bool *changed);
   PetscErrorCode totals(Totals *t);
-  PetscErrorCode write_output();
+  /// Snapshots: the initial state and a failure as they are; regular, final and checkpoint
+  /// snapshots after an evaluation at the current state (consistent derived fields) whose effects
+  /// are undone afterwards (except at the end), so output never changes the run. Every snapshot
+  /// carries the run's own state for -restart.
+  enum class Output { Initial, Regular, Final, Failure, Checkpoint };
+  PetscErrorCode write_output(Output kind);
   PetscErrorCode write_failure_snapshot();
+  PetscErrorCode register_fields();
+  PetscErrorCode init_module_state();
+  PetscErrorCode restart_setup();
+  PetscErrorCode restart_timeseries();
+  /// kdk's cached end-of-step derivative: into the swarm (accel, du_dt, alpha_dt) before the
+  /// particles are reorganised, and from there into the (new) TS.
+  PetscErrorCode stash_kdk_cache(bool *valid);
+  PetscErrorCode install_kdk_cache();
+  PetscErrorCode checkpoint();
   PetscErrorCode write_summary();
   PetscErrorCode banner();
   PetscErrorCode progress(bool force);
@@ -127,8 +141,13 @@ private:
   double t_ = 0, dt_ = 0, t_end_ = 0, t_last_eval_ = 0, t_prev_eval_ = 0;
   long long step_ = 0, rhs_evals_ = 0;
   int snapshot_index_ = 0;
-  double next_output_ = 0, next_diag_ = 0;
-  bool series_header_ = false, failure_ = false;
+  double next_output_ = 0, next_diag_ = 0, dt_adapt_ = 0;
+  bool restarted_ = false, restart_kdk_valid_ = false;
+  long long step0_ = 0; // step the run (or the restarted segment) began at
+  double t_start_ = 0;
+  double last_checkpoint_ = 0;
+  std::vector<std::string> checkpoints_; // written this run, oldest first (the last two are kept)
+  bool series_header_ = false;
   double L0_[3] = {0, 0, 0};
   Totals initial_;
   double max_energy_drift_ = 0;
@@ -177,9 +196,62 @@ template <int D> PetscErrorCode Simulation<D>::check_particles(const std::vector
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+/// Registers the swarm fields: the common ones plus those of the active modules only (a module
+/// that is off costs nothing); the state blocks of the Vec follow u.
+template <int D> PetscErrorCode Simulation<D>::register_fields() {
+  PetscFunctionBeginUser;
+  state_fields_.clear();
+  std::vector<std::pair<std::string, int>> extra;
+  const AVSwitch sw = cfg_.av_switch;
+  if (alpha_is_state(sw)) {
+    extra.push_back({field::alpha, 1}), extra.push_back({field::alpha_dt, 1});
+    state_fields_.push_back(field::alpha);
+  }
+  if (sw == AVSwitch::CullenDehnen)
+    for (const auto &f : {std::make_pair(field::accel_prev, D), std::make_pair(field::alpha_loc, 1),
+                          std::make_pair(field::vsig_cd, 1)})
+      extra.push_back(f);
+  if (sw == AVSwitch::Sphenix) extra.push_back({field::div_v_step, 1});
+  if (sw == AVSwitch::Compression)
+    for (const char *f : {field::comp_indicator, field::comp_mach, field::comp_state, field::comp_toff})
+      extra.push_back({f, 1});
+  if (cfg_.ac_type == ACType::Sphenix) {
+    for (const char *f : {field::alpha_diff, field::laplace_u, field::alpha_max_ngb}) extra.push_back({f, 1});
+    state_fields_.push_back(field::alpha_diff);
+  }
+  if (cfg_.formulation == Formulation::DISPH) extra.push_back({field::energy_density, 1});
+  PetscCall(parts_.create(comm_, D, extra));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// Initial values of the module state fields (alpha of the time-dependent switches, alpha_D).
+template <int D> PetscErrorCode Simulation<D>::init_module_state() {
+  PetscFunctionBeginUser;
+  {
+    const int n = parts_.local_size();
+    if (parts_.has(field::alpha)) {
+      double *a;
+      PetscCall(parts_.get(field::alpha, &a));
+      std::fill(a, a + n, cfg_.av_alpha_initial);
+      PetscCall(parts_.restore(field::alpha, &a));
+    }
+    if (parts_.has(field::alpha_diff)) {
+      double *a;
+      PetscCall(parts_.get(field::alpha_diff, &a));
+      std::fill(a, a + n, cfg_.ac_alpha);
+      PetscCall(parts_.restore(field::alpha_diff, &a));
+    }
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 template <int D> PetscErrorCode Simulation<D>::setup() {
   PetscFunctionBeginUser;
   wall_start_ = MPI_Wtime();
+  if (!cfg_.restart.empty()) {
+    PetscCall(restart_setup());
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
   for (int a = 0; a < D; ++a)
     PetscCheck(box_.length[a] > 0 && std::isfinite(box_.length[a]), comm_, PETSC_ERR_USER,
                "the scene box has length %g along axis %d", box_.length[a], a);
@@ -225,40 +297,9 @@ template <int D> PetscErrorCode Simulation<D>::setup() {
   long long nf = 0;
   for (const ParticleInit &p : mine) nf += p.fixed;
   PetscCallMPI(MPI_Allreduce(&nf, &n_fixed_, 1, MPI_LONG_LONG, MPI_SUM, comm_));
-  // Fields of the active modules only (a module that is off costs nothing).
-  std::vector<std::pair<std::string, int>> extra;
-  const AVSwitch sw = cfg_.av_switch;
-  if (alpha_is_state(sw)) {
-    extra.push_back({field::alpha, 1}), extra.push_back({field::alpha_dt, 1});
-    state_fields_.push_back(field::alpha);
-  }
-  if (sw == AVSwitch::CullenDehnen) extra.push_back({field::alpha_loc, 1}), extra.push_back({field::vsig_cd, 1});
-  if (sw == AVSwitch::Sphenix) extra.push_back({field::div_v_step, 1});
-  if (sw == AVSwitch::Compression)
-    for (const char *f : {field::comp_indicator, field::comp_mach, field::comp_state, field::comp_toff})
-      extra.push_back({f, 1});
-  if (cfg_.ac_type == ACType::Sphenix) {
-    for (const char *f : {field::alpha_diff, field::laplace_u, field::alpha_max_ngb}) extra.push_back({f, 1});
-    state_fields_.push_back(field::alpha_diff);
-  }
-  if (cfg_.formulation == Formulation::DISPH) extra.push_back({field::energy_density, 1});
-  PetscCall(parts_.create(comm_, D, extra));
+  PetscCall(register_fields());
   PetscCall(parts_.append(mine));
-  {
-    const int n = parts_.local_size();
-    if (parts_.has(field::alpha)) {
-      double *a;
-      PetscCall(parts_.get(field::alpha, &a));
-      std::fill(a, a + n, cfg_.av_alpha_initial);
-      PetscCall(parts_.restore(field::alpha, &a));
-    }
-    if (parts_.has(field::alpha_diff)) {
-      double *a;
-      PetscCall(parts_.get(field::alpha_diff, &a));
-      std::fill(a, a + n, cfg_.ac_alpha);
-      PetscCall(parts_.restore(field::alpha_diff, &a));
-    }
-  }
+  PetscCall(init_module_state());
   PetscCall(parts_.global_size(&n_total_));
   PetscCheck(n_total_ == count, comm_, PETSC_ERR_PLIB, "lost particles while distributing the initial condition");
   hydro_.set_r_cut(1.1 * hmax);
@@ -300,6 +341,196 @@ template <int D> PetscErrorCode Simulation<D>::setup() {
   PetscCall(totals(&initial_));
   dt_ = hydro_.stats().dt_cfl;
   wall_setup_ = MPI_Wtime() - wall_start_;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// -restart snap.h5: the particles, module state, decomposition and loop scalars of the stored
+/// run. On the rank count it was written with, each rank takes back its own slice in its own
+/// order on the stored decomposition, so the run continues bitwise; on another count the slices
+/// are redistributed (round-off level differences from the changed summation order).
+template <int D> PetscErrorCode Simulation<D>::restart_setup() {
+  PetscFunctionBeginUser;
+  const std::string &path = cfg_.restart;
+  SnapshotReader r;
+  PetscCheck(r.open(path, "-restart"), comm_, PETSC_ERR_FILE_OPEN, "%s", r.problem().c_str());
+  const std::string rs = "/RestartState", rp = "/RestartState/Particles/";
+  PetscCheck(r.has_attr(rs, "Ranks") && r.exists(rp + field::H), comm_, PETSC_ERR_FILE_UNEXPECTED,
+             "-restart %s: not a restartable snapshot of this code (no /RestartState)", path.c_str());
+  const int fdim = static_cast<int>(r.attr("/Header", "Dimension", 0));
+  PetscCheck(fdim == D, comm_, PETSC_ERR_USER, "-restart %s: the snapshot holds a %d-D run, this run is %d-D",
+             path.c_str(), fdim, D);
+  const long long ntot = r.rows("/PartType0/Coordinates");
+  PetscCheck(ntot > 0 && r.rows(rp + field::H) == ntot, comm_, PETSC_ERR_FILE_UNEXPECTED,
+             "-restart %s: /PartType0 and /RestartState/Particles disagree on the particle count", path.c_str());
+  {
+    const std::vector<double> fbox = r.attrs("/Header", "BoxSize");
+    for (int a = 0; a < D; ++a)
+      PetscCheck(static_cast<int>(fbox.size()) > a && std::fabs(fbox[a] - box_.length[a]) <= 1e-12 * box_.length[a],
+                 comm_, PETSC_ERR_USER,
+                 "-restart %s: the snapshot's box (%g along axis %d) is not this scene's box (%g): the scene "
+                 "options differ",
+                 path.c_str(), static_cast<int>(fbox.size()) > a ? fbox[a] : 0.0, a, box_.length[a]);
+  }
+  const int ranks = static_cast<int>(r.attr(rs, "Ranks", 0));
+  const std::vector<long long> counts = r.int_attr(rs, "RankCounts");
+  const bool same = ranks == size_ && static_cast<int>(counts.size()) == size_;
+  long long start = ntot * rank_ / size_, count = ntot * (rank_ + 1) / size_ - start;
+  if (same) {
+    start = 0;
+    for (int q = 0; q < rank_; ++q) start += counts[q];
+    count = counts[rank_];
+  }
+  cell_hint_ = r.attr(rs, "CellHint", 0);
+  const double r_cut = r.attr(rs, "RCut", 0);
+  PetscCheck(cell_hint_ > 0 && r_cut > 0, comm_, PETSC_ERR_FILE_UNEXPECTED, "-restart %s: incomplete /RestartState",
+             path.c_str());
+  if (same) {
+    int cells[3], procs[3];
+    const std::vector<long long> c = r.int_attr(rs, "Cells"), p = r.int_attr(rs, "ProcessGrid");
+    std::array<std::vector<PetscInt>, 3> own;
+    for (int a = 0; a < 3; ++a) {
+      cells[a] = static_cast<int>(c.at(a)), procs[a] = static_cast<int>(p.at(a));
+      const std::vector<long long> o = r.int_attr(rs, (std::string("Ownership") + "XYZ"[a]).c_str());
+      own[a].assign(o.begin(), o.end());
+    }
+    PetscCall(dom_.create_fixed(comm_, box_, D, cells, procs, own));
+  } else {
+    PetscCall(dom_.create(comm_, box_, D, cell_hint_, r_cut * (1.0 + (size_ > 1 ? cfg_.halo_skin : 0.0))));
+  }
+  // Particles: state from /PartType0 (or its double copy), support radii and module state from
+  // /RestartState/Particles.
+  auto source = [&](const char *restart_name, const char *name) {
+    return r.exists(rp + restart_name) ? rp + restart_name : std::string("/PartType0/") + name;
+  };
+  std::vector<double> x, v, m, u, H;
+  std::vector<long long> ids;
+  r.read_rows(source(field::coordinates, "Coordinates"), start, count, D, x);
+  r.read_rows(source(field::velocity, "Velocities"), start, count, D, v);
+  r.read_rows(source(field::mass, "Masses"), start, count, 1, m);
+  r.read_rows(source(field::u, "InternalEnergy"), start, count, 1, u);
+  r.read_rows(rp + field::H, start, count, 1, H);
+  r.read_ints("/PartType0/ParticleIDs", start, count, ids);
+  std::vector<ParticleInit> mine(static_cast<size_t>(count));
+  for (long long i = 0; i < count; ++i) {
+    ParticleInit &q = mine[i];
+    for (int a = 0; a < D; ++a) q.x[a] = x[D * i + a], q.v[a] = v[D * i + a];
+    q.m = m[i], q.u = u[i], q.H = H[i], q.id = ids[i];
+  }
+  PetscCall(register_fields());
+  PetscCall(parts_.append(mine));
+  PetscCall(init_module_state());
+  for (const auto &f : parts_.real_fields) { // every stored field this configuration has
+    const std::string name = f.first;
+    if (name == field::coordinates || name == field::velocity || name == field::mass || name == field::u ||
+        name == field::H || !r.exists(rp + name))
+      continue;
+    std::vector<double> buf;
+    r.read_rows(rp + name, start, count, f.second, buf);
+    double *p;
+    PetscCall(parts_.get(name.c_str(), &p));
+    std::copy(buf.begin(), buf.end(), p);
+    PetscCall(parts_.restore(name.c_str(), &p));
+  }
+  restart_kdk_valid_ = r.attr(rs, "KDKCacheValid", 0) > 0 && r.exists(rp + "kdk_rhs");
+  if (restart_kdk_valid_) { // the cache in the carrier fields (as through a rebuild)
+    int nc = 0;
+    r.rows(rp + "kdk_rhs", &nc);
+    std::vector<double> buf;
+    r.read_rows(rp + "kdk_rhs", start, count, nc, buf);
+    double *acc, *du, *ad = nullptr;
+    PetscCall(parts_.get(field::accel, &acc));
+    PetscCall(parts_.get(field::du_dt, &du));
+    if (parts_.has(field::alpha_dt)) PetscCall(parts_.get(field::alpha_dt, &ad));
+    for (long long i = 0; i < count; ++i) {
+      for (int a = 0; a < D; ++a) acc[D * i + a] = buf[nc * i + a];
+      du[i] = buf[nc * i + D];
+      if (ad) ad[i] = nc > D + 1 ? buf[nc * i + D + 1] : 0.0;
+    }
+    if (ad) PetscCall(parts_.restore(field::alpha_dt, &ad));
+    PetscCall(parts_.restore(field::du_dt, &du));
+    PetscCall(parts_.restore(field::accel, &acc));
+  }
+  PetscCall(parts_.global_size(&n_total_));
+  PetscCheck(n_total_ == ntot, comm_, PETSC_ERR_PLIB, "lost particles while reading %s", path.c_str());
+  if (!same) {
+    if (size_ > 1) {
+      PetscCall(parts_.migrate(dom_));
+      hydro_.set_r_cut(r_cut);
+      PetscCall(balanced_domain());
+      PetscCall(parts_.migrate(dom_));
+    }
+    PetscCall(parts_.sort_by_cell(dom_));
+  }
+  PetscCall(Domain::imbalance(comm_, parts_.local_size(), &imbalance_));
+  imbalance_max_ = std::max(imbalance_, r.attr(rs, "ImbalanceMax", imbalance_));
+  // Loop scalars and what the last evaluation left for the next step.
+  t_ = r.attr(rs, "Time", 0);
+  dt_ = r.attr(rs, "TimeStep", 0);
+  step_ = static_cast<long long>(r.attr(rs, "Step", 0));
+  t_end_ = cfg_.t_end;
+  body_ = cfg_.gravity != Gravity::None;
+  n_fixed_ = static_cast<long long>(r.attr(rs, "FixedParticles", 0));
+  snapshot_index_ = static_cast<int>(r.attr(rs, "SnapshotNext", 0));
+  next_output_ = r.attr(rs, "NextOutput", t_end_);
+  next_diag_ = r.attr(rs, "NextDiagnostics", t_end_);
+  t_last_eval_ = r.attr(rs, "LastEvaluation", t_);
+  t_prev_eval_ = r.attr(rs, "PreviousEvaluation", t_);
+  dt_body_ = r.attr(rs, "DtBody", std::numeric_limits<double>::infinity());
+  dt_adapt_ = r.attr(rs, "DtAdapt", dt_);
+  typename Hydro<D>::Memo memo = hydro_.memo();
+  memo.stats.dt_cfl = r.attr(rs, "DtCFL", 0);
+  memo.stats.dt_energy = r.attr(rs, "DtEnergy", 0);
+  memo.stats.dt_force = r.attr(rs, "DtForce", 0);
+  memo.stats.H_max = r.attr(rs, "HMax", 0);
+  memo.stats.neighbours_mean = r.attr(rs, "NeighboursMean", 0);
+  memo.stats.neighbours_min = r.attr(rs, "NeighboursMin", 0);
+  memo.stats.neighbours_max = r.attr(rs, "NeighboursMax", 0);
+  memo.r_cut = r_cut;
+  hydro_.recall(memo);
+  initial_.kinetic = r.attr(rs, "InitialKinetic", 0);
+  initial_.thermal = r.attr(rs, "InitialThermal", 0);
+  initial_.potential = r.attr(rs, "InitialPotential", 0);
+  initial_.mass = r.attr(rs, "InitialMass", 0);
+  for (int a = 0; a < 3; ++a) {
+    initial_.momentum[a] = r.attr(rs, (std::string("InitialMomentum") + "XYZ"[a]).c_str(), 0);
+    initial_.L[a] = r.attr(rs, (std::string("InitialAngularMomentum") + "XYZ"[a]).c_str(), 0);
+  }
+  max_energy_drift_ = r.attr(rs, "MaxEnergyDrift", 0);
+  rhs_evals_ = static_cast<long long>(r.attr(rs, "RHSEvaluations", 0));
+  PetscCall(create_state());
+  PetscCall(VecDuplicate(U_, &F_));
+  restarted_ = true;
+  wall_setup_ = MPI_Wtime() - wall_start_;
+  PetscCall(PetscPrintf(comm_, "restart: %s at t = %.6g, step %lld (%s)\n", path.c_str(), t_, step_,
+                        same ? "same ranks: stored decomposition and order" : "redistributed over a new rank count"));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// A restarted run appends to timeseries.csv in its output directory, dropping rows past the
+/// restart time (left by a run that went further); a new directory starts a new file.
+template <int D> PetscErrorCode Simulation<D>::restart_timeseries() {
+  PetscFunctionBeginUser;
+  if (rank_ != 0) PetscFunctionReturn(PETSC_SUCCESS);
+  const std::string path = cfg_.output_dir + "/timeseries.csv";
+  std::ifstream in(path);
+  series_header_ = false;
+  if (!in) PetscFunctionReturn(PETSC_SUCCESS);
+  std::string line, kept;
+  bool header = true;
+  while (std::getline(in, line)) {
+    if (header) {
+      kept += line + "\n", header = false;
+      continue;
+    }
+    if (std::strtod(line.c_str(), nullptr) <= t_ * (1 + 1e-12) + 1e-300) kept += line + "\n";
+  }
+  in.close();
+  std::ofstream out(path + ".tmp");
+  out << kept;
+  out.close();
+  PetscCheck(out.good() && std::rename((path + ".tmp").c_str(), path.c_str()) == 0, PETSC_COMM_SELF,
+             PETSC_ERR_FILE_WRITE, "cannot write %s", path.c_str());
+  series_header_ = !header;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -473,7 +704,7 @@ template <int D> PetscErrorCode Simulation<D>::evaluate(Vec U, Vec F, double t, 
   };
   double *acc_prev = nullptr;
   if (cfg_.av_switch == AVSwitch::CullenDehnen) { // the accelerations of the last evaluation
-    PetscCall(module_field(field::accel, &acc_prev));
+    PetscCall(module_field(field::accel_prev, &acc_prev));
     in.accel_prev = acc_prev;
   }
   PetscCall(module_field(field::alpha_loc, &out.alpha_loc));
@@ -677,28 +908,9 @@ template <int D> PetscErrorCode Simulation<D>::balanced_domain() {
 template <int D> PetscErrorCode Simulation<D>::rebuild(bool migrate, bool rebalance) {
   PetscFunctionBeginUser;
   const double t0 = MPI_Wtime();
-  Vec Fc = nullptr;
-  PetscBool valid = PETSC_FALSE;
-  if (ts_) PetscCall(TSKDKGetCachedRHS(ts_, &Fc, &valid));
+  bool valid = false;
   PetscCall(unpack());
-  if (valid) { // the kicked part of the cache travels with the particles
-    const double *f;
-    double *acc, *du;
-    PetscCall(VecGetArrayRead(Fc, &f));
-    PetscCall(parts_.get(field::accel, &acc));
-    PetscCall(parts_.get(field::du_dt, &du));
-    std::copy(f + D * n_, f + 2 * D * n_, acc);
-    std::copy(f + 2 * D * n_, f + (2 * D + 1) * n_, du);
-    PetscCall(parts_.restore(field::du_dt, &du));
-    PetscCall(parts_.restore(field::accel, &acc));
-    if (parts_.has(field::alpha_dt)) {
-      double *ad;
-      PetscCall(parts_.get(field::alpha_dt, &ad));
-      std::copy(f + block(0), f + block(0) + n_, ad);
-      PetscCall(parts_.restore(field::alpha_dt, &ad));
-    }
-    PetscCall(VecRestoreArrayRead(Fc, &f));
-  }
+  PetscCall(stash_kdk_cache(&valid)); // the kicked part of the cache travels with the particles
   if (rebalance) PetscCall(balanced_domain());
   if (migrate || rebalance) {
     const double tm0 = MPI_Wtime();
@@ -717,29 +929,59 @@ template <int D> PetscErrorCode Simulation<D>::rebuild(bool migrate, bool rebala
   if (F_) PetscCall(VecDestroy(&F_));
   PetscCall(VecDuplicate(U_, &F_));
   PetscCall(create_integrator());
-  if (valid && ts_) {
-    double *f, *v, *acc, *du;
-    PetscCall(VecGetArray(F_, &f));
-    PetscCall(parts_.get(field::velocity, &v));
-    PetscCall(parts_.get(field::accel, &acc));
-    PetscCall(parts_.get(field::du_dt, &du));
-    std::copy(v, v + D * n_, f);
-    std::copy(acc, acc + D * n_, f + D * n_);
-    std::copy(du, du + n_, f + 2 * D * n_);
-    for (size_t k = 0; k < state_fields_.size(); ++k) std::fill(f + block(static_cast<int>(k)), f + block(static_cast<int>(k)) + n_, 0.0);
-    if (parts_.has(field::alpha_dt)) {
-      double *ad;
-      PetscCall(parts_.get(field::alpha_dt, &ad));
-      std::copy(ad, ad + n_, f + block(0));
-      PetscCall(parts_.restore(field::alpha_dt, &ad));
-    }
-    PetscCall(parts_.restore(field::du_dt, &du));
-    PetscCall(parts_.restore(field::accel, &acc));
-    PetscCall(parts_.restore(field::velocity, &v));
-    PetscCall(VecRestoreArray(F_, &f));
-    PetscCall(TSKDKSetCachedRHS(ts_, F_));
-  }
+  if (valid && ts_) PetscCall(install_kdk_cache());
   time_rebuild_ += MPI_Wtime() - t0;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode Simulation<D>::stash_kdk_cache(bool *valid) {
+  PetscFunctionBeginUser;
+  Vec Fc = nullptr;
+  PetscBool ok = PETSC_FALSE;
+  if (ts_) PetscCall(TSKDKGetCachedRHS(ts_, &Fc, &ok));
+  *valid = ok;
+  if (!ok) PetscFunctionReturn(PETSC_SUCCESS);
+  const double *f;
+  double *acc, *du;
+  PetscCall(VecGetArrayRead(Fc, &f));
+  PetscCall(parts_.get(field::accel, &acc));
+  PetscCall(parts_.get(field::du_dt, &du));
+  std::copy(f + D * n_, f + 2 * D * n_, acc);
+  std::copy(f + 2 * D * n_, f + (2 * D + 1) * n_, du);
+  PetscCall(parts_.restore(field::du_dt, &du));
+  PetscCall(parts_.restore(field::accel, &acc));
+  if (parts_.has(field::alpha_dt)) {
+    double *ad;
+    PetscCall(parts_.get(field::alpha_dt, &ad));
+    std::copy(f + block(0), f + block(0) + n_, ad);
+    PetscCall(parts_.restore(field::alpha_dt, &ad));
+  }
+  PetscCall(VecRestoreArrayRead(Fc, &f));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode Simulation<D>::install_kdk_cache() {
+  PetscFunctionBeginUser;
+  double *f, *v, *acc, *du;
+  PetscCall(VecGetArray(F_, &f));
+  PetscCall(parts_.get(field::velocity, &v));
+  PetscCall(parts_.get(field::accel, &acc));
+  PetscCall(parts_.get(field::du_dt, &du));
+  std::copy(v, v + D * n_, f);
+  std::copy(acc, acc + D * n_, f + D * n_);
+  std::copy(du, du + n_, f + 2 * D * n_);
+  for (size_t k = 0; k < state_fields_.size(); ++k) std::fill(f + block(static_cast<int>(k)), f + block(static_cast<int>(k)) + n_, 0.0);
+  if (parts_.has(field::alpha_dt)) {
+    double *ad;
+    PetscCall(parts_.get(field::alpha_dt, &ad));
+    std::copy(ad, ad + n_, f + block(0));
+    PetscCall(parts_.restore(field::alpha_dt, &ad));
+  }
+  PetscCall(parts_.restore(field::du_dt, &du));
+  PetscCall(parts_.restore(field::accel, &acc));
+  PetscCall(parts_.restore(field::velocity, &v));
+  PetscCall(VecRestoreArray(F_, &f));
+  PetscCall(TSKDKSetCachedRHS(ts_, F_));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -914,11 +1156,52 @@ template <int D> PetscErrorCode Simulation<D>::totals(Totals *t) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-template <int D> PetscErrorCode Simulation<D>::write_output() {
+template <int D> PetscErrorCode Simulation<D>::write_output(Output kind) {
   PetscFunctionBeginUser;
   PetscCall(PetscLogEventBegin(log_events().output, 0, 0, 0, 0));
   const double t0 = MPI_Wtime();
-  if (snapshot_index_ == 0) PetscCall(make_dirs(comm_, cfg_.output_dir));
+  const bool regular = kind == Output::Initial || kind == Output::Regular || kind == Output::Final;
+  const bool consistent = kind == Output::Regular || kind == Output::Final || kind == Output::Checkpoint;
+  PetscCall(unpack());
+  // The run's own state before the output evaluation: every swarm field, the kdk cache, the
+  // bounds the next step takes and the scalars of the loop. Restart data come from here.
+  std::vector<std::vector<double>> saved(parts_.real_fields.size());
+  for (size_t k = 0; k < saved.size(); ++k) {
+    double *p;
+    PetscCall(parts_.get(parts_.real_fields[k].first.c_str(), &p));
+    saved[k].assign(p, p + static_cast<size_t>(n_) * parts_.real_fields[k].second);
+    PetscCall(parts_.restore(parts_.real_fields[k].first.c_str(), &p));
+  }
+  auto saved_of = [&](const char *name) -> const std::vector<double> * {
+    for (size_t k = 0; k < saved.size(); ++k)
+      if (parts_.real_fields[k].first == name) return &saved[k];
+    return nullptr;
+  };
+  const typename Hydro<D>::Memo memo = hydro_.memo();
+  const double dt_body = dt_body_, t_last = t_last_eval_, t_prev = t_prev_eval_;
+  const long long rhs_evals = rhs_evals_;
+  const int ns = static_cast<int>(state_fields_.size());
+  std::vector<double> kdk_rhs;
+  {
+    Vec Fc = nullptr;
+    PetscBool valid = PETSC_FALSE;
+    if (ts_) PetscCall(TSKDKGetCachedRHS(ts_, &Fc, &valid));
+    if (valid) {
+      const double *f;
+      const int nc = D + 1 + ns;
+      kdk_rhs.resize(static_cast<size_t>(n_) * nc);
+      PetscCall(VecGetArrayRead(Fc, &f));
+      for (int i = 0; i < n_; ++i) {
+        double *r = &kdk_rhs[static_cast<size_t>(nc) * i];
+        for (int a = 0; a < D; ++a) r[a] = f[D * n_ + D * i + a];
+        r[D] = f[2 * D * n_ + i];
+        for (int k = 0; k < ns; ++k) r[D + 1 + k] = f[block(k) + i];
+      }
+      PetscCall(VecRestoreArrayRead(Fc, &f));
+    }
+  }
+  if (consistent) PetscCall(evaluate(U_, F_, t_)); // derived fields of the state written
+
   SnapshotHeader h;
   h.time = t_;
   h.dt = dt_;
@@ -928,9 +1211,52 @@ template <int D> PetscErrorCode Simulation<D>::write_output() {
   h.scene = cfg_.scene;
   h.parameters = cfg_.as_pairs();
   h.runtime_pars = options_as_pairs();
+  const HydroStats &ms = memo.stats;
+  h.state = {{"Ranks", static_cast<double>(size_)},
+             {"SnapshotNext", static_cast<double>(snapshot_index_ + (regular ? 1 : 0))},
+             {"NextOutput", next_output_},
+             {"NextDiagnostics", next_diag_},
+             {"CellHint", cell_hint_},
+             {"LastEvaluation", t_last},
+             {"PreviousEvaluation", t_prev},
+             {"DtBody", dt_body},
+             {"DtCFL", ms.dt_cfl},
+             {"DtEnergy", ms.dt_energy},
+             {"DtForce", ms.dt_force},
+             {"DtAdapt", dt_adapt_},
+             {"RCut", memo.r_cut},
+             {"HMax", ms.H_max},
+             {"NeighboursMean", ms.neighbours_mean},
+             {"NeighboursMin", ms.neighbours_min},
+             {"NeighboursMax", ms.neighbours_max},
+             {"KDKCacheValid", kdk_rhs.empty() ? 0.0 : 1.0},
+             {"InitialKinetic", initial_.kinetic},
+             {"InitialThermal", initial_.thermal},
+             {"InitialPotential", initial_.potential},
+             {"InitialMass", initial_.mass},
+             {"MaxEnergyDrift", max_energy_drift_},
+             {"RHSEvaluations", static_cast<double>(rhs_evals)},
+             {"FixedParticles", static_cast<double>(n_fixed_)},
+             {"ImbalanceMax", imbalance_max_}};
+  for (int a = 0; a < 3; ++a) {
+    h.state.push_back({std::string("InitialMomentum") + "XYZ"[a], initial_.momentum[a]});
+    h.state.push_back({std::string("InitialAngularMomentum") + "XYZ"[a], initial_.L[a]});
+  }
+  {
+    std::vector<long long> counts(size_);
+    long long mine = n_;
+    PetscCallMPI(MPI_Allgather(&mine, 1, MPI_LONG_LONG, counts.data(), 1, MPI_LONG_LONG, comm_));
+    h.int_state.push_back({"RankCounts", counts});
+    h.int_state.push_back({"ProcessGrid", {dom_.procs[0], dom_.procs[1], dom_.procs[2]}});
+    h.int_state.push_back({"Cells", {dom_.cells[0], dom_.cells[1], dom_.cells[2]}});
+    for (int a = 0; a < 3; ++a)
+      h.int_state.push_back({std::string("Ownership") + "XYZ"[a],
+                             std::vector<long long>(dom_.ownership[a].begin(), dom_.ownership[a].end())});
+  }
   const double gk = kernel_info(cfg_.kernel).gamma_K[D - 1];
   std::vector<double> hsm(n_);
-  double *x, *v, *m, *u, *H, *rho, *P, *c, *acc;
+  double *x, *v, *m, *u, *H, *rho, *P, *c;
+  const double *acc;
   std::int64_t *id;
   PetscCall(parts_.get(field::coordinates, &x));
   PetscCall(parts_.get(field::velocity, &v));
@@ -940,14 +1266,14 @@ template <int D> PetscErrorCode Simulation<D>::write_output() {
   PetscCall(parts_.get(field::rho, &rho));
   PetscCall(parts_.get(field::pressure, &P));
   PetscCall(parts_.get(field::sound_speed, &c));
-  PetscCall(parts_.get(field::accel, &acc));
+  PetscCall(VecGetArrayRead(F_, &acc)); // the accelerations of the evaluation at this state
   PetscCall(parts_.get_ids(&id));
   for (int i = 0; i < n_; ++i) hsm[i] = H[i] / gk;
   std::vector<SnapshotField> fields = {
       {"Coordinates", D, x, true},      {"Velocities", D, v, true}, {"Masses", 1, m, false},
       {"InternalEnergy", 1, u, false},  {"Density", 1, rho, false}, {"SmoothingLength", 1, hsm.data(), false},
       {"KernelSupportRadius", 1, H, false}, {"Pressure", 1, P, false}, {"SoundSpeed", 1, c, false},
-      {"Accelerations", D, acc, true}};
+      {"Accelerations", D, acc + D * n_, true}};
   // Module fields under SWIFT's names where SWIFT has them.
   std::vector<std::pair<const char *, double *>> mod;
   for (const auto &nf : {std::make_pair(field::alpha, "ViscosityParameters"),
@@ -960,14 +1286,41 @@ template <int D> PetscErrorCode Simulation<D>::write_output() {
       mod.push_back({nf.first, p});
       fields.push_back({nf.second, 1, p, false});
     }
+  // Restart data (/RestartState/Particles, double precision): the support radii the next density
+  // pass starts from, the divergences its prediction uses, the module state and kdk's cache.
+  std::vector<const char *> restart_names = {field::H, field::div_v, field::div_v_prev};
+  if (n_fixed_ > 0) restart_names.push_back(field::fixed);
+  for (const char *f : {field::accel_prev, field::div_v_step, field::comp_state, field::comp_toff, field::alpha,
+                        field::alpha_diff})
+    if (parts_.has(f)) restart_names.push_back(f);
+  if (cfg_.output_single)
+    for (const char *f : {field::coordinates, field::velocity, field::mass, field::u}) restart_names.push_back(f);
+  for (const char *f : restart_names) {
+    const std::vector<double> *sv = saved_of(f);
+    int bs = 1;
+    for (const auto &rf : parts_.real_fields)
+      if (rf.first == f) bs = rf.second;
+    SnapshotField sf{f, bs, sv->data(), false};
+    sf.restart = true;
+    fields.push_back(sf);
+  }
+  if (!kdk_rhs.empty()) {
+    SnapshotField sf{"kdk_rhs", D + 1 + ns, kdk_rhs.data(), false};
+    sf.restart = true;
+    fields.push_back(sf);
+  }
   char name[64];
-  std::snprintf(name, sizeof name, "/snapshot_%04d.h5", snapshot_index_);
-  if (failure_) std::snprintf(name, sizeof name, "/failure.h5");
+  if (kind == Output::Failure) std::snprintf(name, sizeof name, "/failure.h5");
+  else if (kind == Output::Checkpoint) std::snprintf(name, sizeof name, "/checkpoint_step%08lld.h5", step_);
+  else std::snprintf(name, sizeof name, "/snapshot_%04d.h5", snapshot_index_);
   double bytes = 0;
-  PetscErrorCode ierr = write_snapshot(comm_, cfg_.output_dir + name, h, n_, fields, id, cfg_.output_single, &bytes);
+  SnapshotFormat format;
+  format.single = cfg_.output_single;
+  format.compression = cfg_.output_compression;
+  PetscErrorCode ierr = write_snapshot(comm_, cfg_.output_dir + name, h, n_, fields, id, format, &bytes);
   for (auto &mf : mod) PetscCall(parts_.restore(mf.first, &mf.second));
   PetscCall(parts_.restore_ids(&id));
-  PetscCall(parts_.restore(field::accel, &acc));
+  PetscCall(VecRestoreArrayRead(F_, &acc));
   PetscCall(parts_.restore(field::sound_speed, &c));
   PetscCall(parts_.restore(field::pressure, &P));
   PetscCall(parts_.restore(field::rho, &rho));
@@ -977,7 +1330,32 @@ template <int D> PetscErrorCode Simulation<D>::write_output() {
   PetscCall(parts_.restore(field::velocity, &v));
   PetscCall(parts_.restore(field::coordinates, &x));
   PetscCall(ierr);
-  if (!failure_) ++snapshot_index_;
+  if (consistent && kind != Output::Final) { // undo the output evaluation: the run goes on unchanged
+    for (size_t k = 0; k < saved.size(); ++k) {
+      double *p;
+      PetscCall(parts_.get(parts_.real_fields[k].first.c_str(), &p));
+      std::copy(saved[k].begin(), saved[k].end(), p);
+      PetscCall(parts_.restore(parts_.real_fields[k].first.c_str(), &p));
+    }
+    hydro_.recall(memo);
+    dt_body_ = dt_body, t_last_eval_ = t_last, t_prev_eval_ = t_prev;
+  }
+  rhs_evals_ = rhs_evals; // output evaluations are not the integrator's cost
+  if (regular) {
+    ++snapshot_index_;
+    if (rank_ == 0) PetscCall(write_series_xdmf(cfg_.output_dir, snapshot_index_));
+  }
+  if (kind == Output::Checkpoint) {
+    checkpoints_.push_back(cfg_.output_dir + name);
+    if (checkpoints_.size() > 2) {
+      if (rank_ == 0) {
+        const std::string old = checkpoints_.front();
+        std::remove(old.c_str());
+        std::remove((old.substr(0, old.size() - 3) + ".xmf").c_str());
+      }
+      checkpoints_.erase(checkpoints_.begin());
+    }
+  }
   bytes_output_ += bytes;
   time_output_ += MPI_Wtime() - t0;
   PetscCall(PetscLogEventEnd(log_events().output, 0, 0, 0, 0));
@@ -987,10 +1365,19 @@ template <int D> PetscErrorCode Simulation<D>::write_output() {
 /// The state at a failure, as snapshot "failure.h5" (derived fields of the last evaluation).
 template <int D> PetscErrorCode Simulation<D>::write_failure_snapshot() {
   PetscFunctionBeginUser;
-  PetscCall(unpack());
-  failure_ = true;
-  PetscCall(write_output());
-  failure_ = false;
+  PetscCall(write_output(Output::Failure));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// Wall-clock checkpoints (-checkpoint_interval): restartable snapshots, the last two kept.
+template <int D> PetscErrorCode Simulation<D>::checkpoint() {
+  PetscFunctionBeginUser;
+  if (!(cfg_.checkpoint_interval > 0)) PetscFunctionReturn(PETSC_SUCCESS);
+  int due = MPI_Wtime() - last_checkpoint_ >= cfg_.checkpoint_interval;
+  PetscCallMPI(MPI_Bcast(&due, 1, MPI_INT, 0, comm_)); // rank 0's clock decides for all
+  if (!due) PetscFunctionReturn(PETSC_SUCCESS);
+  PetscCall(write_output(Output::Checkpoint));
+  last_checkpoint_ = MPI_Wtime();
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -1043,8 +1430,8 @@ template <int D> PetscErrorCode Simulation<D>::progress(bool force) {
   if (!force && now - last_progress_ < cfg_.progress_interval) PetscFunctionReturn(PETSC_SUCCESS);
   last_progress_ = now;
   const double run_wall = now - wall_start_ - wall_setup_;
-  const double rate = run_wall > 0 ? static_cast<double>(n_total_) * step_ / run_wall : 0;
-  const double eta = t_ > 0 ? run_wall * (t_end_ - t_) / t_ : 0;
+  const double rate = run_wall > 0 ? static_cast<double>(n_total_) * (step_ - step0_) / run_wall : 0;
+  const double eta = t_ > t_start_ ? run_wall * (t_end_ - t_) / (t_ - t_start_) : 0;
   long long redo = hydro_.stats().density_redo, gredo;
   PetscCallMPI(MPI_Allreduce(&redo, &gredo, 1, MPI_LONG_LONG, MPI_SUM, comm_));
   char imb[48] = "";
@@ -1057,14 +1444,27 @@ template <int D> PetscErrorCode Simulation<D>::progress(bool force) {
 template <int D> PetscErrorCode Simulation<D>::run() {
   PetscFunctionBeginUser;
   PetscCall(create_integrator());
+  if (restarted_ && restart_kdk_valid_ && ts_) PetscCall(install_kdk_cache());
   PetscCall(check_unused_options(comm_));
   PetscCall(banner());
-  PetscCall(write_output());
-  PetscCall(write_timeseries());
-  next_output_ = cfg_.output_interval > 0 ? cfg_.output_interval : t_end_;
-  next_diag_ = cfg_.diagnostics_interval > 0 ? cfg_.diagnostics_interval : t_end_;
-  last_progress_ = MPI_Wtime();
+  PetscCall(make_dirs(comm_, cfg_.output_dir));
   const double eps = 1e-12 * std::max(1.0, t_end_);
+  if (!restarted_) {
+    next_output_ = cfg_.output_interval > 0 ? cfg_.output_interval : t_end_;
+    next_diag_ = cfg_.diagnostics_interval > 0 ? cfg_.diagnostics_interval : t_end_;
+    dt_adapt_ = dt_;
+    PetscCall(write_output(Output::Initial));
+    PetscCall(write_timeseries());
+  } else {
+    // The stored schedule, unless this run asks for another (or a later end time).
+    if (!(cfg_.output_interval > 0)) next_output_ = t_end_;
+    else while (next_output_ <= t_ + eps) next_output_ += cfg_.output_interval;
+    if (!(cfg_.diagnostics_interval > 0)) next_diag_ = t_end_;
+    else while (next_diag_ <= t_ + eps) next_diag_ += cfg_.diagnostics_interval;
+    PetscCall(restart_timeseries());
+  }
+  step0_ = step_, t_start_ = t_;
+  last_progress_ = last_checkpoint_ = MPI_Wtime();
   const bool sundials = sun_ != nullptr;
   bool adaptive = false;
   if (sundials) adaptive = sun_->adaptive() && !(cfg_.ts_fixed_dt > 0);
@@ -1078,7 +1478,7 @@ template <int D> PetscErrorCode Simulation<D>::run() {
   // Switches updated once per step change the state outside an integrator's knowledge.
   const bool switch_updates = cfg_.av_switch == AVSwitch::CullenDehnen || cfg_.av_switch == AVSwitch::Sphenix ||
                               cfg_.av_switch == AVSwitch::Compression || cfg_.ac_type == ACType::Sphenix;
-  double dt_adapt = dt_;
+  double &dt_adapt = dt_adapt_;
   while (t_ < t_end_ - eps && (cfg_.max_steps < 0 || step_ < cfg_.max_steps)) {
     // Step size: the explicit bounds (CFL, energy, force incl. gravity), or a fixed step; an adaptive
     // method may take less. Outputs and diagnostics are landed on exactly.
@@ -1158,25 +1558,22 @@ template <int D> PetscErrorCode Simulation<D>::run() {
       if (changed) PetscCall(sun_->reset(t_));
     }
     if (t_ >= next_output_ - eps && t_ < t_end_ - eps) {
-      PetscCall(unpack());
-      PetscCall(evaluate(U_, F_, t_)); // derived fields consistent with the output state
-      PetscCall(write_output());
-      next_output_ += cfg_.output_interval;
+      next_output_ += cfg_.output_interval; // before the write: the snapshot stores the schedule
+      PetscCall(write_output(Output::Regular));
     }
     if (t_ >= next_diag_ - eps && t_ < t_end_ - eps) {
       PetscCall(write_timeseries());
       while (next_diag_ <= t_ + eps) next_diag_ += cfg_.diagnostics_interval;
     }
     PetscCall(progress(cfg_.progress_interval <= 0));
+    if (t_ < t_end_ - eps && (cfg_.max_steps < 0 || step_ < cfg_.max_steps)) PetscCall(checkpoint());
   }
   // Final state: consistent derived fields, snapshot, diagnostics.
   if (sundials) {
     bool m = false, c = false;
     PetscCall(post_step(true, &m, &c));
   }
-  PetscCall(unpack());
-  PetscCall(evaluate(U_, F_, t_));
-  PetscCall(write_output());
+  PetscCall(write_output(Output::Final));
   PetscCall(write_timeseries());
   PetscCall(progress(true));
   PetscCall(write_summary());
@@ -1255,7 +1652,6 @@ template <int D> PetscErrorCode Simulation<D>::write_timeseries() {
     PetscFunctionReturn(PETSC_SUCCESS);
   }));
   if (rank_ == 0) {
-    if (snapshot_index_ == 0) PetscCall(make_dirs(PETSC_COMM_SELF, cfg_.output_dir));
     const std::string path = cfg_.output_dir + "/timeseries.csv";
     std::ofstream out(path, series_header_ ? std::ios::app : std::ios::trunc);
     if (!series_header_) {
@@ -1301,7 +1697,9 @@ template <int D> PetscErrorCode Simulation<D>::write_summary() {
   j.set("wall_seconds", wall);
   const double run_wall = wall - wall_setup_;
   j.set("setup_seconds", wall_setup_);
-  j.set("particle_updates_per_second", run_wall > 0 ? static_cast<double>(n_total_) * step_ / run_wall : 0.0);
+  j.set("particle_updates_per_second",
+        run_wall > 0 ? static_cast<double>(n_total_) * (step_ - step0_) / run_wall : 0.0);
+  if (restarted_) j.set("restarted_from", cfg_.restart);
   Json &m = j.child("method");
   m.set("formulation", formulation_name(cfg_.formulation));
   m.set("kernel", kernel_info(cfg_.kernel).name);

@@ -2,9 +2,13 @@
 
 #include <hdf5.h>
 #include <mpi.h>
+#include <petscsys.h>
+#include <sys/stat.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
+#include <cstring>
 #include <sstream>
 
 #include "sph/version.hpp"
@@ -43,6 +47,187 @@ herr_t write_string_attr(hid_t loc, const char *name, const std::string &value) 
 
 } // namespace
 
+namespace {
+
+/// Silences HDF5's own error-stack printing while probing a file.
+struct QuietH5 {
+  H5E_auto2_t func;
+  void *data;
+  QuietH5() {
+    H5Eget_auto2(H5E_DEFAULT, &func, &data);
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  }
+  ~QuietH5() { H5Eset_auto2(H5E_DEFAULT, func, data); }
+};
+
+} // namespace
+
+SnapshotReader::~SnapshotReader() {
+  if (file_ >= 0) H5Fclose(static_cast<hid_t>(file_));
+}
+
+bool SnapshotReader::open(const std::string &path, const std::string &option) {
+  QuietH5 quiet;
+  struct stat st;
+  if (path.empty()) problem_ = option + ": needs a file name";
+  else if (stat(path.c_str(), &st) != 0) problem_ = option + " " + path + ": no such file";
+  else if (H5Fis_hdf5(path.c_str()) <= 0) problem_ = option + " " + path + ": not an HDF5 file";
+  else {
+    file_ = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    if (file_ < 0) problem_ = option + " " + path + ": cannot open";
+  }
+  return problem_.empty();
+}
+
+bool SnapshotReader::exists(const std::string &object) const {
+  QuietH5 quiet;
+  if (file_ < 0) return false;
+  // Every component of the path must exist for H5Lexists on the last one.
+  size_t pos = 0;
+  while ((pos = object.find('/', pos + 1)) != std::string::npos)
+    if (H5Lexists(static_cast<hid_t>(file_), object.substr(0, pos).c_str(), H5P_DEFAULT) <= 0) return false;
+  return H5Lexists(static_cast<hid_t>(file_), object.c_str(), H5P_DEFAULT) > 0;
+}
+
+bool SnapshotReader::has_attr(const std::string &group, const char *name) const {
+  if (!exists(group)) return false;
+  QuietH5 quiet;
+  return H5Aexists_by_name(static_cast<hid_t>(file_), group.c_str(), name, H5P_DEFAULT) > 0;
+}
+
+double SnapshotReader::attr(const std::string &group, const char *name, double fallback) const {
+  const std::vector<double> v = attrs(group, name);
+  return v.empty() ? fallback : v[0];
+}
+
+std::vector<double> SnapshotReader::attrs(const std::string &group, const char *name) const {
+  std::vector<double> v;
+  if (!has_attr(group, name)) return v;
+  hid_t a = H5Aopen_by_name(static_cast<hid_t>(file_), group.c_str(), name, H5P_DEFAULT, H5P_DEFAULT);
+  hid_t sp = H5Aget_space(a);
+  v.resize(static_cast<size_t>(std::max<hssize_t>(1, H5Sget_simple_extent_npoints(sp))));
+  H5Aread(a, H5T_NATIVE_DOUBLE, v.data());
+  H5Sclose(sp);
+  H5Aclose(a);
+  return v;
+}
+
+std::vector<long long> SnapshotReader::int_attr(const std::string &group, const char *name) const {
+  std::vector<long long> v;
+  if (!has_attr(group, name)) return v;
+  hid_t a = H5Aopen_by_name(static_cast<hid_t>(file_), group.c_str(), name, H5P_DEFAULT, H5P_DEFAULT);
+  hid_t sp = H5Aget_space(a);
+  v.resize(static_cast<size_t>(std::max<hssize_t>(1, H5Sget_simple_extent_npoints(sp))));
+  H5Aread(a, H5T_NATIVE_LLONG, v.data());
+  H5Sclose(sp);
+  H5Aclose(a);
+  return v;
+}
+
+std::vector<std::pair<std::string, std::string>> SnapshotReader::string_attrs(const std::string &group) const {
+  std::vector<std::pair<std::string, std::string>> out;
+  if (!exists(group)) return out;
+  hid_t g = H5Gopen2(static_cast<hid_t>(file_), group.c_str(), H5P_DEFAULT);
+  H5O_info_t info;
+  H5Oget_info(g, &info);
+  for (hsize_t k = 0; k < info.num_attrs; ++k) {
+    hid_t a = H5Aopen_by_idx(g, ".", H5_INDEX_NAME, H5_ITER_INC, k, H5P_DEFAULT, H5P_DEFAULT);
+    char name[512] = "";
+    H5Aget_name(a, sizeof name, name);
+    hid_t t = H5Aget_type(a);
+    if (H5Tget_class(t) == H5T_STRING && !H5Tis_variable_str(t)) {
+      std::string value(H5Tget_size(t), '\0');
+      hid_t mt = H5Tcopy(t);
+      H5Aread(a, mt, &value[0]);
+      H5Tclose(mt);
+      value.resize(std::strlen(value.c_str()));
+      out.emplace_back(name, value);
+    }
+    H5Tclose(t);
+    H5Aclose(a);
+  }
+  H5Gclose(g);
+  return out;
+}
+
+long long SnapshotReader::rows(const std::string &dataset, int *cols) const {
+  if (cols) *cols = 0;
+  if (!exists(dataset)) return 0;
+  hid_t ds = H5Dopen2(static_cast<hid_t>(file_), dataset.c_str(), H5P_DEFAULT);
+  hid_t sp = H5Dget_space(ds);
+  hsize_t dims[2] = {0, 1};
+  const int rank = H5Sget_simple_extent_dims(sp, dims, nullptr);
+  H5Sclose(sp);
+  H5Dclose(ds);
+  if (cols) *cols = rank == 2 ? static_cast<int>(dims[1]) : 1;
+  return static_cast<long long>(dims[0]);
+}
+
+void SnapshotReader::read_rows(const std::string &dataset, long long start, long long count, int ncol_out,
+                               std::vector<double> &out) const {
+  hid_t ds = H5Dopen2(static_cast<hid_t>(file_), dataset.c_str(), H5P_DEFAULT);
+  hid_t sp = H5Dget_space(ds);
+  hsize_t dims[2] = {0, 1};
+  const int rank = H5Sget_simple_extent_dims(sp, dims, nullptr);
+  const hsize_t ncol = rank == 2 ? dims[1] : 1;
+  hsize_t off[2] = {static_cast<hsize_t>(start), 0}, cnt[2] = {static_cast<hsize_t>(count), ncol};
+  H5Sselect_hyperslab(sp, H5S_SELECT_SET, off, nullptr, cnt, nullptr);
+  hid_t ms = H5Screate_simple(rank, cnt, nullptr);
+  std::vector<double> buf(static_cast<size_t>(count) * ncol);
+  if (count > 0) H5Dread(ds, H5T_NATIVE_DOUBLE, ms, sp, H5P_DEFAULT, buf.data());
+  H5Sclose(ms);
+  H5Sclose(sp);
+  H5Dclose(ds);
+  out.assign(static_cast<size_t>(count) * ncol_out, 0.0);
+  for (long long i = 0; i < count; ++i)
+    for (int c = 0; c < ncol_out && c < static_cast<int>(ncol); ++c) out[i * ncol_out + c] = buf[i * ncol + c];
+}
+
+void SnapshotReader::read_ints(const std::string &dataset, long long start, long long count,
+                               std::vector<long long> &out) const {
+  out.assign(static_cast<size_t>(count), 0);
+  if (count <= 0) return;
+  hid_t ds = H5Dopen2(static_cast<hid_t>(file_), dataset.c_str(), H5P_DEFAULT);
+  hid_t sp = H5Dget_space(ds);
+  hsize_t off = static_cast<hsize_t>(start), cnt = static_cast<hsize_t>(count);
+  H5Sselect_hyperslab(sp, H5S_SELECT_SET, &off, nullptr, &cnt, nullptr);
+  hid_t ms = H5Screate_simple(1, &cnt, nullptr);
+  H5Dread(ds, H5T_NATIVE_LLONG, ms, sp, H5P_DEFAULT, out.data());
+  H5Sclose(ms);
+  H5Sclose(sp);
+  H5Dclose(ds);
+}
+
+PetscErrorCode import_restart_options(MPI_Comm comm) {
+  PetscFunctionBeginUser;
+  char path[PETSC_MAX_PATH_LEN] = "";
+  PetscBool set = PETSC_FALSE;
+  PetscCall(PetscOptionsGetString(nullptr, nullptr, "-restart", path, sizeof path, &set));
+  if (!set) PetscFunctionReturn(PETSC_SUCCESS);
+  SnapshotReader r;
+  PetscCheck(r.open(path, "-restart"), comm, PETSC_ERR_FILE_OPEN, "%s", r.problem().c_str());
+  PetscCheck(r.has_attr("/RestartState", "Ranks") && r.exists("/RuntimePars") && r.exists("/PartType0"), comm,
+             PETSC_ERR_FILE_UNEXPECTED, "-restart %s: not a restartable snapshot of this code (no /RestartState)",
+             path);
+  const int dim = static_cast<int>(r.attr("/Header", "Dimension", 0));
+  PetscInt want = dim;
+  PetscBool given = PETSC_FALSE;
+  PetscCall(PetscOptionsGetInt(nullptr, nullptr, "-dim", &want, &given));
+  PetscCheck(!given || want == dim, comm, PETSC_ERR_USER,
+             "-restart %s: the snapshot holds a %d-D run, but -dim is %d", path, dim, static_cast<int>(want));
+  for (const auto &kv : r.string_attrs("/RuntimePars")) {
+    if (kv.first == "restart" || kv.first == "options_file" || kv.first == "options_left") continue;
+    const std::string name = "-" + kv.first;
+    PetscBool has;
+    PetscCall(PetscOptionsHasName(nullptr, nullptr, name.c_str(), &has));
+    if (!has) PetscCall(PetscOptionsSetValue(nullptr, name.c_str(), kv.second.empty() ? nullptr : kv.second.c_str()));
+  }
+  PetscBool has_dim;
+  PetscCall(PetscOptionsHasName(nullptr, nullptr, "-dim", &has_dim));
+  if (!has_dim) PetscCall(PetscOptionsSetValue(nullptr, "-dim", std::to_string(dim).c_str()));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 std::vector<std::pair<std::string, std::string>> options_as_pairs() {
   std::vector<std::pair<std::string, std::string>> out;
   char *all = nullptr;
@@ -64,9 +249,10 @@ std::vector<std::pair<std::string, std::string>> options_as_pairs() {
 }
 
 PetscErrorCode write_snapshot(MPI_Comm comm, const std::string &path, const SnapshotHeader &header, int n_local,
-                              const std::vector<SnapshotField> &fields, const std::int64_t *ids, bool single,
-                              double *bytes_written) {
+                              const std::vector<SnapshotField> &fields, const std::int64_t *ids,
+                              const SnapshotFormat &format, double *bytes_written) {
   PetscFunctionBeginUser;
+  const bool single = format.single;
   int rank;
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
   long long nloc = n_local, offset = 0, ntot = 0;
@@ -133,39 +319,76 @@ PetscErrorCode write_snapshot(MPI_Comm comm, const std::string &path, const Snap
     write_attr(g, "TimeStep", H5T_NATIVE_DOUBLE, 1, &header.dt);
     write_attr(g, "Step", H5T_NATIVE_LLONG, 1, &header.step);
     for (const auto &kv : header.state) write_attr(g, kv.first.c_str(), H5T_NATIVE_DOUBLE, 1, &kv.second);
+    for (const auto &kv : header.int_state)
+      write_attr(g, kv.first.c_str(), H5T_NATIVE_LLONG, std::max<hsize_t>(1, kv.second.size()), kv.second.data());
     H5Gclose(g);
   }
 
   hid_t part = H5Gcreate2(file, "PartType0", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  hid_t rpart = -1; // /RestartState/Particles, created with the first restart field
   hid_t dxpl = H5Pcreate(H5P_DATASET_XFER);
   H5Pset_dxpl_mpio(dxpl, H5FD_MPIO_COLLECTIVE);
   double bytes = 0;
+  // Chunked datasets (optionally gzip-compressed; parallel HDF5 filters need collective writes).
+  const hsize_t chunk_rows = static_cast<hsize_t>(std::max<long long>(1, std::min<long long>(ntot, 1 << 16)));
+  auto create = [&](hid_t loc, const char *name, hid_t type, int rank, const hsize_t *dims) {
+    hid_t fspace = H5Screate_simple(rank, dims, nullptr);
+    hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+    if (ntot > 0) {
+      hsize_t chunk[2] = {chunk_rows, rank == 2 ? dims[1] : 1};
+      H5Pset_chunk(dcpl, rank, chunk);
+      if (format.compression > 0) {
+        H5Pset_shuffle(dcpl);
+        H5Pset_deflate(dcpl, static_cast<unsigned>(format.compression));
+      }
+    }
+    hid_t dset = H5Dcreate2(loc, name, type, fspace, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+    H5Pclose(dcpl);
+    H5Sclose(fspace);
+    return dset;
+  };
   std::vector<double> buf;
   for (const SnapshotField &f : fields) {
     const bool vector = f.vector;
     const int nc = vector ? 3 : f.ncomp;
+    const bool two_d = vector || nc > 1;
+    if (f.restart && rpart < 0) {
+      hid_t rs = H5Gopen2(file, "RestartState", H5P_DEFAULT);
+      rpart = H5Gcreate2(rs, "Particles", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+      H5Gclose(rs);
+    }
+    const bool as_float = single && !f.restart;
     hsize_t gdims[2] = {static_cast<hsize_t>(ntot), static_cast<hsize_t>(nc)};
-    hid_t fspace = H5Screate_simple(vector ? 2 : 1, gdims, nullptr);
-    hid_t ftype = single ? H5T_NATIVE_FLOAT : H5T_NATIVE_DOUBLE;
-    hid_t dset = H5Dcreate2(part, f.name.c_str(), ftype, fspace, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    hid_t dset = create(f.restart ? rpart : part, f.name.c_str(), as_float ? H5T_NATIVE_FLOAT : H5T_NATIVE_DOUBLE,
+                        two_d ? 2 : 1, gdims);
     PetscCall(h5check(comm, dset, "create a dataset", f.name));
+    hid_t fspace = H5Dget_space(dset);
     buf.assign(static_cast<size_t>(n_local) * nc, 0.0);
     for (int i = 0; i < n_local; ++i)
       for (int c = 0; c < f.ncomp; ++c) buf[static_cast<size_t>(nc) * i + c] = f.data[static_cast<size_t>(f.ncomp) * i + c];
     hsize_t start[2] = {static_cast<hsize_t>(offset), 0}, count[2] = {static_cast<hsize_t>(n_local), static_cast<hsize_t>(nc)};
     H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start, nullptr, count, nullptr);
-    hid_t mspace = H5Screate_simple(vector ? 2 : 1, count, nullptr);
-    herr_t st = H5Dwrite(dset, H5T_NATIVE_DOUBLE, mspace, fspace, dxpl, buf.data());
+    hid_t mspace = H5Screate_simple(two_d ? 2 : 1, count, nullptr);
+    // Converted here: HDF5 breaks collective I/O for type conversions, and filters need it.
+    herr_t st;
+    if (as_float) {
+      std::vector<float> fb(buf.begin(), buf.end());
+      st = H5Dwrite(dset, H5T_NATIVE_FLOAT, mspace, fspace, dxpl, fb.data());
+    } else {
+      st = H5Dwrite(dset, H5T_NATIVE_DOUBLE, mspace, fspace, dxpl, buf.data());
+    }
     PetscCall(h5check(comm, st, "write a dataset", f.name));
-    bytes += static_cast<double>(ntot) * nc * (single ? 4 : 8);
+    bytes += static_cast<double>(ntot) * nc * (as_float ? 4 : 8);
     H5Sclose(mspace);
     H5Sclose(fspace);
     H5Dclose(dset);
   }
+  if (rpart >= 0) H5Gclose(rpart);
   {
     hsize_t gdim = static_cast<hsize_t>(ntot);
-    hid_t fspace = H5Screate_simple(1, &gdim, nullptr);
-    hid_t dset = H5Dcreate2(part, "ParticleIDs", H5T_NATIVE_LLONG, fspace, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    hid_t dset = create(part, "ParticleIDs", H5T_NATIVE_LLONG, 1, &gdim);
+    PetscCall(h5check(comm, dset, "create a dataset", "ParticleIDs"));
+    hid_t fspace = H5Dget_space(dset);
     hsize_t start = static_cast<hsize_t>(offset), count = static_cast<hsize_t>(n_local);
     H5Sselect_hyperslab(fspace, H5S_SELECT_SET, &start, nullptr, &count, nullptr);
     hid_t mspace = H5Screate_simple(1, &count, nullptr);
@@ -189,6 +412,7 @@ PetscErrorCode write_snapshot(MPI_Comm comm, const std::string &path, const Snap
     const std::string h5name = path.substr(path.find_last_of('/') + 1);
     const char *prec = single ? "4" : "8";
     std::ostringstream x;
+    x.precision(17);
     x << "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n<Xdmf Version=\"2.0\">\n <Domain>\n"
       << "  <Grid Name=\"PartType0\" GridType=\"Uniform\">\n   <Time Value=\"" << header.time << "\"/>\n"
       << "   <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << ntot << "\"/>\n"
@@ -196,7 +420,7 @@ PetscErrorCode write_snapshot(MPI_Comm comm, const std::string &path, const Snap
       << " 3\" NumberType=\"Float\" Precision=\"" << prec << "\" Format=\"HDF\">" << h5name
       << ":/PartType0/Coordinates</DataItem>\n   </Geometry>\n";
     for (const SnapshotField &f : fields) {
-      if (f.name == "Coordinates") continue;
+      if (f.name == "Coordinates" || f.restart) continue;
       const bool vector = f.vector;
       x << "   <Attribute Name=\"" << f.name << "\" AttributeType=\"" << (vector ? "Vector" : "Scalar")
         << "\" Center=\"Node\">\n    <DataItem Dimensions=\"" << ntot << (vector ? " 3" : "")
@@ -215,6 +439,37 @@ PetscErrorCode write_snapshot(MPI_Comm comm, const std::string &path, const Snap
   }
   PetscCallMPI(MPI_Barrier(comm));
   if (bytes_written) *bytes_written = bytes;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode write_series_xdmf(const std::string &dir, int count) {
+  PetscFunctionBeginUser;
+  std::ostringstream x;
+  x << "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n<Xdmf Version=\"2.0\">\n <Domain>\n"
+    << "  <Grid Name=\"run\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+  for (int k = 0; k < count; ++k) {
+    char name[32];
+    std::snprintf(name, sizeof name, "snapshot_%04d", k);
+    std::ifstream in(dir + "/" + name + ".xmf");
+    if (!in) continue; // a snapshot removed by the user
+    std::stringstream ss;
+    ss << in.rdbuf();
+    const std::string text = ss.str();
+    const size_t a = text.find("<Grid "), b = text.rfind("</Grid>");
+    if (a == std::string::npos || b == std::string::npos) continue;
+    std::string grid = text.substr(a, b + 7 - a);
+    const std::string from = "Name=\"PartType0\"";
+    const size_t p = grid.find(from);
+    if (p != std::string::npos) grid.replace(p, from.size(), std::string("Name=\"") + name + "\"");
+    x << "   " << grid << "\n";
+  }
+  x << "  </Grid>\n </Domain>\n</Xdmf>\n";
+  const std::string path = dir + "/snapshots.xmf";
+  std::ofstream out(path + ".tmp");
+  out << x.str();
+  out.close();
+  PetscCheck(out.good() && std::rename((path + ".tmp").c_str(), path.c_str()) == 0, PETSC_COMM_SELF,
+             PETSC_ERR_FILE_WRITE, "cannot write %s", path.c_str());
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -120,6 +120,9 @@ struct Config {
   double output_interval = 0.0;
   double diagnostics_interval = 0.0;
   bool output_single = false;
+  int output_compression = 0;       // gzip level of the snapshot datasets (0: none)
+  std::string restart;              // -restart snap.h5: resume the run stored in that snapshot
+  double checkpoint_interval = 0.0; // wall-clock seconds between checkpoints (0: none); the last two are kept
   double progress_interval = 2.0;
   // run control
   int bench_rhs = 0;       // >0: evaluate the RHS this many times on the initial state, report, stop

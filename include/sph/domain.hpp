@@ -24,6 +24,9 @@ public:
   /// give the work per cell slab used to place the ownership ranges.
   PetscErrorCode create(MPI_Comm comm, const Box &box, int dim, double cell_hint, double halo_depth,
                         const std::array<std::vector<double>, 3> *weights = nullptr);
+  /// Recreates a stored decomposition exactly (restart on the same number of ranks).
+  PetscErrorCode create_fixed(MPI_Comm comm, const Box &box, int dim, const int cells[3], const int procs[3],
+                              const std::array<std::vector<PetscInt>, 3> &ownership);
   /// Whether a weighted decomposition with subdomains of at least halo_depth exists on this grid.
   bool can_balance(double halo_depth) const;
   /// Max over ranks of the local count divided by the mean (collective).
@@ -47,11 +50,12 @@ public:
   int coord[3] = {0, 0, 0};
   int cells[3] = {1, 1, 1};         // DMDA cells per axis
   std::vector<double> edges[3];     // subdomain boundaries per axis (procs+1 values)
-  std::vector<PetscInt> ownership[3]; // DMDA cells per rank per axis
+  std::array<std::vector<PetscInt>, 3> ownership; // DMDA cells per rank per axis
   double lo[3] = {0, 0, 0}, hi[3] = {1, 1, 1}; // this rank's subdomain
 
 private:
   PetscErrorCode choose_process_grid(double halo_depth);
+  PetscErrorCode finish(); // edges, DMDA, process coordinates and graph from cells/procs/ownership
   PetscErrorCode build_graph();
 };
 

@@ -62,6 +62,14 @@ public:
   /// Evaluates accelerations and du/dt for the owned particles (collective).
   PetscErrorCode evaluate(const HydroState &in, HydroOutput &out);
   const HydroStats &stats() const { return stats_; }
+  /// Saves and restores what an evaluation leaves behind for the next step (the time-step bounds
+  /// and the halo bound), so that an evaluation for output does not change the run (restart).
+  struct Memo {
+    HydroStats stats;
+    double r_cut = 0;
+  };
+  Memo memo() const { return {stats_, r_cut_}; }
+  void recall(const Memo &m) { stats_ = m.stats, r_cut_ = m.r_cut; }
   /// Upper bound of the support radius for the next evaluation.
   double r_cut() const { return r_cut_; }
   void set_r_cut(double r) { r_cut_ = r; }

@@ -29,7 +29,7 @@ inline constexpr const char *gradh = "gradh";
 inline constexpr const char *div_v = "div_v";
 inline constexpr const char *div_v_prev = "div_v_prev"; // div v of the evaluation before the last
 inline constexpr const char *curl_v = "curl_v";
-inline constexpr const char *accel = "accel";
+inline constexpr const char *accel = "accel"; // kdk's cached end-of-step acceleration (carried through rebuilds)
 inline constexpr const char *du_dt = "du_dt";
 inline constexpr const char *v_signal = "v_signal";
 inline constexpr const char *balsara = "balsara";
@@ -39,6 +39,7 @@ inline constexpr const char *fixed = "fixed"; // 1 for boundary particles that n
 // module fields (registered only when a module needs them)
 inline constexpr const char *alpha_dt = "alpha_dt";             // cached d alpha/dt (Morris-Monaghan)
 inline constexpr const char *alpha_diff = "alpha_diff";         // SPHENIX conduction alpha_D
+inline constexpr const char *accel_prev = "accel_prev";         // Cullen-Dehnen: last total acceleration
 inline constexpr const char *alpha_loc = "alpha_loc";           // Cullen-Dehnen local alpha
 inline constexpr const char *vsig_cd = "vsig_cd";               // Cullen-Dehnen signal velocity
 inline constexpr const char *div_v_step = "div_v_step";         // div v one step ago (SPHENIX)

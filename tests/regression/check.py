@@ -36,6 +36,55 @@ def fail(msg):
     sys.exit(1)
 
 
+def check_xdmf(paths):
+    """Each file is well-formed XML; every DataItem names an existing HDF5 dataset of the stated
+    shape and type; topology sizes and times agree with the snapshot headers."""
+    import os
+    import xml.etree.ElementTree as ET
+    import h5py
+    for path in paths:
+        root = ET.parse(path).getroot()  # raises on malformed XML
+        if root.tag != "Xdmf":
+            fail("%s: root element %s, not Xdmf" % (path, root.tag))
+        grids = [g for g in root.iter("Grid") if g.get("GridType") == "Uniform"]
+        if not grids:
+            fail("%s: no uniform grid" % path)
+        items = 0
+        for g in grids:
+            topo = g.find("Topology")
+            n = int(topo.get("NumberOfElements"))
+            files = set()
+            for item in g.iter("DataItem"):
+                items += 1
+                if item.get("Format") != "HDF":
+                    fail("%s: DataItem format %s" % (path, item.get("Format")))
+                fname, dset = item.text.strip().split(":", 1)
+                h5path = os.path.join(os.path.dirname(path), fname)
+                if not os.path.exists(h5path):
+                    fail("%s: references missing file %s" % (path, fname))
+                files.add(h5path)
+                with h5py.File(h5path, "r") as f:
+                    if dset not in f:
+                        fail("%s: dataset %s missing in %s" % (path, dset, fname))
+                    d = f[dset]
+                    dims = tuple(int(x) for x in item.get("Dimensions").split())
+                    if d.shape != dims:
+                        fail("%s: %s has shape %s, XDMF says %s" % (path, dset, d.shape, dims))
+                    kind = {"Float": "f", "Int": "i", "UInt": "u"}[item.get("NumberType")]
+                    if d.dtype.kind != kind or d.dtype.itemsize != int(item.get("Precision")):
+                        fail("%s: %s is %s, XDMF says %s/%s" % (path, dset, d.dtype, item.get("NumberType"),
+                                                               item.get("Precision")))
+                    if dims[0] != n:
+                        fail("%s: %s has %d rows, topology %d" % (path, dset, dims[0], n))
+            for h5path in files:
+                with h5py.File(h5path, "r") as f:
+                    t = float(f["Header"].attrs["Time"])
+                    tv = float(g.find("Time").get("Value"))
+                    if abs(t - tv) > 1e-9 * max(1.0, abs(t)):
+                        fail("%s: time %g, snapshot header %g" % (path, tv, t))
+        print("%s: valid, %d grids, %d data items checked" % (path, len(grids), items))
+
+
 def main(argv):
     cmd = argv[1]
     if cmd == "value":
@@ -69,10 +118,11 @@ def main(argv):
             with h5py.File(p, "r") as f:
                 ids = f["PartType0/ParticleIDs"][:]
                 o = np.argsort(ids)
+                al = f["PartType0/ViscosityParameters"][:][o] if "PartType0/ViscosityParameters" in f else None
                 return (ids[o], f["PartType0/Coordinates"][:][o], f["PartType0/Velocities"][:][o],
-                        f["PartType0/InternalEnergy"][:][o], f["Header"].attrs["BoxSize"])
-        ia, xa, va, ua, box = load(a)
-        ib, xb, vb, ub, _ = load(b)
+                        f["PartType0/InternalEnergy"][:][o], f["Header"].attrs["BoxSize"], al)
+        ia, xa, va, ua, box, ala = load(a)
+        ib, xb, vb, ub, _, alb = load(b)
         if ia.size != ib.size or np.any(ia != ib):
             fail("particle sets differ (%d vs %d)" % (ia.size, ib.size))
         if np.unique(ia).size != ia.size:
@@ -84,10 +134,14 @@ def main(argv):
         worst = {"position": np.abs(dx).max() / max(np.abs(xa).max(), 1e-300),
                  "velocity": np.abs(va - vb).max() / max(np.abs(va).max(), 1e-300),
                  "u": np.abs(ua - ub).max() / max(np.abs(ua).max(), 1e-300)}
+        if ala is not None and alb is not None:  # the switch state (alpha) too
+            worst["alpha"] = np.abs(ala - alb).max() / max(np.abs(ala).max(), 1e-300)
         print("%s vs %s: " % (a, b) + ", ".join("%s %.2e" % kv for kv in worst.items()))
         for k, v in worst.items():
             if not v <= rel:
                 fail("%s differs by %.3e > %.1e" % (k, v, rel))
+    elif cmd == "xdmf":
+        check_xdmf(argv[2:])
     elif cmd == "totals":
         _, _, a, b, rel = argv
         sa, sb = summary(a)["conservation"], summary(b)["conservation"]

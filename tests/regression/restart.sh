@@ -1,0 +1,86 @@
+#!/usr/bin/env bash
+# Restart and snapshot files (issue 7, acceptance 1, 3 and 5):
+# - Sod 3-D (R = 32, kdk) run to step 2k continuously, and to step k then restarted and continued to
+#   2k: x, v and u agree bitwise on the same rank count (1 and 2 ranks), to 1e-12 when the restart
+#   uses another rank count (1 <-> 2); the same with the Cullen-Dehnen switch (alpha restored),
+#   from a snapshot written by -output_interval, from a wall-clock checkpoint (the last two kept)
+#   and from a single-precision gzip-compressed snapshot;
+# - every .xmf (per snapshot and the run's time series) is valid XML whose datasets exist with
+#   the stated shape and type;
+# - bad restarts: a missing file, a file that is not HDF5, an IC file (not restartable) and a
+#   snapshot of another dimension each give one clear line and write nothing.
+source "$(dirname "$0")/common.sh"
+K=30
+SOD="-scene sod -dim 3 -scene_resolution 32 -ts_max_time 0.5"
+for n in 1 2; do
+  quiet mpirun_n $n "$SPH" $SOD -ts_max_steps $((2 * K)) -output_dir "$W/full$n"
+  quiet mpirun_n $n "$SPH" $SOD -ts_max_steps $K -output_dir "$W/half$n"
+done
+for n in 1 2; do
+  for m in 1 2; do
+    quiet mpirun_n $m "$SPH" -restart "$W/half$n/snapshot_0001.h5" -ts_max_steps $((2 * K)) -output_dir "$W/r$n$m"
+    grep -q "at t = .*, step $K " "$W/last.log" || { echo "FAIL: restart did not resume at step $K"; exit 1; }
+    tol=1e-12
+    [ $n = $m ] && tol=0
+    $CHECK same "$W/full$n/snapshot_0001.h5" "$W/r$n$m/snapshot_0002.h5" $tol
+  done
+done
+$CHECK value "$W/r12/summary.json" steps == $((2 * K))
+
+# Cullen-Dehnen (alpha is state), snapshots at output times, restart from the middle one.
+CD="-scene sod -dim 3 -scene_resolution 32 -av_switch cullen_dehnen -output_interval 0.05"
+quiet mpirun_n 2 "$SPH" $CD -output_dir "$W/cd"
+quiet mpirun_n 2 "$SPH" -restart "$W/cd/snapshot_0002.h5" -output_dir "$W/cd_r2"
+$CHECK same "$W/cd/snapshot_0004.h5" "$W/cd_r2/snapshot_0004.h5" 0
+quiet "$SPH" -restart "$W/cd/snapshot_0002.h5" -output_dir "$W/cd_r1"
+$CHECK same "$W/cd/snapshot_0004.h5" "$W/cd_r1/snapshot_0004.h5" 1e-12
+
+# Restart in place: the time series keeps its rows up to the restart time, then continues.
+cp -r "$W/cd" "$W/cd_inplace"
+quiet mpirun_n 2 "$SPH" -restart "$W/cd_inplace/snapshot_0002.h5"  -output_dir "$W/cd_inplace"
+cmp "$W/cd/timeseries.csv" "$W/cd_inplace/timeseries.csv" || { echo "FAIL: time series differs after restart in place"; exit 1; }
+
+# Wall-clock checkpoints: one per step here, the last two kept; the latest resumes exactly.
+quiet "$SPH" $SOD -ts_max_steps 20 -checkpoint_interval 1e-9 -output_dir "$W/ck"
+ls "$W/ck" | grep -c '^checkpoint_step.*\.h5$' | grep -qx 2 || { echo "FAIL: expected two checkpoints"; ls "$W/ck"; exit 1; }
+[ -e "$W/ck/checkpoint_step00000019.h5" ] && [ -e "$W/ck/checkpoint_step00000018.h5" ] || { echo "FAIL: not the last two"; exit 1; }
+quiet "$SPH" -restart "$W/ck/checkpoint_step00000019.h5" -output_dir "$W/ck_r"
+$CHECK same "$W/ck/snapshot_0001.h5" "$W/ck_r/snapshot_0001.h5" 0
+
+# Single precision, compressed snapshots still restart exactly (double restart copies).
+quiet "$SPH" $SOD -ts_max_steps $((2 * K)) -output_precision single -output_compression 4 -output_dir "$W/sp_full"
+quiet "$SPH" $SOD -ts_max_steps $K -output_precision single -output_compression 4 -output_dir "$W/sp_half"
+quiet "$SPH" -restart "$W/sp_half/snapshot_0001.h5" -ts_max_steps $((2 * K)) -output_dir "$W/sp_r"
+$CHECK same "$W/sp_full/snapshot_0001.h5" "$W/sp_r/snapshot_0002.h5" 0
+/usr/bin/python3 - "$W/sp_full/snapshot_0001.h5" "$W/full1/snapshot_0001.h5" <<'PY'
+import sys
+import h5py
+import numpy as np
+with h5py.File(sys.argv[1], "r") as s, h5py.File(sys.argv[2], "r") as d:
+    rho_s, rho_d = s["PartType0/Density"], d["PartType0/Density"]
+    assert rho_s.dtype == np.float32 and rho_d.dtype == np.float64
+    assert rho_s.compression == "gzip" and rho_s.chunks is not None
+    err = np.abs(rho_s[:] - rho_d[:]).max() / np.abs(rho_d[:]).max()
+    assert err < 1e-6, err
+    assert s["RestartState/Particles/coordinates"].dtype == np.float64
+print("single precision + gzip snapshot ok: density agrees to %.1e" % err)
+PY
+
+$CHECK xdmf "$W"/cd/snapshot_000?.xmf "$W/cd/snapshots.xmf" "$W"/sp_full/*.xmf "$W"/full2/*.xmf
+/usr/bin/python3 - "$W/cd/snapshots.xmf" <<'PY'
+import sys
+import xml.etree.ElementTree as ET
+g = ET.parse(sys.argv[1]).getroot().find("Domain/Grid")
+assert g.get("CollectionType") == "Temporal"
+t = [float(x.find("Time").get("Value")) for x in g.findall("Grid")]
+assert len(t) == 5 and all(a < b for a, b in zip(t, t[1:])), t
+print("time series xmf: %d snapshots, t = %s" % (len(t), t))
+PY
+
+expect_error "no such file" -restart "$W/missing.h5"
+echo "not hdf5" > "$W/text.h5"
+expect_error "not an HDF5 file" -restart "$W/text.h5"
+/usr/bin/python3 "$ROOT/scripts/make_ic_sod.py" "$W/ic.h5" --resolution 16 > /dev/null
+expect_error "not a restartable snapshot" -restart "$W/ic.h5"
+expect_error "holds a 3-D run, but -dim is 2" -restart "$W/half1/snapshot_0001.h5" -dim 2
+echo "restart ok"
