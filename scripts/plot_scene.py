@@ -35,16 +35,30 @@ def plot_map(snap, field, npix, out):
 
 
 def plot_series(path, out):
+    """Conservation (relative energy change, momentum and angular-momentum change) and every
+    scene column of timeseries.csv against time."""
     with open(path) as f:
         rows = list(csv.DictReader(f))
     if len(rows) < 2:
         return None
-    keys = [k for k in rows[0] if k not in ("time", "step", "kinetic", "thermal", "energy") and
-            not k.startswith("momentum") and not k.startswith("angular")]
+    cols = rows[0].keys()
     t = np.array([float(r["time"]) for r in rows])
-    fig, axes = plt.subplots(len(keys), 1, figsize=(7, 2.2 * len(keys)), sharex=True, squeeze=False)
-    for ax, k in zip(axes[:, 0], keys):
-        ax.plot(t, [float(r[k]) for r in rows], "-")
+    col = lambda k: np.array([float(r[k]) for r in rows])  # noqa: E731
+    panels = [("energy_rel_drift", col("energy_rel_drift"))]
+    mom = [k for k in cols if k.startswith("momentum_")]
+    if mom:
+        p = np.stack([col(k) for k in mom], axis=1)
+        panels.append(("|p - p0|", np.linalg.norm(p - p[0], axis=1)))
+    ang = [k for k in cols if k.startswith("angular_momentum")]
+    if ang:
+        L = np.stack([col(k) for k in ang], axis=1)
+        L0 = max(np.linalg.norm(L[0]), 1e-300)
+        panels.append(("|L - L0| / |L0|", np.linalg.norm(L - L[0], axis=1) / L0))
+    skip = {"time", "step", "kinetic", "thermal", "potential", "energy", "energy_rel_drift"}
+    panels += [(k, col(k)) for k in cols if k not in skip and k not in mom and k not in ang]
+    fig, axes = plt.subplots(len(panels), 1, figsize=(7, 2.0 * len(panels)), sharex=True, squeeze=False)
+    for ax, (k, y) in zip(axes[:, 0], panels):
+        ax.plot(t, y, "-")
         ax.set_ylabel(k, fontsize=8)
     axes[-1, 0].set_xlabel("time")
     fig.tight_layout()

@@ -1,5 +1,6 @@
 #include "sph/config.hpp"
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
@@ -86,6 +87,14 @@ std::vector<std::pair<std::string, std::string>> Config::as_pairs() const {
       {"ac_alpha_max", num(ac_alpha_max)},
       {"eos_type", isothermal ? "isothermal" : "ideal"},
       {"gravity", gravity_name(gravity)},
+      {"velocity_separation", ii ? "ii" : "none"},
+      {"ii_level", std::to_string(ii_level)},
+      {"ii_form", ii_mass_matrix ? "mass_matrix" : "filter"},
+      {"ii_lambda", num(ii_lambda)},
+      {"ii_operator", ii_assembled ? "assembled" : "shell"},
+      {"ii_preconditioner", ii_preconditioner},
+      {"ii_poly_degree", std::to_string(ii_poly_degree)},
+      {"ii_initial_guess", ii_initial_guess},
       {"gravity_g", num(gravity_g[0]) + "," + num(gravity_g[1]) + "," + num(gravity_g[2])},
       {"gravity_mass", num(gravity_mass)},
       {"gravity_centre", num(gravity_centre[0]) + "," + num(gravity_centre[1]) + "," + num(gravity_centre[2])},
@@ -225,6 +234,43 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
     PetscCall(choice_option(PetscOptionsObject, comm, "-gravity", "External gravity", {"none", "uniform", "point"},
                             &gi));
     gravity = static_cast<Gravity>(gi);
+    int vs = ii ? 1 : 0;
+    PetscCall(choice_option(PetscOptionsObject, comm, "-velocity_separation",
+                            "Imaeda-Inutsuka velocity separation (fluid velocity = smoothed particle velocity)",
+                            {"none", "ii"}, &vs));
+    ii = vs == 1;
+    if (ii) {
+      PetscCall(PetscOptionsInt("-ii_level", "0: positions frozen at the predictor (linear solve)", "", ii_level,
+                                &ii_level, nullptr));
+      PetscCheck(ii_level == 0, comm, PETSC_ERR_USER,
+                 "-ii_level %d: only level 0 (positions frozen at the predictor) is available", ii_level);
+      int form = ii_mass_matrix ? 1 : 0;
+      PetscCall(choice_option(PetscOptionsObject, comm, "-ii_form",
+                              "filter: V from S V = u; mass_matrix: dV/dt from S A = a", {"filter", "mass_matrix"},
+                              &form));
+      ii_mass_matrix = form == 1;
+      PetscCall(PetscOptionsReal("-ii_lambda", "Tikhonov weight lambda of the least-squares solve", "", ii_lambda,
+                                 &ii_lambda, nullptr));
+      PetscCheck(ii_lambda > 0 && std::isfinite(ii_lambda), comm, PETSC_ERR_USER, "-ii_lambda %g: must be > 0",
+                 ii_lambda);
+      int op = ii_assembled ? 1 : 0;
+      PetscCall(choice_option(PetscOptionsObject, comm, "-ii_operator", "Normal-equation operator",
+                              {"shell", "assembled"}, &op));
+      ii_assembled = op == 1;
+      const std::vector<std::string> pcs = {"petsc", "neumann", "chebyshev"};
+      int pc = static_cast<int>(std::find(pcs.begin(), pcs.end(), ii_preconditioner) - pcs.begin());
+      PetscCall(choice_option(PetscOptionsObject, comm, "-ii_preconditioner",
+                              "petsc (-ii_pc_type), or our Jacobi-scaled Neumann / Chebyshev polynomial", pcs, &pc));
+      ii_preconditioner = pcs[pc];
+      PetscCall(PetscOptionsInt("-ii_poly_degree", "Degree of the polynomial preconditioner", "", ii_poly_degree,
+                                &ii_poly_degree, nullptr));
+      PetscCheck(ii_poly_degree >= 1 && ii_poly_degree <= 50, comm, PETSC_ERR_USER,
+                 "-ii_poly_degree %d: must lie in 1..50", ii_poly_degree);
+      const std::vector<std::string> guesses = {"u", "previous", "zero", "perturbed"};
+      int g = static_cast<int>(std::find(guesses.begin(), guesses.end(), ii_initial_guess) - guesses.begin());
+      PetscCall(choice_option(PetscOptionsObject, comm, "-ii_initial_guess", "Initial guess of the solve", guesses, &g));
+      ii_initial_guess = guesses[g];
+    }
     PetscInt nv = 3;
     PetscCall(PetscOptionsRealArray("-gravity_g", "Uniform gravity: acceleration gx,gy,gz", "", gravity_g, &nv,
                                     nullptr));

@@ -1252,4 +1252,183 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
 }
 
 
+// --- Imaeda-Inutsuka operator ---------------------------------------------------------------------
+
+template <int D> PetscErrorCode Hydro<D>::ii_to_frame(const double *owned, std::vector<double> &frame) {
+  PetscFunctionBeginUser;
+  frame.resize(n_raw_);
+  for (int i = 0; i < n_own_; ++i) frame[frame_of_[i]] = owned[i];
+  PetscCall(halo_.exchange(1, [&](int i, const double *, double *out) { out[0] = owned[i]; }, recv_));
+  const int ng = halo_.n_ghost();
+  for (int g = 0; g < ng; ++g) frame[frame_of_[n_own_ + g]] = recv_[g];
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode Hydro<D>::ii_setup(const HydroState &in) {
+  PetscFunctionBeginUser;
+  n_own_ = in.n;
+  raw_x_.assign(in.x, in.x + static_cast<size_t>(D) * n_own_);
+  raw_v_.assign(in.v, in.v + static_cast<size_t>(D) * n_own_);
+  raw_m_.assign(in.m, in.m + n_own_);
+  raw_u_.assign(in.u, in.u + n_own_);
+  raw_H_.assign(in.H, in.H + n_own_);
+  n_extra_ = 1, extra_alphaD_ = -1, extra_accel_ = -1;
+  raw_extra_.assign(n_own_, 0.0);
+  for (int i = 0; i < n_own_; ++i) wrap(&raw_x_[static_cast<size_t>(D) * i]);
+  if (r_cut_ <= 0) {
+    double hmax = 0;
+    for (int i = 0; i < n_own_; ++i) hmax = std::max(hmax, raw_H_[i]);
+    PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &hmax, 1, MPI_DOUBLE, MPI_MAX, dom_.comm));
+    r_cut_ = 1.1 * hmax;
+  }
+  PetscCall(build_frame(in));
+  PetscCheck(mirror_source_.empty(), dom_.comm, PETSC_ERR_SUP,
+             "-velocity_separation ii: reflecting (mirror) walls are not supported");
+  // Pairs within Hbar_ij from the half-stencil lists at radius max(H_i, H_j) (>= Hbar_ij).
+  const int nc = static_cast<int>(cell_owned_.size());
+  fH2_.resize(n_raw_);
+  for (int k = 0; k < n_raw_; ++k) fH2_[k] = fH_[k] * fH_[k];
+  cell_Hmax_.assign(nc, 0.0);
+  for (int c = 0; c < nc; ++c)
+    for (int k = cell_start_[c]; k < cell_start_[c + 1]; ++k) cell_Hmax_[c] = std::max(cell_Hmax_[c], fH_[k]);
+  build_neighbour_lists<void>(fH2_);
+  lists_final_ = false; // the next evaluation builds its own
+  ii_i_.clear(), ii_j_.clear(), ii_a_.clear();
+  ii_w0_.resize(n_raw_);
+  std::vector<double> rt(n_raw_, 0.0);
+  dispatch_kernel<D>(cfg_.kernel, [&](auto tag) {
+    using K = typename decltype(tag)::type;
+    for (int k = 0; k < n_raw_; ++k) ii_w0_[k] = K::C / ipow<D>(fH_[k]) * K::w(0.0);
+    for (int i = 0; i < n_raw_; ++i)
+      for (int l = nbr_start_[i]; l < nbr_start_[i + 1]; ++l) {
+        const int j = nbr_list_[l];
+        double r2 = 0;
+        for (int a = 0; a < D; ++a) r2 += (fx_[a][i] - fx_[a][j]) * (fx_[a][i] - fx_[a][j]);
+        const double Hb = 0.5 * (fH_[i] + fH_[j]);
+        if (!(r2 < Hb * Hb)) continue;
+        const double A = K::C / ipow<D>(Hb) * K::w(std::sqrt(r2) / Hb);
+        ii_i_.push_back(i), ii_j_.push_back(j), ii_a_.push_back(A);
+        rt[i] += fm_[j] * A, rt[j] += fm_[i] * A;
+      }
+  });
+  std::vector<double> own(n_own_);
+  for (int i = 0; i < n_own_; ++i) {
+    const int k = frame_of_[i];
+    own[i] = rt[k] + fm_[k] * ii_w0_[k];
+  }
+  PetscCall(ii_to_frame(own.data(), ii_rt_));
+  ii_w_.resize(n_own_);
+  for (int i = 0; i < n_own_; ++i) ii_w_[i] = raw_m_[i] / own[i];
+  for (int i = 0; i < n_own_; ++i) own[i] = ii_w_[i] / (own[i] * own[i]);
+  PetscCall(ii_to_frame(own.data(), ii_g_));
+  long long n = n_own_, offset = 0;
+  PetscCallMPI(MPI_Exscan(&n, &offset, 1, MPI_LONG_LONG, MPI_SUM, dom_.comm));
+  if (dom_.rank == 0) offset = 0;
+  for (int i = 0; i < n_own_; ++i) own[i] = static_cast<double>(offset + i);
+  PetscCall(ii_to_frame(own.data(), ii_gid_));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode Hydro<D>::ii_S(const double *v, double *y) {
+  PetscFunctionBeginUser;
+  PetscCall(ii_to_frame(v, ii_fa_));
+  ii_fb_.assign(n_raw_, 0.0);
+  const size_t np = ii_a_.size();
+  for (size_t p = 0; p < np; ++p) {
+    const int i = ii_i_[p], j = ii_j_[p];
+    ii_fb_[i] += fm_[j] * ii_a_[p] * ii_fa_[j];
+    ii_fb_[j] += fm_[i] * ii_a_[p] * ii_fa_[i];
+  }
+  for (int i = 0; i < n_own_; ++i) {
+    const int k = frame_of_[i];
+    y[i] = (ii_fb_[k] + fm_[k] * ii_w0_[k] * ii_fa_[k]) / ii_rt_[k];
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode Hydro<D>::ii_ST(const double *z, double *y) {
+  PetscFunctionBeginUser;
+  ii_tmp_.resize(n_own_);
+  for (int i = 0; i < n_own_; ++i) ii_tmp_[i] = z[i] / ii_rt_[frame_of_[i]];
+  PetscCall(ii_to_frame(ii_tmp_.data(), ii_fa_)); // t = z / rho~
+  ii_fb_.assign(n_raw_, 0.0);
+  const size_t np = ii_a_.size();
+  for (size_t p = 0; p < np; ++p) {
+    const int i = ii_i_[p], j = ii_j_[p];
+    ii_fb_[i] += ii_a_[p] * ii_fa_[j];
+    ii_fb_[j] += ii_a_[p] * ii_fa_[i];
+  }
+  for (int i = 0; i < n_own_; ++i) {
+    const int k = frame_of_[i];
+    y[i] = fm_[k] * (ii_fb_[k] + ii_w0_[k] * ii_fa_[k]);
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode Hydro<D>::ii_normal(const double *v, double *y, double lambda) {
+  PetscFunctionBeginUser;
+  std::vector<double> s(n_own_);
+  PetscCall(ii_S(v, s.data()));
+  for (int i = 0; i < n_own_; ++i) s[i] *= ii_w_[i];
+  PetscCall(ii_ST(s.data(), y));
+  for (int i = 0; i < n_own_; ++i) y[i] += lambda * ii_w_[i] * v[i];
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> void Hydro<D>::ii_normal_diagonal(double lambda, double *d) const {
+  std::vector<double> acc(n_raw_, 0.0);
+  const size_t np = ii_a_.size();
+  for (size_t p = 0; p < np; ++p) { // sum_k S_ki^2 w_k = m_i^2 sum_k A_ik^2 w_k / rho~_k^2
+    const int i = ii_i_[p], j = ii_j_[p];
+    const double a2 = ii_a_[p] * ii_a_[p];
+    acc[i] += a2 * ii_g_[j], acc[j] += a2 * ii_g_[i];
+  }
+  for (int i = 0; i < n_own_; ++i) {
+    const int k = frame_of_[i];
+    d[i] = fm_[k] * fm_[k] * (acc[k] + ii_w0_[k] * ii_w0_[k] * ii_g_[k]) + lambda * ii_w_[i];
+  }
+}
+
+template <int D> PetscErrorCode Hydro<D>::ii_assemble(MPI_Comm comm, Mat *S) const {
+  PetscFunctionBeginUser;
+  std::vector<PetscInt> dnz(n_own_, 1), onz(n_own_, 0);
+  long long n = n_own_, offset = 0;
+  PetscCallMPI(MPI_Exscan(&n, &offset, 1, MPI_LONG_LONG, MPI_SUM, comm));
+  if (dom_.rank == 0) offset = 0;
+  auto local = [&](int k) {
+    const long long g = static_cast<long long>(ii_gid_[k]);
+    return g >= offset && g < offset + n_own_;
+  };
+  const size_t np = ii_a_.size();
+  for (size_t p = 0; p < np; ++p) {
+    const int i = ii_i_[p], j = ii_j_[p];
+    if (ii_owned(i)) ++(local(j) ? dnz : onz)[raw_of_[i]];
+    if (ii_owned(j)) ++(local(i) ? dnz : onz)[raw_of_[j]];
+  }
+  for (int i = 0; i < n_own_; ++i) dnz[i] = std::min<PetscInt>(dnz[i], n_own_);
+  PetscCall(MatCreateAIJ(comm, n_own_, n_own_, PETSC_DETERMINE, PETSC_DETERMINE, 0, dnz.data(), 0, onz.data(), S));
+  PetscCall(MatSetOption(*S, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_FALSE));
+  for (int i = 0; i < n_own_; ++i) {
+    const int k = frame_of_[i];
+    const PetscInt row = static_cast<PetscInt>(offset + i);
+    const PetscScalar val = fm_[k] * ii_w0_[k] / ii_rt_[k];
+    PetscCall(MatSetValues(*S, 1, &row, 1, &row, &val, ADD_VALUES));
+  }
+  for (size_t p = 0; p < np; ++p) {
+    const int i = ii_i_[p], j = ii_j_[p];
+    const PetscInt gi = static_cast<PetscInt>(ii_gid_[i]), gj = static_cast<PetscInt>(ii_gid_[j]);
+    if (ii_owned(i)) {
+      const PetscScalar val = fm_[j] * ii_a_[p] / ii_rt_[i];
+      PetscCall(MatSetValues(*S, 1, &gi, 1, &gj, &val, ADD_VALUES));
+    }
+    if (ii_owned(j)) {
+      const PetscScalar val = fm_[i] * ii_a_[p] / ii_rt_[j];
+      PetscCall(MatSetValues(*S, 1, &gj, 1, &gi, &val, ADD_VALUES));
+    }
+  }
+  PetscCall(MatAssemblyBegin(*S, MAT_FINAL_ASSEMBLY));
+  PetscCall(MatAssemblyEnd(*S, MAT_FINAL_ASSEMBLY));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 } // namespace sph

@@ -2,6 +2,8 @@
 
 #include <petsc/private/tsimpl.h>
 
+#include <vector>
+
 namespace sph {
 
 namespace {
@@ -11,6 +13,9 @@ struct KDK {
   Vec W = nullptr;     // predictor state for the end-of-step evaluation
   PetscBool valid = PETSC_FALSE;
   PetscInt n_position = -1;
+  KDKDrift drift = nullptr;
+  void *drift_ctx = nullptr;
+  std::vector<PetscScalar> vd;
 };
 
 PetscErrorCode TSSetUp_KDK(TS ts) {
@@ -64,7 +69,17 @@ PetscErrorCode TSStep_KDK(TS ts) {
   PetscCall(VecGetArray(k->W, &w));
   PetscCall(VecGetArrayRead(k->F, &f));
   for (PetscInt i = nx; i < n; ++i) u[i] += 0.5 * dt * f[i];
-  for (PetscInt i = 0; i < nx; ++i) u[i] += dt * u[nx + i];
+  if (k->drift) {
+    k->vd.resize(static_cast<size_t>(nx));
+    PetscCall(VecRestoreArrayRead(k->F, &f));
+    PetscCall(VecRestoreArray(U, &u));
+    PetscCall(k->drift(k->drift_ctx, U, k->vd.data()));
+    PetscCall(VecGetArray(U, &u));
+    PetscCall(VecGetArrayRead(k->F, &f));
+    for (PetscInt i = 0; i < nx; ++i) u[i] += dt * k->vd[i];
+  } else {
+    for (PetscInt i = 0; i < nx; ++i) u[i] += dt * u[nx + i];
+  }
   for (PetscInt i = 0; i < nx; ++i) w[i] = u[i];
   for (PetscInt i = nx; i < n; ++i) w[i] = u[i] + 0.5 * dt * f[i];
   PetscCall(VecRestoreArrayRead(k->F, &f));
@@ -136,6 +151,14 @@ PetscErrorCode TSKDKSetCachedRHS(TS ts, Vec F) {
   if (!k->F) PetscCall(VecDuplicate(F, &k->F));
   PetscCall(VecCopy(F, k->F));
   k->valid = PETSC_TRUE;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode TSKDKSetDrift(TS ts, KDKDrift drift, void *ctx) {
+  PetscFunctionBeginUser;
+  KDK *k = nullptr;
+  PetscCall(get_kdk(ts, &k));
+  if (k) k->drift = drift, k->drift_ctx = ctx;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

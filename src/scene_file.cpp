@@ -4,6 +4,7 @@
 #include <hdf5.h>
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <string>
@@ -171,15 +172,27 @@ public:
     PetscFunctionBeginUser;
     const ICHeader h = read_header(ic_path());
     PetscCheck(h.ok, comm, PETSC_ERR_FILE_OPEN, "%s", h.problem.c_str());
+    const Box b = box(cfg);
     for (int a = 0; a < cfg.dim; ++a)
-      PetscCheck(h.box[a] > 0 && std::isfinite(h.box[a]), comm, PETSC_ERR_USER,
-                 "-ic %s: BoxSize %g along axis %d is not positive", ic_path().c_str(), h.box[a], a);
+      PetscCheck(b.length[a] > 0 && std::isfinite(b.length[a]), comm, PETSC_ERR_USER,
+                 "-ic %s: the box size %g along axis %d is not positive (Header/BoxSize or -ic_box_size)",
+                 ic_path().c_str(), b.length[a], a);
     PetscFunctionReturn(PETSC_SUCCESS);
   }
   Box box(const Config &cfg) const override {
     Box b;
     const ICHeader h = read_header(ic_path());
     for (int a = 0; a < 3; ++a) b.length[a] = a < cfg.dim ? h.box[a] : 1.0, b.lo[a] = a < cfg.dim ? h.origin[a] : 0.0;
+    // The header's box, unless overridden (-ic_box_size L or Lx,Ly,Lz; -ic_box_origin x,y,z).
+    PetscReal size[3] = {0, 0, 0}, origin[3] = {0, 0, 0};
+    PetscInt ns = 3, no = 3;
+    PetscBool set_size = PETSC_FALSE, set_origin = PETSC_FALSE;
+    PetscOptionsGetRealArray(nullptr, nullptr, "-ic_box_size", size, &ns, &set_size);
+    PetscOptionsGetRealArray(nullptr, nullptr, "-ic_box_origin", origin, &no, &set_origin);
+    for (int a = 0; a < cfg.dim; ++a) {
+      if (set_size) b.length[a] = ns == 1 ? size[0] : size[std::min<PetscInt>(a, ns - 1)];
+      if (set_origin) b.lo[a] = origin[std::min<PetscInt>(a, no - 1)];
+    }
     char kind[32] = "periodic";
     PetscOptionsGetString(nullptr, nullptr, "-ic_boundary", kind, sizeof kind, nullptr);
     for (int a = 0; a < cfg.dim; ++a)

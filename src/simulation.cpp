@@ -14,6 +14,7 @@
 
 #include "sph/domain.hpp"
 #include "sph/hydro.hpp"
+#include "sph/ii.hpp"
 #include "sph/integrator.hpp"
 #include "sph/json.hpp"
 #include "sph/log.hpp"
@@ -77,6 +78,9 @@ private:
   static PetscErrorCode rhs_callback(TS, PetscReal t, Vec U, Vec F, void *ctx) {
     return static_cast<Simulation *>(ctx)->evaluate(U, F, t);
   }
+  static PetscErrorCode drift_callback(void *ctx, Vec U, PetscScalar *vd) {
+    return static_cast<Simulation *>(ctx)->ii_drift(U, vd);
+  }
   static PetscErrorCode sundials_callback(void *ctx, double t, Vec U, Vec F, int part) {
     return static_cast<Simulation *>(ctx)->evaluate(U, F, t, part);
   }
@@ -87,6 +91,13 @@ private:
   void body_force(const double *x, double *acc, const double *H, double *dt_bound) const;
   double potential(const double *x) const;
   PetscErrorCode create_integrator();
+  /// Imaeda-Inutsuka (filter form): the particle velocities V for the state U (positions frozen),
+  /// into vd (may be null) and the ii_velocity field; one solver record per call.
+  PetscErrorCode ii_drift(Vec U, PetscScalar *vd);
+  /// One regularised solve at positions x (support radii H): out ~ S^-1 rhs (out holds the guess).
+  PetscErrorCode ii_solve(const double *x, const double *rhs, const double *u, const double *m, const double *H,
+                          const double *c, double *out);
+  PetscErrorCode ii_record();
   /// Stops with a diagnostic snapshot when the step falls below -ts_dt_min.
   PetscErrorCode check_dt_min(double dt, const char *constraint);
   PetscErrorCode create_state();
@@ -132,6 +143,9 @@ private:
   Hydro<D> hydro_;
   TS ts_ = nullptr;
   std::unique_ptr<SundialsStepper> sun_; // -integrator arkode|cvode
+  std::unique_ptr<IISolver<D>> ii_;      // -velocity_separation ii
+  bool kdk_ = false, ii_header_ = false, ii_in_rhs_ = false, dirs_ready_ = false;
+  std::string ii_rows_; // solver records not yet written
   Vec U_ = nullptr, F_ = nullptr;
   double dt_body_ = std::numeric_limits<double>::infinity(); // force bound including gravity
   long long ts_rejected_ = 0, ts_nonlinear_ = 0, ts_linear_ = 0; // counters of destroyed TS objects
@@ -145,6 +159,7 @@ private:
   bool restarted_ = false, restart_kdk_valid_ = false;
   long long step0_ = 0; // step the run (or the restarted segment) began at
   double t_start_ = 0;
+  long long rhs0_ = 0;
   double last_checkpoint_ = 0;
   std::vector<std::string> checkpoints_; // written this run, oldest first (the last two are kept)
   bool series_header_ = false;
@@ -220,6 +235,7 @@ template <int D> PetscErrorCode Simulation<D>::register_fields() {
     state_fields_.push_back(field::alpha_diff);
   }
   if (cfg_.formulation == Formulation::DISPH) extra.push_back({field::energy_density, 1});
+  if (cfg_.ii) extra.push_back({field::ii_velocity, D});
   PetscCall(parts_.create(comm_, D, extra));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -316,7 +332,27 @@ template <int D> PetscErrorCode Simulation<D>::setup() {
   body_ = cfg_.gravity != Gravity::None;
   PetscCall(create_state());
   PetscCall(VecDuplicate(U_, &F_));
+  if (cfg_.ii) {
+    ii_ = std::make_unique<IISolver<D>>(comm_, cfg_, hydro_);
+    PetscCall(ii_->create());
+  }
   PetscCall(evaluate(U_, F_, t_));
+  if (cfg_.ii) {
+    // The scene's velocities are the fluid velocity u: the particle velocities V follow from the
+    // solve at the converged support radii (filter form: V for the first drift and the snapshot;
+    // mass-matrix form: V becomes the state, whose smoothing S V is then close to u).
+    PetscCall(ii_drift(U_, nullptr));
+    if (cfg_.ii_mass_matrix) {
+      double *u, *V;
+      PetscCall(VecGetArray(U_, &u));
+      PetscCall(parts_.get(field::ii_velocity, &V));
+      std::copy(V, V + D * n_, u + D * n_);
+      PetscCall(parts_.restore(field::ii_velocity, &V));
+      PetscCall(VecRestoreArray(U_, &u));
+      PetscCall(evaluate(U_, F_, t_));
+    }
+    PetscCall(unpack());
+  }
   if (D == 2 && cfg_.gravity == Gravity::Point && scene_.rotation_equilibrium() && cfg_.rotation_equilibrium) {
     // v_phi from the measured radial acceleration (twice: the viscosity sees the new velocities).
     for (int pass = 0; pass < 2; ++pass) {
@@ -341,6 +377,7 @@ template <int D> PetscErrorCode Simulation<D>::setup() {
   PetscCall(totals(&initial_));
   dt_ = hydro_.stats().dt_cfl;
   wall_setup_ = MPI_Wtime() - wall_start_;
+  time_rhs_ = 0; // the set-up evaluations are set-up time
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -499,6 +536,11 @@ template <int D> PetscErrorCode Simulation<D>::restart_setup() {
   rhs_evals_ = static_cast<long long>(r.attr(rs, "RHSEvaluations", 0));
   PetscCall(create_state());
   PetscCall(VecDuplicate(U_, &F_));
+  if (cfg_.ii) {
+    ii_ = std::make_unique<IISolver<D>>(comm_, cfg_, hydro_);
+    PetscCall(ii_->create());
+    ii_header_ = true; // appends to the run's ii_solver.csv
+  }
   restarted_ = true;
   wall_setup_ = MPI_Wtime() - wall_start_;
   PetscCall(PetscPrintf(comm_, "restart: %s at t = %.6g, step %lld (%s)\n", path.c_str(), t_, step_,
@@ -715,6 +757,22 @@ template <int D> PetscErrorCode Simulation<D>::evaluate(Vec U, Vec F, double t, 
   PetscCall(module_field(field::alpha_max_ngb, &out.alpha_max_ngb));
   PetscCall(module_field(field::energy_density, &out.energy_density));
   std::copy(u + D * n_, u + 2 * D * n_, f); // dx/dt = v
+  // Imaeda-Inutsuka: filter form outside kdk, dx/dt = V from the regularised solve S V ~ u; mass-matrix
+  // form, the hydrodynamics sees the fluid velocity u = S V of the particle velocities V.
+  const bool ii_here = cfg_.ii && ii_ && part != 2;
+  double *ii_field = nullptr;
+  if (ii_here) PetscCall(module_field(field::ii_velocity, &ii_field));
+  if (ii_here && !cfg_.ii_mass_matrix && ii_in_rhs_) {
+    PetscCall(ii_solve(u, u + D * n_, u + 2 * D * n_, m, H, c, ii_field));
+    std::copy(ii_field, ii_field + D * n_, f);
+  }
+  if (ii_here && cfg_.ii_mass_matrix) {
+    HydroState s;
+    s.n = n_, s.x = u, s.v = u + D * n_, s.u = u + 2 * D * n_, s.m = m, s.H = H;
+    PetscCall(ii_->setup(s));
+    PetscCall(ii_->smooth(u + D * n_, ii_field));
+    in.v = ii_field;
+  }
   PetscErrorCode ierr = hydro_.evaluate(in, out);
   if (!ierr) {
     // State blocks: Morris-Monaghan alpha is integrated as an ODE; the other switches and the
@@ -733,6 +791,10 @@ template <int D> PetscErrorCode Simulation<D>::evaluate(Vec U, Vec F, double t, 
       if (acc_prev) std::copy(tmp.begin(), tmp.end(), acc_prev);
     }
     PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &dt_body_, 1, MPI_DOUBLE, MPI_MIN, comm_));
+  }
+  if (!ierr && ii_here && cfg_.ii_mass_matrix) { // dV/dt = A with S A ~ a (the previous A as guess)
+    std::vector<double> a(out.accel, out.accel + D * n_);
+    PetscCall(ii_solve(u, a.data(), u + 2 * D * n_, m, H, c, out.accel));
   }
   // Cullen-Dehnen's d(div v)/dt uses the divergence of the total acceleration (body forces too).
   if (!ierr && acc_prev && !(body_ && part != 0)) std::copy(out.accel, out.accel + D * n_, acc_prev);
@@ -767,12 +829,70 @@ template <int D> PetscErrorCode Simulation<D>::evaluate(Vec U, Vec F, double t, 
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+template <int D>
+PetscErrorCode Simulation<D>::ii_solve(const double *x, const double *rhs, const double *u, const double *m,
+                                       const double *H, const double *c, double *out) {
+  PetscFunctionBeginUser;
+  HydroState s;
+  s.n = n_, s.x = x, s.v = rhs, s.u = u, s.m = m, s.H = const_cast<double *>(H);
+  std::int64_t *id;
+  PetscCall(ii_->setup(s));
+  PetscCall(parts_.get_ids(&id));
+  PetscErrorCode ierr = ii_->solve(rhs, out, c, id);
+  PetscCall(parts_.restore_ids(&id));
+  PetscCall(ierr);
+  PetscCall(ii_record());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode Simulation<D>::ii_drift(Vec U, PetscScalar *vd) {
+  PetscFunctionBeginUser;
+  const double *u;
+  double *m, *H, *c, *V;
+  PetscCall(VecGetArrayRead(U, &u));
+  PetscCall(parts_.get(field::mass, &m));
+  PetscCall(parts_.get(field::H, &H));
+  PetscCall(parts_.get(field::sound_speed, &c));
+  PetscCall(parts_.get(field::ii_velocity, &V));
+  PetscErrorCode ierr = ii_solve(u, u + D * n_, u + 2 * D * n_, m, H, c, V);
+  if (!ierr && vd) std::copy(V, V + D * n_, vd);
+  PetscCall(parts_.restore(field::ii_velocity, &V));
+  PetscCall(parts_.restore(field::sound_speed, &c));
+  PetscCall(parts_.restore(field::H, &H));
+  PetscCall(parts_.restore(field::mass, &m));
+  PetscCall(VecRestoreArrayRead(U, &u));
+  PetscCall(ierr);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// One row of output_dir/ii_solver.csv per solve: the solver record of issue 6 (rows of the set-up
+/// solves wait until the run has its output directory).
+template <int D> PetscErrorCode Simulation<D>::ii_record() {
+  PetscFunctionBeginUser;
+  if (rank_ != 0) PetscFunctionReturn(PETSC_SUCCESS);
+  const IIStats &st = ii_->stats();
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "%lld,%.12g,%d,%.6e,%.6e,%.6e,%.6e,%.6e,%d\n", step_, t_, st.last_krylov, st.last_r0,
+                st.last_r, st.last_rel, st.last_seconds, st.last_sigma, st.last_reason);
+  ii_rows_ += buf;
+  if (!dirs_ready_) PetscFunctionReturn(PETSC_SUCCESS);
+  const std::string path = cfg_.output_dir + "/ii_solver.csv";
+  std::ofstream out(path, ii_header_ ? std::ios::app : std::ios::trunc);
+  if (!ii_header_) out << "step,time,krylov,residual_initial,residual_final,residual_relative,seconds,sigma_V,reason\n";
+  ii_header_ = true;
+  out << ii_rows_;
+  ii_rows_.clear();
+  PetscCheck(out.good(), PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "cannot write %s", path.c_str());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 template <int D> PetscErrorCode Simulation<D>::create_integrator() {
   PetscFunctionBeginUser;
   if (cfg_.integrator == IntegratorKind::TS) {
     PetscCall(create_ts());
     PetscFunctionReturn(PETSC_SUCCESS);
   }
+  ii_in_rhs_ = true;
   if (!sun_) sun_ = std::make_unique<SundialsStepper>(comm_, cfg_, sundials_callback, this);
   double h0 = sun_->next_step() > 0 ? sun_->next_step() : dt_;
   if (!(h0 > 0)) { // first creation: start from the explicit bounds
@@ -868,6 +988,13 @@ template <int D> PetscErrorCode Simulation<D>::create_ts() {
     }
   }
   PetscCall(TSKDKSetLayout(ts_, D * n_));
+  {
+    TSType tt;
+    PetscCall(TSGetType(ts_, &tt));
+    kdk_ = std::strcmp(tt, TSKDK) == 0;
+  }
+  ii_in_rhs_ = !kdk_; // kdk drifts with V solved once per step; other methods solve in every stage
+  if (cfg_.ii && !cfg_.ii_mass_matrix && kdk_) PetscCall(TSKDKSetDrift(ts_, drift_callback, this));
   PetscCall(TSSetUp(ts_));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -1180,6 +1307,7 @@ template <int D> PetscErrorCode Simulation<D>::write_output(Output kind) {
   const typename Hydro<D>::Memo memo = hydro_.memo();
   const double dt_body = dt_body_, t_last = t_last_eval_, t_prev = t_prev_eval_;
   const long long rhs_evals = rhs_evals_;
+  const double rhs_seconds = time_rhs_;
   const int ns = static_cast<int>(state_fields_.size());
   std::vector<double> kdk_rhs;
   {
@@ -1276,6 +1404,17 @@ template <int D> PetscErrorCode Simulation<D>::write_output(Output kind) {
       {"Accelerations", D, acc + D * n_, true}};
   // Module fields under SWIFT's names where SWIFT has them.
   std::vector<std::pair<const char *, double *>> mod;
+  if (cfg_.ii) { // Velocities is the fluid velocity u in both forms; ParticleVelocities is V
+    double *p;
+    PetscCall(parts_.get(field::ii_velocity, &p));
+    mod.push_back({field::ii_velocity, p});
+    if (cfg_.ii_mass_matrix) {
+      fields[1].data = p;
+      fields.push_back({"ParticleVelocities", D, v, true});
+    } else {
+      fields.push_back({"ParticleVelocities", D, p, true});
+    }
+  }
   for (const auto &nf : {std::make_pair(field::alpha, "ViscosityParameters"),
                          std::make_pair(field::alpha_diff, "DiffusionParameters"),
                          std::make_pair(field::energy_density, "EnergyDensity"),
@@ -1291,7 +1430,7 @@ template <int D> PetscErrorCode Simulation<D>::write_output(Output kind) {
   std::vector<const char *> restart_names = {field::H, field::div_v, field::div_v_prev};
   if (n_fixed_ > 0) restart_names.push_back(field::fixed);
   for (const char *f : {field::accel_prev, field::div_v_step, field::comp_state, field::comp_toff, field::alpha,
-                        field::alpha_diff})
+                        field::alpha_diff, field::ii_velocity})
     if (parts_.has(f)) restart_names.push_back(f);
   if (cfg_.output_single)
     for (const char *f : {field::coordinates, field::velocity, field::mass, field::u}) restart_names.push_back(f);
@@ -1340,7 +1479,7 @@ template <int D> PetscErrorCode Simulation<D>::write_output(Output kind) {
     hydro_.recall(memo);
     dt_body_ = dt_body, t_last_eval_ = t_last, t_prev_eval_ = t_prev;
   }
-  rhs_evals_ = rhs_evals; // output evaluations are not the integrator's cost
+  rhs_evals_ = rhs_evals, time_rhs_ = rhs_seconds; // output evaluations are not the integrator's cost
   if (regular) {
     ++snapshot_index_;
     if (rank_ == 0) PetscCall(write_series_xdmf(cfg_.output_dir, snapshot_index_));
@@ -1403,6 +1542,14 @@ template <int D> PetscErrorCode Simulation<D>::banner() {
     modules += g;
   }
   if (cfg_.isothermal) modules += " eos(isothermal)";
+  if (cfg_.ii) {
+    char b[200];
+    std::snprintf(b, sizeof b, " velocity_separation(ii, level %d, %s, lambda %g, %s operator, %s)", cfg_.ii_level,
+                  cfg_.ii_mass_matrix ? "mass_matrix" : "filter", cfg_.ii_lambda,
+                  cfg_.ii_assembled ? "assembled" : "shell",
+                  cfg_.ii_preconditioner == "petsc" ? "PETSc preconditioner" : cfg_.ii_preconditioner.c_str());
+    modules += b;
+  }
   if (cfg_.ac_type != ACType::None) modules += " conduction(" + std::string(ac_type_name(cfg_.ac_type)) + ")";
   std::string tstype = "TS kdk";
   if (ts_) {
@@ -1448,6 +1595,7 @@ template <int D> PetscErrorCode Simulation<D>::run() {
   PetscCall(check_unused_options(comm_));
   PetscCall(banner());
   PetscCall(make_dirs(comm_, cfg_.output_dir));
+  dirs_ready_ = true;
   const double eps = 1e-12 * std::max(1.0, t_end_);
   if (!restarted_) {
     next_output_ = cfg_.output_interval > 0 ? cfg_.output_interval : t_end_;
@@ -1463,7 +1611,7 @@ template <int D> PetscErrorCode Simulation<D>::run() {
     else while (next_diag_ <= t_ + eps) next_diag_ += cfg_.diagnostics_interval;
     PetscCall(restart_timeseries());
   }
-  step0_ = step_, t_start_ = t_;
+  step0_ = step_, t_start_ = t_, rhs0_ = rhs_evals_;
   last_progress_ = last_checkpoint_ = MPI_Wtime();
   const bool sundials = sun_ != nullptr;
   bool adaptive = false;
@@ -1600,7 +1748,13 @@ PetscErrorCode Simulation<D>::with_view(F &&fn) {
   ParticleView view;
   view.dim = D, view.n = n_, view.x = px, view.v = pv, view.m = m, view.u = u, view.rho = rho, view.P = P;
   view.H = H, view.fixed = fx, view.id = id, view.alpha = al;
+  double *fluid = nullptr; // mass-matrix form: the state holds V, the diagnostics want u = S V
+  if (cfg_.ii && cfg_.ii_mass_matrix) {
+    PetscCall(parts_.get(field::ii_velocity, &fluid));
+    view.v = fluid;
+  }
   PetscErrorCode ierr = fn(view);
+  if (fluid) PetscCall(parts_.restore(field::ii_velocity, &fluid));
   if (al) PetscCall(parts_.restore(field::alpha, &al));
   PetscCall(parts_.restore_ids(&id));
   PetscCall(parts_.restore(field::fixed, &fx));
@@ -1779,6 +1933,27 @@ template <int D> PetscErrorCode Simulation<D>::write_summary() {
   }
   it.set("wall_seconds", wall);
   it.set("rhs_seconds", time_rhs_);
+  if (ii_) {
+    const IIStats &st = ii_->stats();
+    Json &v = j.child("velocity_separation");
+    v.set("scheme", "ii");
+    v.set("level", cfg_.ii_level);
+    v.set("form", cfg_.ii_mass_matrix ? "mass_matrix" : "filter");
+    v.set("lambda", cfg_.ii_lambda);
+    v.set("operator", cfg_.ii_assembled ? "assembled" : "shell");
+    v.set("preconditioner", cfg_.ii_preconditioner);
+    v.set("initial_guess", cfg_.ii_initial_guess);
+    v.set("solves", st.solves);
+    v.set("krylov_iterations", st.krylov);
+    v.set("krylov_per_solve", st.solves > 0 ? static_cast<double>(st.krylov) / st.solves : 0.0);
+    v.set("failures", st.failures);
+    v.set("residual_relative_max", st.max_rel);
+    v.set("residual_relative_last", st.last_rel);
+    v.set("sigma_V_last", st.last_sigma);
+    v.set("sigma_V_max", st.sigma_max);
+    v.set("seconds", st.seconds);
+    m.set("velocity_separation", "ii");
+  }
   j.set("errors", errors_);
   Json &c = j.child("conservation");
   const double e0 = initial_.energy();
@@ -1820,6 +1995,18 @@ template <int D> PetscErrorCode Simulation<D>::write_summary() {
     out.close();
     PetscCheck(out.good() && std::rename((path + ".tmp").c_str(), path.c_str()) == 0, PETSC_COMM_SELF,
                PETSC_ERR_FILE_WRITE, "cannot write %s", path.c_str());
+  }
+  {
+    // Time per phase (rank 0's clocks; the RHS includes its halo exchanges and reductions).
+    const double other = wall - wall_setup_ - time_rhs_ - time_rebuild_ - time_output_;
+    auto pc = [&](double x) { return wall > 0 ? 100.0 * x / wall : 0.0; };
+    PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                          "time per phase: setup %.3f s (%.1f%%), RHS %.3f s (%.1f%%, %lld evaluations), rebuild "
+                          "%.3f s (%.1f%%, %d migrations %.3f s), output %.3f s (%.1f%%, %.3g MB), integrator and "
+                          "rest %.3f s (%.1f%%); total %.3f s\n",
+                          wall_setup_, pc(wall_setup_), time_rhs_, pc(time_rhs_), rhs_evals_ - rhs0_, time_rebuild_,
+                          pc(time_rebuild_), migrations_, time_migrate_, time_output_, pc(time_output_),
+                          bytes_output_ / 1e6, other, pc(other), wall));
   }
   PetscCall(PetscPrintf(PETSC_COMM_SELF, "summary: %s\nsnapshots: %s/snapshot_0000.h5 ... snapshot_%04d.h5\n",
                         path.c_str(), cfg_.output_dir.c_str(), snapshot_index_ - 1));

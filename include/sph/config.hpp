@@ -98,6 +98,16 @@ struct Config {
   double gravity_mass = 1.0;                  // point: G M
   double gravity_centre[3] = {0, 0, 0};       // point: position of the mass
   double gravity_softening = 0.0;             // point: Plummer softening length
+  // Imaeda-Inutsuka velocity separation (METHODS §5): the fluid velocity is the kernel-smoothed
+  // particle velocity; particle velocities from a regularised least-squares solve (KSP prefix ii_)
+  bool ii = false;                       // -velocity_separation ii
+  int ii_level = 0;                      // 0: positions frozen at the predictor
+  bool ii_mass_matrix = false;           // -ii_form mass_matrix (version B) instead of filter (A)
+  double ii_lambda = 1e-2;               // Tikhonov weight
+  bool ii_assembled = false;             // -ii_operator assembled (MPIAIJ) instead of shell
+  std::string ii_preconditioner = "petsc"; // petsc (-ii_pc_type) | neumann | chebyshev
+  int ii_poly_degree = 3;                // terms of the Neumann / Chebyshev polynomial
+  std::string ii_initial_guess = "u";    // u | previous | zero | perturbed
   // time integrator (DESIGN §7)
   IntegratorKind integrator = IntegratorKind::TS;
   std::string arkode_method = "erk";          // erk | dirk | imex

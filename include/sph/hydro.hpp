@@ -10,6 +10,8 @@
 #include "sph/domain.hpp"
 #include "sph/halo.hpp"
 
+#include <petscmat.h>
+
 namespace sph {
 
 /// Owned-particle state handed to an evaluation (pointers of length n, vectors interleaved by dim).
@@ -80,7 +82,31 @@ public:
   /// (fast bulk flow, large steps): the halo then grows by that overhang, so every pair is seen.
   double halo_depth() const { return r_cut_ + std::max(skin(), overhang_); }
 
+  // --- Imaeda-Inutsuka velocity separation (METHODS §5.2, §5.4): the smoothing operator
+  // S_ij = m_j W(r_ij, Hbar_ij) / rho~_i, Hbar_ij = (H_i + H_j)/2, rho~_i = sum_j m_j W(r_ij, Hbar_ij),
+  // on a frame of the state (x, H) of `in` (owned particles plus halo ghosts). Vectors are scalar
+  // fields over the owned particles (one velocity component at a time).
+  PetscErrorCode ii_setup(const HydroState &in);
+  const std::vector<double> &ii_weights() const { return ii_w_; } // w_i = m_i / rho~_i
+  PetscErrorCode ii_S(const double *v, double *y);  // y = S v
+  PetscErrorCode ii_ST(const double *z, double *y); // y = S^T z
+  /// y = (S^T W S + lambda W) v, W = diag(w)
+  PetscErrorCode ii_normal(const double *v, double *y, double lambda);
+  /// The diagonal of S^T W S + lambda W.
+  void ii_normal_diagonal(double lambda, double *d) const;
+  /// S as an assembled scalar MPIAIJ matrix (rows: owned particles in state order).
+  PetscErrorCode ii_assemble(MPI_Comm comm, Mat *S) const;
+  long long ii_pairs() const { return static_cast<long long>(ii_a_.size()); }
+
 private:
+  PetscErrorCode ii_to_frame(const double *owned, std::vector<double> &frame);
+  std::vector<int> ii_i_, ii_j_;        // pairs of frame indices (each once, at least one owned)
+  std::vector<double> ii_a_, ii_w0_;    // W(r_ij, Hbar_ij); W(0, H_k) per frame particle
+  std::vector<double> ii_rt_, ii_g_;    // rho~ and w / rho~^2 per frame particle (ghosts exchanged)
+  std::vector<double> ii_gid_;          // global state index per frame particle
+  std::vector<double> ii_w_, ii_fa_, ii_fb_, ii_tmp_;
+  bool ii_owned(int k) const { return raw_of_[k] < n_own_; }
+
   PetscErrorCode build_frame(const HydroState &in);
   PetscErrorCode exchange_derived();
   template <class K> PetscErrorCode density_pass(double *need);

@@ -19,5 +19,10 @@ PetscErrorCode TSKDKSetLayout(TS ts, PetscInt n_position);
 /// F has the layout of the solution; only its kicked part (after the position block) is used.
 PetscErrorCode TSKDKSetCachedRHS(TS ts, Vec F);
 PetscErrorCode TSKDKGetCachedRHS(TS ts, Vec *F, PetscBool *valid);
+/// Drift velocity other than the state's velocity block (Imaeda-Inutsuka: positions move with the
+/// particle velocity V, solved from the half-kicked fluid velocity): drift(ctx, U, vd) fills the
+/// n_position entries of vd from the state U at the start of the drift.
+using KDKDrift = PetscErrorCode (*)(void *ctx, Vec U, PetscScalar *vd);
+PetscErrorCode TSKDKSetDrift(TS ts, KDKDrift drift, void *ctx);
 
 } // namespace sph

@@ -50,6 +50,9 @@ inline constexpr const char *comp_toff = "comp_toff";           // time the off 
 inline constexpr const char *laplace_u = "laplace_u";           // Laplacian of u (SPHENIX conduction)
 inline constexpr const char *alpha_max_ngb = "alpha_max_ngb";   // largest neighbour alpha
 inline constexpr const char *energy_density = "energy_density"; // q (DISPH)
+// Imaeda-Inutsuka: the velocity field that is not the state's (filter form: the particle velocity
+// V; mass-matrix form: the fluid velocity u = S V)
+inline constexpr const char *ii_velocity = "ii_velocity";
 } // namespace field
 
 class Particles {

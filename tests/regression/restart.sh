@@ -83,4 +83,28 @@ expect_error "not an HDF5 file" -restart "$W/text.h5"
 /usr/bin/python3 "$ROOT/scripts/make_ic_sod.py" "$W/ic.h5" --resolution 16 > /dev/null
 expect_error "not a restartable snapshot" -restart "$W/ic.h5"
 expect_error "holds a 3-D run, but -dim is 2" -restart "$W/half1/snapshot_0001.h5" -dim 2
+
+
+# Pictures: the kernel-interpolated map reproduces the two Sod states of the initial snapshot
+# (not a scatter plot: a smooth field on the grid), and scripts/movie makes one frame per snapshot.
+/usr/bin/python3 - "$ROOT/scripts" "$W/cd/snapshot_0000.h5" <<'PY'
+import sys
+sys.path.insert(0, sys.argv[1])
+import numpy as np
+import sphio
+s = sphio.load(sys.argv[2])
+img, ext = sphio.interpolate_map(s, "Density", 200)
+x = ext[0] + (np.arange(img.shape[1]) + 0.5) / img.shape[1] * (ext[1] - ext[0])
+left, right = img[:, (x > 0.1) & (x < 0.4)], img[:, (x > 1.1) & (x < 1.4)]
+print("map: left %.5f (std %.1e), right %.5f (std %.1e)" % (left.mean(), left.std(), right.mean(), right.std()))
+assert abs(left.mean() - 1) < 0.01 and left.std() < 0.01, "left state"
+assert abs(right.mean() - 0.125) < 0.00125 and right.std() < 0.0025, "right state"
+PY
+/usr/bin/python3 "$ROOT/scripts/movie" "$W/cd" --npix 64 > /dev/null
+[ "$(ls "$W/cd/movie" | grep -c '^frame_.*\.png$')" = 5 ] || { echo "FAIL: expected 5 movie frames"; exit 1; }
+/usr/bin/python3 "$ROOT/scripts/plot_scene.py" "$W/cd" --npix 64 > /dev/null
+for f in movie/frame_0004.png map_density.png timeseries.png profiles.png; do
+  [ -s "$W/cd/$f" ] || { echo "FAIL: $f not written"; exit 1; }
+done
+echo "pictures ok"
 echo "restart ok"

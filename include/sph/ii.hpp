@@ -1,0 +1,74 @@
+#pragma once
+// The Imaeda-Inutsuka velocity-separation solve (METHODS §5.4, level 0): given the fluid velocity
+// u at frozen positions, the particle velocities V minimise
+//   Phi(V) = 1/2 |S V - u|_W^2 + lambda/2 |V - u|_W^2,   W = diag(m_i / rho~_i),
+// i.e. (S^T W S + lambda W) V = (S^T W + lambda W) u, one SPD system per velocity component with the
+// same scalar operator, solved by a KSP with options prefix ii_ (CG and Jacobi unless -ii_ksp_type /
+// -ii_pc_type say otherwise). The operator is a shell (two neighbour gathers through the halo per
+// product) or the assembled MPIAIJ product S^T W S + lambda W (-ii_operator assembled, for PETSc's
+// own preconditioners). Our own preconditioners: Jacobi-scaled Neumann series and Chebyshev
+// polynomials of the operator (-ii_preconditioner neumann|chebyshev, degree -ii_poly_degree).
+#include <petscksp.h>
+
+#include <vector>
+
+#include "sph/config.hpp"
+#include "sph/hydro.hpp"
+
+namespace sph {
+
+/// Per-solve and accumulated solver record.
+struct IIStats {
+  long long solves = 0;     // one per velocity solve (all components)
+  long long krylov = 0;     // Krylov iterations, summed over components
+  long long failures = 0;   // solves whose KSP did not converge
+  double seconds = 0;
+  // last solve
+  int last_krylov = 0;
+  double last_r0 = 0, last_r = 0; // initial and final residual 2-norms (summed in quadrature over components)
+  double last_rel = 0;            // last_r / |b|
+  double last_sigma = 0;          // rms(V - u) / mean c over the owned particles (global)
+  double last_seconds = 0;
+  int last_reason = 0;
+  double max_rel = 0;             // worst final relative residual over the run
+  double sigma_max = 0;
+};
+
+template <int D> class IISolver {
+public:
+  IISolver(MPI_Comm comm, const Config &cfg, Hydro<D> &hydro) : comm_(comm), cfg_(cfg), hydro_(hydro) {}
+  ~IISolver();
+  IISolver(const IISolver &) = delete;
+  IISolver &operator=(const IISolver &) = delete;
+  /// Creates the KSP (reads -ii_ksp_*/-ii_pc_* now, so they count as used options).
+  PetscErrorCode create();
+  /// Sets up S at the state of `in` (positions and support radii).
+  PetscErrorCode setup(const HydroState &in);
+  /// V (dim * n interleaved) with smoothing closest to rhs (dim * n) in the sense above; V holds
+  /// the previous solution on input (used by -ii_initial_guess previous). c: sound speeds (for
+  /// the noise level sigma), ids: deterministic perturbation of the "perturbed" guess.
+  PetscErrorCode solve(const double *rhs, double *V, const double *c, const std::int64_t *ids);
+  /// y = S v for each component (the fluid velocity of particle velocities v).
+  PetscErrorCode smooth(const double *v, double *y);
+  const IIStats &stats() const { return stats_; }
+  /// Applies the operator (shell MATOP_MULT) or the polynomial preconditioner.
+  PetscErrorCode apply_normal(Vec x, Vec y);
+  PetscErrorCode apply_poly(Vec x, Vec y);
+  PetscErrorCode diagonal(Vec d);
+
+private:
+  PetscErrorCode ensure_size(int n);
+  PetscErrorCode estimate_lmax();
+  MPI_Comm comm_;
+  const Config &cfg_;
+  Hydro<D> &hydro_;
+  KSP ksp_ = nullptr;
+  Mat A_ = nullptr;      // shell or assembled normal operator
+  Vec b_ = nullptr, x_ = nullptr, r_ = nullptr, t1_ = nullptr, t2_ = nullptr, t3_ = nullptr;
+  int n_ = -1;
+  std::vector<double> dinv_; // inverse diagonal of the operator (polynomial preconditioners)
+  double lmax_ = 1.0;        // largest eigenvalue estimate of D^-1 A
+  IIStats stats_;
+};
+
+} // namespace sph

@@ -1,0 +1,313 @@
+#include "sph/ii.hpp"
+
+#include <petsc/private/petscimpl.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include "sph/scene.hpp"
+
+namespace sph {
+
+namespace {
+
+template <int D> PetscErrorCode shell_mult(Mat A, Vec x, Vec y) {
+  PetscFunctionBeginUser;
+  IISolver<D> *s;
+  PetscCall(MatShellGetContext(A, &s));
+  PetscCall(s->apply_normal(x, y));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode shell_diagonal(Mat A, Vec d) {
+  PetscFunctionBeginUser;
+  IISolver<D> *s;
+  PetscCall(MatShellGetContext(A, &s));
+  PetscCall(s->diagonal(d));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode pc_apply(PC pc, Vec x, Vec y) {
+  PetscFunctionBeginUser;
+  IISolver<D> *s;
+  PetscCall(PCShellGetContext(pc, &s));
+  PetscCall(s->apply_poly(x, y));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace
+
+template <int D> IISolver<D>::~IISolver() {
+  if (ksp_) KSPDestroy(&ksp_);
+  if (A_) MatDestroy(&A_);
+  for (Vec *v : {&b_, &x_, &r_, &t1_, &t2_, &t3_})
+    if (*v) VecDestroy(v);
+}
+
+template <int D> PetscErrorCode IISolver<D>::create() {
+  PetscFunctionBeginUser;
+  PetscCall(KSPCreate(comm_, &ksp_));
+  PetscCall(KSPSetOptionsPrefix(ksp_, "ii_"));
+  PetscCall(KSPSetType(ksp_, KSPCG));
+  PetscCall(KSPSetTolerances(ksp_, 1e-8, 1e-50, PETSC_DEFAULT, 1000));
+  PC pc;
+  PetscCall(KSPGetPC(ksp_, &pc));
+  if (cfg_.ii_preconditioner == "petsc") {
+    PetscCall(PCSetType(pc, PCJACOBI));
+  } else {
+    PetscCall(PCSetType(pc, PCSHELL));
+    PetscCall(PCShellSetContext(pc, this));
+    PetscCall(PCShellSetApply(pc, pc_apply<D>));
+    PetscCall(PCShellSetName(pc, cfg_.ii_preconditioner == "neumann" ? "Jacobi-scaled Neumann series"
+                                                                      : "Jacobi-scaled Chebyshev polynomial"));
+  }
+  PetscCall(KSPSetFromOptions(ksp_));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode IISolver<D>::ensure_size(int n) {
+  PetscFunctionBeginUser;
+  if (n == n_) PetscFunctionReturn(PETSC_SUCCESS);
+  for (Vec *v : {&b_, &x_, &r_, &t1_, &t2_, &t3_})
+    if (*v) PetscCall(VecDestroy(v));
+  if (A_) PetscCall(MatDestroy(&A_));
+  PetscCall(VecCreateMPI(comm_, n, PETSC_DETERMINE, &b_));
+  for (Vec *v : {&x_, &r_, &t1_, &t2_, &t3_}) PetscCall(VecDuplicate(b_, v));
+  if (!cfg_.ii_assembled) {
+    PetscCall(MatCreateShell(comm_, n, n, PETSC_DETERMINE, PETSC_DETERMINE, this, &A_));
+    PetscCall(MatShellSetOperation(A_, MATOP_MULT, (void (*)(void))shell_mult<D>));
+    PetscCall(MatShellSetOperation(A_, MATOP_MULT_TRANSPOSE, (void (*)(void))shell_mult<D>)); // symmetric
+    PetscCall(MatShellSetOperation(A_, MATOP_GET_DIAGONAL, (void (*)(void))shell_diagonal<D>));
+    PetscCall(MatSetOption(A_, MAT_SYMMETRIC, PETSC_TRUE));
+    PetscCall(MatSetOption(A_, MAT_SPD, PETSC_TRUE));
+  }
+  n_ = n;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode IISolver<D>::setup(const HydroState &in) {
+  PetscFunctionBeginUser;
+  PetscCall(hydro_.ii_setup(in));
+  PetscCall(ensure_size(in.n));
+  const double lambda = cfg_.ii_lambda;
+  std::vector<double> diag(in.n);
+  hydro_.ii_normal_diagonal(lambda, diag.data());
+  dinv_.resize(in.n);
+  for (int i = 0; i < in.n; ++i) dinv_[i] = 1.0 / diag[i];
+  if (cfg_.ii_assembled) {
+    Mat S, WS;
+    PetscCall(hydro_.ii_assemble(comm_, &S));
+    PetscCall(MatDuplicate(S, MAT_COPY_VALUES, &WS));
+    double *w;
+    PetscCall(VecGetArray(t1_, &w));
+    std::copy(hydro_.ii_weights().begin(), hydro_.ii_weights().end(), w);
+    PetscCall(VecRestoreArray(t1_, &w));
+    PetscCall(MatDiagonalScale(WS, t1_, nullptr));
+    if (A_) PetscCall(MatDestroy(&A_));
+    PetscCall(MatTransposeMatMult(S, WS, MAT_INITIAL_MATRIX, PETSC_DEFAULT, &A_));
+    PetscCall(VecScale(t1_, lambda));
+    PetscCall(MatDiagonalSet(A_, t1_, ADD_VALUES));
+    PetscCall(MatSetOption(A_, MAT_SYMMETRIC, PETSC_TRUE));
+    PetscCall(MatSetOption(A_, MAT_SPD, PETSC_TRUE));
+    PetscCall(MatDestroy(&S));
+    PetscCall(MatDestroy(&WS));
+  } else {
+    PetscCall(PetscObjectStateIncrease((PetscObject)A_)); // the operator changed with the positions
+  }
+  if (cfg_.ii_preconditioner != "petsc") PetscCall(estimate_lmax());
+  PetscCall(KSPSetOperators(ksp_, A_, A_));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode IISolver<D>::diagonal(Vec d) {
+  PetscFunctionBeginUser;
+  double *p;
+  PetscCall(VecGetArray(d, &p));
+  for (int i = 0; i < n_; ++i) p[i] = 1.0 / dinv_[i];
+  PetscCall(VecRestoreArray(d, &p));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode IISolver<D>::apply_normal(Vec x, Vec y) {
+  PetscFunctionBeginUser;
+  const double *px;
+  double *py;
+  PetscCall(VecGetArrayRead(x, &px));
+  PetscCall(VecGetArray(y, &py));
+  PetscCall(hydro_.ii_normal(px, py, cfg_.ii_lambda));
+  PetscCall(VecRestoreArray(y, &py));
+  PetscCall(VecRestoreArrayRead(x, &px));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// Power iteration for the largest eigenvalue of D^-1 A (deterministic start), with a margin: the
+// polynomials need an upper bound of the spectrum.
+template <int D> PetscErrorCode IISolver<D>::estimate_lmax() {
+  PetscFunctionBeginUser;
+  double *p;
+  PetscInt lo;
+  PetscCall(VecGetOwnershipRange(t1_, &lo, nullptr));
+  PetscCall(VecGetArray(t1_, &p));
+  for (int i = 0; i < n_; ++i) p[i] = 0.5 + hash_uniform(static_cast<std::uint64_t>(lo + i), 77);
+  PetscCall(VecRestoreArray(t1_, &p));
+  double est = 1.0;
+  for (int it = 0; it < 20; ++it) {
+    PetscReal nrm;
+    PetscCall(VecNormalize(t1_, &nrm));
+    PetscCall(MatMult(A_, t1_, t2_));
+    PetscCall(VecGetArray(t2_, &p));
+    for (int i = 0; i < n_; ++i) p[i] *= dinv_[i];
+    PetscCall(VecRestoreArray(t2_, &p));
+    PetscCall(VecNorm(t2_, NORM_2, &nrm));
+    est = nrm;
+    PetscCall(VecCopy(t2_, t1_));
+  }
+  lmax_ = 1.2 * est;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// z = p(B) D^-1 x with B = D^-1 A: Richardson (Neumann series, omega = 1 / lmax) or the Chebyshev
+// iteration on [lmax / 50, lmax], both from z = 0 with a fixed number of products: a fixed
+// symmetric positive-definite polynomial preconditioner, usable inside CG.
+template <int D> PetscErrorCode IISolver<D>::apply_poly(Vec x, Vec z) {
+  PetscFunctionBeginUser;
+  const int K = cfg_.ii_poly_degree;
+  double *pz, *pr, *pd;
+  const double *px, *pq;
+  PetscCall(VecSet(z, 0.0));
+  // r = D^-1 (x - A z) = D^-1 x
+  PetscCall(VecGetArrayRead(x, &px));
+  PetscCall(VecGetArray(r_, &pr));
+  for (int i = 0; i < n_; ++i) pr[i] = dinv_[i] * px[i];
+  PetscCall(VecRestoreArray(r_, &pr));
+  PetscCall(VecRestoreArrayRead(x, &px));
+  if (cfg_.ii_preconditioner == "neumann") {
+    const double omega = 1.0 / lmax_;
+    for (int k = 0; k <= K; ++k) {
+      PetscCall(VecAXPY(z, omega, r_));
+      if (k == K) break;
+      PetscCall(MatMult(A_, z, t3_));
+      PetscCall(VecGetArrayRead(x, &px));
+      PetscCall(VecGetArrayRead(t3_, &pq));
+      PetscCall(VecGetArray(r_, &pr));
+      for (int i = 0; i < n_; ++i) pr[i] = dinv_[i] * (px[i] - pq[i]);
+      PetscCall(VecRestoreArray(r_, &pr));
+      PetscCall(VecRestoreArrayRead(t3_, &pq));
+      PetscCall(VecRestoreArrayRead(x, &px));
+    }
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+  const double b = lmax_, a = lmax_ / 50.0;
+  const double theta = 0.5 * (b + a), delta = 0.5 * (b - a), sigma = theta / delta;
+  double rho0 = 1.0 / sigma;
+  PetscCall(VecCopy(r_, t2_)); // d = r / theta
+  PetscCall(VecScale(t2_, 1.0 / theta));
+  for (int k = 0; k < K; ++k) {
+    PetscCall(VecAXPY(z, 1.0, t2_));
+    if (k == K - 1) break;
+    PetscCall(MatMult(A_, t2_, t3_));
+    PetscCall(VecGetArrayRead(t3_, &pq));
+    PetscCall(VecGetArray(r_, &pr));
+    for (int i = 0; i < n_; ++i) pr[i] -= dinv_[i] * pq[i];
+    PetscCall(VecRestoreArray(r_, &pr));
+    PetscCall(VecRestoreArrayRead(t3_, &pq));
+    const double rho1 = 1.0 / (2.0 * sigma - rho0);
+    PetscCall(VecGetArray(t2_, &pd));
+    PetscCall(VecGetArray(r_, &pr));
+    for (int i = 0; i < n_; ++i) pd[i] = rho1 * rho0 * pd[i] + 2.0 * rho1 / delta * pr[i];
+    PetscCall(VecRestoreArray(r_, &pr));
+    PetscCall(VecRestoreArray(t2_, &pd));
+    rho0 = rho1;
+  }
+  (void)pz;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D>
+PetscErrorCode IISolver<D>::solve(const double *rhs, double *V, const double *c, const std::int64_t *ids) {
+  PetscFunctionBeginUser;
+  const double t0 = MPI_Wtime();
+  const int n = n_;
+  const double lambda = cfg_.ii_lambda;
+  const std::vector<double> &w = hydro_.ii_weights();
+  std::vector<double> comp(n), wz(n), st(n);
+  const std::string &guess = cfg_.ii_initial_guess;
+  PetscCall(KSPSetInitialGuessNonzero(ksp_, guess == "zero" ? PETSC_FALSE : PETSC_TRUE));
+  double r0sq = 0, rsq = 0, bsq = 0;
+  int its_total = 0, worst_reason = 1;
+  for (int a = 0; a < D; ++a) {
+    for (int i = 0; i < n; ++i) comp[i] = rhs[D * i + a], wz[i] = w[i] * comp[i];
+    PetscCall(hydro_.ii_ST(wz.data(), st.data())); // b = S^T W u + lambda W u
+    double *pb, *px;
+    PetscCall(VecGetArray(b_, &pb));
+    for (int i = 0; i < n; ++i) pb[i] = st[i] + lambda * wz[i];
+    PetscCall(VecRestoreArray(b_, &pb));
+    PetscCall(VecGetArray(x_, &px));
+    for (int i = 0; i < n; ++i) {
+      if (guess == "u") px[i] = comp[i];
+      else if (guess == "previous") px[i] = V[D * i + a];
+      else if (guess == "zero") px[i] = 0.0;
+      else px[i] = comp[i] + 0.02 * c[i] * (hash_uniform(static_cast<std::uint64_t>(ids[i]), 1000 + a) - 0.5);
+    }
+    PetscCall(VecRestoreArray(x_, &px));
+    PetscReal nb, nr0, nr;
+    PetscCall(VecNorm(b_, NORM_2, &nb));
+    PetscCall(MatMult(A_, x_, r_));
+    PetscCall(VecAYPX(r_, -1.0, b_));
+    PetscCall(VecNorm(r_, NORM_2, &nr0));
+    PetscCall(KSPSolve(ksp_, b_, x_));
+    PetscInt its;
+    KSPConvergedReason reason;
+    PetscCall(KSPGetIterationNumber(ksp_, &its));
+    PetscCall(KSPGetConvergedReason(ksp_, &reason));
+    PetscCall(MatMult(A_, x_, r_));
+    PetscCall(VecAYPX(r_, -1.0, b_));
+    PetscCall(VecNorm(r_, NORM_2, &nr));
+    its_total += static_cast<int>(its);
+    if (reason < 0) worst_reason = static_cast<int>(reason);
+    r0sq += nr0 * nr0, rsq += nr * nr, bsq += nb * nb;
+    const double *cx;
+    PetscCall(VecGetArrayRead(x_, &cx));
+    for (int i = 0; i < n; ++i) V[D * i + a] = cx[i];
+    PetscCall(VecRestoreArrayRead(x_, &cx));
+  }
+  // Noise level sigma_V = rms(V - u) / mean c.
+  double loc[3] = {0, 0, static_cast<double>(n)}, glob[3];
+  for (int i = 0; i < n; ++i) {
+    for (int a = 0; a < D; ++a) loc[0] += (V[D * i + a] - rhs[D * i + a]) * (V[D * i + a] - rhs[D * i + a]);
+    loc[1] += c ? c[i] : 1.0;
+  }
+  PetscCallMPI(MPI_Allreduce(loc, glob, 3, MPI_DOUBLE, MPI_SUM, comm_));
+  stats_.last_sigma = glob[2] > 0 && glob[1] > 0 ? std::sqrt(glob[0] / glob[2]) / (glob[1] / glob[2]) : 0.0;
+  stats_.sigma_max = std::max(stats_.sigma_max, stats_.last_sigma);
+  stats_.last_krylov = its_total;
+  stats_.last_r0 = std::sqrt(r0sq), stats_.last_r = std::sqrt(rsq);
+  stats_.last_rel = bsq > 0 ? std::sqrt(rsq / bsq) : 0.0;
+  stats_.max_rel = std::max(stats_.max_rel, stats_.last_rel);
+  stats_.last_reason = worst_reason;
+  if (worst_reason < 0) ++stats_.failures;
+  ++stats_.solves;
+  stats_.krylov += its_total;
+  stats_.last_seconds = MPI_Wtime() - t0;
+  stats_.seconds += stats_.last_seconds;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode IISolver<D>::smooth(const double *v, double *y) {
+  PetscFunctionBeginUser;
+  const int n = n_;
+  std::vector<double> comp(n), out(n);
+  for (int a = 0; a < D; ++a) {
+    for (int i = 0; i < n; ++i) comp[i] = v[D * i + a];
+    PetscCall(hydro_.ii_S(comp.data(), out.data()));
+    for (int i = 0; i < n; ++i) y[D * i + a] = out[i];
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template class IISolver<1>;
+template class IISolver<2>;
+template class IISolver<3>;
+
+} // namespace sph

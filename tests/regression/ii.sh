@@ -1,0 +1,81 @@
+#!/usr/bin/env bash
+# Imaeda-Inutsuka velocity separation (issue 6): the solver on the 2-D sinusoidal shear.
+# - acceptance 2: Wendland C4, lambda = 1e-2, level 0, 128^2: every solve reaches -ii_ksp_rtol 1e-8
+#   (true residual) within 100 Krylov iterations per component with the best preconditioner; the
+#   table for each preconditioner is printed;
+# - acceptance 3: two initial guesses give V within 10x the tolerance (Wendland C4, and M4 measured);
+# - acceptance 4: V after 10 steps agrees on 1 and 2 ranks to 1e-8 relative;
+# - the per-step solver record (ii_solver.csv) and the summary totals are written;
+# - the hydrodynamics with the scheme still conserves energy on Sod (kdk, 3-D, R = 16).
+source "$(dirname "$0")/common.sh"
+SH="-options_file $ROOT/options/shear.opts -velocity_separation ii -ii_lambda 1e-2"
+best=1000000
+printf "%-44s %10s %12s %10s\n" "preconditioner (128^2, 3 steps)" "its/solve" "max rel res" "s/solve"
+for pc in "-ii_pc_type none" "-ii_pc_type jacobi" "-ii_preconditioner neumann" "-ii_preconditioner chebyshev" \
+          "-ii_operator assembled -ii_pc_type icc" "-ii_operator assembled -ii_pc_type gamg"; do
+  quiet "$SPH" $SH -scene_resolution 128 -ts_max_steps 3 -ii_initial_guess zero -ii_ksp_rtol 1e-8 $pc -output_dir "$W/pc"
+  line=$(/usr/bin/python3 - "$W/pc" "$pc" <<'PY'
+import csv, json, sys
+v = json.load(open(sys.argv[1] + "/summary.json"))["velocity_separation"]
+rows = list(csv.DictReader(open(sys.argv[1] + "/ii_solver.csv")))
+assert len(rows) == v["solves"] >= 4, (len(rows), v["solves"])
+assert v["failures"] == 0
+per = v["krylov_per_solve"] / 2  # two velocity components per solve
+print("%-44s %10.1f %12.2e %10.4f %d %s" % (sys.argv[2], per, v["residual_relative_max"], v["seconds"] / v["solves"],
+                                           round(per), "ok" if v["residual_relative_max"] <= 1e-8 else "tol"))
+PY
+)
+  echo "${line% * *}"
+  its=$(echo "$line" | awk '{print $(NF-1)}'); ok=$(echo "$line" | awk '{print $NF}')
+  [ "$ok" = ok ] && [ "$its" -lt "$best" ] && best=$its
+done
+[ "$best" -le 100 ] || { echo "FAIL: best preconditioner needs $best > 100 iterations"; exit 1; }
+echo "best preconditioner reaching the tolerance: $best Krylov iterations per component and solve"
+
+# Uniqueness: the initial snapshot's V from two guesses (solve at the same state).
+for k in wendland_c4 m4; do
+  for g in u zero; do
+    quiet "$SPH" $SH -sph_kernel $k -ts_max_steps 0 -ii_initial_guess $g -ii_ksp_rtol 1e-10 -output_dir "$W/g_${k}_$g"
+  done
+done
+/usr/bin/python3 - "$W" <<'PY'
+import sys
+import h5py
+import numpy as np
+def load(p):
+    with h5py.File(p, "r") as f:
+        o = np.argsort(f["PartType0/ParticleIDs"][:])
+        return f["PartType0/ParticleVelocities"][:][o], f["PartType0/Velocities"][:][o]
+for k, limit in (("wendland_c4", 1e-9), ("m4", None)):
+    Va, u = load("%s/g_%s_u/snapshot_0000.h5" % (sys.argv[1], k))
+    Vb, _ = load("%s/g_%s_zero/snapshot_0000.h5" % (sys.argv[1], k))
+    d = np.linalg.norm(Va - Vb) / np.linalg.norm(u)
+    print("uniqueness %-12s ||V_u - V_0|| / ||u|| = %.2e (tolerance 1e-10)%s" % (k, d, "" if limit else " (measured)"))
+    if limit is not None and not d <= limit:
+        raise SystemExit("FAIL: V depends on the initial guess beyond 10x the tolerance")
+PY
+
+# Parallel: V after 10 steps on 1 and 2 ranks.
+for n in 1 2; do
+  quiet mpirun_n $n "$SPH" $SH -ts_max_steps 10 -ii_ksp_rtol 1e-12 -output_dir "$W/p$n"
+done
+/usr/bin/python3 - "$W" <<'PY'
+import sys
+import h5py
+import numpy as np
+def load(p):
+    with h5py.File(p, "r") as f:
+        o = np.argsort(f["PartType0/ParticleIDs"][:])
+        return f["PartType0/ParticleVelocities"][:][o]
+a, b = load(sys.argv[1] + "/p1/snapshot_0001.h5"), load(sys.argv[1] + "/p2/snapshot_0001.h5")
+d = np.abs(a - b).max() / np.abs(a).max()
+print("V on 1 vs 2 ranks after 10 steps: max relative difference %.2e" % d)
+if not d <= 1e-8:
+    raise SystemExit("FAIL: 1 and 2 ranks differ")
+PY
+
+# Sod with the scheme: energy conserved by kdk, the solve converges every step.
+quiet "$SPH" -scene sod -dim 3 -scene_resolution 16 -velocity_separation ii -output_dir "$W/sod"
+$CHECK value "$W/sod/summary.json" conservation.energy_rel_drift_max "<=" 1e-3
+$CHECK value "$W/sod/summary.json" velocity_separation.failures == 0
+echo "ii ok"
