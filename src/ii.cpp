@@ -50,7 +50,10 @@ template <int D> PetscErrorCode IISolver<D>::create() {
   PetscCall(KSPCreate(comm_, &ksp_));
   PetscCall(KSPSetOptionsPrefix(ksp_, "ii_"));
   PetscCall(KSPSetType(ksp_, KSPCG));
-  PetscCall(KSPSetTolerances(ksp_, 1e-8, 1e-50, PETSC_DEFAULT, 1000));
+  PetscCall(KSPSetTolerances(ksp_, 1e-8, 1e-50, 1e30, 1000));
+  // Convergence on the true residual, relative to the largest right-hand side of the components
+  // (set per solve through atol: a component can be zero, e.g. v_y of a plane shear).
+  PetscCall(KSPSetNormType(ksp_, KSP_NORM_UNPRECONDITIONED));
   PC pc;
   PetscCall(KSPGetPC(ksp_, &pc));
   if (cfg_.ii_preconditioner == "petsc") {
@@ -63,6 +66,7 @@ template <int D> PetscErrorCode IISolver<D>::create() {
                                                                       : "Jacobi-scaled Chebyshev polynomial"));
   }
   PetscCall(KSPSetFromOptions(ksp_));
+  PetscCall(KSPGetTolerances(ksp_, &rtol_, &atol_, nullptr, &maxit_));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -236,12 +240,25 @@ PetscErrorCode IISolver<D>::solve(const double *rhs, double *V, const double *c,
   PetscCall(KSPSetInitialGuessNonzero(ksp_, guess == "zero" ? PETSC_FALSE : PETSC_TRUE));
   double r0sq = 0, rsq = 0, bsq = 0;
   int its_total = 0, worst_reason = 1;
+  // Right-hand sides b = S^T W u + lambda W u of every component first: the tolerance is relative to
+  // the whole field, |r_a| <= rtol |b| / sqrt(dim) for each component a, so |r| <= rtol |b|.
+  std::vector<std::vector<double>> B(D, std::vector<double>(n));
+  double bmax = 0;
   for (int a = 0; a < D; ++a) {
     for (int i = 0; i < n; ++i) comp[i] = rhs[D * i + a], wz[i] = w[i] * comp[i];
-    PetscCall(hydro_.ii_ST(wz.data(), st.data())); // b = S^T W u + lambda W u
+    PetscCall(hydro_.ii_ST(wz.data(), st.data()));
+    double loc = 0, glob;
+    for (int i = 0; i < n; ++i) B[a][i] = st[i] + lambda * wz[i], loc += B[a][i] * B[a][i];
+    PetscCallMPI(MPI_Allreduce(&loc, &glob, 1, MPI_DOUBLE, MPI_SUM, comm_));
+    bmax += glob;
+  }
+  bmax = std::sqrt(bmax / D);
+  PetscCall(KSPSetTolerances(ksp_, rtol_, std::max(atol_, rtol_ * bmax), 1e30, maxit_));
+  for (int a = 0; a < D; ++a) {
+    for (int i = 0; i < n; ++i) comp[i] = rhs[D * i + a];
     double *pb, *px;
     PetscCall(VecGetArray(b_, &pb));
-    for (int i = 0; i < n; ++i) pb[i] = st[i] + lambda * wz[i];
+    std::copy(B[a].begin(), B[a].end(), pb);
     PetscCall(VecRestoreArray(b_, &pb));
     PetscCall(VecGetArray(x_, &px));
     for (int i = 0; i < n; ++i) {

@@ -68,6 +68,8 @@ private:
   int n_ = -1;
   std::vector<double> dinv_; // inverse diagonal of the operator (polynomial preconditioners)
   double lmax_ = 1.0;        // largest eigenvalue estimate of D^-1 A
+  PetscReal rtol_ = 1e-8, atol_ = 1e-50; // the user's tolerances (-ii_ksp_rtol, -ii_ksp_atol)
+  PetscInt maxit_ = 1000;
   IIStats stats_;
 };
 

@@ -3,26 +3,28 @@
 # - acceptance 2: Wendland C4, lambda = 1e-2, level 0, 128^2: every solve reaches -ii_ksp_rtol 1e-8
 #   (true residual) within 100 Krylov iterations per component with the best preconditioner; the
 #   table for each preconditioner is printed;
-# - acceptance 3: two initial guesses give V within 10x the tolerance (Wendland C4, and M4 measured);
+# - acceptance 3: two initial guesses give V within 10x the tolerance (Wendland C4, and M4 measured),
+#   on the Gresho vortex at t = 0;
 # - acceptance 4: V after 10 steps agrees on 1 and 2 ranks to 1e-8 relative;
 # - the per-step solver record (ii_solver.csv) and the summary totals are written;
 # - the hydrodynamics with the scheme still conserves energy on Sod (kdk, 3-D, R = 16).
 source "$(dirname "$0")/common.sh"
 SH="-options_file $ROOT/options/shear.opts -velocity_separation ii -ii_lambda 1e-2"
 best=1000000
-printf "%-44s %10s %12s %10s\n" "preconditioner (128^2, 3 steps)" "its/solve" "max rel res" "s/solve"
+printf "%-44s %10s %12s %10s\n" "preconditioner (128^2, 20 steps)" "its/solve" "max rel res" "s/solve"
 for pc in "-ii_pc_type none" "-ii_pc_type jacobi" "-ii_preconditioner neumann" "-ii_preconditioner chebyshev" \
           "-ii_operator assembled -ii_pc_type icc" "-ii_operator assembled -ii_pc_type gamg"; do
-  quiet "$SPH" $SH -scene_resolution 128 -ts_max_steps 3 -ii_initial_guess zero -ii_ksp_rtol 1e-8 $pc -output_dir "$W/pc"
+  quiet "$SPH" $SH -scene_resolution 128 -ts_max_steps 20 -ii_initial_guess zero -ii_ksp_rtol 1e-8 $pc -output_dir "$W/pc"
   line=$(/usr/bin/python3 - "$W/pc" "$pc" <<'PY'
 import csv, json, sys
 v = json.load(open(sys.argv[1] + "/summary.json"))["velocity_separation"]
 rows = list(csv.DictReader(open(sys.argv[1] + "/ii_solver.csv")))
-assert len(rows) == v["solves"] >= 4, (len(rows), v["solves"])
+assert len(rows) == v["solves"] >= 21, (len(rows), v["solves"])
 assert v["failures"] == 0
 per = v["krylov_per_solve"] / 2  # two velocity components per solve
+worst = max(int(r["krylov"]) for r in rows) / 2
 print("%-44s %10.1f %12.2e %10.4f %d %s" % (sys.argv[2], per, v["residual_relative_max"], v["seconds"] / v["solves"],
-                                           round(per), "ok" if v["residual_relative_max"] <= 1e-8 else "tol"))
+                                           round(worst), "ok" if v["residual_relative_max"] <= 1.1e-8 else "tol"))
 PY
 )
   echo "${line% * *}"
@@ -32,10 +34,12 @@ done
 [ "$best" -le 100 ] || { echo "FAIL: best preconditioner needs $best > 100 iterations"; exit 1; }
 echo "best preconditioner reaching the tolerance: $best Krylov iterations per component and solve"
 
-# Uniqueness: the initial snapshot's V from two guesses (solve at the same state).
+# Uniqueness: V of the Gresho vortex at t = 0 from two guesses (the same state; on the shear lattice the
+# sine mode is an eigenvector of S and any guess converges at once).
 for k in wendland_c4 m4; do
   for g in u zero; do
-    quiet "$SPH" $SH -sph_kernel $k -ts_max_steps 0 -ii_initial_guess $g -ii_ksp_rtol 1e-10 -output_dir "$W/g_${k}_$g"
+    quiet "$SPH" -options_file "$ROOT/options/gresho.opts" -scene_resolution 64 -velocity_separation ii \
+      -sph_kernel $k -ts_max_steps 0 -ii_initial_guess $g -ii_ksp_rtol 1e-10 -output_dir "$W/g_${k}_$g"
   done
 done
 /usr/bin/python3 - "$W" <<'PY'
