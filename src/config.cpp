@@ -240,10 +240,11 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
                             {"none", "ii"}, &vs));
     ii = vs == 1;
     if (ii) {
-      PetscCall(PetscOptionsInt("-ii_level", "0: positions frozen at the predictor (linear solve)", "", ii_level,
-                                &ii_level, nullptr));
-      PetscCheck(ii_level == 0, comm, PETSC_ERR_USER,
-                 "-ii_level %d: only level 0 (positions frozen at the predictor) is available", ii_level);
+      PetscCall(PetscOptionsInt("-ii_level",
+                                "0: positions frozen at the predictor (linear solve); 1: positions x + dt V implicit "
+                                "(Newton-Krylov, kdk)",
+                                "", ii_level, &ii_level, nullptr));
+      PetscCheck(ii_level == 0 || ii_level == 1, comm, PETSC_ERR_USER, "-ii_level %d: must be 0 or 1", ii_level);
       int form = ii_mass_matrix ? 1 : 0;
       PetscCall(choice_option(PetscOptionsObject, comm, "-ii_form",
                               "filter: V from S V = u; mass_matrix: dV/dt from S A = a", {"filter", "mass_matrix"},

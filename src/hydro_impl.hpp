@@ -1389,7 +1389,7 @@ template <int D> void Hydro<D>::ii_normal_diagonal(double lambda, double *d) con
   }
 }
 
-template <int D> PetscErrorCode Hydro<D>::ii_assemble(MPI_Comm comm, Mat *S) const {
+template <int D> PetscErrorCode Hydro<D>::ii_assemble(MPI_Comm comm, Mat *S, int dof, double shift) const {
   PetscFunctionBeginUser;
   std::vector<PetscInt> dnz(n_own_, 1), onz(n_own_, 0);
   long long n = n_own_, offset = 0;
@@ -1405,26 +1405,30 @@ template <int D> PetscErrorCode Hydro<D>::ii_assemble(MPI_Comm comm, Mat *S) con
     if (ii_owned(i)) ++(local(j) ? dnz : onz)[raw_of_[i]];
     if (ii_owned(j)) ++(local(i) ? dnz : onz)[raw_of_[j]];
   }
-  for (int i = 0; i < n_own_; ++i) dnz[i] = std::min<PetscInt>(dnz[i], n_own_);
-  PetscCall(MatCreateAIJ(comm, n_own_, n_own_, PETSC_DETERMINE, PETSC_DETERMINE, 0, dnz.data(), 0, onz.data(), S));
+  std::vector<PetscInt> dn(static_cast<size_t>(dof) * n_own_), on(static_cast<size_t>(dof) * n_own_);
+  for (int i = 0; i < n_own_; ++i)
+    for (int a = 0; a < dof; ++a)
+      dn[dof * i + a] = std::min<PetscInt>(dnz[i], n_own_), on[dof * i + a] = onz[i];
+  const PetscInt nl = static_cast<PetscInt>(dof) * n_own_;
+  PetscCall(MatCreateAIJ(comm, nl, nl, PETSC_DETERMINE, PETSC_DETERMINE, 0, dn.data(), 0, on.data(), S));
   PetscCall(MatSetOption(*S, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_FALSE));
+  auto add = [&](long long gi, long long gj, double val) -> PetscErrorCode {
+    PetscFunctionBeginUser;
+    for (int a = 0; a < dof; ++a) {
+      const PetscInt r = static_cast<PetscInt>(dof * gi + a), c = static_cast<PetscInt>(dof * gj + a);
+      PetscCall(MatSetValues(*S, 1, &r, 1, &c, &val, ADD_VALUES));
+    }
+    PetscFunctionReturn(PETSC_SUCCESS);
+  };
   for (int i = 0; i < n_own_; ++i) {
     const int k = frame_of_[i];
-    const PetscInt row = static_cast<PetscInt>(offset + i);
-    const PetscScalar val = fm_[k] * ii_w0_[k] / ii_rt_[k];
-    PetscCall(MatSetValues(*S, 1, &row, 1, &row, &val, ADD_VALUES));
+    PetscCall(add(offset + i, offset + i, fm_[k] * ii_w0_[k] / ii_rt_[k] + shift));
   }
   for (size_t p = 0; p < np; ++p) {
     const int i = ii_i_[p], j = ii_j_[p];
-    const PetscInt gi = static_cast<PetscInt>(ii_gid_[i]), gj = static_cast<PetscInt>(ii_gid_[j]);
-    if (ii_owned(i)) {
-      const PetscScalar val = fm_[j] * ii_a_[p] / ii_rt_[i];
-      PetscCall(MatSetValues(*S, 1, &gi, 1, &gj, &val, ADD_VALUES));
-    }
-    if (ii_owned(j)) {
-      const PetscScalar val = fm_[i] * ii_a_[p] / ii_rt_[j];
-      PetscCall(MatSetValues(*S, 1, &gj, 1, &gi, &val, ADD_VALUES));
-    }
+    const long long gi = static_cast<long long>(ii_gid_[i]), gj = static_cast<long long>(ii_gid_[j]);
+    if (ii_owned(i)) PetscCall(add(gi, gj, fm_[j] * ii_a_[p] / ii_rt_[i]));
+    if (ii_owned(j)) PetscCall(add(gj, gi, fm_[i] * ii_a_[p] / ii_rt_[j]));
   }
   PetscCall(MatAssemblyBegin(*S, MAT_FINAL_ASSEMBLY));
   PetscCall(MatAssemblyEnd(*S, MAT_FINAL_ASSEMBLY));

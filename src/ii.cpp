@@ -38,8 +38,17 @@ template <int D> PetscErrorCode pc_apply(PC pc, Vec x, Vec y) {
 
 } // namespace
 
+template <int D> PetscErrorCode snes_residual(SNES, Vec V, Vec F, void *ctx) {
+  return static_cast<IISolver<D> *>(ctx)->residual(V, F);
+}
+
 template <int D> IISolver<D>::~IISolver() {
   if (ksp_) KSPDestroy(&ksp_);
+  if (snes_) SNESDestroy(&snes_);
+  if (J_) MatDestroy(&J_);
+  if (P_) MatDestroy(&P_);
+  if (X_) VecDestroy(&X_);
+  if (R_) VecDestroy(&R_);
   if (A_) MatDestroy(&A_);
   for (Vec *v : {&b_, &x_, &r_, &t1_, &t2_, &t3_})
     if (*v) VecDestroy(v);
@@ -47,6 +56,20 @@ template <int D> IISolver<D>::~IISolver() {
 
 template <int D> PetscErrorCode IISolver<D>::create() {
   PetscFunctionBeginUser;
+  if (cfg_.ii_level == 1) { // Newton-Krylov on F(V) = S(x0 + dt V) V + lambda (V - u) - u
+    PetscCall(SNESCreate(comm_, &snes_));
+    PetscCall(SNESSetOptionsPrefix(snes_, "ii_"));
+    PetscCall(SNESSetType(snes_, SNESNEWTONLS));
+    SNESLineSearch ls;
+    PetscCall(SNESGetLineSearch(snes_, &ls));
+    PetscCall(SNESLineSearchSetType(ls, SNESLINESEARCHBT));
+    PetscCall(SNESSetTolerances(snes_, 1e-50, 1e-8, 0.0, 20, 10000));
+    KSP ksp;
+    PetscCall(SNESGetKSP(snes_, &ksp));
+    PetscCall(KSPSetType(ksp, KSPGMRES));
+    PetscCall(KSPSetTolerances(ksp, 1e-6, 1e-50, PETSC_DEFAULT, 500));
+    PetscCall(SNESSetFromOptions(snes_));
+  } // level 0's KSP as well: the set-up solve and the first drift velocity
   PetscCall(KSPCreate(comm_, &ksp_));
   PetscCall(KSPSetOptionsPrefix(ksp_, "ii_"));
   PetscCall(KSPSetType(ksp_, KSPCG));
@@ -73,6 +96,7 @@ template <int D> PetscErrorCode IISolver<D>::create() {
 template <int D> PetscErrorCode IISolver<D>::ensure_size(int n) {
   PetscFunctionBeginUser;
   if (n == n_) PetscFunctionReturn(PETSC_SUCCESS);
+  if (n_ >= 0) PetscCall(KSPReset(ksp_)); // new local size after a migration
   for (Vec *v : {&b_, &x_, &r_, &t1_, &t2_, &t3_})
     if (*v) PetscCall(VecDestroy(v));
   if (A_) PetscCall(MatDestroy(&A_));
@@ -320,6 +344,99 @@ template <int D> PetscErrorCode IISolver<D>::smooth(const double *v, double *y) 
     PetscCall(hydro_.ii_S(comp.data(), out.data()));
     for (int i = 0; i < n; ++i) y[D * i + a] = out[i];
   }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode IISolver<D>::residual(Vec Vv, Vec F) {
+  PetscFunctionBeginUser;
+  const int n = base_.n;
+  const double *v;
+  double *f;
+  PetscCall(VecGetArrayRead(Vv, &v));
+  xt_.resize(static_cast<size_t>(D) * n);
+  for (int k = 0; k < D * n; ++k) xt_[k] = base_.x[k] + dt1_ * v[k];
+  HydroState s = base_;
+  s.x = xt_.data();
+  PetscCall(hydro_.ii_setup(s));
+  comp_.resize(n), out_.resize(static_cast<size_t>(D) * n);
+  for (int a = 0; a < D; ++a) {
+    for (int i = 0; i < n; ++i) comp_[i] = v[D * i + a];
+    std::vector<double> y(n);
+    PetscCall(hydro_.ii_S(comp_.data(), y.data()));
+    for (int i = 0; i < n; ++i) out_[D * i + a] = y[i];
+  }
+  const double lambda = cfg_.ii_lambda;
+  PetscCall(VecGetArray(F, &f));
+  for (int k = 0; k < D * n; ++k) f[k] = out_[k] + lambda * v[k] - (1.0 + lambda) * u1_[k];
+  PetscCall(VecRestoreArray(F, &f));
+  PetscCall(VecRestoreArrayRead(Vv, &v));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D>
+PetscErrorCode IISolver<D>::solve_implicit(const HydroState &in, double dt, const double *u, double *V,
+                                           const double *c) {
+  PetscFunctionBeginUser;
+  const double t0 = MPI_Wtime();
+  const int n = in.n, nl = D * n;
+  base_ = in, dt1_ = dt;
+  u1_.assign(u, u + nl);
+  // Preconditioner: the level-0 operator S(x0) + lambda I, interlaced over the components.
+  PetscCall(hydro_.ii_setup(in));
+  if (P_) PetscCall(MatDestroy(&P_));
+  PetscCall(hydro_.ii_assemble(comm_, &P_, D, cfg_.ii_lambda));
+  PetscInt cur = -1;
+  if (X_) PetscCall(VecGetLocalSize(X_, &cur));
+  if (cur != nl) {
+    if (X_) PetscCall(SNESReset(snes_)); // new local size after a migration
+    if (X_) PetscCall(VecDestroy(&X_));
+    if (R_) PetscCall(VecDestroy(&R_));
+    if (J_) PetscCall(MatDestroy(&J_));
+    PetscCall(VecCreateMPI(comm_, nl, PETSC_DETERMINE, &X_));
+    PetscCall(VecDuplicate(X_, &R_));
+    PetscCall(SNESSetFunction(snes_, R_, snes_residual<D>, this));
+    PetscCall(MatCreateSNESMF(snes_, &J_));
+  }
+  PetscCall(SNESSetJacobian(snes_, J_, P_, MatMFFDComputeJacobian, nullptr));
+  double *x;
+  PetscCall(VecGetArray(X_, &x));
+  for (int k = 0; k < nl; ++k) x[k] = cfg_.ii_initial_guess == "previous" ? V[k] : u[k];
+  PetscCall(VecRestoreArray(X_, &x));
+  PetscCall(residual(X_, R_));
+  PetscReal f0, f1;
+  PetscCall(VecNorm(R_, NORM_2, &f0));
+  PetscCall(SNESSolve(snes_, nullptr, X_));
+  PetscInt its, lits;
+  SNESConvergedReason reason;
+  PetscCall(SNESGetIterationNumber(snes_, &its));
+  PetscCall(SNESGetLinearSolveIterations(snes_, &lits));
+  PetscCall(SNESGetConvergedReason(snes_, &reason));
+  PetscCall(residual(X_, R_));
+  PetscCall(VecNorm(R_, NORM_2, &f1));
+  const double *cx;
+  PetscCall(VecGetArrayRead(X_, &cx));
+  std::copy(cx, cx + nl, V);
+  PetscCall(VecRestoreArrayRead(X_, &cx));
+  // The frame of the last residual is at x0 + dt V; the next evaluation builds its own.
+  double loc[3] = {0, 0, static_cast<double>(n)}, glob[3];
+  for (int k = 0; k < nl; ++k) loc[0] += (V[k] - u[k]) * (V[k] - u[k]);
+  for (int i = 0; i < n; ++i) loc[1] += c[i];
+  PetscCallMPI(MPI_Allreduce(loc, glob, 3, MPI_DOUBLE, MPI_SUM, comm_));
+  stats_.last_sigma = glob[2] > 0 && glob[1] > 0 ? std::sqrt(glob[0] / glob[2]) / (glob[1] / glob[2]) : 0.0;
+  stats_.sigma_max = std::max(stats_.sigma_max, stats_.last_sigma);
+  stats_.last_newton = static_cast<int>(its);
+  stats_.newton += its;
+  stats_.newton_max = std::max(stats_.newton_max, static_cast<int>(its));
+  stats_.last_krylov = static_cast<int>(lits);
+  stats_.krylov += lits;
+  stats_.last_r0 = f0, stats_.last_r = f1;
+  stats_.last_rel = f0 > 0 ? f1 / f0 : 0.0;
+  stats_.max_rel = std::max(stats_.max_rel, stats_.last_rel);
+  stats_.last_reason = static_cast<int>(reason);
+  if (reason < 0) ++stats_.failures;
+  ++stats_.solves;
+  stats_.last_seconds = MPI_Wtime() - t0;
+  stats_.seconds += stats_.last_seconds;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

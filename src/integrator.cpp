@@ -73,7 +73,7 @@ PetscErrorCode TSStep_KDK(TS ts) {
     k->vd.resize(static_cast<size_t>(nx));
     PetscCall(VecRestoreArrayRead(k->F, &f));
     PetscCall(VecRestoreArray(U, &u));
-    PetscCall(k->drift(k->drift_ctx, U, k->vd.data()));
+    PetscCall(k->drift(k->drift_ctx, U, dt, k->vd.data()));
     PetscCall(VecGetArray(U, &u));
     PetscCall(VecGetArrayRead(k->F, &f));
     for (PetscInt i = 0; i < nx; ++i) u[i] += dt * k->vd[i];

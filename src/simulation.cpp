@@ -78,8 +78,8 @@ private:
   static PetscErrorCode rhs_callback(TS, PetscReal t, Vec U, Vec F, void *ctx) {
     return static_cast<Simulation *>(ctx)->evaluate(U, F, t);
   }
-  static PetscErrorCode drift_callback(void *ctx, Vec U, PetscScalar *vd) {
-    return static_cast<Simulation *>(ctx)->ii_drift(U, vd);
+  static PetscErrorCode drift_callback(void *ctx, Vec U, PetscReal dt, PetscScalar *vd) {
+    return static_cast<Simulation *>(ctx)->ii_drift(U, vd, dt);
   }
   static PetscErrorCode sundials_callback(void *ctx, double t, Vec U, Vec F, int part) {
     return static_cast<Simulation *>(ctx)->evaluate(U, F, t, part);
@@ -93,7 +93,8 @@ private:
   PetscErrorCode create_integrator();
   /// Imaeda-Inutsuka (filter form): the particle velocities V for the state U (positions frozen),
   /// into vd (may be null) and the ii_velocity field; one solver record per call.
-  PetscErrorCode ii_drift(Vec U, PetscScalar *vd);
+  /// dt > 0 with -ii_level 1: V is solved with the positions x + dt V implicit.
+  PetscErrorCode ii_drift(Vec U, PetscScalar *vd, double dt = 0);
   /// One regularised solve at positions x (support radii H): out ~ S^-1 rhs (out holds the guess).
   PetscErrorCode ii_solve(const double *x, const double *rhs, const double *u, const double *m, const double *H,
                           const double *c, double *out);
@@ -845,7 +846,7 @@ PetscErrorCode Simulation<D>::ii_solve(const double *x, const double *rhs, const
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-template <int D> PetscErrorCode Simulation<D>::ii_drift(Vec U, PetscScalar *vd) {
+template <int D> PetscErrorCode Simulation<D>::ii_drift(Vec U, PetscScalar *vd, double dt) {
   PetscFunctionBeginUser;
   const double *u;
   double *m, *H, *c, *V;
@@ -854,7 +855,15 @@ template <int D> PetscErrorCode Simulation<D>::ii_drift(Vec U, PetscScalar *vd) 
   PetscCall(parts_.get(field::H, &H));
   PetscCall(parts_.get(field::sound_speed, &c));
   PetscCall(parts_.get(field::ii_velocity, &V));
-  PetscErrorCode ierr = ii_solve(u, u + D * n_, u + 2 * D * n_, m, H, c, V);
+  PetscErrorCode ierr;
+  if (cfg_.ii_level == 1 && dt > 0) {
+    HydroState s;
+    s.n = n_, s.x = u, s.v = u + D * n_, s.u = u + 2 * D * n_, s.m = m, s.H = H;
+    ierr = ii_->solve_implicit(s, dt, u + D * n_, V, c);
+    if (!ierr) ierr = ii_record();
+  } else {
+    ierr = ii_solve(u, u + D * n_, u + 2 * D * n_, m, H, c, V);
+  }
   if (!ierr && vd) std::copy(V, V + D * n_, vd);
   PetscCall(parts_.restore(field::ii_velocity, &V));
   PetscCall(parts_.restore(field::sound_speed, &c));
@@ -872,13 +881,13 @@ template <int D> PetscErrorCode Simulation<D>::ii_record() {
   if (rank_ != 0) PetscFunctionReturn(PETSC_SUCCESS);
   const IIStats &st = ii_->stats();
   char buf[256];
-  std::snprintf(buf, sizeof buf, "%lld,%.12g,%d,%.6e,%.6e,%.6e,%.6e,%.6e,%d\n", step_, t_, st.last_krylov, st.last_r0,
-                st.last_r, st.last_rel, st.last_seconds, st.last_sigma, st.last_reason);
+  std::snprintf(buf, sizeof buf, "%lld,%.12g,%d,%d,%.6e,%.6e,%.6e,%.6e,%.6e,%d\n", step_, t_, st.last_newton,
+                st.last_krylov, st.last_r0, st.last_r, st.last_rel, st.last_seconds, st.last_sigma, st.last_reason);
   ii_rows_ += buf;
   if (!dirs_ready_) PetscFunctionReturn(PETSC_SUCCESS);
   const std::string path = cfg_.output_dir + "/ii_solver.csv";
   std::ofstream out(path, ii_header_ ? std::ios::app : std::ios::trunc);
-  if (!ii_header_) out << "step,time,krylov,residual_initial,residual_final,residual_relative,seconds,sigma_V,reason\n";
+  if (!ii_header_) out << "step,time,newton,krylov,residual_initial,residual_final,residual_relative,seconds,sigma_V,reason\n";
   ii_header_ = true;
   out << ii_rows_;
   ii_rows_.clear();
@@ -893,6 +902,8 @@ template <int D> PetscErrorCode Simulation<D>::create_integrator() {
     PetscFunctionReturn(PETSC_SUCCESS);
   }
   ii_in_rhs_ = true;
+  PetscCheck(!(cfg_.ii && cfg_.ii_level == 1), comm_, PETSC_ERR_USER,
+             "-ii_level 1 (implicit positions in the drift) needs -integrator ts -ts_type kdk");
   if (!sun_) sun_ = std::make_unique<SundialsStepper>(comm_, cfg_, sundials_callback, this);
   double h0 = sun_->next_step() > 0 ? sun_->next_step() : dt_;
   if (!(h0 > 0)) { // first creation: start from the explicit bounds
@@ -995,6 +1006,8 @@ template <int D> PetscErrorCode Simulation<D>::create_ts() {
   }
   ii_in_rhs_ = !kdk_; // kdk drifts with V solved once per step; other methods solve in every stage
   if (cfg_.ii && !cfg_.ii_mass_matrix && kdk_) PetscCall(TSKDKSetDrift(ts_, drift_callback, this));
+  PetscCheck(!(cfg_.ii && cfg_.ii_level == 1 && (!kdk_ || cfg_.ii_mass_matrix)), comm_, PETSC_ERR_USER,
+             "-ii_level 1 (implicit positions in the drift) needs -ts_type kdk and -ii_form filter");
   PetscCall(TSSetUp(ts_));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -1945,6 +1958,9 @@ template <int D> PetscErrorCode Simulation<D>::write_summary() {
     v.set("initial_guess", cfg_.ii_initial_guess);
     v.set("solves", st.solves);
     v.set("krylov_iterations", st.krylov);
+    v.set("newton_iterations", st.newton);
+    v.set("newton_per_solve", st.solves > 0 ? static_cast<double>(st.newton) / st.solves : 0.0);
+    v.set("newton_max", st.newton_max);
     v.set("krylov_per_solve", st.solves > 0 ? static_cast<double>(st.krylov) / st.solves : 0.0);
     v.set("failures", st.failures);
     v.set("residual_relative_max", st.max_rel);

@@ -94,8 +94,9 @@ public:
   PetscErrorCode ii_normal(const double *v, double *y, double lambda);
   /// The diagonal of S^T W S + lambda W.
   void ii_normal_diagonal(double lambda, double *d) const;
-  /// S as an assembled scalar MPIAIJ matrix (rows: owned particles in state order).
-  PetscErrorCode ii_assemble(MPI_Comm comm, Mat *S) const;
+  /// S as an assembled MPIAIJ matrix (rows: owned particles in state order), or with dof > 1 the
+  /// interlaced (S + shift I) (x) I_dof acting on dof-component vectors.
+  PetscErrorCode ii_assemble(MPI_Comm comm, Mat *S, int dof = 1, double shift = 0.0) const;
   long long ii_pairs() const { return static_cast<long long>(ii_a_.size()); }
 
 private:

@@ -8,7 +8,7 @@
 // product) or the assembled MPIAIJ product S^T W S + lambda W (-ii_operator assembled, for PETSc's
 // own preconditioners). Our own preconditioners: Jacobi-scaled Neumann series and Chebyshev
 // polynomials of the operator (-ii_preconditioner neumann|chebyshev, degree -ii_poly_degree).
-#include <petscksp.h>
+#include <petscsnes.h>
 
 #include <vector>
 
@@ -21,7 +21,9 @@ namespace sph {
 struct IIStats {
   long long solves = 0;     // one per velocity solve (all components)
   long long krylov = 0;     // Krylov iterations, summed over components
-  long long failures = 0;   // solves whose KSP did not converge
+  long long failures = 0;   // solves whose KSP (SNES) did not converge
+  long long newton = 0;     // Newton iterations (level 1)
+  int last_newton = 0, newton_max = 0;
   double seconds = 0;
   // last solve
   int last_krylov = 0;
@@ -48,6 +50,11 @@ public:
   /// the previous solution on input (used by -ii_initial_guess previous). c: sound speeds (for
   /// the noise level sigma), ids: deterministic perturbation of the "perturbed" guess.
   PetscErrorCode solve(const double *rhs, double *V, const double *c, const std::int64_t *ids);
+  /// Level 1: V with S(x0 + dt V) V + lambda (V - u) = u, x0 and the support radii from `in`
+  /// (Jacobian-free Newton-Krylov, SNES prefix ii_, preconditioned by the assembled S(x0) + lambda I;
+  /// V holds the initial guess (u unless -ii_initial_guess previous)).
+  PetscErrorCode solve_implicit(const HydroState &in, double dt, const double *u, double *V, const double *c);
+  PetscErrorCode residual(Vec V, Vec F);
   /// y = S v for each component (the fluid velocity of particle velocities v).
   PetscErrorCode smooth(const double *v, double *y);
   const IIStats &stats() const { return stats_; }
@@ -63,6 +70,12 @@ private:
   const Config &cfg_;
   Hydro<D> &hydro_;
   KSP ksp_ = nullptr;
+  SNES snes_ = nullptr; // level 1
+  Mat J_ = nullptr, P_ = nullptr;
+  Vec X_ = nullptr, R_ = nullptr;
+  HydroState base_;
+  std::vector<double> xt_, u1_, comp_, out_;
+  double dt1_ = 0;
   Mat A_ = nullptr;      // shell or assembled normal operator
   Vec b_ = nullptr, x_ = nullptr, r_ = nullptr, t1_ = nullptr, t2_ = nullptr, t3_ = nullptr;
   int n_ = -1;

@@ -20,9 +20,9 @@ PetscErrorCode TSKDKSetLayout(TS ts, PetscInt n_position);
 PetscErrorCode TSKDKSetCachedRHS(TS ts, Vec F);
 PetscErrorCode TSKDKGetCachedRHS(TS ts, Vec *F, PetscBool *valid);
 /// Drift velocity other than the state's velocity block (Imaeda-Inutsuka: positions move with the
-/// particle velocity V, solved from the half-kicked fluid velocity): drift(ctx, U, vd) fills the
-/// n_position entries of vd from the state U at the start of the drift.
-using KDKDrift = PetscErrorCode (*)(void *ctx, Vec U, PetscScalar *vd);
+/// particle velocity V, solved from the half-kicked fluid velocity): drift(ctx, U, dt, vd) fills the
+/// n_position entries of vd from the state U at the start of the drift of length dt.
+using KDKDrift = PetscErrorCode (*)(void *ctx, Vec U, PetscReal dt, PetscScalar *vd);
 PetscErrorCode TSKDKSetDrift(TS ts, KDKDrift drift, void *ctx);
 
 } // namespace sph

@@ -6,6 +6,7 @@
 # - acceptance 3: two initial guesses give V within 10x the tolerance (Wendland C4, and M4 measured),
 #   on the Gresho vortex at t = 0;
 # - acceptance 4: V after 10 steps agrees on 1 and 2 ranks to 1e-8 relative;
+# - level 1 converges to 1e-8 relative in <= 10 Newton iterations per step (shear 128^2);
 # - the per-step solver record (ii_solver.csv) and the summary totals are written;
 # - the hydrodynamics with the scheme still conserves energy on Sod (kdk, 3-D, R = 16).
 source "$(dirname "$0")/common.sh"
@@ -77,6 +78,14 @@ print("V on 1 vs 2 ranks after 10 steps: max relative difference %.2e" % d)
 if not d <= 1e-8:
     raise SystemExit("FAIL: 1 and 2 ranks differ")
 PY
+
+# Level 1 (positions x + dt V implicit, JFNK preconditioned by the level-0 operator): every step
+# converges to 1e-8 relative within 10 Newton iterations on the 128^2 shear.
+quiet "$SPH" $SH -scene_resolution 128 -ts_max_steps 20 -ii_level 1 -output_dir "$W/l1"
+$CHECK value "$W/l1/summary.json" velocity_separation.newton_max "<=" 10
+$CHECK value "$W/l1/summary.json" velocity_separation.residual_relative_max "<=" 1e-8
+$CHECK value "$W/l1/summary.json" velocity_separation.failures == 0
+expect_error "needs -ts_type kdk" $SH -ii_level 1 -ts_type rk
 
 # Sod with the scheme: energy conserved by kdk, the solve converges every step.
 quiet "$SPH" -scene sod -dim 3 -scene_resolution 16 -velocity_separation ii -output_dir "$W/sod"
