@@ -73,8 +73,7 @@ PetscErrorCode Domain::choose_process_grid(double halo_depth) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode Domain::create(MPI_Comm c, const Box &b, int d, double cell_hint, double halo_depth,
-                              const std::array<std::vector<double>, 3> *weights) {
+PetscErrorCode Domain::reset(MPI_Comm c, const Box &b, int d) {
   PetscFunctionBeginUser;
   PetscCall(destroy());
   comm = c;
@@ -82,6 +81,13 @@ PetscErrorCode Domain::create(MPI_Comm c, const Box &b, int d, double cell_hint,
   dim = d;
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
   PetscCallMPI(MPI_Comm_size(comm, &size));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Domain::create(MPI_Comm c, const Box &b, int d, double cell_hint, double halo_depth,
+                              const std::array<std::vector<double>, 3> *weights) {
+  PetscFunctionBeginUser;
+  PetscCall(reset(c, b, d));
   for (int a = 0; a < 3; ++a) {
     // Background cells of a quarter of the hint: fine enough to place balanced subdomain boundaries.
     cells[a] = a < dim ? std::max(1, static_cast<int>(std::floor(4.0 * box.length[a] / cell_hint))) : 1;
@@ -134,12 +140,7 @@ PetscErrorCode Domain::create(MPI_Comm c, const Box &b, int d, double cell_hint,
 PetscErrorCode Domain::create_fixed(MPI_Comm c, const Box &b, int d, const int cells_in[3], const int procs_in[3],
                                     const std::array<std::vector<PetscInt>, 3> &own) {
   PetscFunctionBeginUser;
-  PetscCall(destroy());
-  comm = c;
-  box = b;
-  dim = d;
-  PetscCallMPI(MPI_Comm_rank(comm, &rank));
-  PetscCallMPI(MPI_Comm_size(comm, &size));
+  PetscCall(reset(c, b, d));
   PetscCheck(procs_in[0] * procs_in[1] * procs_in[2] == size, comm, PETSC_ERR_ARG_WRONG,
              "the stored process grid %dx%dx%d does not match %d ranks", procs_in[0], procs_in[1], procs_in[2], size);
   for (int a = 0; a < 3; ++a) {

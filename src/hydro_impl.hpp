@@ -1089,7 +1089,10 @@ template <int D> PetscErrorCode Hydro<D>::exchange_normals() {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOutput &out) {
+// The owned particles of `in` as the first entries of the raw list (positions wrapped to the images
+// nearest this subdomain) with their extras; the overhang beyond the subdomain and, on first use,
+// the halo bound (collective).
+template <int D> PetscErrorCode Hydro<D>::load_owned(const HydroState &in) {
   PetscFunctionBeginUser;
   n_own_ = in.n;
   raw_x_.assign(in.x, in.x + static_cast<size_t>(D) * n_own_);
@@ -1109,8 +1112,6 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
     if (extra_accel_ >= 0)
       for (int a = 0; a < D; ++a) ex[extra_accel_ + a] = in.accel_prev[D * i + a];
   }
-  need_gradients_ = cfg_.av_switch == AVSwitch::CullenDehnen || cfg_.av_switch == AVSwitch::Compression ||
-                    cfg_.ac_type == ACType::Sphenix;
   for (int i = 0; i < n_own_; ++i) wrap(&raw_x_[static_cast<size_t>(D) * i]);
 
   double local_hmax = 0;
@@ -1128,6 +1129,14 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
     PetscCallMPI(MPI_Allreduce(&local_hmax, &r_cut_, 1, MPI_DOUBLE, MPI_MAX, dom_.comm));
     r_cut_ *= 1.1;
   }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOutput &out) {
+  PetscFunctionBeginUser;
+  PetscCall(load_owned(in));
+  need_gradients_ = cfg_.av_switch == AVSwitch::CullenDehnen || cfg_.av_switch == AVSwitch::Compression ||
+                    cfg_.ac_type == ACType::Sphenix;
   stats_.halo_retries = 0;
   stats_.density_candidates = 0;
   const double width = dom_.min_width();
@@ -1266,21 +1275,7 @@ template <int D> PetscErrorCode Hydro<D>::ii_to_frame(const double *owned, std::
 
 template <int D> PetscErrorCode Hydro<D>::ii_setup(const HydroState &in) {
   PetscFunctionBeginUser;
-  n_own_ = in.n;
-  raw_x_.assign(in.x, in.x + static_cast<size_t>(D) * n_own_);
-  raw_v_.assign(in.v, in.v + static_cast<size_t>(D) * n_own_);
-  raw_m_.assign(in.m, in.m + n_own_);
-  raw_u_.assign(in.u, in.u + n_own_);
-  raw_H_.assign(in.H, in.H + n_own_);
-  n_extra_ = 1, extra_alphaD_ = -1, extra_accel_ = -1;
-  raw_extra_.assign(n_own_, 0.0);
-  for (int i = 0; i < n_own_; ++i) wrap(&raw_x_[static_cast<size_t>(D) * i]);
-  if (r_cut_ <= 0) {
-    double hmax = 0;
-    for (int i = 0; i < n_own_; ++i) hmax = std::max(hmax, raw_H_[i]);
-    PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &hmax, 1, MPI_DOUBLE, MPI_MAX, dom_.comm));
-    r_cut_ = 1.1 * hmax;
-  }
+  PetscCall(load_owned(in)); // level 1 positions x0 + dt V: their own overhang
   PetscCall(build_frame(in));
   PetscCheck(mirror_source_.empty(), dom_.comm, PETSC_ERR_SUP,
              "-velocity_separation ii: reflecting (mirror) walls are not supported");
@@ -1367,7 +1362,8 @@ template <int D> PetscErrorCode Hydro<D>::ii_ST(const double *z, double *y) {
 
 template <int D> PetscErrorCode Hydro<D>::ii_normal(const double *v, double *y, double lambda) {
   PetscFunctionBeginUser;
-  std::vector<double> s(n_own_);
+  std::vector<double> &s = ii_s_; // a member: this runs in every Krylov iteration
+  s.resize(n_own_);
   PetscCall(ii_S(v, s.data()));
   for (int i = 0; i < n_own_; ++i) s[i] *= ii_w_[i];
   PetscCall(ii_ST(s.data(), y));

@@ -359,9 +359,10 @@ template <int D> PetscErrorCode IISolver<D>::residual(Vec Vv, Vec F) {
   s.x = xt_.data();
   PetscCall(hydro_.ii_setup(s));
   comp_.resize(n), out_.resize(static_cast<size_t>(D) * n);
+  std::vector<double> &y = y_;
+  y.resize(n);
   for (int a = 0; a < D; ++a) {
     for (int i = 0; i < n; ++i) comp_[i] = v[D * i + a];
-    std::vector<double> y(n);
     PetscCall(hydro_.ii_S(comp_.data(), y.data()));
     for (int i = 0; i < n; ++i) out_[D * i + a] = y[i];
   }

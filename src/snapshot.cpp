@@ -100,28 +100,29 @@ double SnapshotReader::attr(const std::string &group, const char *name, double f
   return v.empty() ? fallback : v[0];
 }
 
-std::vector<double> SnapshotReader::attrs(const std::string &group, const char *name) const {
-  std::vector<double> v;
-  if (!has_attr(group, name)) return v;
-  hid_t a = H5Aopen_by_name(static_cast<hid_t>(file_), group.c_str(), name, H5P_DEFAULT, H5P_DEFAULT);
+namespace {
+
+/// Every value of a numeric attribute, converted to T by HDF5 (empty if absent).
+template <class T> std::vector<T> read_attr(hid_t file, const std::string &group, const char *name, hid_t type) {
+  hid_t a = H5Aopen_by_name(file, group.c_str(), name, H5P_DEFAULT, H5P_DEFAULT);
   hid_t sp = H5Aget_space(a);
-  v.resize(static_cast<size_t>(std::max<hssize_t>(1, H5Sget_simple_extent_npoints(sp))));
-  H5Aread(a, H5T_NATIVE_DOUBLE, v.data());
+  std::vector<T> v(static_cast<size_t>(std::max<hssize_t>(1, H5Sget_simple_extent_npoints(sp))));
+  H5Aread(a, type, v.data());
   H5Sclose(sp);
   H5Aclose(a);
   return v;
 }
 
+} // namespace
+
+std::vector<double> SnapshotReader::attrs(const std::string &group, const char *name) const {
+  if (!has_attr(group, name)) return {};
+  return read_attr<double>(static_cast<hid_t>(file_), group, name, H5T_NATIVE_DOUBLE);
+}
+
 std::vector<long long> SnapshotReader::int_attr(const std::string &group, const char *name) const {
-  std::vector<long long> v;
-  if (!has_attr(group, name)) return v;
-  hid_t a = H5Aopen_by_name(static_cast<hid_t>(file_), group.c_str(), name, H5P_DEFAULT, H5P_DEFAULT);
-  hid_t sp = H5Aget_space(a);
-  v.resize(static_cast<size_t>(std::max<hssize_t>(1, H5Sget_simple_extent_npoints(sp))));
-  H5Aread(a, H5T_NATIVE_LLONG, v.data());
-  H5Sclose(sp);
-  H5Aclose(a);
-  return v;
+  if (!has_attr(group, name)) return {};
+  return read_attr<long long>(static_cast<hid_t>(file_), group, name, H5T_NATIVE_LLONG);
 }
 
 std::vector<std::pair<std::string, std::string>> SnapshotReader::string_attrs(const std::string &group) const {

@@ -55,6 +55,7 @@ public:
 
 private:
   PetscErrorCode choose_process_grid(double halo_depth);
+  PetscErrorCode reset(MPI_Comm comm, const Box &box, int dim); // destroy, then set comm, box, rank
   PetscErrorCode finish(); // edges, DMDA, process coordinates and graph from cells/procs/ownership
   PetscErrorCode build_graph();
 };

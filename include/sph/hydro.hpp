@@ -105,9 +105,10 @@ private:
   std::vector<double> ii_a_, ii_w0_;    // W(r_ij, Hbar_ij); W(0, H_k) per frame particle
   std::vector<double> ii_rt_, ii_g_;    // rho~ and w / rho~^2 per frame particle (ghosts exchanged)
   std::vector<double> ii_gid_;          // global state index per frame particle
-  std::vector<double> ii_w_, ii_fa_, ii_fb_, ii_tmp_;
+  std::vector<double> ii_w_, ii_fa_, ii_fb_, ii_tmp_, ii_s_;
   bool ii_owned(int k) const { return raw_of_[k] < n_own_; }
 
+  PetscErrorCode load_owned(const HydroState &in);
   PetscErrorCode build_frame(const HydroState &in);
   PetscErrorCode exchange_derived();
   template <class K> PetscErrorCode density_pass(double *need);

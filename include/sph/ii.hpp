@@ -74,7 +74,7 @@ private:
   Mat J_ = nullptr, P_ = nullptr;
   Vec X_ = nullptr, R_ = nullptr;
   HydroState base_;
-  std::vector<double> xt_, u1_, comp_, out_;
+  std::vector<double> xt_, u1_, comp_, out_, y_;
   double dt1_ = 0;
   Mat A_ = nullptr;      // shell or assembled normal operator
   Vec b_ = nullptr, x_ = nullptr, r_ = nullptr, t1_ = nullptr, t2_ = nullptr, t3_ = nullptr;
