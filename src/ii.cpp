@@ -201,7 +201,7 @@ template <int D> PetscErrorCode IISolver<D>::estimate_lmax() {
 template <int D> PetscErrorCode IISolver<D>::apply_poly(Vec x, Vec z) {
   PetscFunctionBeginUser;
   const int K = cfg_.ii_poly_degree;
-  double *pz, *pr, *pd;
+  double *pr, *pd;
   const double *px, *pq;
   PetscCall(VecSet(z, 0.0));
   // r = D^-1 (x - A z) = D^-1 x
@@ -248,7 +248,6 @@ template <int D> PetscErrorCode IISolver<D>::apply_poly(Vec x, Vec z) {
     PetscCall(VecRestoreArray(t2_, &pd));
     rho0 = rho1;
   }
-  (void)pz;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

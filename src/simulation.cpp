@@ -115,7 +115,6 @@ private:
   /// carries the run's own state for -restart.
   enum class Output { Initial, Regular, Final, Failure, Checkpoint };
   PetscErrorCode write_output(Output kind);
-  PetscErrorCode write_failure_snapshot();
   PetscErrorCode register_fields();
   PetscErrorCode init_module_state();
   PetscErrorCode restart_setup();
@@ -940,7 +939,7 @@ template <int D> PetscErrorCode Simulation<D>::check_dt_min(double dt, const cha
     PetscCall(parts_.restore_ids(&id));
   }
   PetscCallMPI(MPI_Bcast(info, 4, MPI_DOUBLE, glob.rank, comm_));
-  PetscCall(write_failure_snapshot());
+  PetscCall(write_output(Output::Failure)); // failure.h5: derived fields of the last evaluation
   char where[160] = "";
   if (info[0] >= 0)
     std::snprintf(where, sizeof where, ", set by particle id %lld at (%g, %g, %g)", static_cast<long long>(info[0]),
@@ -1220,7 +1219,7 @@ template <int D> PetscErrorCode Simulation<D>::post_step(bool wrap_periodic, boo
     double gu = bad_id == gbad ? bad_u : 0, gu2;
     PetscCallMPI(MPI_Allreduce(&gu, &gu2, 1, MPI_DOUBLE, MPI_MIN, comm_));
     PetscCall(VecRestoreArray(U_, &u));
-    PetscCall(write_failure_snapshot());
+    PetscCall(write_output(Output::Failure)); // failure.h5: derived fields of the last evaluation
     SETERRQ(comm_, PETSC_ERR_NOT_CONVERGED,
             "particle id %lld reached u = %g <= 0 at t = %g (step %lld); diagnostic snapshot %s/failure.h5: lower "
             "-cfl / -cfl_energy, or use -sph_formulation ssph for cold gas",
@@ -1511,13 +1510,6 @@ template <int D> PetscErrorCode Simulation<D>::write_output(Output kind) {
   bytes_output_ += bytes;
   time_output_ += MPI_Wtime() - t0;
   PetscCall(PetscLogEventEnd(log_events().output, 0, 0, 0, 0));
-  PetscFunctionReturn(PETSC_SUCCESS);
-}
-
-/// The state at a failure, as snapshot "failure.h5" (derived fields of the last evaluation).
-template <int D> PetscErrorCode Simulation<D>::write_failure_snapshot() {
-  PetscFunctionBeginUser;
-  PetscCall(write_output(Output::Failure));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -275,7 +275,6 @@ PetscErrorCode write_snapshot(MPI_Comm comm, const std::string &path, const Snap
     unsigned int total[6] = {static_cast<unsigned int>(ntot & 0xffffffffu), 0, 0, 0, 0, 0};
     unsigned int high[6] = {static_cast<unsigned int>(ntot >> 32), 0, 0, 0, 0, 0};
     double mass_table[6] = {0, 0, 0, 0, 0, 0};
-    int flags[6] = {0, 0, 0, 0, 0, 0};
     const int one = 1, zero = 0;
     const double zero_d = 0;
     write_attr(g, "Time", H5T_NATIVE_DOUBLE, 1, &header.time);
@@ -295,7 +294,6 @@ PetscErrorCode write_snapshot(MPI_Comm comm, const std::string &path, const Snap
     write_attr(g, "Flag_StellarAge", H5T_NATIVE_INT, 1, &zero);
     write_attr(g, "Flag_Metals", H5T_NATIVE_INT, 1, &zero);
     write_attr(g, "Flag_DoublePrecision", H5T_NATIVE_INT, 1, single ? &zero : &one);
-    (void)flags;
     write_string_attr(g, "Scene", header.scene);
     H5Gclose(g);
     g = H5Gcreate2(file, "Code", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
