@@ -95,6 +95,7 @@ std::vector<std::pair<std::string, std::string>> Config::as_pairs() const {
       {"ii_preconditioner", ii_preconditioner},
       {"ii_poly_degree", std::to_string(ii_poly_degree)},
       {"ii_initial_guess", ii_initial_guess},
+      {"ii_thermal", ii_thermal_particle ? "particle" : "fluid"},
       {"gravity_g", num(gravity_g[0]) + "," + num(gravity_g[1]) + "," + num(gravity_g[2])},
       {"gravity_mass", num(gravity_mass)},
       {"gravity_centre", num(gravity_centre[0]) + "," + num(gravity_centre[1]) + "," + num(gravity_centre[2])},
@@ -271,6 +272,12 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
       int g = static_cast<int>(std::find(guesses.begin(), guesses.end(), ii_initial_guess) - guesses.begin());
       PetscCall(choice_option(PetscOptionsObject, comm, "-ii_initial_guess", "Initial guess of the solve", guesses, &g));
       ii_initial_guess = guesses[g];
+      int th = ii_thermal_particle ? 1 : 0;
+      PetscCall(choice_option(PetscOptionsObject, comm, "-ii_thermal",
+                              "Compression work in the energy equation from the fluid velocity u (energy "
+                              "conserving) or the particle velocity V (the SPH density's own rate)",
+                              {"fluid", "particle"}, &th));
+      ii_thermal_particle = th == 1;
     }
     PetscInt nv = 3;
     PetscCall(PetscOptionsRealArray("-gravity_g", "Uniform gravity: acceleration gx,gy,gz", "", gravity_g, &nv,
@@ -290,6 +297,8 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
                                     scene_velocity, &nv, nullptr));
     PetscCall(PetscOptionsReal("-scene_amplitude", "Scene amplitude (shear: velocity amplitude A; <0: default)",
                                "", scene_amplitude, &scene_amplitude, nullptr));
+    PetscCall(PetscOptionsReal("-scene_width", "Scene width (ring: Gaussian width w; <0: default)", "", scene_width,
+                               &scene_width, nullptr));
   }
   PetscOptionsEnd();
   PetscCheck(dim >= 1 && dim <= 3, comm, PETSC_ERR_USER, "-dim %d: the dimension must be 1, 2 or 3", dim);

@@ -96,6 +96,7 @@ template <int D> PetscErrorCode Hydro<D>::build_frame(const HydroState &in) {
         raw_x_[D * q + a] = 2.0 * wall - raw_x_[D * p + a];
         raw_v_[D * q + a] = -raw_v_[D * p + a];
         if (extra_accel_ >= 0) raw_extra_[static_cast<size_t>(ne) * q + extra_accel_ + a] *= -1.0; // reflected too
+        if (extra_pv_ >= 0) raw_extra_[static_cast<size_t>(ne) * q + extra_pv_ + a] *= -1.0;
         mirror_source_.push_back(p < n_src ? p : mirror_source_[p - n_src]);
         mirror_axes_.push_back((p < n_src ? 0 : mirror_axes_[p - n_src]) ^ (1 << a));
       }
@@ -164,6 +165,8 @@ template <int D> PetscErrorCode Hydro<D>::build_frame(const HydroState &in) {
   if (extra_alphaD_ >= 0) falphaD_.resize(n_raw_);
   if (extra_accel_ >= 0)
     for (int a = 0; a < D; ++a) fap_[a].resize(n_raw_);
+  if (extra_pv_ >= 0)
+    for (int a = 0; a < D; ++a) fpv_[a].resize(n_raw_);
   for (int k = 0; k < n_raw_; ++k) {
     const int p = raw_of_[k];
     for (int a = 0; a < D; ++a) fx_[a][k] = raw_x_[D * p + a], fv_[a][k] = raw_v_[D * p + a];
@@ -173,6 +176,8 @@ template <int D> PetscErrorCode Hydro<D>::build_frame(const HydroState &in) {
     if (extra_alphaD_ >= 0) falphaD_[k] = ex[extra_alphaD_];
     if (extra_accel_ >= 0)
       for (int a = 0; a < D; ++a) fap_[a][k] = ex[extra_accel_ + a];
+    if (extra_pv_ >= 0)
+      for (int a = 0; a < D; ++a) fpv_[a][k] = ex[extra_pv_ + a];
   }
   frho_.assign(n_raw_, 0), fP_.assign(n_raw_, 0), fc_.assign(n_raw_, 0), fgradh_.assign(n_raw_, 0);
   fbalsara_.assign(n_raw_, 1), fdiv_.assign(n_raw_, 0), fcurl_.assign(n_raw_, 0), fngb_.assign(n_raw_, 0);
@@ -875,6 +880,44 @@ void Hydro<D>::force_pairs(int i, const int *list, int nlist) {
   stats_.pairs += static_cast<long long>(pairs);
 }
 
+// -ii_thermal particle: the compression work of the energy equation with the particle velocities V
+// instead of the fluid velocity u. force_pairs has added the u-form ti (u_i - u_j).xhat; this adds
+// ti ((V - u)_i - (V - u)_j).xhat with the same weights, so du/dt = ti (V_i - V_j).xhat, the rate
+// of the SPH density along the particle paths (METHODS §5.5 choice 1). The viscous heating stays
+// with u (the viscosity acts on u).
+template <int D>
+template <class K, bool DI>
+void Hydro<D>::particle_work_pairs(int i, const int *list, int nlist) {
+  const double *x0 = fx_[0].data(), *x1 = fx_[D > 1 ? 1 : 0].data(), *x2 = fx_[D > 2 ? 2 : 0].data();
+  const double *v0 = fv_[0].data(), *v1 = fv_[D > 1 ? 1 : 0].data(), *v2 = fv_[D > 2 ? 2 : 0].data();
+  const double *p0 = fpv_[0].data(), *p1 = fpv_[D > 1 ? 1 : 0].data(), *p2 = fpv_[D > 2 ? 2 : 0].data();
+  const double *invH = finvH_.data(), *dWf = fdWf_.data(), *A = fA_.data(), *m = fm_.data();
+  const double *g = fgradh_.data(), *X = DI ? fX_.data() : fm_.data();
+  double *du = fdudt_.data();
+  const double xi0 = x0[i], xi1 = x1[i], xi2 = x2[i];
+  const double wi0 = p0[i] - v0[i], wi1 = D > 1 ? p1[i] - v1[i] : 0.0, wi2 = D > 2 ? p2[i] - v2[i] : 0.0;
+  const double invHi = invH[i], dWi = dWf[i], Ai = A[i], gi = g[i], Xi = X[i];
+  (void)m;
+  double dui = 0;
+#pragma omp simd reduction(+ : dui)
+  for (int l = 0; l < nlist; ++l) {
+    const int j = list[l];
+    const double dx0 = xi0 - x0[j];
+    const double dx1 = D > 1 ? xi1 - x1[j] : 0.0;
+    const double dx2 = D > 2 ? xi2 - x2[j] : 0.0;
+    const double rinv = 1.0 / std::sqrt(dx0 * dx0 + dx1 * dx1 + dx2 * dx2), r = 1.0 / rinv;
+    const double wi = dWi * K::dw(r * invHi), wj = dWf[j] * K::dw(r * invH[j]);
+    const double dw0 = wi0 - (p0[j] - v0[j]);
+    const double dw1 = D > 1 ? wi1 - (p1[j] - v1[j]) : 0.0;
+    const double dw2 = D > 2 ? wi2 - (p2[j] - v2[j]) : 0.0;
+    const double wr = (dw0 * dx0 + dw1 * dx1 + dw2 * dx2) * rinv;
+    const double ti = (X[j] - gi) * Ai * wi, tj = (Xi - g[j]) * A[j] * wj;
+    dui += ti * wr;
+    du[j] += tj * wr;
+  }
+  du[i] += dui;
+}
+
 template <int D>
 template <class K>
 void Hydro<D>::force_pass() {
@@ -926,6 +969,13 @@ void Hydro<D>::force_pass() {
   else if (cfg_.av_type == AVType::Monaghan97 && directional) run_ac(std::integral_constant<int, 3>{});
   else if (cfg_.av_type == AVType::Monaghan97) run_ac(std::integral_constant<int, 1>{});
   else run_ac(std::integral_constant<int, 2>{});
+  if (extra_pv_ >= 0) // Imaeda-Inutsuka -ii_thermal particle: the pressure work along the particle paths
+    for (int i = 0; i < n_raw_; ++i) {
+      const int n = nbr_start_[i + 1] - nbr_start_[i];
+      if (!n) continue;
+      if (disph) particle_work_pairs<K, true>(i, &nbr_list_[nbr_start_[i]], n);
+      else particle_work_pairs<K, false>(i, &nbr_list_[nbr_start_[i]], n);
+    }
   PetscLogFlops(115.0 * static_cast<double>(stats_.pairs));
   PetscLogEventEnd(log_events().force, 0, 0, 0, 0);
 }
@@ -1101,9 +1151,10 @@ template <int D> PetscErrorCode Hydro<D>::load_owned(const HydroState &in) {
   raw_u_.assign(in.u, in.u + n_own_);
   raw_H_.assign(in.H, in.H + n_own_);
   // Per-particle extras travelling with the ghosts: alpha, [alpha_D], [previous acceleration].
-  n_extra_ = 1, extra_alphaD_ = -1, extra_accel_ = -1;
+  n_extra_ = 1, extra_alphaD_ = -1, extra_accel_ = -1, extra_pv_ = -1;
   if (in.alpha_diff) extra_alphaD_ = n_extra_++;
   if (in.accel_prev) extra_accel_ = n_extra_, n_extra_ += D;
+  if (in.particle_v) extra_pv_ = n_extra_, n_extra_ += D;
   raw_extra_.resize(static_cast<size_t>(n_extra_) * n_own_);
   for (int i = 0; i < n_own_; ++i) {
     double *ex = &raw_extra_[static_cast<size_t>(n_extra_) * i];
@@ -1111,6 +1162,8 @@ template <int D> PetscErrorCode Hydro<D>::load_owned(const HydroState &in) {
     if (extra_alphaD_ >= 0) ex[extra_alphaD_] = in.alpha_diff[i];
     if (extra_accel_ >= 0)
       for (int a = 0; a < D; ++a) ex[extra_accel_ + a] = in.accel_prev[D * i + a];
+    if (extra_pv_ >= 0)
+      for (int a = 0; a < D; ++a) ex[extra_pv_ + a] = in.particle_v[D * i + a];
   }
   for (int i = 0; i < n_own_; ++i) wrap(&raw_x_[static_cast<size_t>(D) * i]);
 

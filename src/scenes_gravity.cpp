@@ -56,6 +56,9 @@ public:
                "-scene ring needs the point-mass potential (-gravity point)");
     PetscCheck(cfg.resolution >= 4, comm, PETSC_ERR_USER, "-scene_resolution %d: the ring needs >= 4 rings",
                cfg.resolution);
+    PetscCheck(width(cfg) > 0 && 1 - kTruncate * width(cfg) > 0.05, comm, PETSC_ERR_USER,
+               "-scene_width %g: the Gaussian ring width must lie in (0, %.3f] (the ring must not reach the centre)",
+               width(cfg), 0.95 / kTruncate);
     PetscFunctionReturn(PETSC_SUCCESS);
   }
   bool rotation_equilibrium() const override { return true; }
@@ -64,18 +67,20 @@ public:
     for (int a = 0; a < 2; ++a) b.lo[a] = -2.5, b.length[a] = 5.0, b.boundary[a] = Box::Boundary::Open;
     return b;
   }
-  static constexpr double kWidth = 0.1, kTruncate = 3.03; // Gaussian truncated where Sigma = 0.01
+  static constexpr double kTruncate = 3.03; // Gaussian truncated where Sigma = 0.01
+  /// Gaussian width w (-scene_width, default 0.1).
+  static double width(const Config &cfg) { return cfg.scene_width >= 0 ? cfg.scene_width : 0.1; }
   static bool gaussian(const Config &cfg) { return cfg.scene_variant != "annulus"; }
   static double sound_speed(const Config &cfg) { return cfg.scene_amplitude > 0 ? cfg.scene_amplitude : 0.05; }
   static double sigma(const Config &cfg, double r) {
-    return gaussian(cfg) ? std::exp(-(r - 1) * (r - 1) / (2 * kWidth * kWidth)) : 1.0;
+    return gaussian(cfg) ? std::exp(-(r - 1) * (r - 1) / (2 * width(cfg) * width(cfg))) : 1.0;
   }
   /// Particle spacing where the surface density peaks (Gaussian: 4 w / R; annulus: 1 / R).
-  static double spacing(const Config &cfg) { return (gaussian(cfg) ? 4 * kWidth : 1.0) / cfg.resolution; }
+  static double spacing(const Config &cfg) { return (gaussian(cfg) ? 4 * width(cfg) : 1.0) / cfg.resolution; }
   /// Rotation speed in radial equilibrium: v^2 / r = g(r) + (1/Sigma) dP/dr with P = c^2 Sigma.
   static double v_equilibrium(const Config &cfg, double r) {
     const double c = sound_speed(cfg);
-    const double press = gaussian(cfg) ? -c * c * (r - 1) / (kWidth * kWidth) : 0.0;
+    const double press = gaussian(cfg) ? -c * c * (r - 1) / (width(cfg) * width(cfg)) : 0.0;
     return std::sqrt(std::max(0.0, r * (point_gravity(cfg, r) + press)));
   }
   /// Ring edges: annulus, uniform spacing over [0.5, 1.5]; Gaussian, equal-mass particles with the
@@ -88,7 +93,7 @@ public:
       for (int k = 0; k <= cfg.resolution; ++k) e.push_back(0.5 + k * s0);
       return e;
     }
-    const double scale = kWidth * std::sqrt(M_PI) / s0;
+    const double scale = width(cfg) * std::sqrt(M_PI) / s0;
     const double xi_max = scale * std::erf(kTruncate / 2);
     const int n = static_cast<int>(std::floor(xi_max));
     for (int j = -n; j <= n; j += 1) {
@@ -100,7 +105,7 @@ public:
         z -= f / df;
         if (std::fabs(f) < 1e-15) break;
       }
-      e.push_back(1 + 2 * kWidth * z);
+      e.push_back(1 + 2 * width(cfg) * z);
     }
     return e;
   }
@@ -225,6 +230,7 @@ public:
     errors.set("alpha_mean_over_run", rows_ ? alpha_sum_ / rows_ : 0.0);
     errors.set("sound_speed", sound_speed(cfg));
     errors.set("ring_spacing", spacing(cfg));
+    if (gaussian(cfg)) errors.set("ring_width", width(cfg));
     PetscFunctionReturn(PETSC_SUCCESS);
   }
 };

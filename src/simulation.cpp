@@ -342,6 +342,7 @@ template <int D> PetscErrorCode Simulation<D>::setup() {
     // solve at the converged support radii (filter form: V for the first drift and the snapshot;
     // mass-matrix form: V becomes the state, whose smoothing S V is then close to u).
     PetscCall(ii_drift(U_, nullptr));
+    if (cfg_.ii_thermal_particle && !cfg_.ii_mass_matrix) PetscCall(evaluate(U_, F_, t_)); // du/dt with V
     if (cfg_.ii_mass_matrix) {
       double *u, *V;
       PetscCall(VecGetArray(U_, &u));
@@ -773,6 +774,9 @@ template <int D> PetscErrorCode Simulation<D>::evaluate(Vec U, Vec F, double t, 
     PetscCall(ii_->smooth(u + D * n_, ii_field));
     in.v = ii_field;
   }
+  // -ii_thermal particle: the energy equation's compression work along the particle paths V (the
+  // state velocities in the mass-matrix form; the last solve's V in the filter form).
+  if (ii_here && cfg_.ii_thermal_particle) in.particle_v = cfg_.ii_mass_matrix ? u + D * n_ : ii_field;
   PetscErrorCode ierr = hydro_.evaluate(in, out);
   if (!ierr) {
     // State blocks: Morris-Monaghan alpha is integrated as an ODE; the other switches and the
@@ -1948,6 +1952,7 @@ template <int D> PetscErrorCode Simulation<D>::write_summary() {
     v.set("operator", cfg_.ii_assembled ? "assembled" : "shell");
     v.set("preconditioner", cfg_.ii_preconditioner);
     v.set("initial_guess", cfg_.ii_initial_guess);
+    v.set("thermal", cfg_.ii_thermal_particle ? "particle" : "fluid");
     v.set("solves", st.solves);
     v.set("krylov_iterations", st.krylov);
     v.set("newton_iterations", st.newton);

@@ -63,6 +63,7 @@ struct Config {
   double gamma = 5.0 / 3.0;
   double scene_velocity[3] = {0, 0, 0}; // bulk velocity added to every particle (Galilean tests)
   double scene_amplitude = -1;          // scene-specific amplitude (shear: A); < 0: the scene default
+  double scene_width = -1;              // scene-specific width (ring: Gaussian width w); < 0: the scene default
   // formulation and kernel
   Formulation formulation = Formulation::SSPH;
   KernelType kernel = KernelType::M4;
@@ -108,6 +109,7 @@ struct Config {
   std::string ii_preconditioner = "petsc"; // petsc (-ii_pc_type) | neumann | chebyshev
   int ii_poly_degree = 3;                // terms of the Neumann / Chebyshev polynomial
   std::string ii_initial_guess = "u";    // u | previous | zero | perturbed
+  bool ii_thermal_particle = false;      // -ii_thermal particle: compression work along the particle paths (V)
   // time integrator (DESIGN §7)
   IntegratorKind integrator = IntegratorKind::TS;
   std::string arkode_method = "erk";          // erk | dirk | imex

@@ -21,6 +21,7 @@ struct HydroState {
   const double *alpha = nullptr; // per-particle viscosity alpha, or nullptr for the constant
   const double *alpha_diff = nullptr; // per-particle conduction alpha_D (SPHENIX conduction)
   const double *accel_prev = nullptr; // dim*n, last accelerations (Cullen-Dehnen d(div v)/dt)
+  const double *particle_v = nullptr; // dim*n, II particle velocities V: compression work along their paths
   double *H = nullptr;           // in: guess of the support radius; out: converged value
 };
 
@@ -121,6 +122,7 @@ private:
   template <class K> void finish_density(int k, double H, bool capped);
   template <class K> void force_pass();
   template <class K, int AV, int AC, bool DI> void force_pairs(int i, const int *list, int n);
+  template <class K, bool DI> void particle_work_pairs(int i, const int *list, int n);
   template <class K> void gradient_pass();
   template <class K, bool CD> void gradient_pairs(int i, const int *list, int n);
   void finish_gradients(int k, HydroOutput &out, int owned_index);
@@ -152,7 +154,7 @@ private:
   int n_own_ = 0, n_raw_ = 0;
   std::vector<double> raw_x_, raw_v_, raw_m_, raw_u_, raw_H_;
   std::vector<double> raw_extra_; // n_extra_ per particle: alpha, [alpha_D], [previous acceleration]
-  int n_extra_ = 1, extra_alphaD_ = -1, extra_accel_ = -1;
+  int n_extra_ = 1, extra_alphaD_ = -1, extra_accel_ = -1, extra_pv_ = -1;
   std::vector<int> mirror_source_; // raw index of each mirror ghost's source
   std::vector<int> mirror_axes_;   // bit mask of the axes each mirror ghost is reflected across
   std::vector<double> recv_;
@@ -170,7 +172,7 @@ private:
   std::vector<double> facc_[D], fdudt_, fvsig_;
   // per-particle precomputed factors and density-pass accumulators; X is the formulation's weight
   // (m for SSPH, U = m u for DISPH), A its pressure factor (P/rho^2, or (gamma-1) u / q)
-  std::vector<double> fH2_, finvH_, fdWf_, fA_, finvm_, fX_, finvX_, fq_, falphaD_, fap_[D], fn1_[D];
+  std::vector<double> fH2_, finvH_, fdWf_, fA_, finvm_, fX_, finvX_, fq_, falphaD_, fap_[D], fn1_[D], fpv_[D];
   std::vector<double> sS_, sSq_, sRho_, sDrho_, sDiv_, sCurl_[3], sCount_, sU_, sdU_;
   // gradient-pass accumulators (D x D matrices by component, plus scalars)
   std::vector<double> gDv_[D * D], gT_[D * D], gDa_[D * D], gR_, gLap_, gVsig_, gAmax_;

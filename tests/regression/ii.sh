@@ -8,6 +8,7 @@
 # - acceptance 4: V after 10 steps agrees on 1 and 2 ranks to 1e-8 relative;
 # - level 1 converges to 1e-8 relative in <= 10 Newton iterations per step (shear 128^2);
 # - the per-step solver record (ii_solver.csv) and the summary totals are written;
+# - the thermal-equation choice (-ii_thermal fluid|particle): each conserves its own invariant;
 # - the hydrodynamics with the scheme still conserves energy on Sod (kdk, 3-D, R = 16).
 source "$(dirname "$0")/common.sh"
 SH="-options_file $ROOT/options/shear.opts -velocity_separation ii -ii_lambda 1e-2"
@@ -86,6 +87,57 @@ $CHECK value "$W/l1/summary.json" velocity_separation.newton_max "<=" 10
 $CHECK value "$W/l1/summary.json" velocity_separation.residual_relative_max "<=" 1e-8
 $CHECK value "$W/l1/summary.json" velocity_separation.failures == 0
 expect_error "needs -ts_type kdk" $SH -ii_level 1 -ts_type rk
+
+# Thermal equation (METHODS 5.5, -ii_thermal): on the isentropic 1-D sound wave (AV off, rk4 with V
+# solved in every stage) the particle-path form conserves each particle's entropy to round-off and
+# the fluid form the total energy; each breaks the other's invariant at truncation level.
+for th in fluid particle; do
+  quiet "$SPH" -scene sound -dim 1 -scene_resolution 128 -scene_amplitude 1e-2 -av_type none -ts_max_time 0.5 \
+    -ts_type rk -ts_rk_type 4 -velocity_separation ii -ii_thermal $th -ii_ksp_rtol 1e-12 -output_dir "$W/th_$th"
+done
+/usr/bin/python3 - "$W" <<'PY'
+import glob, json, sys
+import h5py
+import numpy as np
+def entropy(d):
+    g = json.load(open(d + "/summary.json"))["method"]["gamma"]
+    def A(p):
+        with h5py.File(p, "r") as f:
+            o = np.argsort(f["PartType0/ParticleIDs"][:])
+            return f["PartType0/InternalEnergy"][:][o] / f["PartType0/Density"][:][o] ** (g - 1)
+    s = sorted(glob.glob(d + "/snapshot_*.h5"))
+    return np.max(np.abs(A(s[-1]) / A(s[0]) - 1))
+def energy(d):
+    return json.load(open(d + "/summary.json"))["conservation"]["energy_rel_drift_max"]
+w = sys.argv[1]
+ef, ep = entropy(w + "/th_fluid"), entropy(w + "/th_particle")
+Ef, Ep = energy(w + "/th_fluid"), energy(w + "/th_particle")
+print("thermal fluid:    max entropy change %.2e, energy drift %.2e" % (ef, Ef))
+print("thermal particle: max entropy change %.2e, energy drift %.2e" % (ep, Ep))
+if not (ep <= 1e-10 and Ef <= 1e-12):
+    raise SystemExit("FAIL: particle form must conserve entropy (<= 1e-10), fluid form energy (<= 1e-12)")
+if not (ef >= 100 * ep and Ep >= 100 * Ef):
+    raise SystemExit("FAIL: the two thermal forms are not distinct")
+PY
+# ... and the particle form's V travels with the ghosts: 1 and 2 ranks agree (Gresho 32^2, 10 steps).
+for n in 1 2; do
+  quiet mpirun_n $n "$SPH" -options_file "$ROOT/options/gresho.opts" -scene_resolution 32 -ts_max_steps 10 \
+    -velocity_separation ii -ii_thermal particle -ii_ksp_rtol 1e-12 -output_dir "$W/thp$n"
+done
+/usr/bin/python3 - "$W" <<'PY'
+import sys
+import h5py
+import numpy as np
+def load(p):
+    with h5py.File(p, "r") as f:
+        o = np.argsort(f["PartType0/ParticleIDs"][:])
+        return f["PartType0/InternalEnergy"][:][o]
+a, b = load(sys.argv[1] + "/thp1/snapshot_0001.h5"), load(sys.argv[1] + "/thp2/snapshot_0001.h5")
+d = np.abs(a - b).max() / np.abs(a).max()
+print("-ii_thermal particle, u on 1 vs 2 ranks after 10 steps: max relative difference %.2e" % d)
+if not d <= 1e-10:
+    raise SystemExit("FAIL: 1 and 2 ranks differ")
+PY
 
 # Sod with the scheme: energy conserved by kdk, the solve converges every step.
 quiet "$SPH" -scene sod -dim 3 -scene_resolution 16 -velocity_separation ii -output_dir "$W/sod"
