@@ -8,7 +8,7 @@ add_executable(sph_unit ${UNIT_SOURCES})
 target_link_libraries(sph_unit PRIVATE sphcore GTest::gtest)
 
 add_test(NAME unit COMMAND sph_unit)
-add_test(NAME unit_mpi2 COMMAND ${SPH_MPIEXEC} -n 2 $<TARGET_FILE:sph_unit> --gtest_filter=*BruteForce*:Halo*:Torque*:II*)
+add_test(NAME unit_mpi2 COMMAND ${SPH_MPIEXEC} -n 2 $<TARGET_FILE:sph_unit> --gtest_filter=*BruteForce*:Halo*:Torque*:II*:Switches.MatrixCorrected*)
 add_test(NAME unit_mpi3 COMMAND ${SPH_MPIEXEC} -n 3 $<TARGET_FILE:sph_unit> --gtest_filter=*BruteForce*:Halo*:Torque*:II*)
 
 # Regression runs: each script runs sph on a scene and asserts physics numbers from its outputs.

@@ -105,7 +105,7 @@ template <int D> void check_linear_gradient() {
   cfg.h_tolerance = 1e-10;
   Box box;
   for (int a = 0; a < 3; ++a) box.boundary[a] = Box::Boundary::Open;
-  const int n1 = D == 1 ? 100 : D == 2 ? 16 : 8;
+  const int n1 = D == 1 ? 100 : D == 2 ? 16 : 12;
   const double G[9] = {0.3, -1.2, 0.7, 2.1, -0.4, 0.9, -0.6, 1.5, 0.2};
   std::vector<double> x, v, m, u, H, ap;
   const double dx = 1.0 / n1;
@@ -113,6 +113,9 @@ template <int D> void check_linear_gradient() {
   for (int a = 0; a < D; ++a) total *= n1;
   Domain dom;
   const double Hg = 2.0 * cfg.eta * dx;
+  // Particles at the free edges would grow their support past a decomposed subdomain: cap it (the
+  // estimator stays exact for linear fields with any neighbour set that spans the space).
+  cfg.h_max = 1.25 * Hg;
   ASSERT_EQ(dom.create(comm, box, D, Hg, 1.1 * Hg), 0);
   for (long p = 0; p < total; ++p) {
     double y[3] = {0, 0, 0};
