@@ -891,13 +891,12 @@ void Hydro<D>::particle_work_pairs(int i, const int *list, int nlist) {
   const double *x0 = fx_[0].data(), *x1 = fx_[D > 1 ? 1 : 0].data(), *x2 = fx_[D > 2 ? 2 : 0].data();
   const double *v0 = fv_[0].data(), *v1 = fv_[D > 1 ? 1 : 0].data(), *v2 = fv_[D > 2 ? 2 : 0].data();
   const double *p0 = fpv_[0].data(), *p1 = fpv_[D > 1 ? 1 : 0].data(), *p2 = fpv_[D > 2 ? 2 : 0].data();
-  const double *invH = finvH_.data(), *dWf = fdWf_.data(), *A = fA_.data(), *m = fm_.data();
+  const double *invH = finvH_.data(), *dWf = fdWf_.data(), *A = fA_.data();
   const double *g = fgradh_.data(), *X = DI ? fX_.data() : fm_.data();
   double *du = fdudt_.data();
   const double xi0 = x0[i], xi1 = x1[i], xi2 = x2[i];
   const double wi0 = p0[i] - v0[i], wi1 = D > 1 ? p1[i] - v1[i] : 0.0, wi2 = D > 2 ? p2[i] - v2[i] : 0.0;
   const double invHi = invH[i], dWi = dWf[i], Ai = A[i], gi = g[i], Xi = X[i];
-  (void)m;
   double dui = 0;
 #pragma omp simd reduction(+ : dui)
   for (int l = 0; l < nlist; ++l) {
