@@ -690,21 +690,24 @@ PetscErrorCode Hydro<D>::density_pass(double *need) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+// Partner lists at the support radii themselves: every pair closer than max(H_i, H_j).
+template <int D> void Hydro<D>::lists_at_support() {
+  const int nc = static_cast<int>(cell_owned_.size());
+  fH2_.resize(n_raw_);
+  for (int k = 0; k < n_raw_; ++k) fH2_[k] = fH_[k] * fH_[k];
+  cell_Hmax_.assign(nc, 0.0);
+  for (int c = 0; c < nc; ++c)
+    for (int k = cell_start_[c]; k < cell_start_[c + 1]; ++k) cell_Hmax_[c] = std::max(cell_Hmax_[c], fH_[k]);
+  build_neighbour_lists<void>(fH2_);
+}
+
 // Makes the partner lists valid for the converged support radii: the density pass built them with a
 // skin over the guessed H; they are rebuilt only if some H outgrew it.
 template <int D> void Hydro<D>::ensure_lists() {
   if (lists_final_) return;
   bool reuse = true;
   for (int k = 0; k < n_raw_ && reuse; ++k) reuse = fH_[k] <= kListSkin * fHguess_[k];
-  if (!reuse) {
-    const int nc = static_cast<int>(cell_owned_.size());
-    fH2_.resize(n_raw_);
-    for (int k = 0; k < n_raw_; ++k) fH2_[k] = fH_[k] * fH_[k];
-    cell_Hmax_.assign(nc, 0.0);
-    for (int c = 0; c < nc; ++c)
-      for (int k = cell_start_[c]; k < cell_start_[c + 1]; ++k) cell_Hmax_[c] = std::max(cell_Hmax_[c], fH_[k]);
-    build_neighbour_lists<void>(fH2_);
-  }
+  if (!reuse) lists_at_support();
   stats_.lists_rebuilt = !reuse;
   lists_final_ = true;
 }
@@ -921,7 +924,6 @@ template <int D>
 template <class K>
 void Hydro<D>::force_pass() {
   PetscLogEventBegin(log_events().force, 0, 0, 0, 0);
-  const int nc = static_cast<int>(cell_owned_.size());
   for (int a = 0; a < D; ++a) std::fill(facc_[a].begin(), facc_[a].end(), 0.0);
   fdudt_.assign(n_raw_, 0.0);
   fvsig_.resize(n_raw_);
@@ -944,9 +946,6 @@ void Hydro<D>::force_pass() {
     }
     finvX_[k] = fX_[k] > 0 ? 1.0 / fX_[k] : 0.0;
   }
-  cell_Hmax_.assign(nc, 0.0);
-  for (int c = 0; c < nc; ++c)
-    for (int k = cell_start_[c]; k < cell_start_[c + 1]; ++k) cell_Hmax_[c] = std::max(cell_Hmax_[c], fH_[k]);
   stats_.pairs = 0;
   ensure_lists();
   auto run = [&](auto av_tag, auto ac_tag) {
@@ -1332,13 +1331,7 @@ template <int D> PetscErrorCode Hydro<D>::ii_setup(const HydroState &in) {
   PetscCheck(mirror_source_.empty(), dom_.comm, PETSC_ERR_SUP,
              "-velocity_separation ii: reflecting (mirror) walls are not supported");
   // Pairs within Hbar_ij from the half-stencil lists at radius max(H_i, H_j) (>= Hbar_ij).
-  const int nc = static_cast<int>(cell_owned_.size());
-  fH2_.resize(n_raw_);
-  for (int k = 0; k < n_raw_; ++k) fH2_[k] = fH_[k] * fH_[k];
-  cell_Hmax_.assign(nc, 0.0);
-  for (int c = 0; c < nc; ++c)
-    for (int k = cell_start_[c]; k < cell_start_[c + 1]; ++k) cell_Hmax_[c] = std::max(cell_Hmax_[c], fH_[k]);
-  build_neighbour_lists<void>(fH2_);
+  lists_at_support();
   lists_final_ = false; // the next evaluation builds its own
   ii_i_.clear(), ii_j_.clear(), ii_a_.clear();
   ii_w0_.resize(n_raw_);

@@ -178,6 +178,7 @@ private:
   std::vector<double> gDv_[D * D], gT_[D * D], gDa_[D * D], gR_, gLap_, gVsig_, gAmax_;
   bool need_gradients_ = false, lists_final_ = false;
   void ensure_lists();
+  void lists_at_support();
   std::vector<int> gather_idx_;
   std::vector<double> gather_r_, vsig_buf_;
   std::vector<int> nbr_start_, nbr_list_;
