@@ -68,6 +68,20 @@ def summary(output_dir):
         return json.load(f)
 
 
+def entropy_change(output_dir):
+    """Max over particles of |A/A0 - 1| between a run's first and last snapshot, with the entropic
+    function A = u / rho^(gamma - 1) (gamma from summary.json)."""
+    gamma = summary(output_dir)["method"]["gamma"]
+
+    def entropic(path):
+        s = load(path)
+        o = np.argsort(s.ids)
+        return s.u[o] / s.rho[o] ** (gamma - 1.0)
+
+    paths = snapshots(output_dir)
+    return float(np.max(np.abs(entropic(paths[-1]) / entropic(paths[0]) - 1)))
+
+
 # --- SPH kernels (METHODS §1.2, support-radius convention W = C_d / H^d w(r/H)) -------------------
 def _pos(x):
     return np.maximum(x, 0.0)

@@ -4,7 +4,7 @@
   check.py value SUMMARY KEY OP NUMBER        e.g. value out/summary.json errors.L1_density '<=' 0.028
   check.py order KEY DIR_COARSE DIR_FINE FACTOR MIN_ORDER   convergence order log(e_c/e_f)/log(FACTOR)
   check.py ratio KEY MIN_RATIO DIR1 DIR2 ...   e_k / e_{k+1} >= MIN_RATIO for successive runs
-  check.py same SNAP_A SNAP_B REL               particles matched by id agree to REL (x, v, u)
+  check.py same SNAP_A SNAP_B REL               particles matched by id agree to REL (x, v, u; alpha, V)
   check.py totals SUMMARY_A SUMMARY_B REL       conserved totals agree to REL
 """
 import json
@@ -118,11 +118,12 @@ def main(argv):
             with h5py.File(p, "r") as f:
                 ids = f["PartType0/ParticleIDs"][:]
                 o = np.argsort(ids)
-                al = f["PartType0/ViscosityParameters"][:][o] if "PartType0/ViscosityParameters" in f else None
+                opt = {k: f["PartType0/" + k][:][o] if "PartType0/" + k in f else None
+                       for k in ("ViscosityParameters", "ParticleVelocities")}
                 return (ids[o], f["PartType0/Coordinates"][:][o], f["PartType0/Velocities"][:][o],
-                        f["PartType0/InternalEnergy"][:][o], f["Header"].attrs["BoxSize"], al)
-        ia, xa, va, ua, box, ala = load(a)
-        ib, xb, vb, ub, _, alb = load(b)
+                        f["PartType0/InternalEnergy"][:][o], f["Header"].attrs["BoxSize"], opt)
+        ia, xa, va, ua, box, opta = load(a)
+        ib, xb, vb, ub, _, optb = load(b)
         if ia.size != ib.size or np.any(ia != ib):
             fail("particle sets differ (%d vs %d)" % (ia.size, ib.size))
         if np.unique(ia).size != ia.size:
@@ -134,8 +135,11 @@ def main(argv):
         worst = {"position": np.abs(dx).max() / max(np.abs(xa).max(), 1e-300),
                  "velocity": np.abs(va - vb).max() / max(np.abs(va).max(), 1e-300),
                  "u": np.abs(ua - ub).max() / max(np.abs(ua).max(), 1e-300)}
-        if ala is not None and alb is not None:  # the switch state (alpha) too
-            worst["alpha"] = np.abs(ala - alb).max() / max(np.abs(ala).max(), 1e-300)
+        # the switch state (alpha) and the II particle velocities V too, where both snapshots have them
+        for key, name in (("ViscosityParameters", "alpha"), ("ParticleVelocities", "V")):
+            qa, qb = opta[key], optb[key]
+            if qa is not None and qb is not None:
+                worst[name] = np.abs(qa - qb).max() / max(np.abs(qa).max(), 1e-300)
         print("%s vs %s: " % (a, b) + ", ".join("%s %.2e" % kv for kv in worst.items()))
         for k, v in worst.items():
             if not v <= rel:

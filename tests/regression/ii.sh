@@ -95,22 +95,14 @@ for th in fluid particle; do
   quiet "$SPH" -scene sound -dim 1 -scene_resolution 128 -scene_amplitude 1e-2 -av_type none -ts_max_time 0.5 \
     -ts_type rk -ts_rk_type 4 -velocity_separation ii -ii_thermal $th -ii_ksp_rtol 1e-12 -output_dir "$W/th_$th"
 done
-/usr/bin/python3 - "$W" <<'PY'
-import glob, json, sys
-import h5py
-import numpy as np
-def entropy(d):
-    g = json.load(open(d + "/summary.json"))["method"]["gamma"]
-    def A(p):
-        with h5py.File(p, "r") as f:
-            o = np.argsort(f["PartType0/ParticleIDs"][:])
-            return f["PartType0/InternalEnergy"][:][o] / f["PartType0/Density"][:][o] ** (g - 1)
-    s = sorted(glob.glob(d + "/snapshot_*.h5"))
-    return np.max(np.abs(A(s[-1]) / A(s[0]) - 1))
+/usr/bin/python3 - "$W" "$ROOT/scripts" <<'PY'
+import sys
+sys.path.insert(0, sys.argv[2])
+import sphio
 def energy(d):
-    return json.load(open(d + "/summary.json"))["conservation"]["energy_rel_drift_max"]
+    return sphio.summary(d)["conservation"]["energy_rel_drift_max"]
 w = sys.argv[1]
-ef, ep = entropy(w + "/th_fluid"), entropy(w + "/th_particle")
+ef, ep = sphio.entropy_change(w + "/th_fluid"), sphio.entropy_change(w + "/th_particle")
 Ef, Ep = energy(w + "/th_fluid"), energy(w + "/th_particle")
 print("thermal fluid:    max entropy change %.2e, energy drift %.2e" % (ef, Ef))
 print("thermal particle: max entropy change %.2e, energy drift %.2e" % (ep, Ep))
@@ -124,20 +116,7 @@ for n in 1 2; do
   quiet mpirun_n $n "$SPH" -options_file "$ROOT/options/gresho.opts" -scene_resolution 32 -ts_max_steps 10 \
     -velocity_separation ii -ii_thermal particle -ii_ksp_rtol 1e-12 -output_dir "$W/thp$n"
 done
-/usr/bin/python3 - "$W" <<'PY'
-import sys
-import h5py
-import numpy as np
-def load(p):
-    with h5py.File(p, "r") as f:
-        o = np.argsort(f["PartType0/ParticleIDs"][:])
-        return f["PartType0/InternalEnergy"][:][o]
-a, b = load(sys.argv[1] + "/thp1/snapshot_0001.h5"), load(sys.argv[1] + "/thp2/snapshot_0001.h5")
-d = np.abs(a - b).max() / np.abs(a).max()
-print("-ii_thermal particle, u on 1 vs 2 ranks after 10 steps: max relative difference %.2e" % d)
-if not d <= 1e-10:
-    raise SystemExit("FAIL: 1 and 2 ranks differ")
-PY
+$CHECK same "$W/thp1/snapshot_0001.h5" "$W/thp2/snapshot_0001.h5" 1e-10
 
 # Sod with the scheme: energy conserved by kdk, the solve converges every step.
 quiet "$SPH" -scene sod -dim 3 -scene_resolution 16 -velocity_separation ii -output_dir "$W/sod"
