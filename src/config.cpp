@@ -63,6 +63,7 @@ std::vector<std::pair<std::string, std::string>> Config::as_pairs() const {
       {"dim", std::to_string(dim)},
       {"scene_resolution", std::to_string(resolution)},
       {"eos_gamma", num(gamma)},
+      {"eos_ambient_pressure", num(ambient_pressure)},
       {"scene_velocity", num(scene_velocity[0]) + "," + num(scene_velocity[1]) + "," + num(scene_velocity[2])},
       {"sph_formulation", formulation_name(formulation)},
       {"sph_kernel", kernel_info(kernel).name},
@@ -204,6 +205,7 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
   dim = sd.dim;
   resolution = sd.resolution;
   gamma = sd.gamma;
+  ambient_pressure = sd.ambient_pressure;
   t_end = sd.t_end;
   output_interval = sd.output_interval;
   diagnostics_interval = sd.diagnostics_interval;
@@ -225,6 +227,9 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
   PetscCall(PetscOptionsInt("-scene_resolution", "Particles per unit length of the scene's reference region",
                             "", resolution, &resolution, nullptr));
   PetscCall(PetscOptionsReal("-eos_gamma", "Adiabatic index of the ideal gas", "", gamma, &gamma, nullptr));
+  PetscCall(PetscOptionsReal("-eos_ambient_pressure",
+                             "Ambient pressure P_b: the momentum equation uses P - P_b (0: off)", "",
+                             ambient_pressure, &ambient_pressure, nullptr));
   {
     int ei = isothermal ? 1 : 0;
     PetscCall(choice_option(PetscOptionsObject, comm, "-eos_type",
@@ -305,6 +310,8 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
   PetscCheck(resolution > 0, comm, PETSC_ERR_USER, "-scene_resolution %d: must be a positive integer",
              resolution);
   PetscCheck(gamma > 1.0, comm, PETSC_ERR_USER, "-eos_gamma %g: must be > 1", gamma);
+  PetscCheck(std::isfinite(ambient_pressure) && ambient_pressure >= 0.0, comm, PETSC_ERR_USER,
+             "-eos_ambient_pressure %g: must be >= 0", ambient_pressure);
   PetscCheck(gravity_mass > 0 && std::isfinite(gravity_mass), comm, PETSC_ERR_USER, "-gravity_mass %g: must be > 0",
              gravity_mass);
   PetscCheck(gravity_softening >= 0, comm, PETSC_ERR_USER, "-gravity_softening %g: must be >= 0",

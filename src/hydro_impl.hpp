@@ -920,6 +920,50 @@ void Hydro<D>::particle_work_pairs(int i, const int *list, int nlist) {
   du[i] += dui;
 }
 
+// -eos_ambient_pressure P_b: the force of a uniform pressure P_b on the particle volumes, added after
+// force_pairs so that the momentum equation sees P - P_b. Both formulations' pressure weights are
+// linear in each particle's pressure coefficient (m_k A_k is P_k dV_k/dq_k), so P_b enters as
+// A_k P_b / P_k; the pair force stays central and antisymmetric (momentum and angular momentum are
+// conserved as before). No energy term: u keeps the full P dV work and P_b V joins the budget.
+template <int D>
+template <class K, bool DI>
+void Hydro<D>::ambient_pairs(int i, const int *list, int nlist, double Pb) {
+  const double *x0 = fx_[0].data(), *x1 = fx_[D > 1 ? 1 : 0].data(), *x2 = fx_[D > 2 ? 2 : 0].data();
+  double *a0 = facc_[0].data(), *a1 = facc_[D > 1 ? 1 : 0].data(), *a2 = facc_[D > 2 ? 2 : 0].data();
+  const double *invH = finvH_.data(), *dWf = fdWf_.data(), *A = fA_.data(), *P = fP_.data(), *rho = frho_.data();
+  const double *m = fm_.data(), *invm = finvm_.data(), *g = fgradh_.data(), *X = DI ? fX_.data() : fm_.data();
+  const double xi0 = x0[i], xi1 = x1[i], xi2 = x2[i];
+  const double invHi = invH[i], dWi = dWf[i], gi = g[i], Xi = X[i], mi = m[i], invmi = invm[i];
+  // SSPH: P_b / rho^2; DISPH: A P_b / P = (gamma-1)^2 u P_b / P^2
+  const double Bi = DI ? (P[i] > 0 ? A[i] * Pb / P[i] : 0.0) : Pb / (rho[i] * rho[i]);
+  double acc0 = 0, acc1 = 0, acc2 = 0;
+#pragma omp simd reduction(+ : acc0, acc1, acc2)
+  for (int l = 0; l < nlist; ++l) {
+    const int j = list[l];
+    const double dx0 = xi0 - x0[j];
+    const double dx1 = D > 1 ? xi1 - x1[j] : 0.0;
+    const double dx2 = D > 2 ? xi2 - x2[j] : 0.0;
+    const double rinv = 1.0 / std::sqrt(dx0 * dx0 + dx1 * dx1 + dx2 * dx2), r = 1.0 / rinv;
+    const double wi = dWi * K::dw(r * invHi), wj = dWf[j] * K::dw(r * invH[j]);
+    const double Bj = DI ? (P[j] > 0 ? A[j] * Pb / P[j] : 0.0) : Pb / (rho[j] * rho[j]);
+    const double F = mi * (X[j] - gi) * Bi * wi + m[j] * (Xi - g[j]) * Bj * wj; // on i: +F xhat_ij
+    const double Fr = F * rinv;
+    acc0 += Fr * dx0 * invmi;
+    a0[j] -= Fr * dx0 * invm[j];
+    if constexpr (D > 1) {
+      acc1 += Fr * dx1 * invmi;
+      a1[j] -= Fr * dx1 * invm[j];
+    }
+    if constexpr (D > 2) {
+      acc2 += Fr * dx2 * invmi;
+      a2[j] -= Fr * dx2 * invm[j];
+    }
+  }
+  a0[i] += acc0;
+  if constexpr (D > 1) a1[i] += acc1;
+  if constexpr (D > 2) a2[i] += acc2;
+}
+
 template <int D>
 template <class K>
 void Hydro<D>::force_pass() {
@@ -973,6 +1017,13 @@ void Hydro<D>::force_pass() {
       if (!n) continue;
       if (disph) particle_work_pairs<K, true>(i, &nbr_list_[nbr_start_[i]], n);
       else particle_work_pairs<K, false>(i, &nbr_list_[nbr_start_[i]], n);
+    }
+  if (cfg_.ambient_pressure > 0) // the ambient pressure's force: the momentum equation sees P - P_b
+    for (int i = 0; i < n_raw_; ++i) {
+      const int n = nbr_start_[i + 1] - nbr_start_[i];
+      if (!n) continue;
+      if (disph) ambient_pairs<K, true>(i, &nbr_list_[nbr_start_[i]], n, cfg_.ambient_pressure);
+      else ambient_pairs<K, false>(i, &nbr_list_[nbr_start_[i]], n, cfg_.ambient_pressure);
     }
   PetscLogFlops(115.0 * static_cast<double>(stats_.pairs));
   PetscLogEventEnd(log_events().force, 0, 0, 0, 0);

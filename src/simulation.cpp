@@ -1261,9 +1261,11 @@ template <int D> PetscErrorCode Simulation<D>::post_step(bool wrap_periodic, boo
 
 template <int D> PetscErrorCode Simulation<D>::totals(Totals *t) {
   PetscFunctionBeginUser;
-  const double *u, *m;
+  const double *u, *m, *rho = nullptr;
   PetscCall(VecGetArrayRead(U_, &u));
   PetscCall(parts_.get(field::mass, const_cast<double **>(&m)));
+  const double Pb = cfg_.ambient_pressure;
+  if (Pb > 0) PetscCall(parts_.get(field::rho, const_cast<double **>(&rho)));
   double loc[10] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
   // Angular momentum about the point mass, or the box centre.
   double centre[3];
@@ -1281,12 +1283,14 @@ template <int D> PetscErrorCode Simulation<D>::totals(Totals *t) {
     loc[0] += 0.5 * m[i] * v2;
     loc[1] += m[i] * u[2 * D * n_ + i];
     if (body_) loc[9] += m[i] * potential(u + D * i);
+    if (rho && rho[i] > 0) loc[9] += Pb * m[i] / rho[i]; // work against the ambient pressure, P_b V
     loc[5] += m[i];
     loc[6] += m[i] * (r[1] * vv[2] - r[2] * vv[1]);
     loc[7] += m[i] * (r[2] * vv[0] - r[0] * vv[2]);
     loc[8] += m[i] * (r[0] * vv[1] - r[1] * vv[0]);
   }
   PetscCall(parts_.restore(field::mass, const_cast<double **>(&m)));
+  if (rho) PetscCall(parts_.restore(field::rho, const_cast<double **>(&rho)));
   PetscCall(VecRestoreArrayRead(U_, &u));
   double glob[10];
   PetscCallMPI(MPI_Allreduce(loc, glob, 10, MPI_DOUBLE, MPI_SUM, comm_));
@@ -1551,6 +1555,11 @@ template <int D> PetscErrorCode Simulation<D>::banner() {
     modules += g;
   }
   if (cfg_.isothermal) modules += " eos(isothermal)";
+  if (cfg_.ambient_pressure > 0) {
+    char b[80];
+    std::snprintf(b, sizeof b, " ambient_pressure(%g)", cfg_.ambient_pressure);
+    modules += b;
+  }
   if (cfg_.ii) {
     char b[200];
     std::snprintf(b, sizeof b, " velocity_separation(ii, level %d, %s, lambda %g, %s operator, %s)", cfg_.ii_level,
@@ -1886,6 +1895,7 @@ template <int D> PetscErrorCode Simulation<D>::write_summary() {
   }
   if (cfg_.ac_type != ACType::None) m.set("ac_type", ac_type_name(cfg_.ac_type));
   if (cfg_.isothermal) m.set("eos_type", "isothermal");
+  if (cfg_.ambient_pressure > 0) m.set("eos_ambient_pressure", cfg_.ambient_pressure);
   if (body_) {
     m.set("gravity", gravity_name(cfg_.gravity));
     if (cfg_.gravity == Gravity::Point) {

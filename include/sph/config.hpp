@@ -35,6 +35,7 @@ struct SceneDefaults {
   int dim = 3;
   int resolution = 32;
   double gamma = 5.0 / 3.0;
+  double ambient_pressure = 0.0;
   double t_end = 0.2;
   double output_interval = 0.0; // 0: write only the initial and final snapshots
   double diagnostics_interval = 0.0; // time-series rows (0: first and last only)
@@ -92,6 +93,10 @@ struct Config {
   // equation of state: ideal gas P = (gamma - 1) rho u, c^2 = gamma P / rho; isothermal keeps u
   // fixed (du/dt = 0) with c^2 = P / rho = (gamma - 1) u
   bool isothermal = false;
+  // ambient pressure P_b: the momentum equation feels P - P_b (a uniform external pressure that
+  // confines an isolated body of gas, or removes a background); u keeps the full P dV work, and
+  // P_b V (V = sum m / rho) joins the energy budget as the work against the ambient medium
+  double ambient_pressure = 0.0;
   bool rotation_equilibrium = false; // discs: v_phi from the measured radial acceleration at t = 0
   // body forces (a module: off unless a scene or -gravity asks)
   Gravity gravity = Gravity::None;

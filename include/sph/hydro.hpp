@@ -123,6 +123,7 @@ private:
   template <class K> void force_pass();
   template <class K, int AV, int AC, bool DI> void force_pairs(int i, const int *list, int n);
   template <class K, bool DI> void particle_work_pairs(int i, const int *list, int n);
+  template <class K, bool DI> void ambient_pairs(int i, const int *list, int n, double Pb);
   template <class K> void gradient_pass();
   template <class K, bool CD> void gradient_pairs(int i, const int *list, int n);
   void finish_gradients(int k, HydroOutput &out, int owned_index);

@@ -25,6 +25,7 @@ struct CaseSetup {
   Formulation form = Formulation::SSPH;
   ACType ac = ACType::None;
   bool per_particle_alpha = false; // alpha from the state (time-dependent switches)
+  double ambient = 0.0;            // -eos_ambient_pressure P_b
 };
 
 struct Image {
@@ -51,6 +52,7 @@ template <int D, class K> void run_case(const CaseSetup &s) {
   cfg.formulation = s.form;
   cfg.ac_type = s.ac;
   cfg.ac_alpha = 0.7;
+  cfg.ambient_pressure = s.ambient;
   // With per-particle alpha the Cullen-Dehnen switch is on: its gradient pass is checked too
   // (the Balsara factor is then off, as for that switch).
   if (s.per_particle_alpha) cfg.av_switch = AVSwitch::CullenDehnen;
@@ -191,6 +193,8 @@ template <int D, class K> void run_case(const CaseSetup &s) {
     XW[i] = disph ? M[i] * U[i] : M[i];
     AW[i] = disph ? (g - 1) * U[i] / RQ[i] : RP[i] / (Rrho[i] * Rrho[i]);
   }
+  double RdV = 0; // rate of the total volume sum m/rho (SSPH) or U/q (DISPH): m du/dt = -P dV/dt
+  const double Pb = s.ambient;
   std::vector<double> RG(static_cast<size_t>(D) * D * N, 0.0), RT(static_cast<size_t>(D) * D * N, 0.0), Rlap(N, 0.0);
   for (int i = 0; i < N; ++i) {
     const double Hi = gH[i], Ai = AW[i];
@@ -210,6 +214,9 @@ template <int D, class K> void run_case(const CaseSetup &s) {
       const double mi = M[i], mj = M[j], Aj = AW[j];
       const double ti = (XW[j] - Rgh[i]) * Ai * wi, tj = (XW[i] - Rgh[j]) * Aj * wj;
       double F = mi * ti + mj * tj, dui = ti * vr;
+      RdV -= mi * ti * vr / RP[i];
+      // ambient pressure: the same pair force with P_k replaced by -P_b (A_k -> -A_k P_b / P_k)
+      F -= mi * (XW[j] - Rgh[i]) * Ai * Pb / RP[i] * wi + mj * (XW[i] - Rgh[j]) * Aj * Pb / RP[j] * wj;
       const double fij = 1 - Rgh[i] / XW[j], fji = 1 - Rgh[j] / XW[i];
       // Gradient-pass sums of particle i (matrix-corrected grad v, Laplacian of u).
       if (r < Hi)
@@ -294,6 +301,7 @@ template <int D, class K> void run_case(const CaseSetup &s) {
       dE += M[i] * (va + gdu[i]);
       Escale += M[i] * (std::fabs(va) + std::fabs(gdu[i]));
     }
+    dE += Pb * RdV; // the work against the ambient pressure, P_b dV/dt
     EXPECT_LT(std::fabs(dE) / Escale, 1e-12) << "energy rate";
   }
 }
@@ -307,12 +315,12 @@ template <int D> void run_all(const CaseSetup &s) {
 
 } // namespace
 
-class BruteForce : public ::testing::TestWithParam<std::tuple<int, int, bool, int, int, int, bool>> {};
+class BruteForce : public ::testing::TestWithParam<std::tuple<int, int, bool, int, int, int, bool, double>> {};
 
 TEST_P(BruteForce, ProductionLoopsMatchDirectSum) {
-  const auto [dim, kernel, periodic, av, form, ac, alpha] = GetParam();
+  const auto [dim, kernel, periodic, av, form, ac, alpha, ambient] = GetParam();
   CaseSetup s{static_cast<KernelType>(kernel), periodic, static_cast<AVType>(av), static_cast<Formulation>(form),
-              static_cast<ACType>(ac), alpha};
+              static_cast<ACType>(ac), alpha, ambient};
   if (dim == 1) run_all<1>(s);
   else if (dim == 2) run_all<2>(s);
   else run_all<3>(s);
@@ -320,13 +328,17 @@ TEST_P(BruteForce, ProductionLoopsMatchDirectSum) {
 
 INSTANTIATE_TEST_SUITE_P(
     AllDims, BruteForce,
-    // (dim, kernel, periodic, av type, formulation, conduction, per-particle alpha + gradient pass)
-    ::testing::Values(std::make_tuple(1, 0, true, 1, 0, 0, false), std::make_tuple(1, 3, false, 2, 0, 0, false),
-                      std::make_tuple(1, 1, true, 0, 0, 0, false), std::make_tuple(2, 0, true, 1, 0, 0, false),
-                      std::make_tuple(2, 3, false, 1, 0, 0, false), std::make_tuple(2, 4, true, 2, 0, 0, false),
-                      std::make_tuple(3, 0, true, 1, 0, 0, false), std::make_tuple(3, 2, false, 2, 0, 0, false),
-                      std::make_tuple(3, 1, true, 1, 0, 0, false), std::make_tuple(3, 0, false, 1, 0, 0, false),
+    // (dim, kernel, periodic, av type, formulation, conduction, per-particle alpha + gradient pass,
+    //  ambient pressure)
+    ::testing::Values(std::make_tuple(1, 0, true, 1, 0, 0, false, 0.0), std::make_tuple(1, 3, false, 2, 0, 0, false, 0.0),
+                      std::make_tuple(1, 1, true, 0, 0, 0, false, 0.0), std::make_tuple(2, 0, true, 1, 0, 0, false, 0.0),
+                      std::make_tuple(2, 3, false, 1, 0, 0, false, 0.0), std::make_tuple(2, 4, true, 2, 0, 0, false, 0.0),
+                      std::make_tuple(3, 0, true, 1, 0, 0, false, 0.0), std::make_tuple(3, 2, false, 2, 0, 0, false, 0.0),
+                      std::make_tuple(3, 1, true, 1, 0, 0, false, 0.0), std::make_tuple(3, 0, false, 1, 0, 0, false, 0.0),
                       // DISPH, conduction, per-particle alpha and the Cullen-Dehnen gradient pass
-                      std::make_tuple(1, 0, true, 1, 1, 1, false), std::make_tuple(2, 0, true, 1, 1, 2, true),
-                      std::make_tuple(2, 3, false, 2, 0, 2, true), std::make_tuple(3, 0, true, 1, 1, 0, true),
-                      std::make_tuple(3, 3, false, 1, 0, 1, false), std::make_tuple(3, 0, true, 1, 0, 2, true)));
+                      std::make_tuple(1, 0, true, 1, 1, 1, false, 0.0), std::make_tuple(2, 0, true, 1, 1, 2, true, 0.0),
+                      std::make_tuple(2, 3, false, 2, 0, 2, true, 0.0), std::make_tuple(3, 0, true, 1, 1, 0, true, 0.0),
+                      std::make_tuple(3, 3, false, 1, 0, 1, false, 0.0), std::make_tuple(3, 0, true, 1, 0, 2, true, 0.0),
+                      // ambient pressure (SSPH and DISPH, periodic and between walls)
+                      std::make_tuple(2, 0, true, 1, 0, 0, false, 0.9), std::make_tuple(2, 3, false, 1, 1, 0, false, 0.5),
+                      std::make_tuple(3, 0, true, 1, 1, 0, true, 0.7), std::make_tuple(1, 0, true, 2, 0, 1, false, 1.3)));
