@@ -166,6 +166,9 @@ private:
   double L0_[3] = {0, 0, 0};
   Totals initial_;
   double max_energy_drift_ = 0;
+  // -eos_ambient_pressure: the largest fraction of particles with P < P_b seen (P - P_b < 0 there:
+  // SPH's tensile instability) and the first time any had it (-1: never)
+  double ambient_tension_max_ = 0, ambient_tension_time_ = -1;
   double wall_start_ = 0, wall_setup_ = 0, last_progress_ = 0;
   double time_output_ = 0, time_rhs_ = 0, time_rebuild_ = 0, time_migrate_ = 0, bytes_output_ = 0;
   int migrations_ = 0, rebalances_ = 0;
@@ -534,6 +537,8 @@ template <int D> PetscErrorCode Simulation<D>::restart_setup() {
     initial_.L[a] = r.attr(rs, (std::string("InitialAngularMomentum") + "XYZ"[a]).c_str(), 0);
   }
   max_energy_drift_ = r.attr(rs, "MaxEnergyDrift", 0);
+  ambient_tension_max_ = r.attr(rs, "AmbientTensionMax", 0);
+  ambient_tension_time_ = r.attr(rs, "AmbientTensionTime", -1);
   rhs_evals_ = static_cast<long long>(r.attr(rs, "RHSEvaluations", 0));
   PetscCall(create_state());
   PetscCall(VecDuplicate(U_, &F_));
@@ -1383,6 +1388,8 @@ template <int D> PetscErrorCode Simulation<D>::write_output(Output kind) {
              {"InitialPotential", initial_.potential},
              {"InitialMass", initial_.mass},
              {"MaxEnergyDrift", max_energy_drift_},
+             {"AmbientTensionMax", ambient_tension_max_},
+             {"AmbientTensionTime", ambient_tension_time_},
              {"RHSEvaluations", static_cast<double>(rhs_evals)},
              {"FixedParticles", static_cast<double>(n_fixed_)},
              {"ImbalanceMax", imbalance_max_}};
@@ -1820,6 +1827,22 @@ template <int D> PetscErrorCode Simulation<D>::write_timeseries() {
       row.push_back({"alpha_max", gmx});
       row.push_back({"alpha_effective_mean", glob[1] > 0 ? glob[2] / glob[1] : 0.0});
     }
+    if (cfg_.ambient_pressure > 0) { // negative effective pressure P - P_b: tensile instability
+      double loc[2] = {0, 0}, glob[2];
+      for (int i = 0; i < p.n; ++i)
+        if (p.fixed[i] == 0) loc[0] += p.P[i] < cfg_.ambient_pressure, loc[1] += 1;
+      PetscCallMPI(MPI_Allreduce(loc, glob, 2, MPI_DOUBLE, MPI_SUM, comm_));
+      const double frac = glob[1] > 0 ? glob[0] / glob[1] : 0.0;
+      row.push_back({"ambient_tension_fraction", frac});
+      if (frac > 0 && ambient_tension_time_ < 0) {
+        ambient_tension_time_ = t_;
+        PetscCall(PetscPrintf(comm_,
+                              "warning: -eos_ambient_pressure %g exceeds the pressure of %.3g%% of the particles at t = %g: "
+                              "P - P_b < 0 there (SPH tensile instability)\n",
+                              cfg_.ambient_pressure, 100 * frac, t_));
+      }
+      ambient_tension_max_ = std::max(ambient_tension_max_, frac);
+    }
     PetscCall(scene_.timeseries(comm_, cfg_, box_, p, t_, row));
     PetscFunctionReturn(PETSC_SUCCESS);
   }));
@@ -1978,6 +2001,12 @@ template <int D> PetscErrorCode Simulation<D>::write_summary() {
     m.set("velocity_separation", "ii");
   }
   j.set("errors", errors_);
+  if (cfg_.ambient_pressure > 0) {
+    Json &a = j.child("ambient_pressure");
+    a.set("P_b", cfg_.ambient_pressure);
+    a.set("tension_fraction_max", ambient_tension_max_);
+    a.set("tension_first_time", ambient_tension_time_);
+  }
   Json &c = j.child("conservation");
   const double e0 = initial_.energy();
   c.set("energy_initial", e0);
