@@ -56,9 +56,14 @@ public:
                "-scene ring needs the point-mass potential (-gravity point)");
     PetscCheck(cfg.resolution >= 4, comm, PETSC_ERR_USER, "-scene_resolution %d: the ring needs >= 4 rings",
                cfg.resolution);
-    PetscCheck(width(cfg) > 0 && 1 - kTruncate * width(cfg) > 0.05, comm, PETSC_ERR_USER,
-               "-scene_width %g: the Gaussian ring width must lie in (0, %.3f] (the ring must not reach the centre)",
-               width(cfg), 0.95 / kTruncate);
+    if (gaussian(cfg))
+      PetscCheck(width(cfg) > 0 && 1 - kTruncate * width(cfg) > 0.05, comm, PETSC_ERR_USER,
+                 "-scene_width %g: the Gaussian ring width must lie in (0, %.4f) (the ring must not reach the centre)",
+                 width(cfg), 0.95 / kTruncate);
+    else
+      PetscCheck(taper(cfg) >= 0 && kInner - kTruncate * taper(cfg) > 0.05, comm, PETSC_ERR_USER,
+                 "-scene_width %g: the annulus edge taper must lie in [0, %.4f) (the disc must not reach the centre)",
+                 taper(cfg), (kInner - 0.05) / kTruncate);
     PetscFunctionReturn(PETSC_SUCCESS);
   }
   bool rotation_equilibrium() const override { return true; }
@@ -72,15 +77,28 @@ public:
   static double width(const Config &cfg) { return cfg.scene_width >= 0 ? cfg.scene_width : 0.1; }
   static bool gaussian(const Config &cfg) { return cfg.scene_variant != "annulus"; }
   static double sound_speed(const Config &cfg) { return cfg.scene_amplitude > 0 ? cfg.scene_amplitude : 0.05; }
+  /// Annulus: Sigma = 1 on [kInner, kOuter]; with -scene_width t > 0, Gaussian tapers of width t
+  /// beyond both edges (truncated like the ring) instead of the sharp edges.
+  static constexpr double kInner = 0.5, kOuter = 1.5;
+  static double taper(const Config &cfg) { return cfg.scene_width > 0 ? cfg.scene_width : 0.0; }
   static double sigma(const Config &cfg, double r) {
-    return gaussian(cfg) ? std::exp(-(r - 1) * (r - 1) / (2 * width(cfg) * width(cfg))) : 1.0;
+    if (gaussian(cfg)) return std::exp(-(r - 1) * (r - 1) / (2 * width(cfg) * width(cfg)));
+    const double t = taper(cfg), d = r < kInner ? kInner - r : r > kOuter ? r - kOuter : 0.0;
+    return t > 0 ? std::exp(-d * d / (2 * t * t)) : 1.0;
+  }
+  /// d ln Sigma / dr
+  static double dlnsigma(const Config &cfg, double r) {
+    if (gaussian(cfg)) return -(r - 1) / (width(cfg) * width(cfg));
+    const double t = taper(cfg);
+    if (!(t > 0)) return 0.0;
+    return r < kInner ? (kInner - r) / (t * t) : r > kOuter ? -(r - kOuter) / (t * t) : 0.0;
   }
   /// Particle spacing where the surface density peaks (Gaussian: 4 w / R; annulus: 1 / R).
   static double spacing(const Config &cfg) { return (gaussian(cfg) ? 4 * width(cfg) : 1.0) / cfg.resolution; }
   /// Rotation speed in radial equilibrium: v^2 / r = g(r) + (1/Sigma) dP/dr with P = c^2 Sigma.
   static double v_equilibrium(const Config &cfg, double r) {
     const double c = sound_speed(cfg);
-    const double press = gaussian(cfg) ? -c * c * (r - 1) / (width(cfg) * width(cfg)) : 0.0;
+    const double press = c * c * dlnsigma(cfg, r);
     return std::sqrt(std::max(0.0, r * (point_gravity(cfg, r) + press)));
   }
   /// Ring edges: annulus, uniform spacing over [0.5, 1.5]; Gaussian, equal-mass particles with the
@@ -89,8 +107,29 @@ public:
   static std::vector<double> edges(const Config &cfg) {
     const double s0 = spacing(cfg);
     std::vector<double> e;
-    if (!gaussian(cfg)) {
-      for (int k = 0; k <= cfg.resolution; ++k) e.push_back(0.5 + k * s0);
+    if (!gaussian(cfg) && !(taper(cfg) > 0)) {
+      for (int k = 0; k <= cfg.resolution; ++k) e.push_back(kInner + k * s0);
+      return e;
+    }
+    if (!gaussian(cfg)) { // tapered annulus: xi(r) = int sqrt(Sigma) / s0 tabulated, edges at equal steps of xi
+      const double lo = kInner - kTruncate * taper(cfg), hi = kOuter + kTruncate * taper(cfg);
+      const int nt = 200000;
+      std::vector<double> xi(nt + 1, 0.0);
+      const double dr = (hi - lo) / nt;
+      for (int k = 0; k < nt; ++k) {
+        const double a = lo + k * dr;
+        xi[k + 1] = xi[k] + dr * (std::sqrt(sigma(cfg, a)) + 4 * std::sqrt(sigma(cfg, a + 0.5 * dr)) +
+                                  std::sqrt(sigma(cfg, a + dr))) / (6 * s0);
+      }
+      const int n = std::max(1, static_cast<int>(std::lround(xi[nt])));
+      e.push_back(lo);
+      int k = 0;
+      for (int j = 1; j < n; ++j) {
+        const double target = xi[nt] * j / n;
+        while (xi[k + 1] < target) ++k;
+        e.push_back(lo + dr * (k + (target - xi[k]) / (xi[k + 1] - xi[k])));
+      }
+      e.push_back(hi);
       return e;
     }
     const double scale = width(cfg) * std::sqrt(M_PI) / s0;

@@ -8,6 +8,7 @@ expect_error "-sph_formulation" -sph_formulation magic
 expect_error "-scene_resolution" -scene_resolution 0
 expect_error "-sph_eta" -sph_eta -1
 expect_error "-scene_width" -scene ring -scene_width 0.5
+expect_error "-scene_width" -scene ring -scene_variant annulus -scene_width 0.2
 expect_error "-eos_ambient_pressure" -eos_ambient_pressure -1
 expect_error "-ii_thermal" -scene sound -dim 1 -velocity_separation ii -ii_thermal bogus
 expect_error "-options_file" -options_file "$W/does_not_exist.opts"
