@@ -205,7 +205,6 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
   dim = sd.dim;
   resolution = sd.resolution;
   gamma = sd.gamma;
-  ambient_pressure = sd.ambient_pressure;
   t_end = sd.t_end;
   output_interval = sd.output_interval;
   diagnostics_interval = sd.diagnostics_interval;
@@ -302,7 +301,7 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
                                     scene_velocity, &nv, nullptr));
     PetscCall(PetscOptionsReal("-scene_amplitude", "Scene amplitude (shear: velocity amplitude A; <0: default)",
                                "", scene_amplitude, &scene_amplitude, nullptr));
-    PetscCall(PetscOptionsReal("-scene_width", "Scene width (ring: Gaussian width w; <0: default)", "", scene_width,
+    PetscCall(PetscOptionsReal("-scene_width", "Scene width (ring: Gaussian width w; annulus: edge taper; <0: default)", "", scene_width,
                                &scene_width, nullptr));
   }
   PetscOptionsEnd();

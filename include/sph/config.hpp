@@ -35,7 +35,6 @@ struct SceneDefaults {
   int dim = 3;
   int resolution = 32;
   double gamma = 5.0 / 3.0;
-  double ambient_pressure = 0.0;
   double t_end = 0.2;
   double output_interval = 0.0; // 0: write only the initial and final snapshots
   double diagnostics_interval = 0.0; // time-series rows (0: first and last only)
@@ -64,7 +63,7 @@ struct Config {
   double gamma = 5.0 / 3.0;
   double scene_velocity[3] = {0, 0, 0}; // bulk velocity added to every particle (Galilean tests)
   double scene_amplitude = -1;          // scene-specific amplitude (shear: A); < 0: the scene default
-  double scene_width = -1;              // scene-specific width (ring: Gaussian width w); < 0: the scene default
+  double scene_width = -1;              // scene-specific width (ring: Gaussian width w; annulus: edge taper); < 0: the scene default
   // formulation and kernel
   Formulation formulation = Formulation::SSPH;
   KernelType kernel = KernelType::M4;
