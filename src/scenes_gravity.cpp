@@ -185,11 +185,12 @@ public:
   }
   struct Measure {
     double rms_dev = 0, displaced = 0, var_r = 0, L = 0, alpha = 0;
+    double drift = 0, drift_dr = 0; // rms of r - r0, in length units and in units of the ring spacing
   };
   PetscErrorCode measure(MPI_Comm comm, const Config &cfg, const ParticleView &p, Measure *out) const {
     PetscFunctionBeginUser;
     const std::vector<Ring> rs = rings(cfg);
-    double s[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+    double s[10] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
     for (int i = 0; i < p.n; ++i) {
       const double X = p.x[2 * i], Y = p.x[2 * i + 1], r = std::hypot(X, Y);
       const double vphi = r > 0 ? (X * p.v[2 * i + 1] - Y * p.v[2 * i]) / r : 0.0;
@@ -204,14 +205,16 @@ public:
       s[3] += p.m[i], s[4] += p.m[i] * r, s[5] += p.m[i] * r * r;
       s[6] += p.m[i] * (X * p.v[2 * i + 1] - Y * p.v[2 * i]);
       s[7] += p.alpha ? p.alpha[i] : 0.0;
+      s[8] += (r - r0) * (r - r0), s[9] += (r - r0) * (r - r0) / (g0.dr * g0.dr);
     }
-    PetscCall(global_sum(comm, s, 8));
+    PetscCall(global_sum(comm, s, 10));
     const double mean = s[4] / s[3];
     out->rms_dev = std::sqrt(s[0] / s[1]);
     out->displaced = s[2] / s[1];
     out->var_r = s[5] / s[3] - mean * mean;
     out->L = s[6];
     out->alpha = s[7] / s[1];
+    out->drift = std::sqrt(s[8] / s[1]), out->drift_dr = std::sqrt(s[9] / s[1]);
     PetscFunctionReturn(PETSC_SUCCESS);
   }
   static bool broken(const Measure &m) { return m.rms_dev > 0.1 || m.displaced > 0.1; }
@@ -238,6 +241,10 @@ public:
     row.push_back({"orbits", t / kTwoPi});
     row.push_back({"rms_vphi_deviation", m.rms_dev});
     row.push_back({"displaced_fraction", m.displaced});
+    // particle migration: the 3 dr criterion counts it in units of the spacing, which SPH's particle-scale
+    // noise also scales with; in length units it shows whether the ring as a fluid moves
+    row.push_back({"radial_displacement_rms", m.drift});
+    row.push_back({"radial_displacement_rms_over_dr", m.drift_dr});
     row.push_back({"radial_variance", m.var_r});
     row.push_back({"angular_momentum_rel_drift", std::fabs(m.L - L0_) / std::fabs(L0_)});
     PetscFunctionReturn(PETSC_SUCCESS);
@@ -262,6 +269,8 @@ public:
     errors.set("survival_orbits", (t_break_ < 0 ? t : t_break_) / kTwoPi);
     errors.set("rms_vphi_deviation", m.rms_dev);
     errors.set("displaced_fraction", m.displaced);
+    errors.set("radial_displacement_rms", m.drift);
+    errors.set("radial_displacement_rms_over_dr", m.drift_dr);
     errors.set("nu_eff", slope / 6.0);
     errors.set("angular_momentum_rel_drift_max", L_drift_max_);
     errors.set("angular_momentum_drift_per_orbit", orbits > 0 ? L_drift_max_ / orbits : 0.0);
@@ -270,6 +279,7 @@ public:
     errors.set("sound_speed", sound_speed(cfg));
     errors.set("ring_spacing", spacing(cfg));
     if (gaussian(cfg)) errors.set("ring_width", width(cfg));
+    else if (taper(cfg) > 0) errors.set("edge_taper", taper(cfg));
     PetscFunctionReturn(PETSC_SUCCESS);
   }
 };
