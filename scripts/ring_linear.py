@@ -13,7 +13,7 @@ rotation Omega^2 = 1/r^3 + (c^2/r) dlnSigma0/dr. Perturbations ~ exp(i(m phi - o
 cell faces, u = 0 at the two ends) and solved as a dense eigenproblem. Im(omega) > 0 is growth; the
 growth rate is printed in units of Omega(r = 1) = 1 and as e-foldings per orbit (2 pi Im omega).
 A physical mode must be the same at two grid sizes: the table gives both. Measured: the scene's
-default ring (w = 0.1, c = 0.05, w = 2H) has no converged unstable mode (< 0.01 at m <= 12, changing
+default ring (w = 0.1, c = 0.05, w = 2H) has no converged unstable mode (<= 0.02 at m <= 12, changing
 with the grid); narrower rings are Rossby-wave unstable: w = 0.07 grows at 0.05, w = 0.05 at 0.27 (m = 4).
 
 Usage: ring_linear.py [--c 0.05] [--width 0.1] [--variant gaussian|annulus] [--m 1 2 ... 12]
