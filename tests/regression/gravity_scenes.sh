@@ -2,7 +2,8 @@
 # Issue 5, acceptance 4-5 (what holds today): the Keplerian ring with the Cullen-Dehnen switch
 # conserves angular momentum to < 1e-8 per orbit on 1 and 2 ranks and is intact after 2 orbits by
 # the METHODS §6.10 criteria; the isothermal atmosphere stays static (max |v| < 1e-3 c after 10
-# sound crossings) and no particle crosses a wall, on 1 and 2 ranks; Rayleigh-Taylor grows with DISPH.
+# sound crossings) and no particle crosses a wall, on 1 and 2 ranks; Rayleigh-Taylor grows with DISPH;
+# the tapered annulus starts in equilibrium.
 source "$(dirname "$0")/common.sh"
 ring=(-options_file "$ROOT/options/ring.opts" -ts_max_time 12.566370614359172 -output_interval 0)
 quiet "$SPH" "${ring[@]}" -output_dir "$W/ring1"
@@ -13,6 +14,20 @@ for d in ring1 ring2; do
   $CHECK value "$W/$d" errors.rms_vphi_deviation '<' 0.1
 done
 $CHECK totals "$W/ring1" "$W/ring2" 1e-9
+# The annulus with Gaussian edge tapers starts in equilibrium: after half an orbit (R = 16) its
+# particles have moved <= 1/4 as far as the sharp-edged annulus's, whose edges blow out (measured
+# 0.09 vs 0.66 ring spacings rms).
+an=(-options_file "$ROOT/options/ring.opts" -scene_variant annulus -scene_resolution 16 -ts_max_time 3.14159)
+quiet "$SPH" "${an[@]}" -scene_width 0.1 -output_dir "$W/an_taper" &
+quiet "$SPH" "${an[@]}" -output_dir "$W/an_sharp" &
+wait
+/usr/bin/python3 - "$W" <<'PY'
+import json, sys
+t, s = (json.load(open("%s/%s/summary.json" % (sys.argv[1], d)))["errors"]["radial_displacement_rms_over_dr"]
+        for d in ("an_taper", "an_sharp"))
+print("annulus after half an orbit: rms displacement %.3f (tapered) vs %.3f (sharp) ring spacings" % (t, s))
+sys.exit(0 if t <= 0.25 * s else "FAIL: the tapered annulus is not in equilibrium")
+PY
 quiet "$SPH" -options_file "$ROOT/options/atmosphere.opts" -output_dir "$W/atm1"
 quiet mpirun_n 2 "$SPH" -options_file "$ROOT/options/atmosphere.opts" -output_dir "$W/atm2"
 for d in atm1 atm2; do
