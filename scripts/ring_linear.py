@@ -15,6 +15,8 @@ growth rate is printed in units of Omega(r = 1) = 1 and as e-foldings per orbit 
 A physical mode must be the same at two grid sizes: the table gives both. Measured: the scene's
 default ring (w = 0.1, c = 0.05, w = 2H) has no converged unstable mode (<= 0.02 at m <= 12, changing
 with the grid); narrower rings are Rossby-wave unstable: w = 0.07 grows at 0.05, w = 0.05 at 0.27 (m = 4).
+The annulus's inner taper reaches small radii where H = c/Omega is tiny: its modes with pattern speed
+near Omega(inner edge) change with the grid until the cells resolve that H (they are not physical).
 
 Usage: ring_linear.py [--c 0.05] [--width 0.1] [--variant gaussian|annulus] [--m 1 2 ... 12]
                       [--cells 300]
