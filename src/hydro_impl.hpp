@@ -891,72 +891,73 @@ void Hydro<D>::force_pairs(int i, const int *list, int nlist) {
 template <int D>
 template <class K, bool DI>
 void Hydro<D>::particle_work_pairs(int i, const int *list, int nlist) {
-  const double *x0 = fx_[0].data(), *x1 = fx_[D > 1 ? 1 : 0].data(), *x2 = fx_[D > 2 ? 2 : 0].data();
   const double *v0 = fv_[0].data(), *v1 = fv_[D > 1 ? 1 : 0].data(), *v2 = fv_[D > 2 ? 2 : 0].data();
   const double *p0 = fpv_[0].data(), *p1 = fpv_[D > 1 ? 1 : 0].data(), *p2 = fpv_[D > 2 ? 2 : 0].data();
-  const double *invH = finvH_.data(), *dWf = fdWf_.data(), *A = fA_.data();
-  const double *g = fgradh_.data(), *X = DI ? fX_.data() : fm_.data();
+  const double *A = fA_.data(), *g = fgradh_.data(), *X = DI ? fX_.data() : fm_.data();
   double *du = fdudt_.data();
-  const double xi0 = x0[i], xi1 = x1[i], xi2 = x2[i];
   const double wi0 = p0[i] - v0[i], wi1 = D > 1 ? p1[i] - v1[i] : 0.0, wi2 = D > 2 ? p2[i] - v2[i] : 0.0;
-  const double invHi = invH[i], dWi = dWf[i], Ai = A[i], gi = g[i], Xi = X[i];
+  const double Ai = A[i], gi = g[i], Xi = X[i];
+  const PairFrame f = pair_frame();
   double dui = 0;
 #pragma omp simd reduction(+ : dui)
   for (int l = 0; l < nlist; ++l) {
     const int j = list[l];
-    const double dx0 = xi0 - x0[j];
-    const double dx1 = D > 1 ? xi1 - x1[j] : 0.0;
-    const double dx2 = D > 2 ? xi2 - x2[j] : 0.0;
-    const double rinv = 1.0 / std::sqrt(dx0 * dx0 + dx1 * dx1 + dx2 * dx2), r = 1.0 / rinv;
-    const double wi = dWi * K::dw(r * invHi), wj = dWf[j] * K::dw(r * invH[j]);
+    const PairKernel k = pair_kernel<K>(f, i, j);
     const double dw0 = wi0 - (p0[j] - v0[j]);
     const double dw1 = D > 1 ? wi1 - (p1[j] - v1[j]) : 0.0;
     const double dw2 = D > 2 ? wi2 - (p2[j] - v2[j]) : 0.0;
-    const double wr = (dw0 * dx0 + dw1 * dx1 + dw2 * dx2) * rinv;
-    const double ti = (X[j] - gi) * Ai * wi, tj = (Xi - g[j]) * A[j] * wj;
+    const double wr = (dw0 * k.dx0 + dw1 * k.dx1 + dw2 * k.dx2) * k.rinv;
+    const double ti = (X[j] - gi) * Ai * k.wi, tj = (Xi - g[j]) * A[j] * k.wj;
     dui += ti * wr;
     du[j] += tj * wr;
   }
   du[i] += dui;
 }
 
+template <int D>
+template <class K>
+inline typename Hydro<D>::PairKernel Hydro<D>::pair_kernel(const PairFrame &f, int i, int j) {
+  PairKernel k;
+  k.dx0 = f.x0[i] - f.x0[j];
+  k.dx1 = D > 1 ? f.x1[i] - f.x1[j] : 0.0;
+  k.dx2 = D > 2 ? f.x2[i] - f.x2[j] : 0.0;
+  k.rinv = 1.0 / std::sqrt(k.dx0 * k.dx0 + k.dx1 * k.dx1 + k.dx2 * k.dx2);
+  const double r = 1.0 / k.rinv;
+  k.wi = f.dWf[i] * K::dw(r * f.invH[i]);
+  k.wj = f.dWf[j] * K::dw(r * f.invH[j]);
+  return k;
+}
+
 // -eos_ambient_pressure P_b: the force of a uniform pressure P_b on the particle volumes, added after
 // force_pairs so that the momentum equation sees P - P_b. Both formulations' pressure weights are
 // linear in each particle's pressure coefficient (m_k A_k is P_k dV_k/dq_k), so P_b enters as
-// A_k P_b / P_k; the pair force stays central and antisymmetric (momentum and angular momentum are
-// conserved as before). No energy term: u keeps the full P dV work and P_b V joins the budget.
+// B_k = A_k P_b / P_k (fB_); the pair force stays central and antisymmetric (momentum and angular
+// momentum are conserved as before). No energy term: u keeps the full P dV work and P_b V joins the
+// budget.
 template <int D>
 template <class K, bool DI>
-void Hydro<D>::ambient_pairs(int i, const int *list, int nlist, double Pb) {
-  const double *x0 = fx_[0].data(), *x1 = fx_[D > 1 ? 1 : 0].data(), *x2 = fx_[D > 2 ? 2 : 0].data();
+void Hydro<D>::ambient_pairs(int i, const int *list, int nlist) {
   double *a0 = facc_[0].data(), *a1 = facc_[D > 1 ? 1 : 0].data(), *a2 = facc_[D > 2 ? 2 : 0].data();
-  const double *invH = finvH_.data(), *dWf = fdWf_.data(), *A = fA_.data(), *P = fP_.data(), *rho = frho_.data();
-  const double *m = fm_.data(), *invm = finvm_.data(), *g = fgradh_.data(), *X = DI ? fX_.data() : fm_.data();
-  const double xi0 = x0[i], xi1 = x1[i], xi2 = x2[i];
-  const double invHi = invH[i], dWi = dWf[i], gi = g[i], Xi = X[i], mi = m[i], invmi = invm[i];
-  // SSPH: P_b / rho^2; DISPH: A P_b / P = (gamma-1)^2 u P_b / P^2
-  const double Bi = DI ? (P[i] > 0 ? A[i] * Pb / P[i] : 0.0) : Pb / (rho[i] * rho[i]);
+  const double *B = fB_.data(), *m = fm_.data(), *invm = finvm_.data(), *g = fgradh_.data();
+  const double *X = DI ? fX_.data() : fm_.data();
+  const double gi = g[i], Xi = X[i], mi = m[i], invmi = invm[i], Bi = B[i];
+  const PairFrame f = pair_frame();
   double acc0 = 0, acc1 = 0, acc2 = 0;
 #pragma omp simd reduction(+ : acc0, acc1, acc2)
   for (int l = 0; l < nlist; ++l) {
     const int j = list[l];
-    const double dx0 = xi0 - x0[j];
-    const double dx1 = D > 1 ? xi1 - x1[j] : 0.0;
-    const double dx2 = D > 2 ? xi2 - x2[j] : 0.0;
-    const double rinv = 1.0 / std::sqrt(dx0 * dx0 + dx1 * dx1 + dx2 * dx2), r = 1.0 / rinv;
-    const double wi = dWi * K::dw(r * invHi), wj = dWf[j] * K::dw(r * invH[j]);
-    const double Bj = DI ? (P[j] > 0 ? A[j] * Pb / P[j] : 0.0) : Pb / (rho[j] * rho[j]);
-    const double F = mi * (X[j] - gi) * Bi * wi + m[j] * (Xi - g[j]) * Bj * wj; // on i: +F xhat_ij
-    const double Fr = F * rinv;
-    acc0 += Fr * dx0 * invmi;
-    a0[j] -= Fr * dx0 * invm[j];
+    const PairKernel k = pair_kernel<K>(f, i, j);
+    const double F = mi * (X[j] - gi) * Bi * k.wi + m[j] * (Xi - g[j]) * B[j] * k.wj; // on i: +F xhat_ij
+    const double Fr = F * k.rinv;
+    acc0 += Fr * k.dx0 * invmi;
+    a0[j] -= Fr * k.dx0 * invm[j];
     if constexpr (D > 1) {
-      acc1 += Fr * dx1 * invmi;
-      a1[j] -= Fr * dx1 * invm[j];
+      acc1 += Fr * k.dx1 * invmi;
+      a1[j] -= Fr * k.dx1 * invm[j];
     }
     if constexpr (D > 2) {
-      acc2 += Fr * dx2 * invmi;
-      a2[j] -= Fr * dx2 * invm[j];
+      acc2 += Fr * k.dx2 * invmi;
+      a2[j] -= Fr * k.dx2 * invm[j];
     }
   }
   a0[i] += acc0;
@@ -990,16 +991,26 @@ void Hydro<D>::force_pass() {
     }
     finvX_[k] = fX_[k] > 0 ? 1.0 / fX_[k] : 0.0;
   }
+  const double Pb = cfg_.ambient_pressure;
+  if (Pb > 0) { // SSPH: P_b / rho^2; DISPH: A P_b / P = (gamma-1)^2 u P_b / P^2
+    fB_.resize(n_raw_);
+    for (int k = 0; k < n_raw_; ++k)
+      fB_[k] = disph ? (fP_[k] > 0 ? fA_[k] * Pb / fP_[k] : 0.0) : Pb / (frho_[k] * frho_[k]);
+  }
   stats_.pairs = 0;
   ensure_lists();
-  auto run = [&](auto av_tag, auto ac_tag) {
-    constexpr int AV = decltype(av_tag)::value, AC = decltype(ac_tag)::value;
+  // One pass over every particle's partner list, with the formulation as a compile-time flag.
+  auto each_list = [&](auto pass) {
     for (int i = 0; i < n_raw_; ++i) {
       const int n = nbr_start_[i + 1] - nbr_start_[i];
       if (!n) continue;
-      if (disph) force_pairs<K, AV, AC, true>(i, &nbr_list_[nbr_start_[i]], n);
-      else force_pairs<K, AV, AC, false>(i, &nbr_list_[nbr_start_[i]], n);
+      if (disph) pass(std::true_type{}, i, &nbr_list_[nbr_start_[i]], n);
+      else pass(std::false_type{}, i, &nbr_list_[nbr_start_[i]], n);
     }
+  };
+  auto run = [&](auto av_tag, auto ac_tag) {
+    constexpr int AV = decltype(av_tag)::value, AC = decltype(ac_tag)::value;
+    each_list([&](auto di, int i, const int *list, int n) { force_pairs<K, AV, AC, decltype(di)::value>(i, list, n); });
   };
   auto run_ac = [&](auto av_tag) {
     if (cfg_.ac_type == ACType::None) run(av_tag, std::integral_constant<int, 0>{});
@@ -1012,19 +1023,9 @@ void Hydro<D>::force_pass() {
   else if (cfg_.av_type == AVType::Monaghan97) run_ac(std::integral_constant<int, 1>{});
   else run_ac(std::integral_constant<int, 2>{});
   if (extra_pv_ >= 0) // Imaeda-Inutsuka -ii_thermal particle: the pressure work along the particle paths
-    for (int i = 0; i < n_raw_; ++i) {
-      const int n = nbr_start_[i + 1] - nbr_start_[i];
-      if (!n) continue;
-      if (disph) particle_work_pairs<K, true>(i, &nbr_list_[nbr_start_[i]], n);
-      else particle_work_pairs<K, false>(i, &nbr_list_[nbr_start_[i]], n);
-    }
-  if (cfg_.ambient_pressure > 0) // the ambient pressure's force: the momentum equation sees P - P_b
-    for (int i = 0; i < n_raw_; ++i) {
-      const int n = nbr_start_[i + 1] - nbr_start_[i];
-      if (!n) continue;
-      if (disph) ambient_pairs<K, true>(i, &nbr_list_[nbr_start_[i]], n, cfg_.ambient_pressure);
-      else ambient_pairs<K, false>(i, &nbr_list_[nbr_start_[i]], n, cfg_.ambient_pressure);
-    }
+    each_list([&](auto di, int i, const int *list, int n) { particle_work_pairs<K, decltype(di)::value>(i, list, n); });
+  if (Pb > 0) // the ambient pressure's force: the momentum equation sees P - P_b
+    each_list([&](auto di, int i, const int *list, int n) { ambient_pairs<K, decltype(di)::value>(i, list, n); });
   PetscLogFlops(115.0 * static_cast<double>(stats_.pairs));
   PetscLogEventEnd(log_events().force, 0, 0, 0, 0);
 }

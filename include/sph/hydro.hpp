@@ -123,7 +123,18 @@ private:
   template <class K> void force_pass();
   template <class K, int AV, int AC, bool DI> void force_pairs(int i, const int *list, int n);
   template <class K, bool DI> void particle_work_pairs(int i, const int *list, int n);
-  template <class K, bool DI> void ambient_pairs(int i, const int *list, int n, double Pb);
+  template <class K, bool DI> void ambient_pairs(int i, const int *list, int n);
+  /// Pair geometry of the extra pair passes: x_i - x_j, 1/r and dW/dr at both supports.
+  struct PairFrame {
+    const double *x0, *x1, *x2, *invH, *dWf;
+  };
+  PairFrame pair_frame() const {
+    return {fx_[0].data(), fx_[D > 1 ? 1 : 0].data(), fx_[D > 2 ? 2 : 0].data(), finvH_.data(), fdWf_.data()};
+  }
+  struct PairKernel {
+    double dx0, dx1, dx2, rinv, wi, wj;
+  };
+  template <class K> static PairKernel pair_kernel(const PairFrame &f, int i, int j);
   template <class K> void gradient_pass();
   template <class K, bool CD> void gradient_pairs(int i, const int *list, int n);
   void finish_gradients(int k, HydroOutput &out, int owned_index);
@@ -174,6 +185,7 @@ private:
   // per-particle precomputed factors and density-pass accumulators; X is the formulation's weight
   // (m for SSPH, U = m u for DISPH), A its pressure factor (P/rho^2, or (gamma-1) u / q)
   std::vector<double> fH2_, finvH_, fdWf_, fA_, finvm_, fX_, finvX_, fq_, falphaD_, fap_[D], fn1_[D], fpv_[D];
+  std::vector<double> fB_; // -eos_ambient_pressure: each particle's coefficient A P_b / P (SSPH P_b / rho^2)
   std::vector<double> sS_, sSq_, sRho_, sDrho_, sDiv_, sCurl_[3], sCount_, sU_, sdU_;
   // gradient-pass accumulators (D x D matrices by component, plus scalars)
   std::vector<double> gDv_[D * D], gT_[D * D], gDa_[D * D], gR_, gLap_, gVsig_, gAmax_;
