@@ -167,7 +167,7 @@ private:
   Totals initial_;
   double max_energy_drift_ = 0;
   // -eos_ambient_pressure: the largest fraction of particles with P < P_b seen (P - P_b < 0 there:
-  // SPH's tensile instability) and the first time any had it (-1: never)
+  // SPH's tensile instability) and the first diagnostics time any had it (-1: never)
   double ambient_tension_max_ = 0, ambient_tension_time_ = -1;
   double wall_start_ = 0, wall_setup_ = 0, last_progress_ = 0;
   double time_output_ = 0, time_rhs_ = 0, time_rebuild_ = 0, time_migrate_ = 0, bytes_output_ = 0;
@@ -2002,8 +2002,7 @@ template <int D> PetscErrorCode Simulation<D>::write_summary() {
   }
   j.set("errors", errors_);
   if (cfg_.ambient_pressure > 0) {
-    Json &a = j.child("ambient_pressure");
-    a.set("P_b", cfg_.ambient_pressure);
+    Json &a = j.child("ambient_pressure"); // P_b itself is method.eos_ambient_pressure
     a.set("tension_fraction_max", ambient_tension_max_);
     a.set("tension_first_time", ambient_tension_time_);
   }
