@@ -19,6 +19,9 @@ static const std::vector<std::string> kSwitchNames = {"none",         "balsara",
 static const std::vector<std::string> kConductionNames = {"none", "price08", "sphenix"};
 const char *av_switch_name(AVSwitch s) { return kSwitchNames[static_cast<int>(s)].c_str(); }
 const char *ac_type_name(ACType t) { return kConductionNames[static_cast<int>(t)].c_str(); }
+const char *gradient_name(GradientType g) {
+  return g == GradientType::Kernel ? "kernel" : g == GradientType::Corrected ? "corrected" : "corrected_central";
+}
 
 const char *gravity_name(Gravity g) { return g == Gravity::None ? "none" : g == Gravity::Uniform ? "uniform" : "point"; }
 const char *integrator_name(IntegratorKind k) {
@@ -71,6 +74,8 @@ std::vector<std::pair<std::string, std::string>> Config::as_pairs() const {
       {"sph_h_tolerance", num(h_tolerance)},
       {"sph_h_max", num(h_max)},
       {"sph_cell_factor", num(cell_factor)},
+      {"sph_gradient", gradient_name(gradient)},
+      {"sph_gradient_isotropy", num(gradient_isotropy)},
       {"av_type", av_type_name(av_type)},
       {"av_alpha", num(av_alpha)},
       {"av_beta", num(av_beta)},
@@ -328,6 +333,10 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
     int ki = static_cast<int>(kernel);
     PetscCall(choice_option(PetscOptionsObject, comm, "-sph_kernel", "Kernel", kn, &ki));
     kernel = static_cast<KernelType>(ki);
+    int gi = static_cast<int>(gradient);
+    PetscCall(choice_option(PetscOptionsObject, comm, "-sph_gradient", "Kernel gradient of the pressure force",
+                            {"kernel", "corrected", "corrected_central"}, &gi));
+    gradient = static_cast<GradientType>(gi);
   }
   PetscCall(PetscOptionsReal("-sph_eta", "Resolution eta = h/dx (Dehnen-Aly h = H/gamma_K)", "", eta, &eta,
                              nullptr));
@@ -337,11 +346,21 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
                              "", h_max, &h_max, nullptr));
   PetscCall(PetscOptionsReal("-sph_cell_factor", "Cell-list edge relative to the typical support radius", "",
                              cell_factor, &cell_factor, nullptr));
+  PetscCall(PetscOptionsReal("-sph_gradient_isotropy",
+                             "Corrected gradient: full correction where lambda_min(M)/mean(lambda) >= this, none below "
+                             "half of it",
+                             "", gradient_isotropy, &gradient_isotropy, nullptr));
   PetscOptionsEnd();
   PetscCheck(std::isfinite(eta) && eta > 0, comm, PETSC_ERR_USER, "-sph_eta %g: must be positive", eta);
   PetscCheck(h_tolerance > 0 && h_tolerance < 0.1, comm, PETSC_ERR_USER,
              "-sph_h_tolerance %g: must lie in (0, 0.1)", h_tolerance);
   PetscCheck(h_max >= 0, comm, PETSC_ERR_USER, "-sph_h_max %g: must be >= 0", h_max);
+  PetscCheck(std::isfinite(gradient_isotropy) && gradient_isotropy > 0.0 && gradient_isotropy <= 1.0, comm,
+             PETSC_ERR_USER, "-sph_gradient_isotropy %g: must lie in (0, 1]", gradient_isotropy);
+  PetscCheck(gradient == GradientType::Kernel || ambient_pressure == 0.0, comm, PETSC_ERR_USER,
+             "-sph_gradient %s with -eos_ambient_pressure: not supported (the ambient term's energy budget uses "
+             "the kernel gradient)",
+             gradient_name(gradient));
   PetscCheck(cell_factor >= 0.25 && cell_factor <= 4, comm, PETSC_ERR_USER,
              "-sph_cell_factor %g: must lie in [0.25, 4]", cell_factor);
 

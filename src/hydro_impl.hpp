@@ -965,6 +965,80 @@ void Hydro<D>::ambient_pairs(int i, const int *list, int nlist) {
   if constexpr (D > 2) a2[i] += acc2;
 }
 
+// -sph_gradient corrected: the pressure force and its compression work with the linearly corrected
+// kernel gradient L_k grad W(H_k) in place of grad W(H_k) (L_k = M_k^-1, the inverse moment matrix:
+// the gradient of a linear field is then exact), added after force_pairs as the difference
+// (L_k - I) xhat. The pair force stays antisymmetric (momentum conserved) and the work matches it
+// (energy conserved); it is not central, so angular momentum is not conserved. CENTRAL keeps only
+// the component along xhat, (xhat^T L_k xhat) xhat: central (angular momentum conserved) but no
+// longer exact for linear fields off the lattice's symmetry axes.
+template <int D>
+template <class K, bool DI, bool CENTRAL>
+void Hydro<D>::corrected_pairs(int i, const int *list, int nlist) {
+  constexpr int DD = D * D;
+  double *a0 = facc_[0].data(), *a1 = facc_[D > 1 ? 1 : 0].data(), *a2 = facc_[D > 2 ? 2 : 0].data();
+  const bool pv = extra_pv_ >= 0; // -ii_thermal particle: the work along the particle velocities
+  const double *v0 = (pv ? fpv_ : fv_)[0].data(), *v1 = (pv ? fpv_ : fv_)[D > 1 ? 1 : 0].data(),
+               *v2 = (pv ? fpv_ : fv_)[D > 2 ? 2 : 0].data();
+  const double *A = fA_.data(), *g = fgradh_.data(), *m = fm_.data(), *invm = finvm_.data();
+  const double *X = DI ? fX_.data() : fm_.data();
+  const double *Lp[9];
+  for (int e = 0; e < 9; ++e) Lp[e] = fL_[e < DD ? e : 0].data();
+  double *du = fdudt_.data();
+  const double Ai = A[i], gi = g[i], Xi = X[i], mi = m[i], invmi = invm[i];
+  const double vi0 = v0[i], vi1 = D > 1 ? v1[i] : 0.0, vi2 = D > 2 ? v2[i] : 0.0;
+  double Li[9] = {};
+  for (int e = 0; e < DD; ++e) Li[e] = Lp[e][i];
+  const PairFrame f = pair_frame();
+  double acc0 = 0, acc1 = 0, acc2 = 0, dui = 0;
+#pragma omp simd reduction(+ : acc0, acc1, acc2, dui)
+  for (int l = 0; l < nlist; ++l) {
+    const int j = list[l];
+    const PairKernel k = pair_kernel<K>(f, i, j);
+    const double e0 = k.dx0 * k.rinv, e1 = k.dx1 * k.rinv, e2 = k.dx2 * k.rinv; // xhat_ij
+    // (L - I) xhat for both particles
+    double ci0, ci1 = 0, ci2 = 0, cj0, cj1 = 0, cj2 = 0;
+    if constexpr (D == 1) {
+      ci0 = (Li[0] - 1.0) * e0, cj0 = (Lp[0][j] - 1.0) * e0;
+    } else if constexpr (D == 2) {
+      ci0 = (Li[0] - 1.0) * e0 + Li[1] * e1, ci1 = Li[2] * e0 + (Li[3] - 1.0) * e1;
+      cj0 = (Lp[0][j] - 1.0) * e0 + Lp[1][j] * e1, cj1 = Lp[2][j] * e0 + (Lp[3][j] - 1.0) * e1;
+    } else {
+      ci0 = (Li[0] - 1.0) * e0 + Li[1] * e1 + Li[2] * e2;
+      ci1 = Li[3] * e0 + (Li[4] - 1.0) * e1 + Li[5] * e2;
+      ci2 = Li[6] * e0 + Li[7] * e1 + (Li[8] - 1.0) * e2;
+      cj0 = (Lp[0][j] - 1.0) * e0 + Lp[1][j] * e1 + Lp[2][j] * e2;
+      cj1 = Lp[3][j] * e0 + (Lp[4][j] - 1.0) * e1 + Lp[5][j] * e2;
+      cj2 = Lp[6][j] * e0 + Lp[7][j] * e1 + (Lp[8][j] - 1.0) * e2;
+    }
+    if constexpr (CENTRAL) {
+      const double si = ci0 * e0 + ci1 * e1 + ci2 * e2, sj = cj0 * e0 + cj1 * e1 + cj2 * e2;
+      ci0 = si * e0, ci1 = si * e1, ci2 = si * e2;
+      cj0 = sj * e0, cj1 = sj * e1, cj2 = sj * e2;
+    }
+    const double ti = (X[j] - gi) * Ai * k.wi, tj = (Xi - g[j]) * A[j] * k.wj;
+    const double fi = mi * ti, fj = m[j] * tj; // pair force on i: -(fi ci + fj cj)
+    const double F0 = fi * ci0 + fj * cj0, F1 = fi * ci1 + fj * cj1, F2 = fi * ci2 + fj * cj2;
+    const double dv0 = vi0 - v0[j], dv1 = D > 1 ? vi1 - v1[j] : 0.0, dv2 = D > 2 ? vi2 - v2[j] : 0.0;
+    dui += ti * (dv0 * ci0 + dv1 * ci1 + dv2 * ci2);
+    du[j] += tj * (dv0 * cj0 + dv1 * cj1 + dv2 * cj2);
+    acc0 -= F0 * invmi;
+    a0[j] += F0 * invm[j];
+    if constexpr (D > 1) {
+      acc1 -= F1 * invmi;
+      a1[j] += F1 * invm[j];
+    }
+    if constexpr (D > 2) {
+      acc2 -= F2 * invmi;
+      a2[j] += F2 * invm[j];
+    }
+  }
+  a0[i] += acc0;
+  if constexpr (D > 1) a1[i] += acc1;
+  if constexpr (D > 2) a2[i] += acc2;
+  du[i] += dui;
+}
+
 template <int D>
 template <class K>
 void Hydro<D>::force_pass() {
@@ -1024,6 +1098,10 @@ void Hydro<D>::force_pass() {
   else run_ac(std::integral_constant<int, 2>{});
   if (extra_pv_ >= 0) // Imaeda-Inutsuka -ii_thermal particle: the pressure work along the particle paths
     each_list([&](auto di, int i, const int *list, int n) { particle_work_pairs<K, decltype(di)::value>(i, list, n); });
+  if (cfg_.gradient == GradientType::Corrected)
+    each_list([&](auto di, int i, const int *list, int n) { corrected_pairs<K, decltype(di)::value, false>(i, list, n); });
+  else if (cfg_.gradient == GradientType::CorrectedCentral)
+    each_list([&](auto di, int i, const int *list, int n) { corrected_pairs<K, decltype(di)::value, true>(i, list, n); });
   if (Pb > 0) // the ambient pressure's force: the momentum equation sees P - P_b
     each_list([&](auto di, int i, const int *list, int n) { ambient_pairs<K, decltype(di)::value>(i, list, n); });
   PetscLogFlops(115.0 * static_cast<double>(stats_.pairs));
@@ -1051,6 +1129,9 @@ void Hydro<D>::gradient_pairs(int i, const int *list, int nlist) {
   const double Hi2 = H2[i], invHi = invH[i], dWi = dWf[i], mi = m[i], ui = uu[i], rhoi = rho[i], ci = c[i];
   const double sgn_i = div[i] > 0 ? 1.0 : (div[i] < 0 ? -1.0 : 0.0), ali = al[i];
   const double CiD = K::C / ipow<D>(std::sqrt(Hi2));
+  const bool corr = cfg_.gradient != GradientType::Kernel;
+  double mm_i[DD] = {};
+  const double Vi = mi / rhoi;
   for (int l = 0; l < nlist; ++l) {
     const int j = list[l];
     double dx[3] = {0, 0, 0}, dv[3] = {0, 0, 0}, da[3] = {0, 0, 0}, r2 = 0;
@@ -1075,6 +1156,10 @@ void Hydro<D>::gradient_pairs(int i, const int *list, int nlist) {
         t_i[a * D + b] -= mj * xx * wti;
         gDv_[a * D + b][j] -= mi * vx * wtj;
         gT_[a * D + b][j] -= mi * xx * wtj;
+        if (corr) {
+          mm_i[a * D + b] -= mj / rho[j] * xx * wti;
+          gM_[a * D + b][j] -= Vi * xx * wtj;
+        }
         if (CD) {
           const double ax = da[a] * dx[b];
           da_i[a * D + b] -= mj * ax * wti;
@@ -1101,6 +1186,7 @@ void Hydro<D>::gradient_pairs(int i, const int *list, int nlist) {
     gDv_[e][i] += dv_i[e];
     gT_[e][i] += t_i[e];
     if (CD) gDa_[e][i] += da_i[e];
+    if (corr) gM_[e][i] += mm_i[e];
   }
   if (CD) gR_[i] += r_i, gVsig_[i] = std::fmax(gVsig_[i], vs_i);
   gLap_[i] += lap_i;
@@ -1122,6 +1208,7 @@ void Hydro<D>::gradient_pass() {
   for (int e = 0; e < D * D; ++e) {
     gDv_[e].assign(n_raw_, 0.0), gT_[e].assign(n_raw_, 0.0);
     if (cd) gDa_[e].assign(n_raw_, 0.0);
+    if (cfg_.gradient != GradientType::Kernel) gM_[e].assign(n_raw_, 0.0);
   }
   gR_.assign(n_raw_, 0.0), gLap_.assign(n_raw_, 0.0), gVsig_.assign(n_raw_, 0.0), gAmax_.assign(n_raw_, 0.0);
   if (cfg_.av_switch == AVSwitch::Compression && cfg_.av_directional)
@@ -1189,6 +1276,73 @@ template <int D> PetscErrorCode Hydro<D>::exchange_normals() {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+// -sph_gradient corrected: L_i = M_i^-1 for the owned particles, sent to their ghosts (mirror images
+// get S L S with S the reflection). Where the neighbourhood is one-sided (free surfaces, edges of a
+// ring, an isolated particle) M is anisotropic or near-singular and the correction would amplify the
+// pressure force of a few neighbours: with iso = lambda_min(M) / mean eigenvalue (1 on a lattice),
+// L = I + w (M^-1 - I), w = 1 for iso >= a (-sph_gradient_isotropy), 0 for iso <= a/2, linear between.
+template <int D> PetscErrorCode Hydro<D>::finish_correction() {
+  PetscFunctionBeginUser;
+  constexpr int DD = D * D;
+  for (int e = 0; e < DD; ++e) fL_[e].assign(n_raw_, 0.0);
+  stats_.gradient_fallbacks = 0;
+  for (int i = 0; i < n_own_; ++i) {
+    const int k = frame_of_[i];
+    double M[DD], L[DD];
+    for (int e = 0; e < DD; ++e) M[e] = gM_[e][k];
+    double tr = 0;
+    for (int a = 0; a < D; ++a) tr += M[a * D + a];
+    tr /= D;
+    // smallest eigenvalue of the symmetric M: Gershgorin-free bound from det and trace (D <= 3)
+    double lmin = tr;
+    if (D == 2) {
+      const double hm = 0.5 * (M[0] - M[3]);
+      lmin = tr - std::sqrt(hm * hm + M[1] * M[2]);
+    } else if (D == 3) {
+      // eigenvalues of a symmetric 3x3 (trigonometric form)
+      const double p1 = M[1] * M[1] + M[2] * M[2] + M[5] * M[5];
+      const double q = tr;
+      const double p2 = (M[0] - q) * (M[0] - q) + (M[4] - q) * (M[4] - q) + (M[8] - q) * (M[8] - q) + 2 * p1;
+      const double p = std::sqrt(p2 / 6.0);
+      if (p > 0) {
+        double Bm[9];
+        for (int e = 0; e < 9; ++e) Bm[e] = (M[e] - (e % 4 == 0 ? q : 0.0)) / p;
+        const double detB = Bm[0] * (Bm[4] * Bm[8] - Bm[5] * Bm[7]) - Bm[1] * (Bm[3] * Bm[8] - Bm[5] * Bm[6]) +
+                            Bm[2] * (Bm[3] * Bm[7] - Bm[4] * Bm[6]);
+        const double rr = std::clamp(0.5 * detB, -1.0, 1.0);
+        const double phi = std::acos(rr) / 3.0;
+        lmin = q + 2 * p * std::cos(phi + 2.0 * M_PI / 3.0);
+      }
+    }
+    // weight of the correction: 1 where lambda_min(M) >= a mean(lambda), fading linearly to 0 at a/2
+    const double a = cfg_.gradient_isotropy, iso = tr > 0 ? lmin / tr : 0.0;
+    const double wgt = std::clamp(2.0 * iso / a - 1.0, 0.0, 1.0);
+    const bool ok = wgt > 0 && invert_matrix(D, M, L);
+    for (int e = 0; e < DD; ++e) {
+      const double I = (e % (D + 1) == 0) ? 1.0 : 0.0;
+      L[e] = ok ? I + wgt * (L[e] - I) : I;
+    }
+    if (!ok || wgt < 1.0) ++stats_.gradient_fallbacks;
+    for (int e = 0; e < DD; ++e) fL_[e][k] = L[e];
+  }
+  PetscCall(halo_.exchange(
+      DD, [&](int i, const double *, double *out) { for (int e = 0; e < DD; ++e) out[e] = fL_[e][frame_of_[i]]; },
+      recv_));
+  const int ng = halo_.n_ghost();
+  for (int g = 0; g < ng; ++g)
+    for (int e = 0; e < DD; ++e) fL_[e][frame_of_[n_own_ + g]] = recv_[static_cast<size_t>(DD) * g + e];
+  const int n_src = n_own_ + ng;
+  for (size_t q = 0; q < mirror_source_.size(); ++q) {
+    const int k = frame_of_[n_src + static_cast<int>(q)], s = frame_of_[mirror_source_[q]];
+    for (int a = 0; a < D; ++a)
+      for (int b = 0; b < D; ++b) {
+        const double sa = (mirror_axes_[q] >> a & 1) ? -1.0 : 1.0, sb = (mirror_axes_[q] >> b & 1) ? -1.0 : 1.0;
+        fL_[a * D + b][k] = sa * sb * fL_[a * D + b][s];
+      }
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 // The owned particles of `in` as the first entries of the raw list (positions wrapped to the images
 // nearest this subdomain) with their extras; the overhang beyond the subdomain and, on first use,
 // the halo bound (collective).
@@ -1239,7 +1393,7 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
   PetscFunctionBeginUser;
   PetscCall(load_owned(in));
   need_gradients_ = cfg_.av_switch == AVSwitch::CullenDehnen || cfg_.av_switch == AVSwitch::Compression ||
-                    cfg_.ac_type == ACType::Sphenix;
+                    cfg_.ac_type == ACType::Sphenix || cfg_.gradient != GradientType::Kernel;
   stats_.halo_retries = 0;
   stats_.density_candidates = 0;
   const double width = dom_.min_width();
@@ -1296,6 +1450,7 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
     // Both particles' compression axes enter every pair (ghosts included), with or without the
     // torque correction.
     if (cfg_.av_switch == AVSwitch::Compression && cfg_.av_directional) PetscCall(exchange_normals());
+    if (cfg_.gradient != GradientType::Kernel) PetscCall(finish_correction());
   }
   dispatch_kernel<D>(cfg_.kernel, [&](auto tag) {
     using K = typename decltype(tag)::type;

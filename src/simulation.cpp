@@ -1562,6 +1562,7 @@ template <int D> PetscErrorCode Simulation<D>::banner() {
     modules += g;
   }
   if (cfg_.isothermal) modules += " eos(isothermal)";
+  if (cfg_.gradient != GradientType::Kernel) modules += std::string(" gradient(") + gradient_name(cfg_.gradient) + ")";
   if (cfg_.ambient_pressure > 0) {
     char b[80];
     std::snprintf(b, sizeof b, " ambient_pressure(%g)", cfg_.ambient_pressure);
@@ -1919,6 +1920,7 @@ template <int D> PetscErrorCode Simulation<D>::write_summary() {
   if (cfg_.ac_type != ACType::None) m.set("ac_type", ac_type_name(cfg_.ac_type));
   if (cfg_.isothermal) m.set("eos_type", "isothermal");
   if (cfg_.ambient_pressure > 0) m.set("eos_ambient_pressure", cfg_.ambient_pressure);
+  if (cfg_.gradient != GradientType::Kernel) m.set("sph_gradient", gradient_name(cfg_.gradient));
   if (body_) {
     m.set("gravity", gravity_name(cfg_.gravity));
     if (cfg_.gravity == Gravity::Point) {

@@ -13,6 +13,9 @@ enum class Formulation { SSPH, DISPH };
 enum class AVType { None, Monaghan97, MonaghanGingold };
 enum class AVSwitch { None, Balsara, MorrisMonaghan, CullenDehnen, Sphenix, Compression };
 enum class ACType { None, Price08, Sphenix };
+// Kernel gradient of the pressure force: the kernel's own, or linearly corrected by the inverse of the
+// per-particle moment matrix (METHODS §3, -sph_gradient corrected), optionally projected on x_ij.
+enum class GradientType { Kernel, Corrected, CorrectedCentral };
 enum class Gravity { None, Uniform, Point };
 enum class IntegratorKind { TS, Arkode, Cvode };
 
@@ -71,6 +74,8 @@ struct Config {
   double h_tolerance = 1e-4; // as SWIFT and Phantom; scenes with tiny-amplitude waves ask for less
   double h_max = 0.0;       // 0: unlimited (bounded by the halo depth)
   double cell_factor = 1.0; // cell-list edge relative to the typical support radius
+  GradientType gradient = GradientType::Kernel; // -sph_gradient: kernel | corrected | corrected_central
+  double gradient_isotropy = 0.5; // full correction where lambda_min(M)/mean >= this, none below half of it
   // dissipation
   AVType av_type = AVType::Monaghan97;
   double av_alpha = 1.0;
@@ -162,6 +167,7 @@ const char *formulation_name(Formulation f);
 const char *av_type_name(AVType t);
 const char *av_switch_name(AVSwitch s);
 const char *ac_type_name(ACType t);
+const char *gradient_name(GradientType g);
 const char *gravity_name(Gravity g);
 const char *integrator_name(IntegratorKind k);
 /// Valid SUNDIALS Butcher-table names (ERK or DIRK), with the ARKODE_ prefix.

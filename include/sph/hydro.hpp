@@ -51,6 +51,7 @@ struct HydroStats {
   double H_max = 0;           // global
   double r_cut = 0;           // halo depth used
   long long pairs = 0;        // force pairs evaluated (local)
+  int gradient_fallbacks = 0; // -sph_gradient corrected: owned particles left with the kernel gradient (local)
   long long density_candidates = 0;
   long long density_redo = 0; // particles whose guessed H needed the one-sided Newton path
   int ghosts = 0, mirrors = 0;
@@ -124,6 +125,8 @@ private:
   template <class K, int AV, int AC, bool DI> void force_pairs(int i, const int *list, int n);
   template <class K, bool DI> void particle_work_pairs(int i, const int *list, int n);
   template <class K, bool DI> void ambient_pairs(int i, const int *list, int n);
+  template <class K, bool DI, bool CENTRAL> void corrected_pairs(int i, const int *list, int n);
+  PetscErrorCode finish_correction();
   /// Pair geometry of the extra pair passes: x_i - x_j, 1/r and dW/dr at both supports.
   struct PairFrame {
     const double *x0, *x1, *x2, *invH, *dWf;
@@ -189,6 +192,9 @@ private:
   std::vector<double> sS_, sSq_, sRho_, sDrho_, sDiv_, sCurl_[3], sCount_, sU_, sdU_;
   // gradient-pass accumulators (D x D matrices by component, plus scalars)
   std::vector<double> gDv_[D * D], gT_[D * D], gDa_[D * D], gR_, gLap_, gVsig_, gAmax_;
+  // -sph_gradient corrected: moment matrix M_i = -sum_j V_j x_ij x_ij^T W'_ij / r (H_i) and its
+  // inverse L_i (identity where M is near-singular), per frame particle (ghosts by exchange)
+  std::vector<double> gM_[D * D], fL_[D * D];
   bool need_gradients_ = false, lists_final_ = false;
   void ensure_lists();
   void lists_at_support();

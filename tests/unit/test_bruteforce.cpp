@@ -26,11 +26,13 @@ struct CaseSetup {
   ACType ac = ACType::None;
   bool per_particle_alpha = false; // alpha from the state (time-dependent switches)
   double ambient = 0.0;            // -eos_ambient_pressure P_b
+  GradientType gradient = GradientType::Kernel;
 };
 
 struct Image {
   double x[3], v[3];
   int src;
+  int refl; // axes reflected (mirror images)
 };
 
 template <int D> int lattice_n() { return D == 1 ? 320 : D == 2 ? 18 : 14; }
@@ -53,6 +55,7 @@ template <int D, class K> void run_case(const CaseSetup &s) {
   cfg.ac_type = s.ac;
   cfg.ac_alpha = 0.7;
   cfg.ambient_pressure = s.ambient;
+  cfg.gradient = s.gradient;
   // With per-particle alpha the Cullen-Dehnen switch is on: its gradient pass is checked too
   // (the Balsara factor is then off, as for that switch).
   if (s.per_particle_alpha) cfg.av_switch = AVSwitch::CullenDehnen;
@@ -128,6 +131,7 @@ template <int D, class K> void run_case(const CaseSetup &s) {
     for (int cmb = 0; cmb < combos; ++cmb) {
       Image im;
       im.src = p;
+      im.refl = 0;
       int t = cmb;
       for (int a = 0; a < 3; ++a) im.x[a] = X[3 * p + a], im.v[a] = V[3 * p + a];
       for (int a = 0; a < D; ++a, t /= 3) {
@@ -137,6 +141,7 @@ template <int D, class K> void run_case(const CaseSetup &s) {
         else {
           im.x[a] = o < 0 ? -im.x[a] : 2.0 - im.x[a];
           im.v[a] = -im.v[a];
+          im.refl |= 1 << a;
         }
       }
       img.push_back(im);
@@ -185,6 +190,40 @@ template <int D, class K> void run_case(const CaseSetup &s) {
   }
   EXPECT_LT(worst_constraint, 1e-8) << "smoothing lengths do not satisfy the number-density constraint";
 
+  // Corrected gradient: L_i = I + w (M_i^-1 - I), M_i = -sum_j (m_j / rho_j) x_ij x_ij^T W'(H_i) / r.
+  const bool corr = s.gradient != GradientType::Kernel, central = s.gradient == GradientType::CorrectedCentral;
+  std::vector<double> RL(static_cast<size_t>(D) * D * N, 0.0);
+  for (int i = 0; i < N; ++i) {
+    for (int a = 0; a < D; ++a) RL[D * D * i + D * a + a] = 1.0;
+    if (!corr) continue;
+    const double Hi = gH[i];
+    double Mi[9] = {}, Li[9];
+    for (const Image &im : img) {
+      double d[3] = {0, 0, 0}, r2 = 0;
+      for (int a = 0; a < D; ++a) d[a] = X[3 * i + a] - im.x[a], r2 += d[a] * d[a];
+      const double r = std::sqrt(r2);
+      if (r == 0 || r >= Hi) continue;
+      const double wt = K::C / std::pow(Hi, D + 1) * K::dw(r / Hi) / r, Vj = M[im.src] / Rrho[im.src];
+      for (int a = 0; a < D; ++a)
+        for (int b = 0; b < D; ++b) Mi[D * a + b] -= Vj * d[a] * d[b] * wt;
+    }
+    // smallest eigenvalue by inverse iteration on the symmetric matrix (independent of the production formula)
+    ASSERT_TRUE(invert_matrix(D, Mi, Li));
+    double y[3] = {1.0, 0.7, 0.3}, lmax_inv = 0;
+    for (int it = 0; it < 500; ++it) {
+      double z[3] = {0, 0, 0}, nz = 0;
+      for (int a = 0; a < D; ++a)
+        for (int b = 0; b < D; ++b) z[a] += Li[D * a + b] * y[b];
+      for (int a = 0; a < D; ++a) nz += z[a] * z[a];
+      nz = std::sqrt(nz), lmax_inv = nz;
+      for (int a = 0; a < D; ++a) y[a] = z[a] / nz;
+    }
+    double tr = 0;
+    for (int a = 0; a < D; ++a) tr += Mi[D * a + a] / D;
+    const double iso = (1.0 / lmax_inv) / tr, w = std::clamp(2.0 * iso / cfg.gradient_isotropy - 1.0, 0.0, 1.0);
+    for (int e = 0; e < D * D; ++e) RL[D * D * i + e] = (e % (D + 1) == 0 ? 1.0 : 0.0) * (1 - w) + w * Li[e];
+  }
+
   // Reference force pass.
   std::vector<double> Racc(D * N, 0.0), Rdu(N, 0.0);
   // Formulation weights: X = m (SSPH) or U = m u (DISPH); A = P/rho^2 or (gamma-1) u / q.
@@ -213,7 +252,25 @@ template <int D, class K> void run_case(const CaseSetup &s) {
       const double vr = (dv[0] * d[0] + dv[1] * d[1] + dv[2] * d[2]) / r;
       const double mi = M[i], mj = M[j], Aj = AW[j];
       const double ti = (XW[j] - Rgh[i]) * Ai * wi, tj = (XW[i] - Rgh[j]) * Aj * wj;
-      double F = mi * ti + mj * tj, dui = ti * vr;
+      double F = corr ? 0.0 : mi * ti + mj * tj, dui = corr ? 0.0 : ti * vr;
+      if (corr) { // pressure force on i: -(m_i t_i L_i + m_j t_j L_j) xhat; work t_i v_ij . L_i xhat
+        double ei[3] = {0, 0, 0}, ej[3] = {0, 0, 0};
+        for (int a = 0; a < D; ++a)
+          for (int b = 0; b < D; ++b) {
+            const double sab = ((im.refl >> a & 1) ? -1.0 : 1.0) * ((im.refl >> b & 1) ? -1.0 : 1.0);
+            ei[a] += RL[D * D * i + D * a + b] * d[b] / r;
+            ej[a] += sab * RL[D * D * j + D * a + b] * d[b] / r;
+          }
+        if (central) {
+          double si = 0, sj = 0;
+          for (int a = 0; a < D; ++a) si += ei[a] * d[a] / r, sj += ej[a] * d[a] / r;
+          for (int a = 0; a < D; ++a) ei[a] = si * d[a] / r, ej[a] = sj * d[a] / r;
+        }
+        for (int a = 0; a < D; ++a) {
+          Racc[D * i + a] -= (mi * ti * ei[a] + mj * tj * ej[a]) / mi;
+          dui += ti * dv[a] * ei[a];
+        }
+      }
       RdV -= mi * ti * vr / RP[i];
       // ambient pressure: the same pair force with P_k replaced by -P_b (A_k -> -A_k P_b / P_k)
       F -= mi * (XW[j] - Rgh[i]) * Ai * Pb / RP[i] * wi + mj * (XW[i] - Rgh[j]) * Aj * Pb / RP[j] * wj;
@@ -315,12 +372,12 @@ template <int D> void run_all(const CaseSetup &s) {
 
 } // namespace
 
-class BruteForce : public ::testing::TestWithParam<std::tuple<int, int, bool, int, int, int, bool, double>> {};
+class BruteForce : public ::testing::TestWithParam<std::tuple<int, int, bool, int, int, int, bool, double, int>> {};
 
 TEST_P(BruteForce, ProductionLoopsMatchDirectSum) {
-  const auto [dim, kernel, periodic, av, form, ac, alpha, ambient] = GetParam();
+  const auto [dim, kernel, periodic, av, form, ac, alpha, ambient, grad] = GetParam();
   CaseSetup s{static_cast<KernelType>(kernel), periodic, static_cast<AVType>(av), static_cast<Formulation>(form),
-              static_cast<ACType>(ac), alpha, ambient};
+              static_cast<ACType>(ac), alpha, ambient, static_cast<GradientType>(grad)};
   if (dim == 1) run_all<1>(s);
   else if (dim == 2) run_all<2>(s);
   else run_all<3>(s);
@@ -329,16 +386,20 @@ TEST_P(BruteForce, ProductionLoopsMatchDirectSum) {
 INSTANTIATE_TEST_SUITE_P(
     AllDims, BruteForce,
     // (dim, kernel, periodic, av type, formulation, conduction, per-particle alpha + gradient pass,
-    //  ambient pressure)
-    ::testing::Values(std::make_tuple(1, 0, true, 1, 0, 0, false, 0.0), std::make_tuple(1, 3, false, 2, 0, 0, false, 0.0),
-                      std::make_tuple(1, 1, true, 0, 0, 0, false, 0.0), std::make_tuple(2, 0, true, 1, 0, 0, false, 0.0),
-                      std::make_tuple(2, 3, false, 1, 0, 0, false, 0.0), std::make_tuple(2, 4, true, 2, 0, 0, false, 0.0),
-                      std::make_tuple(3, 0, true, 1, 0, 0, false, 0.0), std::make_tuple(3, 2, false, 2, 0, 0, false, 0.0),
-                      std::make_tuple(3, 1, true, 1, 0, 0, false, 0.0), std::make_tuple(3, 0, false, 1, 0, 0, false, 0.0),
+    //  ambient pressure, pressure gradient: 0 kernel, 1 corrected, 2 corrected_central)
+    ::testing::Values(std::make_tuple(1, 0, true, 1, 0, 0, false, 0.0, 0), std::make_tuple(1, 3, false, 2, 0, 0, false, 0.0, 0),
+                      std::make_tuple(1, 1, true, 0, 0, 0, false, 0.0, 0), std::make_tuple(2, 0, true, 1, 0, 0, false, 0.0, 0),
+                      std::make_tuple(2, 3, false, 1, 0, 0, false, 0.0, 0), std::make_tuple(2, 4, true, 2, 0, 0, false, 0.0, 0),
+                      std::make_tuple(3, 0, true, 1, 0, 0, false, 0.0, 0), std::make_tuple(3, 2, false, 2, 0, 0, false, 0.0, 0),
+                      std::make_tuple(3, 1, true, 1, 0, 0, false, 0.0, 0), std::make_tuple(3, 0, false, 1, 0, 0, false, 0.0, 0),
                       // DISPH, conduction, per-particle alpha and the Cullen-Dehnen gradient pass
-                      std::make_tuple(1, 0, true, 1, 1, 1, false, 0.0), std::make_tuple(2, 0, true, 1, 1, 2, true, 0.0),
-                      std::make_tuple(2, 3, false, 2, 0, 2, true, 0.0), std::make_tuple(3, 0, true, 1, 1, 0, true, 0.0),
-                      std::make_tuple(3, 3, false, 1, 0, 1, false, 0.0), std::make_tuple(3, 0, true, 1, 0, 2, true, 0.0),
+                      std::make_tuple(1, 0, true, 1, 1, 1, false, 0.0, 0), std::make_tuple(2, 0, true, 1, 1, 2, true, 0.0, 0),
+                      std::make_tuple(2, 3, false, 2, 0, 2, true, 0.0, 0), std::make_tuple(3, 0, true, 1, 1, 0, true, 0.0, 0),
+                      std::make_tuple(3, 3, false, 1, 0, 1, false, 0.0, 0), std::make_tuple(3, 0, true, 1, 0, 2, true, 0.0, 0),
                       // ambient pressure (SSPH and DISPH, periodic and between walls)
-                      std::make_tuple(2, 0, true, 1, 0, 0, false, 0.9), std::make_tuple(2, 3, false, 1, 1, 0, false, 0.5),
-                      std::make_tuple(3, 0, true, 1, 1, 0, true, 0.7), std::make_tuple(1, 0, true, 2, 0, 1, false, 1.3)));
+                      std::make_tuple(2, 0, true, 1, 0, 0, false, 0.9, 0), std::make_tuple(2, 3, false, 1, 1, 0, false, 0.5, 0),
+                      std::make_tuple(3, 0, true, 1, 1, 0, true, 0.7, 0), std::make_tuple(1, 0, true, 2, 0, 1, false, 1.3, 0),
+                      // corrected kernel gradients (periodic and walls, SSPH and DISPH, with the CD gradient pass)
+                      std::make_tuple(1, 0, true, 1, 0, 0, false, 0.0, 1), std::make_tuple(2, 0, true, 1, 0, 0, false, 0.0, 1),
+                      std::make_tuple(2, 3, false, 1, 1, 0, true, 0.0, 1), std::make_tuple(3, 0, true, 1, 0, 1, false, 0.0, 2),
+                      std::make_tuple(3, 3, false, 2, 1, 0, false, 0.0, 1), std::make_tuple(2, 4, false, 1, 0, 0, true, 0.0, 2)));
