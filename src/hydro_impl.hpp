@@ -1131,7 +1131,8 @@ void Hydro<D>::gradient_pairs(int i, const int *list, int nlist) {
   const double CiD = K::C / ipow<D>(std::sqrt(Hi2));
   const bool corr = cfg_.gradient != GradientType::Kernel;
   double mm_i[DD] = {};
-  const double Vi = mi / rhoi;
+  const double *vol = corr ? fvol_.data() : nullptr;
+  const double Vi = corr ? vol[i] : 0.0;
   for (int l = 0; l < nlist; ++l) {
     const int j = list[l];
     double dx[3] = {0, 0, 0}, dv[3] = {0, 0, 0}, da[3] = {0, 0, 0}, r2 = 0;
@@ -1157,7 +1158,7 @@ void Hydro<D>::gradient_pairs(int i, const int *list, int nlist) {
         gDv_[a * D + b][j] -= mi * vx * wtj;
         gT_[a * D + b][j] -= mi * xx * wtj;
         if (corr) {
-          mm_i[a * D + b] -= mj / rho[j] * xx * wti;
+          mm_i[a * D + b] -= vol[j] * xx * wti;
           gM_[a * D + b][j] -= Vi * xx * wtj;
         }
         if (CD) {
@@ -1209,6 +1210,12 @@ void Hydro<D>::gradient_pass() {
     gDv_[e].assign(n_raw_, 0.0), gT_[e].assign(n_raw_, 0.0);
     if (cd) gDa_[e].assign(n_raw_, 0.0);
     if (cfg_.gradient != GradientType::Kernel) gM_[e].assign(n_raw_, 0.0);
+  }
+  if (cfg_.gradient != GradientType::Kernel) { // the formulation's volume: m / rho, or U / q for DISPH
+    const bool disph = cfg_.formulation == Formulation::DISPH;
+    fvol_.resize(n_raw_);
+    for (int k = 0; k < n_raw_; ++k)
+      fvol_[k] = disph && fP_[k] > 0 ? (cfg_.gamma - 1.0) * fm_[k] * fu_[k] / fP_[k] : fm_[k] / frho_[k];
   }
   gR_.assign(n_raw_, 0.0), gLap_.assign(n_raw_, 0.0), gVsig_.assign(n_raw_, 0.0), gAmax_.assign(n_raw_, 0.0);
   if (cfg_.av_switch == AVSwitch::Compression && cfg_.av_directional)

@@ -192,9 +192,10 @@ private:
   std::vector<double> sS_, sSq_, sRho_, sDrho_, sDiv_, sCurl_[3], sCount_, sU_, sdU_;
   // gradient-pass accumulators (D x D matrices by component, plus scalars)
   std::vector<double> gDv_[D * D], gT_[D * D], gDa_[D * D], gR_, gLap_, gVsig_, gAmax_;
-  // -sph_gradient corrected: moment matrix M_i = -sum_j V_j x_ij x_ij^T W'_ij / r (H_i) and its
+  // -sph_gradient corrected: moment matrix M_i = -sum_j V_j x_ij x_ij^T W'_ij / r (H_i) (V = m / rho,
+  // DISPH U / q) and its
   // inverse L_i (identity where M is near-singular), per frame particle (ghosts by exchange)
-  std::vector<double> gM_[D * D], fL_[D * D];
+  std::vector<double> gM_[D * D], fL_[D * D], fvol_;
   bool need_gradients_ = false, lists_final_ = false;
   void ensure_lists();
   void lists_at_support();

@@ -190,7 +190,8 @@ template <int D, class K> void run_case(const CaseSetup &s) {
   }
   EXPECT_LT(worst_constraint, 1e-8) << "smoothing lengths do not satisfy the number-density constraint";
 
-  // Corrected gradient: L_i = I + w (M_i^-1 - I), M_i = -sum_j (m_j / rho_j) x_ij x_ij^T W'(H_i) / r.
+  // Corrected gradient: L_i = I + w (M_i^-1 - I), M_i = -sum_j V_j x_ij x_ij^T W'(H_i) / r, V = m / rho
+  // (DISPH: U / q).
   const bool corr = s.gradient != GradientType::Kernel, central = s.gradient == GradientType::CorrectedCentral;
   std::vector<double> RL(static_cast<size_t>(D) * D * N, 0.0);
   for (int i = 0; i < N; ++i) {
@@ -203,7 +204,7 @@ template <int D, class K> void run_case(const CaseSetup &s) {
       for (int a = 0; a < D; ++a) d[a] = X[3 * i + a] - im.x[a], r2 += d[a] * d[a];
       const double r = std::sqrt(r2);
       if (r == 0 || r >= Hi) continue;
-      const double wt = K::C / std::pow(Hi, D + 1) * K::dw(r / Hi) / r, Vj = M[im.src] / Rrho[im.src];
+      const double wt = K::C / std::pow(Hi, D + 1) * K::dw(r / Hi) / r, Vj = disph ? (g - 1) * M[im.src] * U[im.src] / RP[im.src] : M[im.src] / Rrho[im.src];
       for (int a = 0; a < D; ++a)
         for (int b = 0; b < D; ++b) Mi[D * a + b] -= Vj * d[a] * d[b] * wt;
     }

@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# Corrected kernel gradients (-sph_gradient corrected: the pressure force and its work with L_k grad W,
+# L_k the inverse moment matrix, exact for the gradient of a linear field; corrected_central keeps
+# only the component along x_ij):
+#  1. Gresho vortex 64^2 at the peer settings of options/gresho.opts (DISPH, M4, eta 1.2348,
+#     SPHENIX): binned L1(v_phi) at t = 1 <= 0.25 x the kernel gradient's (measured 0.0229 vs 0.170;
+#     128^2: 0.0083 vs 0.147), energy max |dE|/E <= 1e-3 (measured 3.8e-4; kernel 2.9e-4) and
+#     momentum conserved to 1e-13;
+#  2. angular momentum: corrected_central conserves it to 1e-12 over half an orbit of the Keplerian
+#     ring (the pair force is central); the full correction does not (its drift is printed);
+#  3. the same particles on 1 and 2 ranks (10 steps, the matrices travel with the ghosts) to 1e-10.
+# The force terms themselves are checked against a direct sum by the BruteForce unit tests.
+source "$(dirname "$0")/common.sh"
+G=(-options_file "$ROOT/options/gresho.opts" -scene_resolution 64)
+quiet "$SPH" "${G[@]}" -output_dir "$W/kernel" &
+quiet "$SPH" "${G[@]}" -sph_gradient corrected -output_dir "$W/corr" &
+wait
+l1() { /usr/bin/python3 -c "import json;print(json.load(open('$1/summary.json'))['errors']['L1_vphi_binned'])"; }
+off=$(l1 "$W/kernel"); on=$(l1 "$W/corr")
+echo "Gresho 64^2 binned L1(v_phi): kernel gradient $off, corrected $on"
+/usr/bin/python3 -c "import sys; sys.exit(0 if $on <= 0.25 * $off else 1)" || { echo "FAIL: the corrected gradient does not cut the error to 1/4"; exit 1; }
+$CHECK value "$W/corr" conservation.energy_rel_drift_max '<=' 1e-3
+$CHECK value "$W/corr" conservation.momentum_abs_drift '<=' 1e-13
+R=(-options_file "$ROOT/options/ring.opts" -scene_resolution 16 -ts_max_time 3.14159 -output_interval 3.14159)
+quiet "$SPH" "${R[@]}" -sph_gradient corrected_central -output_dir "$W/rc" &
+quiet "$SPH" "${R[@]}" -sph_gradient corrected -output_dir "$W/rf" &
+wait
+$CHECK value "$W/rc" conservation.angular_momentum_rel_drift '<=' 1e-12
+echo "ring, half an orbit: angular momentum drift corrected_central" \
+  "$(/usr/bin/python3 -c "import json;print(json.load(open('$W/rc/summary.json'))['conservation']['angular_momentum_rel_drift'])")," \
+  "corrected $(/usr/bin/python3 -c "import json;print(json.load(open('$W/rf/summary.json'))['conservation']['angular_momentum_rel_drift'])")"
+quiet "$SPH" "${G[@]}" -sph_gradient corrected -ts_max_steps 10 -output_dir "$W/r1"
+quiet mpirun_n 2 "$SPH" "${G[@]}" -sph_gradient corrected -ts_max_steps 10 -output_dir "$W/r2"
+$CHECK same "$W/r1/snapshot_0001.h5" "$W/r2/snapshot_0001.h5" 1e-10
+echo "gradient: OK"
