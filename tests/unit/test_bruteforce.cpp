@@ -223,6 +223,21 @@ template <int D, class K> void run_case(const CaseSetup &s) {
     for (int a = 0; a < D; ++a) tr += Mi[D * a + a] / D;
     const double iso = (1.0 / lmax_inv) / tr, w = std::clamp(2.0 * iso / cfg.gradient_isotropy - 1.0, 0.0, 1.0);
     for (int e = 0; e < D * D; ++e) RL[D * D * i + e] = (e % (D + 1) == 0 ? 1.0 : 0.0) * (1 - w) + w * Li[e];
+    // what the correction is for: with L = M^-1 the gradient estimate sum_j V_j (f_j - f_i) L grad W
+    // of a linear field f = g.x is exact
+    const double gl[3] = {0.3, -0.7, 0.2};
+    double est[3] = {0, 0, 0};
+    for (const Image &im : img) {
+      double d[3] = {0, 0, 0}, r2 = 0, df = 0;
+      for (int a = 0; a < D; ++a) d[a] = X[3 * i + a] - im.x[a], r2 += d[a] * d[a], df -= gl[a] * d[a];
+      const double r = std::sqrt(r2);
+      if (r == 0 || r >= Hi) continue;
+      const double wt = K::C / std::pow(Hi, D + 1) * K::dw(r / Hi) / r;
+      const double Vj = disph ? (g - 1) * M[im.src] * U[im.src] / RP[im.src] : M[im.src] / Rrho[im.src];
+      for (int a = 0; a < D; ++a)
+        for (int b = 0; b < D; ++b) est[a] += Vj * df * Li[D * a + b] * wt * d[b];
+    }
+    for (int a = 0; a < D; ++a) EXPECT_NEAR(est[a], gl[a], 1e-12) << "corrected gradient of a linear field";
   }
 
   // Reference force pass.
