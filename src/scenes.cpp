@@ -263,11 +263,23 @@ public:
 
 // ---------------------------------------------------------------------------------------------
 /// Gresho-Chan vortex (METHODS §6.4) in [0,1]^2 about (1/2, 1/2): a steady rotating flow; every
-/// departure of v_phi from the exact profile is numerical.
+/// departure of v_phi from the exact profile is numerical. Variant `padded`: the same vortex in a
+/// periodic box large enough that no signal (sound at the largest c, plus the kernel support) reaches
+/// its boundary before the end time -- the periodic images exert no torque and the total angular
+/// momentum is an invariant, as for an isolated vortex (in the unit box it is not: pair forces across
+/// the periodic boundary change it once the first sound waves arrive, t ~ 0.03).
 class GreshoScene : public Scene {
 public:
   const char *name() const override { return "gresho"; }
   const char *description() const override { return "Gresho-Chan vortex, 2-D, steady"; }
+  std::vector<std::string> variants() const override { return {"box", "padded"}; }
+  /// Side of the box: 1, or for `padded` the smallest integer with 0.4 + 1.25 c_max t_end + 0.1 inside
+  /// its half-width (c_max = sqrt(gamma P(r >= 0.4)), the outer, largest pressure).
+  static int side(const Config &cfg) {
+    if (cfg.scene_variant != "padded") return 1;
+    const double cmax = std::sqrt(cfg.gamma * pressure(0.5));
+    return static_cast<int>(std::ceil(2.0 * (0.5 + 1.25 * cmax * cfg.t_end)));
+  }
   SceneDefaults defaults(const std::string &) const override {
     SceneDefaults d;
     d.dim = 2;
@@ -281,14 +293,19 @@ public:
     PetscCheck(cfg.dim == 2, comm, PETSC_ERR_USER, "-scene gresho is 2-D (-dim 2)");
     PetscFunctionReturn(PETSC_SUCCESS);
   }
-  Box box(const Config &) const override { return Box{}; }
+  Box box(const Config &cfg) const override {
+    Box b;
+    const int L = side(cfg);
+    for (int a = 0; a < 2; ++a) b.lo[a] = 0.5 - 0.5 * L, b.length[a] = L;
+    return b;
+  }
   static double vphi(double r) { return r < 0.2 ? 5 * r : r < 0.4 ? 2 - 5 * r : 0.0; }
   static double pressure(double r) {
     return r < 0.2 ? 5 + 12.5 * r * r : r < 0.4 ? 9 + 12.5 * r * r - 20 * r + 4 * std::log(5 * r) : 3 + 4 * std::log(2.0);
   }
   void generate(const Config &cfg, const Box &box, const Emit &emit) const override {
-    const int R = cfg.resolution;
-    const int n[3] = {R, R, 1};
+    const int R = cfg.resolution, NL = R * side(cfg);
+    const int n[3] = {NL, NL, 1};
     const double dx[3] = {1.0 / R, 1.0 / R, 1.0};
     for_lattice(2, n, box.lo, dx, [&](int i, int j, int, const double *x) {
       const double X = x[0] - 0.5, Y = x[1] - 0.5, r = std::hypot(X, Y);
@@ -300,7 +317,7 @@ public:
       p.m = 1.0 / (static_cast<double>(R) * R);
       p.u = eos_u(cfg, pressure(r), 1.0);
       p.H = support_guess(cfg, 1.0 / R);
-      p.id = i + static_cast<std::int64_t>(R) * j;
+      p.id = i + static_cast<std::int64_t>(NL) * j;
       emit(p);
     });
   }

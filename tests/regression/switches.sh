@@ -4,8 +4,27 @@
 #  7. With the Cullen-Dehnen, SPHENIX or compression switch: mean alpha < 0.05 in Gresho (Wendland C4,
 #     eta 1.6) and in the sinusoidal shear at t = 1 (for SPHENIX the acting coefficient alpha times
 #     its Balsara factor); alpha reaches >= alpha_max / 2 at the Sod shock.
+#     With the torque correction on, total angular momentum in Gresho drifts < 1e-10 relative over
+#     t = 1: in the `padded` variant (the vortex in a periodic box no signal crosses before t = 1;
+#     in the unit box the periodic images exert torques once the first sound waves arrive, and L is
+#     not an invariant there), with a kernel whose lattice is stable (Wendland C4, eta 1.6: the M4
+#     lattice at eta 1.2348 melts from the vortex outwards and the front reaches the boundary).
+#     Measured: 7.0e-13 with the directional compression switch and the correction (on 2 ranks
+#     here), up to 4.7e-4 without it.
 #  8. Sod 3-D (R = 64) with DISPH and with each switch: L1_density <= 0.028.
 source "$(dirname "$0")/common.sh"
+P=(-scene gresho -scene_variant padded -scene_resolution 24 -sph_kernel wendland_c4 -sph_eta 1.6 -ts_max_time 1
+   -diagnostics_interval 0.05 -av_switch compression -av_directional)
+quiet mpirun_n 2 "$SPH" "${P[@]}" -output_dir "$W/pad_on"
+quiet "$SPH" "${P[@]}" -av_torque_correction false -output_dir "$W/pad_off"
+ldrift() { /usr/bin/python3 -c "
+import csv, json; r=list(csv.DictReader(open('$1/timeseries.csv'))); L0=float(r[0]['angular_momentum'])
+final=json.load(open('$1/summary.json'))['conservation']['angular_momentum_rel_drift']  # full precision
+print(max([final] + [abs(float(x['angular_momentum']) - L0) / abs(L0) for x in r]))"; }
+on=$(ldrift "$W/pad_on"); off=$(ldrift "$W/pad_off")
+echo "padded Gresho, t <= 1: max |L - L0|/L0 = $on with the torque correction (2 ranks), $off without"
+/usr/bin/python3 -c "import sys; sys.exit(0 if $on < 1e-10 and $off > 1e-8 else 1)" ||
+  { echo "FAIL: angular momentum drift $on with the correction (< 1e-10), $off without (> 1e-8)"; exit 1; }
 quiet "$SPH" -options_file "$ROOT/options/gresho.opts" -output_dir "$W/gresho"
 $CHECK value "$W/gresho" errors.L1_vphi_binned '<=' 0.15
 last() { /usr/bin/python3 -c "
