@@ -9,11 +9,11 @@
 #     in the unit box the periodic images exert torques once the first sound waves arrive, and L is
 #     not an invariant there), with a kernel whose lattice is stable (Wendland C4, eta 1.6: the M4
 #     lattice at eta 1.2348 melts from the vortex outwards and the front reaches the boundary).
-#     Measured: 7.0e-13 with the directional compression switch and the correction (on 2 ranks
-#     here), up to 4.7e-4 without it.
+#     Measured (R = 16): 9e-14 with the directional compression switch and the correction (on 2 ranks
+#     here), 2.2e-3 without it (R = 24: 9e-15 and 4.7e-4).
 #  8. Sod 3-D (R = 64) with DISPH and with each switch: L1_density <= 0.028.
 source "$(dirname "$0")/common.sh"
-P=(-scene gresho -scene_variant padded -scene_resolution 24 -sph_kernel wendland_c4 -sph_eta 1.6 -ts_max_time 1
+P=(-scene gresho -scene_variant padded -scene_resolution 16 -sph_kernel wendland_c4 -sph_eta 1.6 -ts_max_time 1
    -diagnostics_interval 0.05 -av_switch compression -av_directional)
 quiet mpirun_n 2 "$SPH" "${P[@]}" -output_dir "$W/pad_on"
 quiet "$SPH" "${P[@]}" -av_torque_correction false -output_dir "$W/pad_off"
