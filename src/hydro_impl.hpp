@@ -1292,7 +1292,6 @@ template <int D> PetscErrorCode Hydro<D>::finish_correction() {
   PetscFunctionBeginUser;
   constexpr int DD = D * D;
   for (int e = 0; e < DD; ++e) fL_[e].assign(n_raw_, 0.0);
-  stats_.gradient_fallbacks = 0;
   for (int i = 0; i < n_own_; ++i) {
     const int k = frame_of_[i];
     double M[DD], L[DD];
@@ -1300,7 +1299,7 @@ template <int D> PetscErrorCode Hydro<D>::finish_correction() {
     double tr = 0;
     for (int a = 0; a < D; ++a) tr += M[a * D + a];
     tr /= D;
-    // smallest eigenvalue of the symmetric M: Gershgorin-free bound from det and trace (D <= 3)
+    // smallest eigenvalue of the symmetric M (closed forms for D = 2 and 3)
     double lmin = tr;
     if (D == 2) {
       const double hm = 0.5 * (M[0] - M[3]);
@@ -1329,7 +1328,6 @@ template <int D> PetscErrorCode Hydro<D>::finish_correction() {
       const double I = (e % (D + 1) == 0) ? 1.0 : 0.0;
       L[e] = ok ? I + wgt * (L[e] - I) : I;
     }
-    if (!ok || wgt < 1.0) ++stats_.gradient_fallbacks;
     for (int e = 0; e < DD; ++e) fL_[e][k] = L[e];
   }
   PetscCall(halo_.exchange(

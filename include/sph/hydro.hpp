@@ -51,7 +51,6 @@ struct HydroStats {
   double H_max = 0;           // global
   double r_cut = 0;           // halo depth used
   long long pairs = 0;        // force pairs evaluated (local)
-  int gradient_fallbacks = 0; // -sph_gradient corrected: owned particles left with the kernel gradient (local)
   long long density_candidates = 0;
   long long density_redo = 0; // particles whose guessed H needed the one-sided Newton path
   int ghosts = 0, mirrors = 0;
