@@ -1194,6 +1194,38 @@ void Hydro<D>::gradient_pairs(int i, const int *list, int nlist) {
   gAmax_[i] = std::fmax(gAmax_[i], am_i);
 }
 
+// -sph_gradient corrected without a switch that needs the full gradient pass: only the moment
+// matrices M_k = -sum_j V_j x_kj x_kj^T W'(H_k) / r, for both particles of each pair (vectorised).
+template <int D>
+template <class K>
+void Hydro<D>::moment_pairs(int i, const int *list, int nlist) {
+  const PairFrame f = pair_frame();
+  const double *vol = fvol_.data();
+  double *M00 = gM_[0].data(), *M01 = gM_[D > 1 ? 1 : 0].data(), *M02 = gM_[D > 2 ? 2 : 0].data();
+  double *M11 = gM_[D > 1 ? D + 1 : 0].data(), *M12 = gM_[D > 2 ? D + 2 : 0].data(), *M22 = gM_[D > 2 ? 8 : 0].data();
+  const double Vi = vol[i];
+  double s00 = 0, s01 = 0, s02 = 0, s11 = 0, s12 = 0, s22 = 0;
+#pragma omp simd reduction(+ : s00, s01, s02, s11, s12, s22)
+  for (int l = 0; l < nlist; ++l) {
+    const int j = list[l];
+    const PairKernel k = pair_kernel<K>(f, i, j);
+    const double ci = -vol[j] * k.wi * k.rinv, cj = -Vi * k.wj * k.rinv; // W' / r at both supports
+    s00 += ci * k.dx0 * k.dx0, M00[j] += cj * k.dx0 * k.dx0;
+    if constexpr (D > 1) {
+      s01 += ci * k.dx0 * k.dx1, M01[j] += cj * k.dx0 * k.dx1;
+      s11 += ci * k.dx1 * k.dx1, M11[j] += cj * k.dx1 * k.dx1;
+    }
+    if constexpr (D > 2) {
+      s02 += ci * k.dx0 * k.dx2, M02[j] += cj * k.dx0 * k.dx2;
+      s12 += ci * k.dx1 * k.dx2, M12[j] += cj * k.dx1 * k.dx2;
+      s22 += ci * k.dx2 * k.dx2, M22[j] += cj * k.dx2 * k.dx2;
+    }
+  }
+  M00[i] += s00;
+  if constexpr (D > 1) M01[i] += s01, M11[i] += s11;
+  if constexpr (D > 2) M02[i] += s02, M12[i] += s12, M22[i] += s22;
+}
+
 template <int D>
 template <class K>
 void Hydro<D>::gradient_pass() {
@@ -1205,17 +1237,25 @@ void Hydro<D>::gradient_pass() {
     fdWf_[k] = K::C / (ipow<D>(fH_[k]) * fH_[k]);
   }
   ensure_lists();
-  const bool cd = cfg_.av_switch == AVSwitch::CullenDehnen;
-  for (int e = 0; e < D * D; ++e) {
-    gDv_[e].assign(n_raw_, 0.0), gT_[e].assign(n_raw_, 0.0);
-    if (cd) gDa_[e].assign(n_raw_, 0.0);
-    if (cfg_.gradient != GradientType::Kernel) gM_[e].assign(n_raw_, 0.0);
-  }
   if (cfg_.gradient != GradientType::Kernel) { // the formulation's volume: m / rho, or U / q for DISPH
     const bool disph = cfg_.formulation == Formulation::DISPH;
     fvol_.resize(n_raw_);
     for (int k = 0; k < n_raw_; ++k)
       fvol_[k] = disph && fP_[k] > 0 ? (cfg_.gamma - 1.0) * fm_[k] * fu_[k] / fP_[k] : fm_[k] / frho_[k];
+    for (int e = 0; e < D * D; ++e) gM_[e].assign(n_raw_, 0.0);
+    if (!need_gradients_) { // only the moment matrices: the lean pass
+      for (int i = 0; i < n_raw_; ++i) {
+        const int n = nbr_start_[i + 1] - nbr_start_[i];
+        if (n) moment_pairs<K>(i, &nbr_list_[nbr_start_[i]], n);
+      }
+      PetscLogEventEnd(log_events().force, 0, 0, 0, 0);
+      return;
+    }
+  }
+  const bool cd = cfg_.av_switch == AVSwitch::CullenDehnen;
+  for (int e = 0; e < D * D; ++e) {
+    gDv_[e].assign(n_raw_, 0.0), gT_[e].assign(n_raw_, 0.0);
+    if (cd) gDa_[e].assign(n_raw_, 0.0);
   }
   gR_.assign(n_raw_, 0.0), gLap_.assign(n_raw_, 0.0), gVsig_.assign(n_raw_, 0.0), gAmax_.assign(n_raw_, 0.0);
   if (cfg_.av_switch == AVSwitch::Compression && cfg_.av_directional)
@@ -1295,7 +1335,8 @@ template <int D> PetscErrorCode Hydro<D>::finish_correction() {
   for (int i = 0; i < n_own_; ++i) {
     const int k = frame_of_[i];
     double M[DD], L[DD];
-    for (int e = 0; e < DD; ++e) M[e] = gM_[e][k];
+    for (int a = 0; a < D; ++a) // the upper triangle (the lean moment pass fills only that)
+      for (int b = 0; b < D; ++b) M[a * D + b] = gM_[std::min(a, b) * D + std::max(a, b)][k];
     double tr = 0;
     for (int a = 0; a < D; ++a) tr += M[a * D + a];
     tr /= D;
@@ -1398,7 +1439,8 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
   PetscFunctionBeginUser;
   PetscCall(load_owned(in));
   need_gradients_ = cfg_.av_switch == AVSwitch::CullenDehnen || cfg_.av_switch == AVSwitch::Compression ||
-                    cfg_.ac_type == ACType::Sphenix || cfg_.gradient != GradientType::Kernel;
+                    cfg_.ac_type == ACType::Sphenix;
+  const bool corrected = cfg_.gradient != GradientType::Kernel;
   stats_.halo_retries = 0;
   stats_.density_candidates = 0;
   const double width = dom_.min_width();
@@ -1446,16 +1488,17 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
       }
     }
   PetscCall(exchange_derived());
-  if (need_gradients_) {
+  if (need_gradients_ || corrected) {
     dispatch_kernel<D>(cfg_.kernel, [&](auto tag) {
       using K = typename decltype(tag)::type;
       this->template gradient_pass<K>();
     });
-    for (int i = 0; i < n_own_; ++i) finish_gradients(frame_of_[i], out, i);
+    if (need_gradients_)
+      for (int i = 0; i < n_own_; ++i) finish_gradients(frame_of_[i], out, i);
     // Both particles' compression axes enter every pair (ghosts included), with or without the
     // torque correction.
     if (cfg_.av_switch == AVSwitch::Compression && cfg_.av_directional) PetscCall(exchange_normals());
-    if (cfg_.gradient != GradientType::Kernel) PetscCall(finish_correction());
+    if (corrected) PetscCall(finish_correction());
   }
   dispatch_kernel<D>(cfg_.kernel, [&](auto tag) {
     using K = typename decltype(tag)::type;

@@ -139,6 +139,7 @@ private:
   template <class K> static PairKernel pair_kernel(const PairFrame &f, int i, int j);
   template <class K> void gradient_pass();
   template <class K, bool CD> void gradient_pairs(int i, const int *list, int n);
+  template <class K> void moment_pairs(int i, const int *list, int n);
   void finish_gradients(int k, HydroOutput &out, int owned_index);
   PetscErrorCode exchange_normals();
 
