@@ -3,8 +3,8 @@
 # L_k the inverse moment matrix, exact for the gradient of a linear field; corrected_central keeps
 # only the component along x_ij):
 #  1. Gresho vortex 64^2 at the peer settings of options/gresho.opts (DISPH, M4, eta 1.2348,
-#     SPHENIX): binned L1(v_phi) at t = 1 <= 0.25 x the kernel gradient's (measured 0.0229 vs 0.170;
-#     128^2: 0.0083 vs 0.147), energy max |dE|/E <= 1e-3 (measured 3.8e-4; kernel 2.9e-4) and
+#     SPHENIX): binned L1(v_phi) at t = 1 <= 0.25 x the kernel gradient's (measured 0.024 vs 0.170;
+#     128^2: 0.0094 vs 0.147), energy max |dE|/E <= 1e-3 (measured 4e-4; kernel 2.9e-4) and
 #     momentum conserved to 1e-13;
 #  2. angular momentum: corrected_central conserves it to 1e-12 over half an orbit of the Keplerian
 #     ring (the pair force is central); the full correction does not (its drift is printed);
