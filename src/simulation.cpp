@@ -1562,7 +1562,11 @@ template <int D> PetscErrorCode Simulation<D>::banner() {
     modules += g;
   }
   if (cfg_.isothermal) modules += " eos(isothermal)";
-  if (cfg_.gradient != GradientType::Kernel) modules += std::string(" gradient(") + gradient_name(cfg_.gradient) + ")";
+  if (cfg_.gradient != GradientType::Kernel) {
+    char b[80];
+    std::snprintf(b, sizeof b, " gradient(%s, isotropy %g)", gradient_name(cfg_.gradient), cfg_.gradient_isotropy);
+    modules += b;
+  }
   if (cfg_.ambient_pressure > 0) {
     char b[80];
     std::snprintf(b, sizeof b, " ambient_pressure(%g)", cfg_.ambient_pressure);
@@ -1920,7 +1924,10 @@ template <int D> PetscErrorCode Simulation<D>::write_summary() {
   if (cfg_.ac_type != ACType::None) m.set("ac_type", ac_type_name(cfg_.ac_type));
   if (cfg_.isothermal) m.set("eos_type", "isothermal");
   if (cfg_.ambient_pressure > 0) m.set("eos_ambient_pressure", cfg_.ambient_pressure);
-  if (cfg_.gradient != GradientType::Kernel) m.set("sph_gradient", gradient_name(cfg_.gradient));
+  if (cfg_.gradient != GradientType::Kernel) {
+    m.set("sph_gradient", gradient_name(cfg_.gradient));
+    m.set("sph_gradient_isotropy", cfg_.gradient_isotropy);
+  }
   if (body_) {
     m.set("gravity", gravity_name(cfg_.gravity));
     if (cfg_.gravity == Gravity::Point) {
