@@ -280,10 +280,10 @@ public:
     const double cmax = std::sqrt(cfg.gamma * pressure(0.5));
     return static_cast<int>(std::ceil(2.0 * (0.5 + 1.25 * cmax * cfg.t_end)));
   }
-  SceneDefaults defaults(const std::string &) const override {
+  SceneDefaults defaults(const std::string &variant) const override {
     SceneDefaults d;
     d.dim = 2;
-    d.resolution = 128;
+    d.resolution = variant == "padded" ? 24 : 128; // padded at t = 1: a 9 x 9 box, 46,656 particles
     d.t_end = 1.0;
     d.diagnostics_interval = 0.05;
     return d;
