@@ -1129,10 +1129,6 @@ void Hydro<D>::gradient_pairs(int i, const int *list, int nlist) {
   const double Hi2 = H2[i], invHi = invH[i], dWi = dWf[i], mi = m[i], ui = uu[i], rhoi = rho[i], ci = c[i];
   const double sgn_i = div[i] > 0 ? 1.0 : (div[i] < 0 ? -1.0 : 0.0), ali = al[i];
   const double CiD = K::C / ipow<D>(std::sqrt(Hi2));
-  const bool corr = cfg_.gradient != GradientType::Kernel;
-  double mm_i[DD] = {};
-  const double *vol = corr ? fvol_.data() : nullptr;
-  const double Vi = corr ? vol[i] : 0.0;
   for (int l = 0; l < nlist; ++l) {
     const int j = list[l];
     double dx[3] = {0, 0, 0}, dv[3] = {0, 0, 0}, da[3] = {0, 0, 0}, r2 = 0;
@@ -1157,10 +1153,6 @@ void Hydro<D>::gradient_pairs(int i, const int *list, int nlist) {
         t_i[a * D + b] -= mj * xx * wti;
         gDv_[a * D + b][j] -= mi * vx * wtj;
         gT_[a * D + b][j] -= mi * xx * wtj;
-        if (corr) {
-          mm_i[a * D + b] -= vol[j] * xx * wti;
-          gM_[a * D + b][j] -= Vi * xx * wtj;
-        }
         if (CD) {
           const double ax = da[a] * dx[b];
           da_i[a * D + b] -= mj * ax * wti;
@@ -1187,15 +1179,14 @@ void Hydro<D>::gradient_pairs(int i, const int *list, int nlist) {
     gDv_[e][i] += dv_i[e];
     gT_[e][i] += t_i[e];
     if (CD) gDa_[e][i] += da_i[e];
-    if (corr) gM_[e][i] += mm_i[e];
   }
   if (CD) gR_[i] += r_i, gVsig_[i] = std::fmax(gVsig_[i], vs_i);
   gLap_[i] += lap_i;
   gAmax_[i] = std::fmax(gAmax_[i], am_i);
 }
 
-// -sph_gradient corrected without a switch that needs the full gradient pass: only the moment
-// matrices M_k = -sum_j V_j x_kj x_kj^T W'(H_k) / r, for both particles of each pair (vectorised).
+// -sph_gradient corrected: the moment matrices M_k = -sum_j V_j x_kj x_kj^T W'(H_k) / r (upper
+// triangle), for both particles of each pair (vectorised).
 template <int D>
 template <class K>
 void Hydro<D>::moment_pairs(int i, const int *list, int nlist) {
@@ -1243,11 +1234,11 @@ void Hydro<D>::gradient_pass() {
     for (int k = 0; k < n_raw_; ++k)
       fvol_[k] = disph && fP_[k] > 0 ? (cfg_.gamma - 1.0) * fm_[k] * fu_[k] / fP_[k] : fm_[k] / frho_[k];
     for (int e = 0; e < D * D; ++e) gM_[e].assign(n_raw_, 0.0);
-    if (!need_gradients_) { // only the moment matrices: the lean pass
-      for (int i = 0; i < n_raw_; ++i) {
-        const int n = nbr_start_[i + 1] - nbr_start_[i];
-        if (n) moment_pairs<K>(i, &nbr_list_[nbr_start_[i]], n);
-      }
+    for (int i = 0; i < n_raw_; ++i) {
+      const int n = nbr_start_[i + 1] - nbr_start_[i];
+      if (n) moment_pairs<K>(i, &nbr_list_[nbr_start_[i]], n);
+    }
+    if (!need_gradients_) { // the switches' sums are not needed
       PetscLogEventEnd(log_events().force, 0, 0, 0, 0);
       return;
     }
@@ -1306,20 +1297,30 @@ template <int D> void Hydro<D>::finish_gradients(int k, HydroOutput &out, int i)
   if (out.alpha_max_ngb) out.alpha_max_ngb[i] = gAmax_[k];
 }
 
-// Sends the compression directions of owned particles to their ghosts (directional viscosity).
-template <int D> PetscErrorCode Hydro<D>::exchange_normals() {
+// Sends nc per-particle fields f[0..nc) of the owned particles to their halo ghosts and sets the
+// mirror ghosts from their sources, component c multiplied by sign(c, reflected axes).
+template <int D>
+template <class Sign>
+PetscErrorCode Hydro<D>::send_to_ghosts(std::vector<double> *f, int nc, Sign &&sign) {
   PetscFunctionBeginUser;
   PetscCall(halo_.exchange(
-      D, [&](int i, const double *, double *out) { for (int a = 0; a < D; ++a) out[a] = fn1_[a][frame_of_[i]]; },
+      nc, [&](int i, const double *, double *out) { for (int c = 0; c < nc; ++c) out[c] = f[c][frame_of_[i]]; },
       recv_));
   const int ng = halo_.n_ghost();
   for (int g = 0; g < ng; ++g)
-    for (int a = 0; a < D; ++a) fn1_[a][frame_of_[n_own_ + g]] = recv_[static_cast<size_t>(D) * g + a];
+    for (int c = 0; c < nc; ++c) f[c][frame_of_[n_own_ + g]] = recv_[static_cast<size_t>(nc) * g + c];
   const int n_src = n_own_ + ng;
   for (size_t q = 0; q < mirror_source_.size(); ++q) {
     const int k = frame_of_[n_src + static_cast<int>(q)], s = frame_of_[mirror_source_[q]];
-    for (int a = 0; a < D; ++a) fn1_[a][k] = (mirror_axes_[q] >> a & 1) ? -fn1_[a][s] : fn1_[a][s];
+    for (int c = 0; c < nc; ++c) f[c][k] = sign(c, mirror_axes_[q]) * f[c][s];
   }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// Sends the compression directions of owned particles to their ghosts (directional viscosity).
+template <int D> PetscErrorCode Hydro<D>::exchange_normals() {
+  PetscFunctionBeginUser;
+  PetscCall(send_to_ghosts(fn1_, D, [](int a, int axes) { return (axes >> a & 1) ? -1.0 : 1.0; }));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -1335,7 +1336,7 @@ template <int D> PetscErrorCode Hydro<D>::finish_correction() {
   for (int i = 0; i < n_own_; ++i) {
     const int k = frame_of_[i];
     double M[DD], L[DD];
-    for (int a = 0; a < D; ++a) // the upper triangle (the lean moment pass fills only that)
+    for (int a = 0; a < D; ++a) // moment_pairs fills the upper triangle
       for (int b = 0; b < D; ++b) M[a * D + b] = gM_[std::min(a, b) * D + std::max(a, b)][k];
     double tr = 0;
     for (int a = 0; a < D; ++a) tr += M[a * D + a];
@@ -1371,21 +1372,9 @@ template <int D> PetscErrorCode Hydro<D>::finish_correction() {
     }
     for (int e = 0; e < DD; ++e) fL_[e][k] = L[e];
   }
-  PetscCall(halo_.exchange(
-      DD, [&](int i, const double *, double *out) { for (int e = 0; e < DD; ++e) out[e] = fL_[e][frame_of_[i]]; },
-      recv_));
-  const int ng = halo_.n_ghost();
-  for (int g = 0; g < ng; ++g)
-    for (int e = 0; e < DD; ++e) fL_[e][frame_of_[n_own_ + g]] = recv_[static_cast<size_t>(DD) * g + e];
-  const int n_src = n_own_ + ng;
-  for (size_t q = 0; q < mirror_source_.size(); ++q) {
-    const int k = frame_of_[n_src + static_cast<int>(q)], s = frame_of_[mirror_source_[q]];
-    for (int a = 0; a < D; ++a)
-      for (int b = 0; b < D; ++b) {
-        const double sa = (mirror_axes_[q] >> a & 1) ? -1.0 : 1.0, sb = (mirror_axes_[q] >> b & 1) ? -1.0 : 1.0;
-        fL_[a * D + b][k] = sa * sb * fL_[a * D + b][s];
-      }
-  }
+  PetscCall(send_to_ghosts(fL_, DD, [](int e, int axes) { // S L S
+    return ((axes >> (e / D) & 1) ? -1.0 : 1.0) * ((axes >> (e % D) & 1) ? -1.0 : 1.0);
+  }));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -142,6 +142,7 @@ private:
   template <class K> void moment_pairs(int i, const int *list, int n);
   void finish_gradients(int k, HydroOutput &out, int owned_index);
   PetscErrorCode exchange_normals();
+  template <class Sign> PetscErrorCode send_to_ghosts(std::vector<double> *f, int nc, Sign &&sign);
 
 public:
   /// Visits every cell a with the frame ranges of the partner cells of its half stencil (each cell
