@@ -172,6 +172,27 @@ PetscErrorCode bool_option(PetscOptionItems *PetscOptionsObject, const char *opt
   *value = b == PETSC_TRUE;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
+/// Reads a real option (or an array of n reals) and rejects a value that is not a finite number
+/// (PETSc parses "nan" and "inf"): every real option goes through one of these two.
+PetscErrorCode finite_real(PetscOptionItems *PetscOptionsObject, MPI_Comm comm, const char *opt,
+                           const char *help, const char *man, PetscReal cur, PetscReal *value) {
+  PetscFunctionBeginUser;
+  PetscBool set = PETSC_FALSE;
+  PetscCall(PetscOptionsReal(opt, help, man, cur, value, &set));
+  PetscCheck(!set || std::isfinite(*value), comm, PETSC_ERR_USER, "%s %g: must be a finite number", opt,
+             static_cast<double>(*value));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+PetscErrorCode finite_real_array(PetscOptionItems *PetscOptionsObject, MPI_Comm comm, const char *opt,
+                                 const char *help, PetscReal *value, PetscInt *n) {
+  PetscFunctionBeginUser;
+  PetscBool set = PETSC_FALSE;
+  PetscCall(PetscOptionsRealArray(opt, help, "", value, n, &set));
+  for (PetscInt k = 0; set && k < *n; ++k)
+    PetscCheck(std::isfinite(value[k]), comm, PETSC_ERR_USER, "%s: component %d is %g, not a finite number",
+               opt, static_cast<int>(k), static_cast<double>(value[k]));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
 } // namespace
 
 PetscErrorCode Config::from_options(MPI_Comm comm) {
@@ -230,10 +251,11 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
   PetscCall(PetscOptionsInt("-dim", "Dimension (1, 2 or 3)", "", dim, &dim, nullptr));
   PetscCall(PetscOptionsInt("-scene_resolution", "Particles per unit length of the scene's reference region",
                             "", resolution, &resolution, nullptr));
-  PetscCall(PetscOptionsReal("-eos_gamma", "Adiabatic index of the ideal gas", "", gamma, &gamma, nullptr));
-  PetscCall(PetscOptionsReal("-eos_ambient_pressure",
-                             "Ambient pressure P_b: the momentum equation uses P - P_b (0: off)", "",
-                             ambient_pressure, &ambient_pressure, nullptr));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-eos_gamma", "Adiabatic index of the ideal gas", "", gamma,
+                        &gamma));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-eos_ambient_pressure",
+                        "Ambient pressure P_b: the momentum equation uses P - P_b (0: off)", "",
+                        ambient_pressure, &ambient_pressure));
   {
     int ei = isothermal ? 1 : 0;
     PetscCall(choice_option(PetscOptionsObject, comm, "-eos_type",
@@ -260,8 +282,8 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
                               "filter: V from S V = u; mass_matrix: dV/dt from S A = a", {"filter", "mass_matrix"},
                               &form));
       ii_mass_matrix = form == 1;
-      PetscCall(PetscOptionsReal("-ii_lambda", "Tikhonov weight lambda of the least-squares solve", "", ii_lambda,
-                                 &ii_lambda, nullptr));
+      PetscCall(finite_real(PetscOptionsObject, comm, "-ii_lambda",
+                            "Tikhonov weight lambda of the least-squares solve", "", ii_lambda, &ii_lambda));
       PetscCheck(ii_lambda > 0 && std::isfinite(ii_lambda), comm, PETSC_ERR_USER, "-ii_lambda %g: must be > 0",
                  ii_lambda);
       int op = ii_assembled ? 1 : 0;
@@ -289,25 +311,28 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
       ii_thermal_particle = th == 1;
     }
     PetscInt nv = 3;
-    PetscCall(PetscOptionsRealArray("-gravity_g", "Uniform gravity: acceleration gx,gy,gz", "", gravity_g, &nv,
-                                    nullptr));
+    PetscCall(finite_real_array(PetscOptionsObject, comm, "-gravity_g",
+                                "Uniform gravity: acceleration gx,gy,gz", gravity_g, &nv));
     nv = 3;
-    PetscCall(PetscOptionsRealArray("-gravity_centre", "Point mass: position x,y,z", "", gravity_centre, &nv,
-                                    nullptr));
-    PetscCall(PetscOptionsReal("-gravity_mass", "Point mass: G M", "", gravity_mass, &gravity_mass, nullptr));
+    PetscCall(finite_real_array(PetscOptionsObject, comm, "-gravity_centre", "Point mass: position x,y,z",
+                                gravity_centre, &nv));
+    PetscCall(finite_real(PetscOptionsObject, comm, "-gravity_mass", "Point mass: G M", "", gravity_mass,
+                          &gravity_mass));
     PetscCall(bool_option(PetscOptionsObject, "-gravity_rotation_equilibrium",
                           "Discs: set v_phi from the measured radial acceleration at t = 0", &rotation_equilibrium));
-    PetscCall(PetscOptionsReal("-gravity_softening", "Point mass: Plummer softening length", "", gravity_softening,
-                               &gravity_softening, nullptr));
+    PetscCall(finite_real(PetscOptionsObject, comm, "-gravity_softening",
+                          "Point mass: Plummer softening length", "", gravity_softening, &gravity_softening));
   }
   {
     PetscInt nv = 3;
-    PetscCall(PetscOptionsRealArray("-scene_velocity", "Bulk velocity vx,vy,vz added to every particle", "",
-                                    scene_velocity, &nv, nullptr));
-    PetscCall(PetscOptionsReal("-scene_amplitude", "Scene amplitude (shear: velocity amplitude A; <0: default)",
-                               "", scene_amplitude, &scene_amplitude, nullptr));
-    PetscCall(PetscOptionsReal("-scene_width", "Scene width (ring: Gaussian width w; annulus: edge taper; <0: default)", "", scene_width,
-                               &scene_width, nullptr));
+    PetscCall(finite_real_array(PetscOptionsObject, comm, "-scene_velocity",
+                                "Bulk velocity vx,vy,vz added to every particle", scene_velocity, &nv));
+    PetscCall(finite_real(PetscOptionsObject, comm, "-scene_amplitude",
+                          "Scene amplitude (shear: velocity amplitude A; <0: default)", "", scene_amplitude,
+                          &scene_amplitude));
+    PetscCall(finite_real(PetscOptionsObject, comm, "-scene_width",
+                          "Scene width (ring: Gaussian width w; annulus: edge taper; <0: default)", "",
+                          scene_width, &scene_width));
   }
   PetscOptionsEnd();
   PetscCheck(dim >= 1 && dim <= 3, comm, PETSC_ERR_USER, "-dim %d: the dimension must be 1, 2 or 3", dim);
@@ -338,18 +363,22 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
                             {"kernel", "corrected", "corrected_central"}, &gi));
     gradient = static_cast<GradientType>(gi);
   }
-  PetscCall(PetscOptionsReal("-sph_eta", "Resolution eta = h/dx (Dehnen-Aly h = H/gamma_K)", "", eta, &eta,
-                             nullptr));
-  PetscCall(PetscOptionsReal("-sph_h_tolerance", "Relative tolerance of the smoothing-length Newton iteration",
-                             "", h_tolerance, &h_tolerance, nullptr));
-  PetscCall(PetscOptionsReal("-sph_h_max", "Upper bound of the support radius H (0: bounded by the halo only)",
-                             "", h_max, &h_max, nullptr));
-  PetscCall(PetscOptionsReal("-sph_cell_factor", "Cell-list edge relative to the typical support radius", "",
-                             cell_factor, &cell_factor, nullptr));
-  PetscCall(PetscOptionsReal("-sph_gradient_isotropy",
-                             "Corrected gradient: full correction where lambda_min(M)/mean(lambda) >= this, none below "
-                             "half of it",
-                             "", gradient_isotropy, &gradient_isotropy, nullptr));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-sph_eta",
+                        "Resolution eta = h/dx (Dehnen-Aly h = H/gamma_K)", "", eta, &eta));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-sph_h_tolerance",
+                        "Relative tolerance of the smoothing-length Newton iteration", "", h_tolerance,
+                        &h_tolerance));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-sph_h_max",
+                        "Upper bound of the support radius H (0: bounded by the halo only)", "", h_max,
+                        &h_max));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-sph_cell_factor",
+                        "Cell-list edge relative to the typical support radius", "", cell_factor,
+                        &cell_factor));
+  PetscCall(
+      finite_real(PetscOptionsObject, comm, "-sph_gradient_isotropy",
+                  "Corrected gradient: full correction where lambda_min(M)/mean(lambda) >= this, none below "
+                  "half of it",
+                  "", gradient_isotropy, &gradient_isotropy));
   PetscOptionsEnd();
   PetscCheck(std::isfinite(eta) && eta > 0, comm, PETSC_ERR_USER, "-sph_eta %g: must be positive", eta);
   PetscCheck(h_tolerance > 0 && h_tolerance < 0.1, comm, PETSC_ERR_USER,
@@ -365,7 +394,8 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
              "-sph_cell_factor %g: must lie in [0.25, 4]", cell_factor);
 
   PetscOptionsBegin(comm, "", "Artificial viscosity", "sph");
-  PetscCall(PetscOptionsReal("-av_alpha", "Viscosity coefficient alpha", "", av_alpha, &av_alpha, nullptr));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-av_alpha", "Viscosity coefficient alpha", "", av_alpha,
+                        &av_alpha));
   {
     int ai = static_cast<int>(av_type);
     PetscCall(choice_option(PetscOptionsObject, comm, "-av_type", "Artificial viscosity form",
@@ -381,46 +411,54 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
     if (av_switch == AVSwitch::Compression) av_alpha_max = 1.5, av_alpha_initial = 0.0;
     if (av_switch == AVSwitch::CullenDehnen) av_alpha_initial = 0.0;
   }
-  PetscCall(PetscOptionsReal("-av_alpha_min", "Lower bound of alpha for time-dependent switches", "", av_alpha_min,
-                             &av_alpha_min, nullptr));
-  PetscCall(PetscOptionsReal("-av_alpha_max", "Upper bound of alpha for time-dependent switches", "", av_alpha_max,
-                             &av_alpha_max, nullptr));
-  PetscCall(PetscOptionsReal("-av_decay", "Decay constant: l of Cullen-Dehnen/SPHENIX/compression, sigma of "
-                             "Morris-Monaghan", "", av_decay, &av_decay, nullptr));
-  PetscCall(PetscOptionsReal("-av_alpha_initial", "Initial alpha of time-dependent switches", "", av_alpha_initial,
-                             &av_alpha_initial, nullptr));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-av_alpha_min",
+                        "Lower bound of alpha for time-dependent switches", "", av_alpha_min, &av_alpha_min));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-av_alpha_max",
+                        "Upper bound of alpha for time-dependent switches", "", av_alpha_max, &av_alpha_max));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-av_decay",
+                        "Decay constant: l of Cullen-Dehnen/SPHENIX/compression, sigma of "
+                        "Morris-Monaghan",
+                        "", av_decay, &av_decay));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-av_alpha_initial",
+                        "Initial alpha of time-dependent switches", "", av_alpha_initial, &av_alpha_initial));
   PetscCall(bool_option(PetscOptionsObject, "-av_directional",
                         "Compression switch: viscosity acts along the compression axes (tensor form)",
                         &av_directional));
-  PetscCall(PetscOptionsReal("-av_compression_epsilon", "Compression switch: eps of the eps c/H floor", "",
-                             compression_epsilon, &compression_epsilon, nullptr));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-av_compression_epsilon",
+                        "Compression switch: eps of the eps c/H floor", "", compression_epsilon,
+                        &compression_epsilon));
   PetscCall(bool_option(PetscOptionsObject, "-av_torque_correction",
                         "Compression switch: project its directional pair force onto x_ij (central forces)",
                         &av_torque_correction));
-  PetscCall(PetscOptionsReal("-av_compression_on", "Compression switch: indicator threshold to turn on", "",
-                             compression_on, &compression_on, nullptr));
-  PetscCall(PetscOptionsReal("-av_compression_off", "Compression switch: indicator threshold to turn off", "",
-                             compression_off, &compression_off, nullptr));
-  PetscCall(PetscOptionsReal("-av_mach_on", "Compression switch: compression Mach number to turn on", "", mach_on,
-                             &mach_on, nullptr));
-  PetscCall(PetscOptionsReal("-av_mach_off", "Compression switch: compression Mach number to turn off", "", mach_off,
-                             &mach_off, nullptr));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-av_compression_on",
+                        "Compression switch: indicator threshold to turn on", "", compression_on,
+                        &compression_on));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-av_compression_off",
+                        "Compression switch: indicator threshold to turn off", "", compression_off,
+                        &compression_off));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-av_mach_on",
+                        "Compression switch: compression Mach number to turn on", "", mach_on, &mach_on));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-av_mach_off",
+                        "Compression switch: compression Mach number to turn off", "", mach_off, &mach_off));
   {
     int ci = static_cast<int>(ac_type);
     PetscCall(choice_option(PetscOptionsObject, comm, "-ac_type", "Artificial conduction", kConductionNames, &ci));
     ac_type = static_cast<ACType>(ci);
     if (ac_type == ACType::Sphenix) ac_alpha = 0.0;
   }
-  PetscCall(PetscOptionsReal("-ac_alpha", "Conduction alpha_u (price08) or initial alpha_D (sphenix)", "", ac_alpha,
-                             &ac_alpha, nullptr));
-  PetscCall(PetscOptionsReal("-ac_beta", "SPHENIX conduction beta_D", "", ac_beta, &ac_beta, nullptr));
-  PetscCall(PetscOptionsReal("-ac_alpha_max", "SPHENIX conduction alpha_D,max", "", ac_alpha_max, &ac_alpha_max,
-                             nullptr));
-  PetscCall(PetscOptionsReal("-av_beta",
-                             "beta: signal-velocity factor (monaghan97, default 3), quadratic term (mg, 2 alpha; vnr, 2)",
-                             "", av_beta, &av_beta, nullptr));
-  PetscCall(PetscOptionsReal("-av_balsara_epsilon", "Balsara switch epsilon (in c/h)", "", balsara_epsilon,
-                             &balsara_epsilon, nullptr));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-ac_alpha",
+                        "Conduction alpha_u (price08) or initial alpha_D (sphenix)", "", ac_alpha,
+                        &ac_alpha));
+  PetscCall(
+      finite_real(PetscOptionsObject, comm, "-ac_beta", "SPHENIX conduction beta_D", "", ac_beta, &ac_beta));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-ac_alpha_max", "SPHENIX conduction alpha_D,max", "",
+                        ac_alpha_max, &ac_alpha_max));
+  PetscCall(finite_real(
+      PetscOptionsObject, comm, "-av_beta",
+      "beta: signal-velocity factor (monaghan97, default 3), quadratic term (mg, 2 alpha; vnr, 2)", "",
+      av_beta, &av_beta));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-av_balsara_epsilon", "Balsara switch epsilon (in c/h)",
+                        "", balsara_epsilon, &balsara_epsilon));
   PetscOptionsEnd();
   PetscCheck(av_alpha >= 0 && std::isfinite(av_alpha), comm, PETSC_ERR_USER, "-av_alpha %g: must be >= 0",
              av_alpha);
@@ -471,22 +509,28 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
                     erk_table_names(), &arkode_erk_table));
     PetscCall(table("-arkode_dirk_table", "ARKODE implicit Butcher table (e.g. sdirk_5_3_4)", dirk_table_names(),
                     &arkode_dirk_table));
-    PetscCall(PetscOptionsReal("-arkode_rtol", "ARKODE relative tolerance", "", arkode_rtol, &arkode_rtol, nullptr));
-    PetscCall(PetscOptionsReal("-arkode_atol", "ARKODE absolute tolerance", "", arkode_atol, &arkode_atol, nullptr));
+    PetscCall(finite_real(PetscOptionsObject, comm, "-arkode_rtol", "ARKODE relative tolerance", "",
+                          arkode_rtol, &arkode_rtol));
+    PetscCall(finite_real(PetscOptionsObject, comm, "-arkode_atol", "ARKODE absolute tolerance", "",
+                          arkode_atol, &arkode_atol));
     PetscCall(bool_option(PetscOptionsObject, "-arkode_fixed_step",
                           "ARKODE: fixed steps set by the CFL/energy/force bounds", &arkode_fixed_step));
     int ci = cvode_method == "adams" ? 1 : 0;
     PetscCall(choice_option(PetscOptionsObject, comm, "-cvode_method", "CVODE linear multistep family",
                             {"bdf", "adams"}, &ci));
     cvode_method = ci ? "adams" : "bdf";
-    PetscCall(PetscOptionsReal("-cvode_rtol", "CVODE relative tolerance", "", cvode_rtol, &cvode_rtol, nullptr));
-    PetscCall(PetscOptionsReal("-cvode_atol", "CVODE absolute tolerance", "", cvode_atol, &cvode_atol, nullptr));
+    PetscCall(finite_real(PetscOptionsObject, comm, "-cvode_rtol", "CVODE relative tolerance", "", cvode_rtol,
+                          &cvode_rtol));
+    PetscCall(finite_real(PetscOptionsObject, comm, "-cvode_atol", "CVODE absolute tolerance", "", cvode_atol,
+                          &cvode_atol));
     PetscCall(PetscOptionsInt("-cvode_max_order", "CVODE maximum order (0: 5 for BDF, 12 for Adams)", "",
                               cvode_max_order, &cvode_max_order, nullptr));
-    PetscCall(PetscOptionsReal("-ts_dt_min", "Stop with a diagnostic snapshot if the step falls below this", "",
-                               ts_dt_min, &ts_dt_min, nullptr));
-    PetscCall(PetscOptionsReal("-ts_fixed_dt", "Fixed step (all integrators) instead of the CFL/energy/force bounds",
-                               "", ts_fixed_dt, &ts_fixed_dt, nullptr));
+    PetscCall(finite_real(PetscOptionsObject, comm, "-ts_dt_min",
+                          "Stop with a diagnostic snapshot if the step falls below this", "", ts_dt_min,
+                          &ts_dt_min));
+    PetscCall(finite_real(PetscOptionsObject, comm, "-ts_fixed_dt",
+                          "Fixed step (all integrators) instead of the CFL/energy/force bounds", "",
+                          ts_fixed_dt, &ts_fixed_dt));
   }
   PetscOptionsEnd();
   PetscCheck(arkode_rtol > 0 && arkode_atol > 0, comm, PETSC_ERR_USER, "-arkode_rtol/-arkode_atol: must be > 0");
@@ -500,12 +544,14 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
              "-arkode_method imex: the implicit part is the external gravity; use it with -gravity uniform|point");
 
   PetscOptionsBegin(comm, "", "Time stepping and output", "sph");
-  PetscCall(PetscOptionsReal("-cfl", "Courant factor C in dt = 2 C H / v_sig", "", cfl, &cfl, nullptr));
-  PetscCall(PetscOptionsReal("-cfl_energy", "Energy criterion dt <= C_u u / |du/dt| (0: off)", "", cfl_energy,
-                             &cfl_energy, nullptr));
-  PetscCall(PetscOptionsReal("-cfl_force", "Force criterion dt <= C_a sqrt(h / |a|) (0: off)", "", cfl_force,
-                             &cfl_force, nullptr));
-  PetscCall(PetscOptionsReal("-ts_max_time", "End time (scene default)", "TSSetMaxTime", t_end, &t_end, nullptr));
+  PetscCall(
+      finite_real(PetscOptionsObject, comm, "-cfl", "Courant factor C in dt = 2 C H / v_sig", "", cfl, &cfl));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-cfl_energy",
+                        "Energy criterion dt <= C_u u / |du/dt| (0: off)", "", cfl_energy, &cfl_energy));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-cfl_force",
+                        "Force criterion dt <= C_a sqrt(h / |a|) (0: off)", "", cfl_force, &cfl_force));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-ts_max_time", "End time (scene default)", "TSSetMaxTime",
+                        t_end, &t_end));
   PetscCall(PetscOptionsInt("-ts_max_steps", "Maximum number of steps (-1: none)", "TSSetMaxSteps", max_steps,
                             &max_steps, nullptr));
   {
@@ -521,33 +567,36 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
     output_single = pi == 1;
     PetscCall(PetscOptionsInt("-output_compression", "gzip level of the snapshot datasets (0: none, 1-9)", "",
                               output_compression, &output_compression, nullptr));
-    PetscCall(PetscOptionsReal("-checkpoint_interval",
-                               "Wall-clock seconds between checkpoints (restartable snapshots; the last two kept)",
-                               "", checkpoint_interval, &checkpoint_interval, nullptr));
+    PetscCall(finite_real(PetscOptionsObject, comm, "-checkpoint_interval",
+                          "Wall-clock seconds between checkpoints (restartable snapshots; the last two kept)",
+                          "", checkpoint_interval, &checkpoint_interval));
     buf[0] = 0;
     PetscCall(PetscOptionsString("-restart", "Resume the run stored in this snapshot", "", buf, buf, sizeof buf,
                                  nullptr));
     restart = buf;
   }
-  PetscCall(PetscOptionsReal("-output_interval", "Simulation time between snapshots (0: first and last only)",
-                             "", output_interval, &output_interval, nullptr));
-  PetscCall(PetscOptionsReal("-diagnostics_interval",
-                             "Simulation time between rows of timeseries.csv (0: first and last only)", "",
-                             diagnostics_interval, &diagnostics_interval, nullptr));
-  PetscCall(PetscOptionsReal("-progress_interval", "Wall-clock seconds between progress lines (0: every step)",
-                             "", progress_interval, &progress_interval, nullptr));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-output_interval",
+                        "Simulation time between snapshots (0: first and last only)", "", output_interval,
+                        &output_interval));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-diagnostics_interval",
+                        "Simulation time between rows of timeseries.csv (0: first and last only)", "",
+                        diagnostics_interval, &diagnostics_interval));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-progress_interval",
+                        "Wall-clock seconds between progress lines (0: every step)", "", progress_interval,
+                        &progress_interval));
   PetscCall(PetscOptionsInt("-bench_rhs", "Benchmark: evaluate the RHS this many times on the initial state", "",
                             bench_rhs, &bench_rhs, nullptr));
   PetscCall(PetscOptionsInt("-sort_interval", "Steps between reorderings of the particles by cell (0: never)", "",
                             sort_interval, &sort_interval, nullptr));
-  PetscCall(PetscOptionsReal("-halo_skin",
-                             "How far (relative to the support radius bound) a particle may leave its subdomain "
-                             "before it migrates",
-                             "", halo_skin, &halo_skin, nullptr));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-halo_skin",
+                        "How far (relative to the support radius bound) a particle may leave its subdomain "
+                        "before it migrates",
+                        "", halo_skin, &halo_skin));
   PetscCall(PetscOptionsInt("-balance_interval", "Steps between load-balancing of the decomposition (0: never)", "",
                             balance_interval, &balance_interval, nullptr));
-  PetscCall(PetscOptionsReal("-balance_threshold", "Rebalance when max/mean particles per rank exceeds this", "",
-                             balance_threshold, &balance_threshold, nullptr));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-balance_threshold",
+                        "Rebalance when max/mean particles per rank exceeds this", "", balance_threshold,
+                        &balance_threshold));
   PetscCall(bool_option(PetscOptionsObject, "-check_counts", "Verify the global particle count after every migrate",
                         &check_counts));
   PetscOptionsEnd();

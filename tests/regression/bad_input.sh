@@ -19,6 +19,9 @@ expect_error "-dim" -dim 4
 expect_error "-av_type" -av_type strong
 expect_error "-av_directional needs -av_switch compression with -av_type monaghan97" -av_type vnr -av_switch compression -av_directional -scene sod -dim 1 -scene_resolution 64
 expect_error "-cfl" -cfl 0
+# A real option must be a finite number (PETSc parses nan and inf): every one is checked on reading.
+expect_error "-scene_amplitude nan" -scene shear -dim 2 -scene_amplitude nan
+expect_error "-gravity_g: component 1" -scene atmosphere -dim 2 -gravity_g 0,inf
 expect_error "-scene_variant" -scene uniform -scene_variant cylinder
 expect_error "unknown option -sph_kernal" -sph_kernal m6 -scene sod -dim 1 -scene_resolution 64
 # A box whose cell grid cannot hold the kernel support (too coarse for the slab's 0.5 width).
