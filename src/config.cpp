@@ -466,6 +466,13 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
   PetscCheck(av_alpha_min >= 0 && av_alpha_max >= av_alpha_min, comm, PETSC_ERR_USER,
              "-av_alpha_min %g / -av_alpha_max %g: need 0 <= min <= max", av_alpha_min, av_alpha_max);
   PetscCheck(av_decay > 0, comm, PETSC_ERR_USER, "-av_decay %g: must be positive", av_decay);
+  PetscCheck(av_alpha_initial >= 0 && av_alpha_initial <= av_alpha_max, comm, PETSC_ERR_USER,
+             "-av_alpha_initial %g: must lie in [0, -av_alpha_max %g]", av_alpha_initial, av_alpha_max);
+  PetscCheck(balsara_epsilon >= 0, comm, PETSC_ERR_USER, "-av_balsara_epsilon %g: must be >= 0", balsara_epsilon);
+  PetscCheck(compression_epsilon >= 0 && compression_on >= 0 && compression_off >= 0 && mach_on >= 0 &&
+                 mach_off >= 0,
+             comm, PETSC_ERR_USER,
+             "-av_compression_epsilon/-av_compression_on/-av_compression_off/-av_mach_on/-av_mach_off: must be >= 0");
   PetscCheck(!av_directional || (av_switch == AVSwitch::Compression && av_type == AVType::Monaghan97), comm,
              PETSC_ERR_USER, "-av_directional needs -av_switch compression with -av_type monaghan97");
   PetscCheck(ac_alpha >= 0 && ac_beta >= 0 && ac_alpha_max >= 0, comm, PETSC_ERR_USER,
@@ -601,6 +608,13 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
                         &check_counts));
   PetscOptionsEnd();
   PetscCheck(cfl > 0 && cfl <= 1.0, comm, PETSC_ERR_USER, "-cfl %g: must lie in (0, 1]", cfl);
+  PetscCheck(cfl_energy >= 0, comm, PETSC_ERR_USER, "-cfl_energy %g: must be >= 0 (0: off)", cfl_energy);
+  PetscCheck(cfl_force >= 0, comm, PETSC_ERR_USER, "-cfl_force %g: must be >= 0 (0: off)", cfl_force);
+  PetscCheck(diagnostics_interval >= 0, comm, PETSC_ERR_USER, "-diagnostics_interval %g: must be >= 0",
+             diagnostics_interval);
+  PetscCheck(progress_interval >= 0, comm, PETSC_ERR_USER, "-progress_interval %g: must be >= 0", progress_interval);
+  PetscCheck(balance_threshold >= 1, comm, PETSC_ERR_USER,
+             "-balance_threshold %g: must be >= 1 (the max/mean particles per rank)", balance_threshold);
   PetscCheck(t_end >= 0 && std::isfinite(t_end), comm, PETSC_ERR_USER, "-ts_max_time %g: must be >= 0", t_end);
   PetscCheck(halo_skin >= 0 && halo_skin <= 2, comm, PETSC_ERR_USER, "-halo_skin %g: must lie in [0, 2]", halo_skin);
   PetscCheck(output_interval >= 0, comm, PETSC_ERR_USER, "-output_interval %g: must be >= 0", output_interval);

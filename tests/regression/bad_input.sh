@@ -22,6 +22,10 @@ expect_error "-cfl" -cfl 0
 # A real option must be a finite number (PETSc parses nan and inf): every one is checked on reading.
 expect_error "-scene_amplitude nan" -scene shear -dim 2 -scene_amplitude nan
 expect_error "-gravity_g: component 1" -scene atmosphere -dim 2 -gravity_g 0,inf
+# Range checks on the switch and step-control knobs.
+expect_error "-av_alpha_initial" -av_switch cullen_dehnen -av_alpha_initial 3
+expect_error "-balance_threshold" -balance_threshold 0.5
+expect_error "-cfl_force" -cfl_force -1
 expect_error "-scene_variant" -scene uniform -scene_variant cylinder
 expect_error "unknown option -sph_kernal" -sph_kernal m6 -scene sod -dim 1 -scene_resolution 64
 # A box whose cell grid cannot hold the kernel support (too coarse for the slab's 0.5 width).
