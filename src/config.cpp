@@ -606,6 +606,11 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
                         &balance_threshold));
   PetscCall(bool_option(PetscOptionsObject, "-check_counts", "Verify the global particle count after every migrate",
                         &check_counts));
+  PetscCall(bool_option(
+      PetscOptionsObject, "-check_memory",
+      "Refuse, before allocating, a scene whose particle count cannot fit the memory of the ranks' "
+      "nodes",
+      &check_memory));
   PetscOptionsEnd();
   PetscCheck(cfl > 0 && cfl <= 1.0, comm, PETSC_ERR_USER, "-cfl %g: must lie in (0, 1]", cfl);
   PetscCheck(cfl_energy >= 0, comm, PETSC_ERR_USER, "-cfl_energy %g: must be >= 0 (0: off)", cfl_energy);

@@ -2,9 +2,11 @@
 
 #include <petscts.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
+#include <climits>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -50,6 +52,39 @@ PetscErrorCode make_dirs(MPI_Comm comm, const std::string &path) {
 }
 
 PetscErrorCode check_unused_options(MPI_Comm comm);
+
+/// Peak memory per particle of a whole run, in bytes, by dimension: a lower bound from the slope of
+/// the peak resident size against N (all fields, neighbour frames and integrator stages; measured
+/// 1.1 kB in 1-D Sod, 1.4 kB in 2-D shear, 2.6 kB in 3-D blob with DISPH and Cullen-Dehnen), so that
+/// the memory check refuses only runs that cannot fit.
+constexpr double kBytesPerParticle[4] = {0.0, 800.0, 1000.0, 2000.0};
+
+/// Bytes of memory this rank may use: its node's available memory (MemAvailable, else the physical
+/// memory) shared among the ranks on that node; infinity when neither can be read.
+double rank_memory_budget(MPI_Comm comm) {
+  double avail = 0;
+  std::ifstream f("/proc/meminfo");
+  std::string key;
+  double value;
+  std::string unit;
+  while (f >> key >> value >> unit)
+    if (key == "MemAvailable:") {
+      avail = value * 1024.0;
+      break;
+    }
+  if (avail <= 0) {
+    const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+    if (pages > 0 && page > 0) avail = static_cast<double>(pages) * static_cast<double>(page);
+  }
+  if (avail <= 0) return std::numeric_limits<double>::infinity();
+  MPI_Comm node;
+  int on_node = 1;
+  if (MPI_Comm_split_type(comm, MPI_COMM_TYPE_SHARED, 0, MPI_INFO_NULL, &node) == MPI_SUCCESS) {
+    MPI_Comm_size(node, &on_node);
+    MPI_Comm_free(&node);
+  }
+  return avail / on_node;
+}
 
 struct Totals {
   double kinetic = 0, thermal = 0, potential = 0, momentum[3] = {0, 0, 0}, mass = 0;
@@ -275,12 +310,35 @@ template <int D> PetscErrorCode Simulation<D>::setup() {
     PetscCheck(box_.length[a] > 0 && std::isfinite(box_.length[a]), comm_, PETSC_ERR_USER,
                "the scene box has length %g along axis %d", box_.length[a], a);
   // Pass 1: the largest support-radius guess sets the background cells and the first halo depth.
+  // The count stops at what the ranks' memory can hold, so an impossible -scene_resolution is an
+  // error here rather than an allocation that takes the machine down (or a count that never ends).
+  double budget = rank_memory_budget(comm_), total_budget = budget;
+  PetscCallMPI(MPI_Allreduce(&budget, &total_budget, 1, MPI_DOUBLE, MPI_SUM, comm_));
+  const double fit = (scene_.distributed() ? budget : total_budget) / kBytesPerParticle[D];
+  const long long limit = cfg_.check_memory && fit < 9e18 ? static_cast<long long>(fit) : LLONG_MAX;
+  struct TooMany {};
   double hmax = 0;
   long long count = 0;
-  scene_.generate(cfg_, box_, [&](const ParticleInit &p) {
-    hmax = std::max(hmax, p.H);
-    ++count;
-  });
+  int over = 0;
+  try {
+    scene_.generate(cfg_, box_, [&](const ParticleInit &p) {
+      hmax = std::max(hmax, p.H);
+      if (++count > limit) throw TooMany{};
+    });
+  } catch (const TooMany &) {
+    over = 1;
+  }
+  {
+    int o = over;
+    PetscCallMPI(MPI_Allreduce(&o, &over, 1, MPI_INT, MPI_MAX, comm_));
+  }
+  PetscCheck(
+      !over, comm_, PETSC_ERR_USER,
+      "-scene_resolution %d: the scene has more than %.3g particles, which at about %.1f kB each (%d-D) "
+      "exceed the %.3g GB of memory available to the ranks; lower -scene_resolution, use more nodes, "
+      "or -check_memory false",
+      cfg_.resolution, fit * (scene_.distributed() ? size_ : 1), kBytesPerParticle[D] / 1e3, D,
+      total_budget / 1e9);
   if (scene_.distributed()) { // each rank holds a share: the totals are global
     double h = hmax;
     long long c = count;

@@ -148,6 +148,7 @@ struct Config {
   // run control
   int bench_rhs = 0;       // >0: evaluate the RHS this many times on the initial state, report, stop
   bool check_counts = false; // verify the global particle count after every migrate
+  bool check_memory = true;  // refuse a scene whose particle count cannot fit the ranks' memory
   int sort_interval = 25;    // steps between physical reorderings of the particles by cell
   int balance_interval = 50; // steps between load-balancing of the ownership ranges (0: never)
   double halo_skin = 0.3;    // migration skin relative to the support-radius bound (several ranks)

@@ -28,6 +28,9 @@ expect_error "-balance_threshold" -balance_threshold 0.5
 expect_error "-cfl_force" -cfl_force -1
 expect_error "-scene_variant" -scene uniform -scene_variant cylinder
 expect_error "unknown option -sph_kernal" -sph_kernal m6 -scene sod -dim 1 -scene_resolution 64
+# A resolution whose particles cannot fit the machine's memory: refused while counting, before any
+# allocation (the count would otherwise run for ever: 3-D Sod at 1e6 per unit length is ~1e18 particles).
+expect_error "-scene_resolution 1000000: the scene has more than" -scene sod -dim 3 -scene_resolution 1000000
 # A box whose cell grid cannot hold the kernel support (too coarse for the slab's 0.5 width).
 expect_error "cannot hold the kernel support" -scene sod -dim 3 -scene_resolution 4
 # Too many ranks for the box: the halo does not fit, one line before any step.
