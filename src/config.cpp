@@ -618,6 +618,11 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
   PetscCheck(diagnostics_interval >= 0, comm, PETSC_ERR_USER, "-diagnostics_interval %g: must be >= 0",
              diagnostics_interval);
   PetscCheck(progress_interval >= 0, comm, PETSC_ERR_USER, "-progress_interval %g: must be >= 0", progress_interval);
+  PetscCheck(bench_rhs >= 0, comm, PETSC_ERR_USER, "-bench_rhs %d: must be >= 0 (0: off)", bench_rhs);
+  PetscCheck(sort_interval >= 0, comm, PETSC_ERR_USER, "-sort_interval %d: must be >= 0 (0: never)", sort_interval);
+  PetscCheck(balance_interval >= 0, comm, PETSC_ERR_USER, "-balance_interval %d: must be >= 0 (0: never)",
+             balance_interval);
+  PetscCheck(max_steps >= -1, comm, PETSC_ERR_USER, "-ts_max_steps %d: must be >= -1 (-1: no limit)", max_steps);
   PetscCheck(balance_threshold >= 1, comm, PETSC_ERR_USER,
              "-balance_threshold %g: must be >= 1 (the max/mean particles per rank)", balance_threshold);
   PetscCheck(t_end >= 0 && std::isfinite(t_end), comm, PETSC_ERR_USER, "-ts_max_time %g: must be >= 0", t_end);
