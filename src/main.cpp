@@ -15,6 +15,7 @@
 #include "sph/scene.hpp"
 #include "sph/simulation.hpp"
 #include "sph/snapshot.hpp"
+#include "sph/version.hpp"
 
 static const char help[] =
     "sph: smoothed particle hydrodynamics on PETSc (DMSwarm particles, DMDA cells, TS integrators).\n"
@@ -57,6 +58,15 @@ bool options_files_exist(int argc, char **argv) {
 
 PetscErrorCode run() {
   PetscFunctionBeginUser;
+  PetscBool version = PETSC_FALSE;
+  PetscCall(PetscOptionsHasName(nullptr, nullptr, "-version", &version));
+  if (version) { // PETSc has printed its banner; say ours and stop without running
+    std::string libs;
+    for (const auto &lv : sph::library_versions())
+      libs += (libs.empty() ? "" : ", ") + lv.first + " " + lv.second;
+    PetscCall(PetscPrintf(PETSC_COMM_WORLD, "sph %s (%s): %s\n", sph::kVersion, sph::kGitHash, libs.c_str()));
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
   sph::Config cfg;
   PetscCall(sph::import_restart_options(PETSC_COMM_WORLD)); // -restart: the stored run's options first
   PetscCall(cfg.from_options(PETSC_COMM_WORLD));

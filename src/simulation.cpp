@@ -1946,6 +1946,11 @@ template <int D> PetscErrorCode Simulation<D>::write_summary() {
   j.set("code", "sph");
   j.set("version", kVersion);
   j.set("git", kGitHash);
+  {
+    Json libs = Json::object();
+    for (const auto &lv : library_versions()) libs.set(lv.first, lv.second);
+    j.set("libraries", libs);
+  }
   j.set("scene", cfg_.scene);
   if (!cfg_.scene_variant.empty()) j.set("scene_variant", cfg_.scene_variant);
   j.set("dim", D);

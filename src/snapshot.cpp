@@ -300,6 +300,8 @@ PetscErrorCode write_snapshot(MPI_Comm comm, const std::string &path, const Snap
     write_string_attr(g, "Code", "sph");
     write_string_attr(g, "Version", kVersion);
     write_string_attr(g, "Git Revision", kGitHash);
+    for (const auto &lv : library_versions())
+      write_string_attr(g, (lv.first + " version").c_str(), lv.second);
     H5Gclose(g);
     g = H5Gcreate2(file, "Units", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
     const double unit = 1.0;

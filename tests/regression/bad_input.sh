@@ -52,4 +52,8 @@ expect_error "-arkode_method imex" -scene sod -integrator arkode -arkode_method 
 in_run_error "-ts_dt_min" -scene sod -dim 1 -scene_resolution 64 -ts_dt_min 0.01
 in_run_error "-ts_dt_min" -scene sod -dim 1 -scene_resolution 64 -ts_type rk -ts_dt_min 0.01
 in_run_error "u = .* <= 0" -scene noh -sph_formulation disph -scene_resolution 32 -cfl_energy 0
+# -version names our version and the linked libraries, and runs nothing (no output directory).
+(cd "$W" && "$SPH" -version > "$W/version.out" 2>&1) || { echo "FAIL: -version exit"; exit 1; }
+grep -q "^sph .*petsc 3\..*sundials .*hdf5 .*mpi " "$W/version.out" && [ ! -e "$W/output" ] ||
+  { echo "FAIL: -version"; cat "$W/version.out"; exit 1; }
 echo "all bad-input cases rejected cleanly"
