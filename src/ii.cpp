@@ -148,6 +148,13 @@ template <int D> PetscErrorCode IISolver<D>::setup(const HydroState &in) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+template <int D> PetscErrorCode IISolver<D>::setup_smoothing(const HydroState &in) {
+  PetscFunctionBeginUser;
+  PetscCall(hydro_.ii_setup(in));
+  PetscCall(ensure_size(in.n));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 template <int D> PetscErrorCode IISolver<D>::diagonal(Vec d) {
   PetscFunctionBeginUser;
   double *p;

@@ -838,7 +838,7 @@ template <int D> PetscErrorCode Simulation<D>::evaluate(Vec U, Vec F, double t, 
   if (ii_here && cfg_.ii_mass_matrix) {
     HydroState s;
     s.n = n_, s.x = u, s.v = u + D * n_, s.u = u + 2 * D * n_, s.m = m, s.H = H;
-    PetscCall(ii_->setup(s));
+    PetscCall(ii_->setup_smoothing(s)); // u = S V at the step's old radii; the solve below sets up at the new
     PetscCall(ii_->smooth(u + D * n_, ii_field));
     in.v = ii_field;
   }

@@ -46,6 +46,8 @@ public:
   PetscErrorCode create();
   /// Sets up S at the state of `in` (positions and support radii).
   PetscErrorCode setup(const HydroState &in);
+  /// Sets up S alone (for smooth()): no normal operator, preconditioner or spectrum estimate.
+  PetscErrorCode setup_smoothing(const HydroState &in);
   /// V (dim * n interleaved) with smoothing closest to rhs (dim * n) in the sense above; V holds
   /// the previous solution on input (used by -ii_initial_guess previous). c: sound speeds (for
   /// the noise level sigma), ids: deterministic perturbation of the "perturbed" guess.
