@@ -118,6 +118,13 @@ for n in 1 2; do
 done
 $CHECK same "$W/thp1/snapshot_0001.h5" "$W/thp2/snapshot_0001.h5" 1e-10
 
+# ... as does the mass-matrix form (version B: V is the state, u = S V feeds the forces, S A = a).
+for n in 1 2; do
+  quiet mpirun_n $n "$SPH" -options_file "$ROOT/options/gresho.opts" -scene_resolution 32 -ts_max_steps 10 \
+    -velocity_separation ii -ii_form mass_matrix -ii_ksp_rtol 1e-12 -output_dir "$W/mm$n"
+done
+$CHECK same "$W/mm1/snapshot_0001.h5" "$W/mm2/snapshot_0001.h5" 1e-10
+$CHECK value "$W/mm1/summary.json" velocity_separation.failures == 0
 # Sod with the scheme: energy conserved by kdk, the solve converges every step.
 quiet "$SPH" -scene sod -dim 3 -scene_resolution 16 -velocity_separation ii -output_dir "$W/sod"
 $CHECK value "$W/sod/summary.json" conservation.energy_rel_drift_max "<=" 1e-3
