@@ -180,6 +180,7 @@ private:
   std::unique_ptr<SundialsStepper> sun_; // -integrator arkode|cvode
   std::unique_ptr<IISolver<D>> ii_;      // -velocity_separation ii
   bool kdk_ = false, ii_header_ = false, ii_in_rhs_ = false, dirs_ready_ = false;
+  bool ii_noise_warned_ = false; // sigma_V > 1 reported once
   std::string ii_rows_; // solver records not yet written
   Vec U_ = nullptr, F_ = nullptr;
   double dt_body_ = std::numeric_limits<double>::infinity(); // force bound including gravity
@@ -955,6 +956,18 @@ template <int D> PetscErrorCode Simulation<D>::ii_record() {
   std::snprintf(buf, sizeof buf, "%lld,%.12g,%d,%d,%.6e,%.6e,%.6e,%.6e,%.6e,%d\n", step_, t_, st.last_newton,
                 st.last_krylov, st.last_r0, st.last_r, st.last_rel, st.last_seconds, st.last_sigma, st.last_reason);
   ii_rows_ += buf;
+  if (!ii_noise_warned_ && st.last_sigma > 1) {
+    // Per mode of S with eigenvalue s the level-0 solve gives V = (s + lambda)/(s^2 + lambda) u, largest
+    // at s = sqrt(lambda^2 + lambda) - lambda: particle-scale modes are amplified by up to that gain.
+    const double lam = cfg_.ii_lambda, s = std::sqrt(lam * lam + lam) - lam, gain = (s + lam) / (s * s + lam);
+    PetscCall(
+        PetscPrintf(PETSC_COMM_SELF,
+                    "sph: warning: t = %g: sigma_V = rms(V - u)/c = %.2f > 1: the particle velocities depart "
+                    "from the fluid velocity by more than the sound speed (the solve amplifies modes of S up "
+                    "to %.2fx at -ii_lambda %g); a larger -ii_lambda keeps V closer to u\n",
+                    t_, st.last_sigma, gain, lam));
+    ii_noise_warned_ = true;
+  }
   if (!dirs_ready_) PetscFunctionReturn(PETSC_SUCCESS);
   const std::string path = cfg_.output_dir + "/ii_solver.csv";
   std::ofstream out(path, ii_header_ ? std::ios::app : std::ios::trunc);
