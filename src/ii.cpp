@@ -116,8 +116,7 @@ template <int D> PetscErrorCode IISolver<D>::ensure_size(int n) {
 
 template <int D> PetscErrorCode IISolver<D>::setup(const HydroState &in) {
   PetscFunctionBeginUser;
-  PetscCall(hydro_.ii_setup(in));
-  PetscCall(ensure_size(in.n));
+  PetscCall(setup_smoothing(in));
   const double lambda = cfg_.ii_lambda;
   std::vector<double> diag(in.n);
   hydro_.ii_normal_diagonal(lambda, diag.data());
