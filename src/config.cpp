@@ -97,6 +97,8 @@ std::vector<std::pair<std::string, std::string>> Config::as_pairs() const {
       {"ii_level", std::to_string(ii_level)},
       {"ii_form", ii_mass_matrix ? "mass_matrix" : "filter"},
       {"ii_lambda", num(ii_lambda)},
+      {"ii_lambda_mode", ii_lambda_local ? "compression" : "constant"},
+      {"ii_lambda_compression", num(ii_lambda_compression)},
       {"ii_operator", ii_assembled ? "assembled" : "shell"},
       {"ii_preconditioner", ii_preconditioner},
       {"ii_poly_degree", std::to_string(ii_poly_degree)},
@@ -286,6 +288,17 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
                             "Tikhonov weight lambda of the least-squares solve", "", ii_lambda, &ii_lambda));
       PetscCheck(ii_lambda > 0 && std::isfinite(ii_lambda), comm, PETSC_ERR_USER, "-ii_lambda %g: must be > 0",
                  ii_lambda);
+      int lm = ii_lambda_local ? 1 : 0;
+      PetscCall(choice_option(PetscOptionsObject, comm, "-ii_lambda_mode",
+                              "constant: lambda everywhere; compression: raised towards -ii_lambda_compression "
+                              "where the flow compresses or expands rather than shears (V -> u at shocks)",
+                              {"constant", "compression"}, &lm));
+      ii_lambda_local = lm == 1;
+      PetscCall(finite_real(PetscOptionsObject, comm, "-ii_lambda_compression",
+                            "lambda where the flow is pure compression (-ii_lambda_mode compression)", "",
+                            ii_lambda_compression, &ii_lambda_compression));
+      PetscCheck(ii_lambda_compression >= ii_lambda, comm, PETSC_ERR_USER,
+                 "-ii_lambda_compression %g: must be >= -ii_lambda %g", ii_lambda_compression, ii_lambda);
       int op = ii_assembled ? 1 : 0;
       PetscCall(choice_option(PetscOptionsObject, comm, "-ii_operator", "Normal-equation operator",
                               {"shell", "assembled"}, &op));

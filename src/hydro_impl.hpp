@@ -1750,18 +1750,21 @@ template <int D> PetscErrorCode Hydro<D>::ii_ST(const double *z, double *y) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-template <int D> PetscErrorCode Hydro<D>::ii_normal(const double *v, double *y, double lambda) {
+template <int D> PetscErrorCode Hydro<D>::ii_normal(const double *v, double *y, double lambda, const double *lam) {
   PetscFunctionBeginUser;
   std::vector<double> &s = ii_s_; // a member: this runs in every Krylov iteration
   s.resize(n_own_);
   PetscCall(ii_S(v, s.data()));
   for (int i = 0; i < n_own_; ++i) s[i] *= ii_w_[i];
   PetscCall(ii_ST(s.data(), y));
-  for (int i = 0; i < n_own_; ++i) y[i] += lambda * ii_w_[i] * v[i];
+  if (lam)
+    for (int i = 0; i < n_own_; ++i) y[i] += lam[i] * ii_w_[i] * v[i];
+  else
+    for (int i = 0; i < n_own_; ++i) y[i] += lambda * ii_w_[i] * v[i];
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-template <int D> void Hydro<D>::ii_normal_diagonal(double lambda, double *d) const {
+template <int D> void Hydro<D>::ii_normal_diagonal(double lambda, double *d, const double *lam) const {
   std::vector<double> acc(n_raw_, 0.0);
   const size_t np = ii_a_.size();
   for (size_t p = 0; p < np; ++p) { // sum_k S_ki^2 w_k = m_i^2 sum_k A_ik^2 w_k / rho~_k^2
@@ -1771,11 +1774,12 @@ template <int D> void Hydro<D>::ii_normal_diagonal(double lambda, double *d) con
   }
   for (int i = 0; i < n_own_; ++i) {
     const int k = frame_of_[i];
-    d[i] = fm_[k] * fm_[k] * (acc[k] + ii_w0_[k] * ii_w0_[k] * ii_g_[k]) + lambda * ii_w_[i];
+    d[i] = fm_[k] * fm_[k] * (acc[k] + ii_w0_[k] * ii_w0_[k] * ii_g_[k]) + (lam ? lam[i] : lambda) * ii_w_[i];
   }
 }
 
-template <int D> PetscErrorCode Hydro<D>::ii_assemble(MPI_Comm comm, Mat *S, int dof, double shift) const {
+template <int D>
+PetscErrorCode Hydro<D>::ii_assemble(MPI_Comm comm, Mat *S, int dof, double shift, const double *shifts) const {
   PetscFunctionBeginUser;
   std::vector<PetscInt> dnz(n_own_, 1), onz(n_own_, 0);
   long long n = n_own_, offset = 0;
@@ -1808,7 +1812,7 @@ template <int D> PetscErrorCode Hydro<D>::ii_assemble(MPI_Comm comm, Mat *S, int
   };
   for (int i = 0; i < n_own_; ++i) {
     const int k = frame_of_[i];
-    PetscCall(add(offset + i, offset + i, fm_[k] * ii_w0_[k] / ii_rt_[k] + shift));
+    PetscCall(add(offset + i, offset + i, fm_[k] * ii_w0_[k] / ii_rt_[k] + (shifts ? shifts[i] : shift)));
   }
   for (size_t p = 0; p < np; ++p) {
     const int i = ii_i_[p], j = ii_j_[p];

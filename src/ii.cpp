@@ -119,7 +119,9 @@ template <int D> PetscErrorCode IISolver<D>::setup(const HydroState &in) {
   PetscCall(setup_smoothing(in));
   const double lambda = cfg_.ii_lambda;
   std::vector<double> diag(in.n);
-  hydro_.ii_normal_diagonal(lambda, diag.data());
+  PetscCheck(!cfg_.ii_lambda_local || static_cast<int>(lam_.size()) == in.n, comm_, PETSC_ERR_PLIB,
+             "-ii_lambda_mode compression: lambda_i not set for this state");
+  hydro_.ii_normal_diagonal(lambda, diag.data(), lam());
   dinv_.resize(in.n);
   for (int i = 0; i < in.n; ++i) dinv_[i] = 1.0 / diag[i];
   if (cfg_.ii_assembled) {
@@ -133,7 +135,13 @@ template <int D> PetscErrorCode IISolver<D>::setup(const HydroState &in) {
     PetscCall(MatDiagonalScale(WS, t1_, nullptr));
     if (A_) PetscCall(MatDestroy(&A_));
     PetscCall(MatTransposeMatMult(S, WS, MAT_INITIAL_MATRIX, PETSC_DEFAULT, &A_));
-    PetscCall(VecScale(t1_, lambda));
+    if (lam()) {
+      PetscCall(VecGetArray(t1_, &w));
+      for (int i = 0; i < in.n; ++i) w[i] *= lam_[i];
+      PetscCall(VecRestoreArray(t1_, &w));
+    } else {
+      PetscCall(VecScale(t1_, lambda));
+    }
     PetscCall(MatDiagonalSet(A_, t1_, ADD_VALUES));
     PetscCall(MatSetOption(A_, MAT_SYMMETRIC, PETSC_TRUE));
     PetscCall(MatSetOption(A_, MAT_SPD, PETSC_TRUE));
@@ -169,7 +177,7 @@ template <int D> PetscErrorCode IISolver<D>::apply_normal(Vec x, Vec y) {
   double *py;
   PetscCall(VecGetArrayRead(x, &px));
   PetscCall(VecGetArray(y, &py));
-  PetscCall(hydro_.ii_normal(px, py, cfg_.ii_lambda));
+  PetscCall(hydro_.ii_normal(px, py, cfg_.ii_lambda, lam()));
   PetscCall(VecRestoreArray(y, &py));
   PetscCall(VecRestoreArrayRead(x, &px));
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -262,7 +270,6 @@ PetscErrorCode IISolver<D>::solve(const double *rhs, double *V, const double *c,
   PetscFunctionBeginUser;
   const double t0 = MPI_Wtime();
   const int n = n_;
-  const double lambda = cfg_.ii_lambda;
   const std::vector<double> &w = hydro_.ii_weights();
   std::vector<double> comp(n), wz(n), st(n);
   const std::string &guess = cfg_.ii_initial_guess;
@@ -277,7 +284,7 @@ PetscErrorCode IISolver<D>::solve(const double *rhs, double *V, const double *c,
     for (int i = 0; i < n; ++i) comp[i] = rhs[D * i + a], wz[i] = w[i] * comp[i];
     PetscCall(hydro_.ii_ST(wz.data(), st.data()));
     double loc = 0, glob;
-    for (int i = 0; i < n; ++i) B[a][i] = st[i] + lambda * wz[i], loc += B[a][i] * B[a][i];
+    for (int i = 0; i < n; ++i) B[a][i] = st[i] + lambda_at(i) * wz[i], loc += B[a][i] * B[a][i];
     PetscCallMPI(MPI_Allreduce(&loc, &glob, 1, MPI_DOUBLE, MPI_SUM, comm_));
     bmax += glob;
   }
@@ -340,6 +347,33 @@ PetscErrorCode IISolver<D>::solve(const double *rhs, double *V, const double *c,
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+template <int D>
+PetscErrorCode IISolver<D>::set_local_lambda(int n, const double *div, const double *curl, const double *c,
+                                             const double *H) {
+  PetscFunctionBeginUser;
+  const double l0 = cfg_.ii_lambda, lc = cfg_.ii_lambda_compression;
+  double loc[3] = {0, l0, static_cast<double>(n)}, glob[3] = {0, 0, 0};
+  if (cfg_.ii_lambda_local) {
+    lam_.resize(n);
+    for (int i = 0; i < n; ++i) {
+      const double a = std::fabs(div[i]), b = std::fabs(curl[i]), den = a + b + 1e-4 * c[i] / H[i];
+      const double xi = den > 0 ? a / den : 0.0;
+      lam_[i] = l0 + (lc - l0) * xi;
+      loc[0] += lam_[i], loc[1] = std::max(loc[1], lam_[i]);
+    }
+  } else {
+    loc[0] = l0 * n;
+  }
+  const double sums[2] = {loc[0], loc[2]};
+  double gs[2];
+  PetscCallMPI(MPI_Allreduce(sums, gs, 2, MPI_DOUBLE, MPI_SUM, comm_));
+  PetscCallMPI(MPI_Allreduce(loc + 1, glob + 1, 1, MPI_DOUBLE, MPI_MAX, comm_));
+  stats_.lambda_mean_sum += gs[1] > 0 ? gs[0] / gs[1] : l0;
+  stats_.lambda_max = std::max(stats_.lambda_max, glob[1]);
+  ++stats_.lambda_sets;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 template <int D> PetscErrorCode IISolver<D>::smooth(const double *v, double *y) {
   PetscFunctionBeginUser;
   const int n = n_;
@@ -371,9 +405,11 @@ template <int D> PetscErrorCode IISolver<D>::residual(Vec Vv, Vec F) {
     PetscCall(hydro_.ii_S(comp_.data(), y.data()));
     for (int i = 0; i < n; ++i) out_[D * i + a] = y[i];
   }
-  const double lambda = cfg_.ii_lambda;
   PetscCall(VecGetArray(F, &f));
-  for (int k = 0; k < D * n; ++k) f[k] = out_[k] + lambda * v[k] - (1.0 + lambda) * u1_[k];
+  for (int k = 0; k < D * n; ++k) {
+    const double lambda = lambda_at(k / D);
+    f[k] = out_[k] + lambda * v[k] - (1.0 + lambda) * u1_[k];
+  }
   PetscCall(VecRestoreArray(F, &f));
   PetscCall(VecRestoreArrayRead(Vv, &v));
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -390,7 +426,9 @@ PetscErrorCode IISolver<D>::solve_implicit(const HydroState &in, double dt, cons
   // Preconditioner: the level-0 operator S(x0) + lambda I, interlaced over the components.
   PetscCall(hydro_.ii_setup(in));
   if (P_) PetscCall(MatDestroy(&P_));
-  PetscCall(hydro_.ii_assemble(comm_, &P_, D, cfg_.ii_lambda));
+  PetscCheck(!cfg_.ii_lambda_local || static_cast<int>(lam_.size()) == in.n, comm_, PETSC_ERR_PLIB,
+             "-ii_lambda_mode compression: lambda_i not set for this state");
+  PetscCall(hydro_.ii_assemble(comm_, &P_, D, cfg_.ii_lambda, lam()));
   PetscInt cur = -1;
   if (X_) PetscCall(VecGetLocalSize(X_, &cur));
   if (cur != nl) {

@@ -131,8 +131,9 @@ private:
   /// dt > 0 with -ii_level 1: V is solved with the positions x + dt V implicit.
   PetscErrorCode ii_drift(Vec U, PetscScalar *vd, double dt = 0);
   /// One regularised solve at positions x (support radii H): out ~ S^-1 rhs (out holds the guess).
+  /// div, curl: the fluid velocity's, from the last evaluation (-ii_lambda_mode compression).
   PetscErrorCode ii_solve(const double *x, const double *rhs, const double *u, const double *m, const double *H,
-                          const double *c, double *out);
+                          const double *c, const double *div, const double *curl, double *out);
   PetscErrorCode ii_record();
   /// Stops with a diagnostic snapshot when the step falls below -ts_dt_min.
   PetscErrorCode check_dt_min(double dt, const char *constraint);
@@ -841,7 +842,7 @@ template <int D> PetscErrorCode Simulation<D>::evaluate(Vec U, Vec F, double t, 
   double *ii_field = nullptr;
   if (ii_here) PetscCall(module_field(field::ii_velocity, &ii_field));
   if (ii_here && !cfg_.ii_mass_matrix && ii_in_rhs_) {
-    PetscCall(ii_solve(u, u + D * n_, u + 2 * D * n_, m, H, c, ii_field));
+    PetscCall(ii_solve(u, u + D * n_, u + 2 * D * n_, m, H, c, div, curl, ii_field));
     std::copy(ii_field, ii_field + D * n_, f);
   }
   if (ii_here && cfg_.ii_mass_matrix) {
@@ -875,7 +876,7 @@ template <int D> PetscErrorCode Simulation<D>::evaluate(Vec U, Vec F, double t, 
   }
   if (!ierr && ii_here && cfg_.ii_mass_matrix) { // dV/dt = A with S A ~ a (the previous A as guess)
     std::vector<double> a(out.accel, out.accel + D * n_);
-    PetscCall(ii_solve(u, a.data(), u + 2 * D * n_, m, H, c, out.accel));
+    PetscCall(ii_solve(u, a.data(), u + 2 * D * n_, m, H, c, div, curl, out.accel));
   }
   // Cullen-Dehnen's d(div v)/dt uses the divergence of the total acceleration (body forces too).
   if (!ierr && acc_prev && !(body_ && part != 0)) std::copy(out.accel, out.accel + D * n_, acc_prev);
@@ -914,11 +915,13 @@ template <int D> PetscErrorCode Simulation<D>::evaluate(Vec U, Vec F, double t, 
 
 template <int D>
 PetscErrorCode Simulation<D>::ii_solve(const double *x, const double *rhs, const double *u, const double *m,
-                                       const double *H, const double *c, double *out) {
+                                       const double *H, const double *c, const double *div, const double *curl,
+                                       double *out) {
   PetscFunctionBeginUser;
   HydroState s;
   s.n = n_, s.x = x, s.v = rhs, s.u = u, s.m = m, s.H = const_cast<double *>(H);
   std::int64_t *id;
+  PetscCall(ii_->set_local_lambda(n_, div, curl, c, H));
   PetscCall(ii_->setup(s));
   PetscCall(parts_.get_ids(&id));
   PetscErrorCode ierr = ii_->solve(rhs, out, c, id);
@@ -931,23 +934,28 @@ PetscErrorCode Simulation<D>::ii_solve(const double *x, const double *rhs, const
 template <int D> PetscErrorCode Simulation<D>::ii_drift(Vec U, PetscScalar *vd, double dt) {
   PetscFunctionBeginUser;
   const double *u;
-  double *m, *H, *c, *V;
+  double *m, *H, *c, *V, *div, *curl;
   PetscCall(VecGetArrayRead(U, &u));
   PetscCall(parts_.get(field::mass, &m));
   PetscCall(parts_.get(field::H, &H));
   PetscCall(parts_.get(field::sound_speed, &c));
+  PetscCall(parts_.get(field::div_v, &div));
+  PetscCall(parts_.get(field::curl_v, &curl));
   PetscCall(parts_.get(field::ii_velocity, &V));
   PetscErrorCode ierr;
   if (cfg_.ii_level == 1 && dt > 0) {
     HydroState s;
     s.n = n_, s.x = u, s.v = u + D * n_, s.u = u + 2 * D * n_, s.m = m, s.H = H;
-    ierr = ii_->solve_implicit(s, dt, u + D * n_, V, c);
+    ierr = ii_->set_local_lambda(n_, div, curl, c, H);
+    if (!ierr) ierr = ii_->solve_implicit(s, dt, u + D * n_, V, c);
     if (!ierr) ierr = ii_record();
   } else {
-    ierr = ii_solve(u, u + D * n_, u + 2 * D * n_, m, H, c, V);
+    ierr = ii_solve(u, u + D * n_, u + 2 * D * n_, m, H, c, div, curl, V);
   }
   if (!ierr && vd) std::copy(V, V + D * n_, vd);
   PetscCall(parts_.restore(field::ii_velocity, &V));
+  PetscCall(parts_.restore(field::curl_v, &curl));
+  PetscCall(parts_.restore(field::div_v, &div));
   PetscCall(parts_.restore(field::sound_speed, &c));
   PetscCall(parts_.restore(field::H, &H));
   PetscCall(parts_.restore(field::mass, &m));
@@ -2084,6 +2092,12 @@ template <int D> PetscErrorCode Simulation<D>::write_summary() {
     v.set("level", cfg_.ii_level);
     v.set("form", cfg_.ii_mass_matrix ? "mass_matrix" : "filter");
     v.set("lambda", cfg_.ii_lambda);
+    v.set("lambda_mode", cfg_.ii_lambda_local ? "compression" : "constant");
+    if (cfg_.ii_lambda_local) {
+      v.set("lambda_compression", cfg_.ii_lambda_compression);
+      v.set("lambda_local_mean", st.lambda_sets > 0 ? st.lambda_mean_sum / st.lambda_sets : cfg_.ii_lambda);
+      v.set("lambda_local_max", st.lambda_max);
+    }
     v.set("operator", cfg_.ii_assembled ? "assembled" : "shell");
     v.set("preconditioner", cfg_.ii_preconditioner);
     v.set("initial_guess", cfg_.ii_initial_guess);

@@ -114,6 +114,10 @@ struct Config {
   int ii_level = 0;                      // 0: positions frozen at the predictor
   bool ii_mass_matrix = false;           // -ii_form mass_matrix (version B) instead of filter (A)
   double ii_lambda = 1e-2;               // Tikhonov weight
+  // -ii_lambda_mode compression: lambda_i = lambda + (ii_lambda_compression - lambda) xi_i with the
+  // compression fraction xi_i = |div u| / (|div u| + |curl u| + eps c/H) (METHODS §5.5 (3))
+  bool ii_lambda_local = false;
+  double ii_lambda_compression = 1.0;
   bool ii_assembled = false;             // -ii_operator assembled (MPIAIJ) instead of shell
   std::string ii_preconditioner = "petsc"; // petsc (-ii_pc_type) | neumann | chebyshev
   int ii_poly_degree = 3;                // terms of the Neumann / Chebyshev polynomial

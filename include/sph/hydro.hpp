@@ -92,12 +92,15 @@ public:
   PetscErrorCode ii_S(const double *v, double *y);  // y = S v
   PetscErrorCode ii_ST(const double *z, double *y); // y = S^T z
   /// y = (S^T W S + lambda W) v, W = diag(w)
-  PetscErrorCode ii_normal(const double *v, double *y, double lambda);
+  PetscErrorCode ii_normal(const double *v, double *y, double lambda) { return ii_normal(v, y, lambda, nullptr); }
+  /// The same with a weight lambda_i per owned particle (lam; nullptr: lambda everywhere).
+  PetscErrorCode ii_normal(const double *v, double *y, double lambda, const double *lam);
   /// The diagonal of S^T W S + lambda W.
-  void ii_normal_diagonal(double lambda, double *d) const;
+  void ii_normal_diagonal(double lambda, double *d, const double *lam = nullptr) const;
   /// S as an assembled MPIAIJ matrix (rows: owned particles in state order), or with dof > 1 the
   /// interlaced (S + shift I) (x) I_dof acting on dof-component vectors.
-  PetscErrorCode ii_assemble(MPI_Comm comm, Mat *S, int dof = 1, double shift = 0.0) const;
+  PetscErrorCode ii_assemble(MPI_Comm comm, Mat *S, int dof = 1, double shift = 0.0,
+                             const double *shifts = nullptr) const; // shifts: per owned particle, replaces shift
   long long ii_pairs() const { return static_cast<long long>(ii_a_.size()); }
 
 private:

@@ -34,6 +34,8 @@ struct IIStats {
   int last_reason = 0;
   double max_rel = 0;             // worst final relative residual over the run
   double sigma_max = 0;
+  double lambda_max = 0, lambda_mean_sum = 0; // -ii_lambda_mode compression: over the set_local_lambda calls
+  long long lambda_sets = 0;
 };
 
 template <int D> class IISolver {
@@ -60,6 +62,11 @@ public:
   /// y = S v for each component (the fluid velocity of particle velocities v).
   PetscErrorCode smooth(const double *v, double *y);
   const IIStats &stats() const { return stats_; }
+  /// -ii_lambda_mode compression: lambda_i = lambda + (lambda_c - lambda) xi_i from the fluid velocity's
+  /// divergence and curl magnitude of the last evaluation, xi_i = |div| / (|div| + |curl| + 1e-4 c/H);
+  /// call before setup() / solve_implicit(). A no-op in the constant mode.
+  PetscErrorCode set_local_lambda(int n, const double *div, const double *curl, const double *c, const double *H);
+
   /// Applies the operator (shell MATOP_MULT) or the polynomial preconditioner.
   PetscErrorCode apply_normal(Vec x, Vec y);
   PetscErrorCode apply_poly(Vec x, Vec y);
@@ -81,6 +88,9 @@ private:
   Mat A_ = nullptr;      // shell or assembled normal operator
   Vec b_ = nullptr, x_ = nullptr, r_ = nullptr, t1_ = nullptr, t2_ = nullptr, t3_ = nullptr;
   int n_ = -1;
+  const double *lam() const { return cfg_.ii_lambda_local ? lam_.data() : nullptr; }
+  double lambda_at(int i) const { return cfg_.ii_lambda_local ? lam_[i] : cfg_.ii_lambda; }
+  std::vector<double> lam_;  // lambda_i per owned particle (-ii_lambda_mode compression)
   std::vector<double> dinv_; // inverse diagonal of the operator (polynomial preconditioners)
   double lmax_ = 1.0;        // largest eigenvalue estimate of D^-1 A
   PetscReal rtol_ = 1e-8, atol_ = 1e-50; // the user's tolerances (-ii_ksp_rtol, -ii_ksp_atol)

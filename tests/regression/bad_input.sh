@@ -14,6 +14,8 @@ expect_error "-sph_gradient" -sph_gradient linear
 expect_error "-sph_gradient_isotropy" -sph_gradient corrected -sph_gradient_isotropy 0
 expect_error "-sph_gradient corrected with -eos_ambient_pressure" -scene gresho -dim 2 -sph_gradient corrected -eos_ambient_pressure 4
 expect_error "-ii_thermal" -scene sound -dim 1 -velocity_separation ii -ii_thermal bogus
+expect_error "-ii_lambda_mode" -scene sound -dim 1 -velocity_separation ii -ii_lambda_mode noise
+expect_error "-ii_lambda_compression" -scene sound -dim 1 -velocity_separation ii -ii_lambda_compression 1e-3
 expect_error "-options_file" -options_file "$W/does_not_exist.opts"
 expect_error "-dim" -dim 4
 expect_error "-av_type" -av_type strong
