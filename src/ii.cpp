@@ -183,6 +183,20 @@ template <int D> PetscErrorCode IISolver<D>::apply_normal(Vec x, Vec y) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+template <int D> PetscErrorCode IISolver<D>::apply_normal_array(const double *x, double *y) {
+  PetscFunctionBeginUser;
+  double *p;
+  PetscCall(VecGetArray(x_, &p));
+  std::copy(x, x + n_, p);
+  PetscCall(VecRestoreArray(x_, &p));
+  PetscCall(MatMult(A_, x_, r_));
+  const double *q;
+  PetscCall(VecGetArrayRead(r_, &q));
+  std::copy(q, q + n_, y);
+  PetscCall(VecRestoreArrayRead(r_, &q));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 // Power iteration for the largest eigenvalue of D^-1 A (deterministic start), with a margin: the
 // polynomials need an upper bound of the spectrum.
 template <int D> PetscErrorCode IISolver<D>::estimate_lmax() {

@@ -69,6 +69,8 @@ public:
 
   /// Applies the operator (shell MATOP_MULT) or the polynomial preconditioner.
   PetscErrorCode apply_normal(Vec x, Vec y);
+  /// y = A x with the operator of the last setup (shell or assembled), on arrays of the owned particles.
+  PetscErrorCode apply_normal_array(const double *x, double *y);
   PetscErrorCode apply_poly(Vec x, Vec y);
   PetscErrorCode diagonal(Vec d);
 

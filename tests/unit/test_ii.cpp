@@ -141,6 +141,43 @@ template <int D> void check_ii(KernelType kernel) {
   EXPECT_LT(gmax(dv), 1e-9) << "a uniform flow is not a fixed point of the solve";
   EXPECT_GE(ii.stats().last_reason, 0);
   ::testing::Test::RecordProperty("krylov", std::to_string(ii.stats().last_krylov));
+
+  // -ii_lambda_mode compression: a weight lambda_i per particle keeps the normal operator symmetric,
+  // the assembled operator equal to the shell, and the uniform flow a fixed point.
+  Config cl = cfg;
+  cl.ii_lambda_local = true;
+  cl.ii_lambda_compression = 1.0;
+  std::vector<double> dvg(n), crl(n), lam(n);
+  for (int i = 0; i < n; ++i) dvg[i] = hash_uniform(ids[i], 30) - 0.5, crl[i] = hash_uniform(ids[i], 31);
+  for (int i = 0; i < n; ++i) {
+    const double a = std::fabs(dvg[i]), xi = a / (a + crl[i] + 1e-4 * c[i] / H[i]);
+    lam[i] = cl.ii_lambda + (cl.ii_lambda_compression - cl.ii_lambda) * xi;
+  }
+  ASSERT_EQ(hydro.ii_normal(y.data(), Ny.data(), cl.ii_lambda, lam.data()), 0);
+  ASSERT_EQ(hydro.ii_normal(z.data(), Nz.data(), cl.ii_lambda, lam.data()), 0);
+  EXPECT_LT(std::fabs(gdot(Ny, z) - gdot(y, Nz)), 1e-13 * std::fabs(gdot(Ny, z)))
+      << "normal operator with lambda_i not symmetric";
+  for (const bool assembled : {false, true}) {
+    cl.ii_assembled = assembled;
+    IISolver<D> il(comm, cl, hydro);
+    ASSERT_EQ(PetscOptionsSetValue(nullptr, "-ii_ksp_rtol", "1e-11"), 0);
+    ASSERT_EQ(il.create(), 0);
+    ASSERT_EQ(PetscOptionsClearValue(nullptr, "-ii_ksp_rtol"), 0);
+    ASSERT_EQ(il.set_local_lambda(n, dvg.data(), crl.data(), c.data(), H.data()), 0);
+    ASSERT_EQ(il.setup(in), 0);
+    std::vector<double> Al(n);
+    ASSERT_EQ(il.apply_normal_array(y.data(), Al.data()), 0);
+    double dA = 0, sA = 0;
+    for (int i = 0; i < n; ++i) dA = std::max(dA, std::fabs(Al[i] - Ny[i])), sA = std::max(sA, std::fabs(Ny[i]));
+    EXPECT_LT(gmax(dA), 1e-12 * gmax(sA)) << (assembled ? "assembled" : "shell") << " operator with lambda_i";
+    for (int i = 0; i < n; ++i)
+      for (int k = 0; k < D; ++k) V[D * i + k] = U[D * i + k] + 0.05 * (hash_uniform(ids[i], 40 + k) - 0.5);
+    ASSERT_EQ(il.solve(U.data(), V.data(), c.data(), ids.data()), 0);
+    dv = 0;
+    for (int i = 0; i < D * n; ++i) dv = std::max(dv, std::fabs(V[i] - U[i]));
+    EXPECT_LT(gmax(dv), 1e-9) << "uniform flow with lambda_i";
+    EXPECT_GT(il.stats().lambda_max, 0.5);
+  }
 }
 
 } // namespace
