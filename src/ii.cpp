@@ -370,7 +370,7 @@ PetscErrorCode IISolver<D>::set_local_lambda(int n, const double *div, const dou
   if (cfg_.ii_lambda_local) {
     lam_.resize(n);
     for (int i = 0; i < n; ++i) {
-      const double a = std::fabs(div[i]), b = std::fabs(curl[i]), den = a + b + 1e-4 * c[i] / H[i];
+      const double a = std::fabs(div[i]), b = std::fabs(curl[i]), den = a + b + 1e-8 * c[i] / H[i];
       const double xi = den > 0 ? a / den : 0.0;
       lam_[i] = l0 + (lc - l0) * xi;
       loc[0] += lam_[i], loc[1] = std::max(loc[1], lam_[i]);

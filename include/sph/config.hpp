@@ -115,9 +115,9 @@ struct Config {
   bool ii_mass_matrix = false;           // -ii_form mass_matrix (version B) instead of filter (A)
   double ii_lambda = 1e-2;               // Tikhonov weight
   // -ii_lambda_mode compression: lambda_i = lambda + (ii_lambda_compression - lambda) xi_i with the
-  // compression fraction xi_i = |div u| / (|div u| + |curl u| + eps c/H) (METHODS §5.5 (3))
+  // compression fraction xi_i = |div u| / (|div u| + |curl u| + 1e-8 c/H) (METHODS §5.5 (3))
   bool ii_lambda_local = false;
-  double ii_lambda_compression = 1.0;
+  double ii_lambda_compression = 10.0;
   bool ii_assembled = false;             // -ii_operator assembled (MPIAIJ) instead of shell
   std::string ii_preconditioner = "petsc"; // petsc (-ii_pc_type) | neumann | chebyshev
   int ii_poly_degree = 3;                // terms of the Neumann / Chebyshev polynomial

@@ -63,7 +63,7 @@ public:
   PetscErrorCode smooth(const double *v, double *y);
   const IIStats &stats() const { return stats_; }
   /// -ii_lambda_mode compression: lambda_i = lambda + (lambda_c - lambda) xi_i from the fluid velocity's
-  /// divergence and curl magnitude of the last evaluation, xi_i = |div| / (|div| + |curl| + 1e-4 c/H);
+  /// divergence and curl magnitude of the last evaluation, xi_i = |div| / (|div| + |curl| + 1e-8 c/H);
   /// call before setup() / solve_implicit(). A no-op in the constant mode.
   PetscErrorCode set_local_lambda(int n, const double *div, const double *curl, const double *c, const double *H);
 

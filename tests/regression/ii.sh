@@ -141,15 +141,22 @@ $CHECK value "$W/rn1/summary.json" velocity_separation.sigma_V_max "<=" 0.1
 quiet "$SPH" -scene sod -dim 3 -scene_resolution 16 -velocity_separation ii -output_dir "$W/sod"
 $CHECK value "$W/sod/summary.json" conservation.energy_rel_drift_max "<=" 1e-3
 $CHECK value "$W/sod/summary.json" velocity_separation.failures == 0
-# Issue 6 item 6 (Sod 3-D, options/sod3d.opts: L1_density within 10% of the run without the scheme):
-# with the constant lambda 1e-2 it is not (0.0311 vs 0.0257: the deconvolution amplifies the
-# post-shock particle noise); -ii_lambda_mode compression raises lambda_i towards
-# -ii_lambda_compression (1) where |div u| outweighs |curl u|: measured 0.0269 (+4.7%).
+# Issue 6 item 6 (Sod 3-D, options/sod3d.opts, L1_density, and the 1-D sound wave's errors within 10%
+# of the runs without the scheme): with the constant lambda 1e-2 neither holds (Sod 0.0311 vs 0.0257,
+# the deconvolution amplifies the post-shock particle noise; sound L1 v 1.82e-7 vs 1.28e-7, V ~ 1.002 u
+# moves the particles off the fluid); -ii_lambda_mode compression raises lambda_i towards
+# -ii_lambda_compression (10) where |div u| outweighs |curl u|: measured Sod 0.0259, sound 1.33e-7.
 quiet "$SPH" -options_file "$ROOT/options/sod3d.opts" -output_dir "$W/sod_none" &
 quiet "$SPH" -options_file "$ROOT/options/sod3d.opts" -velocity_separation ii -ii_lambda_mode compression \
   -output_dir "$W/sod_comp" &
 wait_all
 $CHECK vs errors.L1_density "$W/sod_comp" "<=" 1.1 "$W/sod_none"
 $CHECK value "$W/sod_comp/summary.json" velocity_separation.failures == 0
-$CHECK value "$W/sod_comp/summary.json" velocity_separation.lambda_local_max ">=" 0.5
+$CHECK value "$W/sod_comp/summary.json" velocity_separation.lambda_local_max ">=" 5
+quiet "$SPH" -options_file "$ROOT/options/sound1d.opts" -output_dir "$W/snd_none"
+quiet "$SPH" -options_file "$ROOT/options/sound1d.opts" -velocity_separation ii -ii_lambda_mode compression \
+  -output_dir "$W/snd_comp"
+for e in errors.L1_density errors.L1_density_perturbation errors.L1_velocity; do
+  $CHECK vs $e "$W/snd_comp" "<=" 1.1 "$W/snd_none"
+done
 echo "ii ok"

@@ -150,7 +150,7 @@ template <int D> void check_ii(KernelType kernel) {
   std::vector<double> dvg(n), crl(n), lam(n);
   for (int i = 0; i < n; ++i) dvg[i] = hash_uniform(ids[i], 30) - 0.5, crl[i] = hash_uniform(ids[i], 31);
   for (int i = 0; i < n; ++i) {
-    const double a = std::fabs(dvg[i]), xi = a / (a + crl[i] + 1e-4 * c[i] / H[i]);
+    const double a = std::fabs(dvg[i]), xi = a / (a + crl[i] + 1e-8 * c[i] / H[i]);
     lam[i] = cl.ii_lambda + (cl.ii_lambda_compression - cl.ii_lambda) * xi;
   }
   ASSERT_EQ(hydro.ii_normal(y.data(), Ny.data(), cl.ii_lambda, lam.data()), 0);
