@@ -365,25 +365,20 @@ template <int D>
 PetscErrorCode IISolver<D>::set_local_lambda(int n, const double *div, const double *curl, const double *c,
                                              const double *H) {
   PetscFunctionBeginUser;
+  if (!cfg_.ii_lambda_local) PetscFunctionReturn(PETSC_SUCCESS);
   const double l0 = cfg_.ii_lambda, lc = cfg_.ii_lambda_compression;
-  double loc[3] = {0, l0, static_cast<double>(n)}, glob[3] = {0, 0, 0};
-  if (cfg_.ii_lambda_local) {
-    lam_.resize(n);
-    for (int i = 0; i < n; ++i) {
-      const double a = std::fabs(div[i]), b = std::fabs(curl[i]), den = a + b + 1e-8 * c[i] / H[i];
-      const double xi = den > 0 ? a / den : 0.0;
-      lam_[i] = l0 + (lc - l0) * xi;
-      loc[0] += lam_[i], loc[1] = std::max(loc[1], lam_[i]);
-    }
-  } else {
-    loc[0] = l0 * n;
+  double sum[2] = {0, static_cast<double>(n)}, mx = l0;
+  lam_.resize(n);
+  for (int i = 0; i < n; ++i) {
+    const double a = std::fabs(div[i]), b = std::fabs(curl[i]), den = a + b + 1e-8 * c[i] / H[i];
+    const double xi = den > 0 ? a / den : 0.0;
+    lam_[i] = l0 + (lc - l0) * xi;
+    sum[0] += lam_[i], mx = std::max(mx, lam_[i]);
   }
-  const double sums[2] = {loc[0], loc[2]};
-  double gs[2];
-  PetscCallMPI(MPI_Allreduce(sums, gs, 2, MPI_DOUBLE, MPI_SUM, comm_));
-  PetscCallMPI(MPI_Allreduce(loc + 1, glob + 1, 1, MPI_DOUBLE, MPI_MAX, comm_));
-  stats_.lambda_mean_sum += gs[1] > 0 ? gs[0] / gs[1] : l0;
-  stats_.lambda_max = std::max(stats_.lambda_max, glob[1]);
+  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, sum, 2, MPI_DOUBLE, MPI_SUM, comm_));
+  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &mx, 1, MPI_DOUBLE, MPI_MAX, comm_));
+  stats_.lambda_mean_sum += sum[1] > 0 ? sum[0] / sum[1] : l0;
+  stats_.lambda_max = std::max(stats_.lambda_max, mx);
   ++stats_.lambda_sets;
   PetscFunctionReturn(PETSC_SUCCESS);
 }

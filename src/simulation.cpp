@@ -1550,6 +1550,8 @@ template <int D> PetscErrorCode Simulation<D>::write_output(Output kind) {
   // pass starts from, the divergences its prediction uses, the module state and kdk's cache.
   std::vector<const char *> restart_names = {field::H, field::div_v, field::div_v_prev};
   if (n_fixed_ > 0) restart_names.push_back(field::fixed);
+  if (cfg_.ii && cfg_.ii_lambda_local) // the first solve's lambda_i after the restart
+    for (const char *f : {field::curl_v, field::sound_speed}) restart_names.push_back(f);
   for (const char *f : {field::accel_prev, field::div_v_step, field::comp_state, field::comp_toff, field::alpha,
                         field::alpha_diff, field::ii_velocity})
     if (parts_.has(f)) restart_names.push_back(f);

@@ -107,4 +107,12 @@ for f in movie/frame_0004.png map_density.png timeseries.png profiles.png; do
   [ -s "$W/cd/$f" ] || { echo "FAIL: $f not written"; exit 1; }
 done
 echo "pictures ok"
+# Imaeda-Inutsuka with the compression lambda mode: V (ParticleVelocities) and the first solve's
+# lambda_i (from div u, curl u, c of the last evaluation) come back from the restart data.
+G=(-options_file "$ROOT/options/gresho.opts" -scene_resolution 32 -velocity_separation ii -ii_lambda_mode compression)
+quiet "$SPH" "${G[@]}" -ts_max_steps 20 -output_dir "$W/ii_full" &
+quiet "$SPH" "${G[@]}" -ts_max_steps 10 -output_dir "$W/ii_half" &
+wait_all
+quiet "$SPH" -restart "$W/ii_half/snapshot_0001.h5" -ts_max_steps 20 -output_dir "$W/ii_r"
+$CHECK same "$W/ii_full/snapshot_0001.h5" "$W/ii_r/snapshot_0002.h5" 0
 echo "restart ok"
