@@ -166,6 +166,15 @@ PetscErrorCode choice_option(PetscOptionItems *PetscOptionsObject, MPI_Comm comm
   PetscCall(choose(comm, opt, buf, choices, index));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
+/// A two-valued choice {off, on} read into a bool (true for the second name).
+PetscErrorCode choice_flag(PetscOptionItems *PetscOptionsObject, MPI_Comm comm, const char *opt, const char *help,
+                           const std::vector<std::string> &off_on, bool *value) {
+  PetscFunctionBeginUser;
+  int index = *value ? 1 : 0;
+  PetscCall(choice_option(PetscOptionsObject, comm, opt, help, off_on, &index));
+  *value = index == 1;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
 /// Reads a boolean option into a bool.
 PetscErrorCode bool_option(PetscOptionItems *PetscOptionsObject, const char *opt, const char *help, bool *value) {
   PetscFunctionBeginUser;
@@ -259,50 +268,40 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
                         "Ambient pressure P_b: the momentum equation uses P - P_b (0: off)", "",
                         ambient_pressure, &ambient_pressure));
   {
-    int ei = isothermal ? 1 : 0;
-    PetscCall(choice_option(PetscOptionsObject, comm, "-eos_type",
-                            "Equation of state: ideal gas, or isothermal (u fixed, c^2 = (gamma-1) u)",
-                            {"ideal", "isothermal"}, &ei));
-    isothermal = ei == 1;
+    PetscCall(choice_flag(PetscOptionsObject, comm, "-eos_type",
+                          "Equation of state: ideal gas, or isothermal (u fixed, c^2 = (gamma-1) u)",
+                          {"ideal", "isothermal"}, &isothermal));
     int gi = static_cast<int>(gravity);
     PetscCall(choice_option(PetscOptionsObject, comm, "-gravity", "External gravity", {"none", "uniform", "point"},
                             &gi));
     gravity = static_cast<Gravity>(gi);
-    int vs = ii ? 1 : 0;
-    PetscCall(choice_option(PetscOptionsObject, comm, "-velocity_separation",
-                            "Imaeda-Inutsuka velocity separation (fluid velocity = smoothed particle velocity)",
-                            {"none", "ii"}, &vs));
-    ii = vs == 1;
+    PetscCall(choice_flag(PetscOptionsObject, comm, "-velocity_separation",
+                          "Imaeda-Inutsuka velocity separation (fluid velocity = smoothed particle velocity)",
+                          {"none", "ii"}, &ii));
     if (ii) {
       PetscCall(PetscOptionsInt("-ii_level",
                                 "0: positions frozen at the predictor (linear solve); 1: positions x + dt V implicit "
                                 "(Newton-Krylov, kdk)",
                                 "", ii_level, &ii_level, nullptr));
       PetscCheck(ii_level == 0 || ii_level == 1, comm, PETSC_ERR_USER, "-ii_level %d: must be 0 or 1", ii_level);
-      int form = ii_mass_matrix ? 1 : 0;
-      PetscCall(choice_option(PetscOptionsObject, comm, "-ii_form",
-                              "filter: V from S V = u; mass_matrix: dV/dt from S A = a", {"filter", "mass_matrix"},
-                              &form));
-      ii_mass_matrix = form == 1;
+      PetscCall(choice_flag(PetscOptionsObject, comm, "-ii_form",
+                            "filter: V from S V = u; mass_matrix: dV/dt from S A = a", {"filter", "mass_matrix"},
+                            &ii_mass_matrix));
       PetscCall(finite_real(PetscOptionsObject, comm, "-ii_lambda",
                             "Tikhonov weight lambda of the least-squares solve", "", ii_lambda, &ii_lambda));
       PetscCheck(ii_lambda > 0 && std::isfinite(ii_lambda), comm, PETSC_ERR_USER, "-ii_lambda %g: must be > 0",
                  ii_lambda);
-      int lm = ii_lambda_local ? 1 : 0;
-      PetscCall(choice_option(PetscOptionsObject, comm, "-ii_lambda_mode",
-                              "constant: lambda everywhere; compression: raised towards -ii_lambda_compression "
-                              "where the flow compresses or expands rather than shears (V -> u at shocks)",
-                              {"constant", "compression"}, &lm));
-      ii_lambda_local = lm == 1;
+      PetscCall(choice_flag(PetscOptionsObject, comm, "-ii_lambda_mode",
+                            "constant: lambda everywhere; compression: raised towards -ii_lambda_compression "
+                            "where the flow compresses or expands rather than shears (V -> u at shocks)",
+                            {"constant", "compression"}, &ii_lambda_local));
       PetscCall(finite_real(PetscOptionsObject, comm, "-ii_lambda_compression",
                             "lambda where the flow is pure compression (-ii_lambda_mode compression)", "",
                             ii_lambda_compression, &ii_lambda_compression));
       PetscCheck(ii_lambda_compression >= ii_lambda, comm, PETSC_ERR_USER,
                  "-ii_lambda_compression %g: must be >= -ii_lambda %g", ii_lambda_compression, ii_lambda);
-      int op = ii_assembled ? 1 : 0;
-      PetscCall(choice_option(PetscOptionsObject, comm, "-ii_operator", "Normal-equation operator",
-                              {"shell", "assembled"}, &op));
-      ii_assembled = op == 1;
+      PetscCall(choice_flag(PetscOptionsObject, comm, "-ii_operator", "Normal-equation operator",
+                            {"shell", "assembled"}, &ii_assembled));
       const std::vector<std::string> pcs = {"petsc", "neumann", "chebyshev"};
       int pc = static_cast<int>(std::find(pcs.begin(), pcs.end(), ii_preconditioner) - pcs.begin());
       PetscCall(choice_option(PetscOptionsObject, comm, "-ii_preconditioner",
@@ -316,12 +315,10 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
       int g = static_cast<int>(std::find(guesses.begin(), guesses.end(), ii_initial_guess) - guesses.begin());
       PetscCall(choice_option(PetscOptionsObject, comm, "-ii_initial_guess", "Initial guess of the solve", guesses, &g));
       ii_initial_guess = guesses[g];
-      int th = ii_thermal_particle ? 1 : 0;
-      PetscCall(choice_option(PetscOptionsObject, comm, "-ii_thermal",
-                              "Compression work in the energy equation from the fluid velocity u (energy "
-                              "conserving) or the particle velocity V (the SPH density's own rate)",
-                              {"fluid", "particle"}, &th));
-      ii_thermal_particle = th == 1;
+      PetscCall(choice_flag(PetscOptionsObject, comm, "-ii_thermal",
+                            "Compression work in the energy equation from the fluid velocity u (energy "
+                            "conserving) or the particle velocity V (the SPH density's own rate)",
+                            {"fluid", "particle"}, &ii_thermal_particle));
     }
     PetscInt nv = 3;
     PetscCall(finite_real_array(PetscOptionsObject, comm, "-gravity_g",
@@ -581,10 +578,8 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
     PetscCall(PetscOptionsString("-output_dir", "Directory for snapshots and summary.json", "", buf, buf,
                                  sizeof buf, nullptr));
     output_dir = buf;
-    int pi = output_single ? 1 : 0;
-    PetscCall(choice_option(PetscOptionsObject, comm, "-output_precision", "Snapshot floating-point precision",
-                            {"double", "single"}, &pi));
-    output_single = pi == 1;
+    PetscCall(choice_flag(PetscOptionsObject, comm, "-output_precision", "Snapshot floating-point precision",
+                          {"double", "single"}, &output_single));
     PetscCall(PetscOptionsInt("-output_compression", "gzip level of the snapshot datasets (0: none, 1-9)", "",
                               output_compression, &output_compression, nullptr));
     PetscCall(finite_real(PetscOptionsObject, comm, "-checkpoint_interval",
