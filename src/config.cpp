@@ -22,6 +22,8 @@ const char *ac_type_name(ACType t) { return kConductionNames[static_cast<int>(t)
 const char *gradient_name(GradientType g) {
   return g == GradientType::Kernel ? "kernel" : g == GradientType::Corrected ? "corrected" : "corrected_central";
 }
+static const std::vector<std::string> kHPredictNames = {"reversed", "number_density", "none"};
+const char *h_predict_name(HPredict p) { return kHPredictNames[static_cast<int>(p)].c_str(); }
 
 const char *gravity_name(Gravity g) { return g == Gravity::None ? "none" : g == Gravity::Uniform ? "uniform" : "point"; }
 const char *integrator_name(IntegratorKind k) {
@@ -72,6 +74,7 @@ std::vector<std::pair<std::string, std::string>> Config::as_pairs() const {
       {"sph_kernel", kernel_info(kernel).name},
       {"sph_eta", num(eta)},
       {"sph_h_tolerance", num(h_tolerance)},
+      {"sph_h_predict", h_predict_name(h_predict)},
       {"sph_h_max", num(h_max)},
       {"sph_cell_factor", num(cell_factor)},
       {"sph_gradient", gradient_name(gradient)},
@@ -372,6 +375,12 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
     PetscCall(choice_option(PetscOptionsObject, comm, "-sph_gradient", "Kernel gradient of the pressure force",
                             {"kernel", "corrected", "corrected_central"}, &gi));
     gradient = static_cast<GradientType>(gi);
+    int pi = static_cast<int>(h_predict);
+    PetscCall(choice_option(PetscOptionsObject, comm, "-sph_h_predict",
+                            "Support-radius prediction before the density pass (reversed: dH/dt = -H div v / d, "
+                            "the historical default; number_density: +H div v / d; none: last H)",
+                            kHPredictNames, &pi));
+    h_predict = static_cast<HPredict>(pi);
   }
   PetscCall(finite_real(PetscOptionsObject, comm, "-sph_eta",
                         "Resolution eta = h/dx (Dehnen-Aly h = H/gamma_K)", "", eta, &eta));

@@ -773,14 +773,15 @@ template <int D> PetscErrorCode Simulation<D>::evaluate(Vec U, Vec F, double t, 
   PetscCall(parts_.get(field::v_signal, &vsig));
   PetscCall(parts_.get(field::balsara, &bal));
   PetscCall(parts_.get(field::neighbours, &ngb));
-  // Predict the support radius from the last evaluation's compression rate, here dH/dt = -H div(v) / d.
-  // The number-density relation (rho ~ H^-d, d ln rho/dt = -div v) gives the opposite sign: with it
-  // far fewer particles fail the density pass's Newton check (timing.density_redo_fraction: Noh 0.98
-  // -> 0.07, Gresho 0.90 -> 0.17, Sod 3-D 0.42 -> 0.15; RHS time -10..-28%), but issue 4's square
-  // (DISPH mean dP/P <= 0.005) and Gresho (<= 0.15) bounds were met with this noise realisation: they
-  // move to 0.0062 / 0.151 with the other sign (the square's spread over both signs and H tolerances
-  // 1e-4..1e-8 is 0.0046-0.0067). Changing it waits for those assertions to be made robust to the
-  // realisation.
+  // Predict the support radius from the last evaluation's compression rate (-sph_h_predict). The
+  // number-density relation (rho ~ H^-d, d ln rho/dt = -div v) gives dH/dt = +H div(v) / d; the
+  // default `reversed` keeps the historical dH/dt = -H div(v) / d, with which far more particles fail
+  // the density pass's Newton check (timing.density_redo_fraction: Noh 0.98 vs 0.07, Gresho 0.90 vs
+  // 0.17, Sod 3-D 0.42 vs 0.15; RHS time +10..+50%). Every accepted H meets -sph_h_tolerance either
+  // way, but the noise-dominated square (issue 4: DISPH mean dP/P <= 0.005) and Gresho 128^2 (<= 0.15)
+  // figures land on other realisations (0.0062 / 0.151 with number_density; the square's spread
+  // over both signs and H tolerances 1e-4..1e-8 is 0.0046-0.0067), so the default waits for those
+  // assertions to be made robust to the realisation.
   // The rate is taken at the middle of the interval, extrapolated from the last two evaluations.
   const double dt_pred = t - t_last_eval_;
   if (dt_pred != 0) {
@@ -788,9 +789,10 @@ template <int D> PetscErrorCode Simulation<D>::evaluate(Vec U, Vec F, double t, 
     PetscCall(parts_.get(field::div_v_prev, &divp));
     const double span = t_last_eval_ - t_prev_eval_;
     const double slope = span > 0 ? 0.5 * dt_pred / span : 0.0;
+    const double sign = cfg_.h_predict == HPredict::Reversed ? -1.0 : cfg_.h_predict == HPredict::NumberDensity ? 1.0 : 0.0;
     for (int i = 0; i < n_; ++i) {
       const double rate = div[i] + slope * (div[i] - divp[i]);
-      H[i] *= std::exp(std::min(0.2, std::max(-0.2, -rate * dt_pred / D)));
+      if (sign != 0) H[i] *= std::exp(std::min(0.2, std::max(-0.2, sign * rate * dt_pred / D)));
       divp[i] = div[i];
     }
     PetscCall(parts_.restore(field::div_v_prev, &divp));
@@ -2009,6 +2011,8 @@ template <int D> PetscErrorCode Simulation<D>::write_summary() {
   m.set("eta", cfg_.eta);
   m.set("neighbours_target", cfg_.target_neighbours());
   m.set("neighbours_mean", s.neighbours_mean);
+  m.set("h_tolerance", cfg_.h_tolerance);
+  m.set("h_predict", h_predict_name(cfg_.h_predict));
   m.set("gamma", cfg_.gamma);
   m.set("av_type", av_type_name(cfg_.av_type));
   m.set("av_alpha", cfg_.av_alpha);

@@ -16,6 +16,8 @@ enum class ACType { None, Price08, Sphenix };
 // Kernel gradient of the pressure force: the kernel's own, or linearly corrected by the inverse of the
 // per-particle moment matrix (METHODS §3, -sph_gradient corrected), optionally projected on x_ij.
 enum class GradientType { Kernel, Corrected, CorrectedCentral };
+/// How each evaluation predicts H before the density pass's Newton check (-sph_h_predict).
+enum class HPredict { Reversed, NumberDensity, None };
 enum class Gravity { None, Uniform, Point };
 enum class IntegratorKind { TS, Arkode, Cvode };
 
@@ -72,6 +74,7 @@ struct Config {
   KernelType kernel = KernelType::M4;
   double eta = 1.2348;
   double h_tolerance = 1e-4; // as SWIFT and Phantom; scenes with tiny-amplitude waves ask for less
+  HPredict h_predict = HPredict::Reversed; // -sph_h_predict: reversed | number_density | none
   double h_max = 0.0;       // 0: unlimited (bounded by the halo depth)
   double cell_factor = 1.0; // cell-list edge relative to the typical support radius
   GradientType gradient = GradientType::Kernel; // -sph_gradient: kernel | corrected | corrected_central
@@ -173,6 +176,7 @@ const char *av_type_name(AVType t);
 const char *av_switch_name(AVSwitch s);
 const char *ac_type_name(ACType t);
 const char *gradient_name(GradientType g);
+const char *h_predict_name(HPredict p);
 const char *gravity_name(Gravity g);
 const char *integrator_name(IntegratorKind k);
 /// Valid SUNDIALS Butcher-table names (ERK or DIRK), with the ARKODE_ prefix.
