@@ -789,7 +789,9 @@ template <int D> PetscErrorCode Simulation<D>::evaluate(Vec U, Vec F, double t, 
     PetscCall(parts_.get(field::div_v_prev, &divp));
     const double span = t_last_eval_ - t_prev_eval_;
     const double slope = span > 0 ? 0.5 * dt_pred / span : 0.0;
-    const double sign = cfg_.h_predict == HPredict::Reversed ? -1.0 : cfg_.h_predict == HPredict::NumberDensity ? 1.0 : 0.0;
+    const double sign = cfg_.h_predict == HPredict::Reversed        ? -1.0
+                        : cfg_.h_predict == HPredict::NumberDensity ? 1.0
+                                                                    : 0.0;
     for (int i = 0; i < n_; ++i) {
       const double rate = div[i] + slope * (div[i] - divp[i]);
       if (sign != 0) H[i] *= std::exp(std::min(0.2, std::max(-0.2, sign * rate * dt_pred / D)));

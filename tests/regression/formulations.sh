@@ -14,6 +14,12 @@ $CHECK value "$W/sq_disph" errors.heavy_inside_fraction '>=' 0.995
 D=$(/usr/bin/python3 -c "import json;print(json.load(open('$W/sq_disph/summary.json'))['errors']['mean_dP_over_P'])")
 $CHECK value "$W/sq_ssph" errors.mean_dP_over_P '>' "$D"
 $CHECK value "$W/sq_ssph" errors.heavy_inside_fraction '<' 0.995
+# Reported, not asserted: the t = 4 value is one sample of a noise-saturated state; its mean over the
+# second half of the run is the realisation-robust figure (DISPH ~0.0053: see the README, -sph_h_predict).
+for f in disph ssph; do /usr/bin/python3 -c "
+import csv; r=[x for x in csv.DictReader(open('$W/sq_$f/timeseries.csv')) if float(x['time']) >= 2]
+print('square $f: mean |dP|/P averaged over t in [2, 4]: %.4f (%d samples)' % (sum(float(x['mean_dP_over_P']) for x in r) / len(r), len(r)))"
+done
 
 quiet "$SPH" -options_file "$ROOT/options/kh_sharp.opts" -output_dir "$W/kh" &
 quiet "$SPH" -options_file "$ROOT/options/noh.opts" -output_dir "$W/noh" &
