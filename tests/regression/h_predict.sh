@@ -5,7 +5,8 @@
 #     relative (measured 2e-8 / 1.4e-8 / 3e-7);
 #  2. the number-density prediction (dH/dt = +H div v / d) sends far fewer particles down the robust
 #     per-particle path than the historical `reversed` default (timing.density_redo_fraction, default
-#     tolerance): Sod 3-D R = 32 0.26 vs 0.57, Gresho 64^2 to t = 0.3 0.11 vs 0.79; asserted <= 1/2.
+#     tolerance): Gresho 64^2 to t = 0.3 0.11 vs 0.79 (asserted <= 1/4), Sod 3-D R = 32 0.26 vs 0.57
+#     (the shock's onset is not predictable from the last div v; asserted <= 0.6).
 source "$(dirname "$0")/common.sh"
 S=(-options_file "$ROOT/options/sod3d.opts" -scene_resolution 32 -sph_h_tolerance 1e-8)
 quiet "$SPH" "${S[@]}" -output_dir "$W/t_reversed" &
@@ -36,10 +37,11 @@ wait_all
 quiet "$SPH" "${G[@]}" -output_dir "$W/g_rev" &
 quiet "$SPH" "${G[@]}" -sph_h_predict number_density -output_dir "$W/g_nd" &
 wait_all
-for s in s g; do
+for sb in s:0.6 g:0.25; do
+  s=${sb%:*} b=${sb#*:}
   r=$(redo "$W/${s}_rev"); n=$(redo "$W/${s}_nd")
-  echo "$s: density_redo_fraction reversed $r, number_density $n"
-  /usr/bin/python3 -c "import sys; sys.exit(0 if $n <= 0.5 * $r else 1)" ||
-    { echo "FAIL: number_density redo fraction $n > half of reversed $r"; exit 1; }
+  echo "$s: density_redo_fraction reversed $r, number_density $n (required <= $b x)"
+  /usr/bin/python3 -c "import sys; sys.exit(0 if $n <= $b * $r else 1)" ||
+    { echo "FAIL: number_density redo fraction $n > $b x reversed's $r"; exit 1; }
 done
 $CHECK value "$W/s_nd" errors.L1_density '<=' 0.0265
