@@ -67,6 +67,8 @@ std::vector<std::pair<std::string, std::string>> Config::as_pairs() const {
       {"scene_variant", scene_variant},
       {"dim", std::to_string(dim)},
       {"scene_resolution", std::to_string(resolution)},
+      {"scene_jitter", num(scene_jitter)},
+      {"scene_seed", std::to_string(scene_seed)},
       {"eos_gamma", num(gamma)},
       {"eos_ambient_pressure", num(ambient_pressure)},
       {"scene_velocity", num(scene_velocity[0]) + "," + num(scene_velocity[1]) + "," + num(scene_velocity[2])},
@@ -346,8 +348,17 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
     PetscCall(finite_real(PetscOptionsObject, comm, "-scene_width",
                           "Scene width (ring: Gaussian width w; annulus: edge taper; <0: default)", "",
                           scene_width, &scene_width));
+    PetscCall(finite_real(PetscOptionsObject, comm, "-scene_jitter",
+                          "Displace every free particle of the initial condition by up to this times 1/resolution "
+                          "per axis (uniform, from -scene_seed and the particle ID; 0: off): one realisation of an "
+                          "ensemble",
+                          "", scene_jitter, &scene_jitter));
+    PetscCall(PetscOptionsInt("-scene_seed", "Seed of -scene_jitter", "", scene_seed, &scene_seed, nullptr));
   }
   PetscOptionsEnd();
+  PetscCheck(scene_jitter >= 0 && scene_jitter <= 0.25, comm, PETSC_ERR_USER,
+             "-scene_jitter %g: must lie in [0, 0.25] (units of the spacing 1/resolution)", scene_jitter);
+  PetscCheck(scene_seed >= 0, comm, PETSC_ERR_USER, "-scene_seed %d: must be >= 0", scene_seed);
   PetscCheck(dim >= 1 && dim <= 3, comm, PETSC_ERR_USER, "-dim %d: the dimension must be 1, 2 or 3", dim);
   PetscCheck(resolution > 0, comm, PETSC_ERR_USER, "-scene_resolution %d: must be a positive integer",
              resolution);

@@ -359,8 +359,31 @@ template <int D> PetscErrorCode Simulation<D>::setup() {
   // File input is checked as read (a box that does not contain the particles is an error);
   // generated scenes may place particles on periodic images, which are wrapped.
   std::vector<ParticleInit> mine;
+  // -scene_jitter: every free particle moves by a uniform amount in [-1, 1] x jitter / resolution per
+  // axis, a function of the seed, its ID and the axis only (the same on any number of ranks); a
+  // displacement across a wall is mirrored back inside.
+  const double jitter = cfg_.scene_jitter / cfg_.resolution;
+  auto uniform = [&](std::int64_t id, int a) {
+    std::uint64_t z = (static_cast<std::uint64_t>(cfg_.scene_seed) << 40) ^ (static_cast<std::uint64_t>(id) * 3u + a);
+    z += 0x9e3779b97f4a7c15ULL; // splitmix64
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    z ^= z >> 31;
+    return 2.0 * (static_cast<double>(z >> 11) * 0x1.0p-53) - 1.0;
+  };
   scene_.generate(cfg_, box_, [&](const ParticleInit &p) {
     ParticleInit q = p;
+    if (jitter > 0 && !q.fixed)
+      for (int a = 0; a < D; ++a) {
+        q.x[a] += jitter * uniform(q.id, a);
+        if (!box_.periodic(a)) {
+          if (q.x[a] < box_.lo[a]) q.x[a] = 2 * box_.lo[a] - q.x[a];
+          if (q.x[a] > box_.hi(a)) q.x[a] = 2 * box_.hi(a) - q.x[a];
+        } else if (scene_.distributed()) { // generated scenes are wrapped below
+          if (q.x[a] < box_.lo[a]) q.x[a] += box_.length[a];
+          if (q.x[a] >= box_.hi(a)) q.x[a] -= box_.length[a];
+        }
+      }
     if (!scene_.distributed())
       for (int a = 0; a < D; ++a)
         if (box_.periodic(a)) {
@@ -1992,6 +2015,10 @@ template <int D> PetscErrorCode Simulation<D>::write_summary() {
   }
   j.set("scene", cfg_.scene);
   if (!cfg_.scene_variant.empty()) j.set("scene_variant", cfg_.scene_variant);
+  if (cfg_.scene_jitter > 0) {
+    j.set("scene_jitter", cfg_.scene_jitter);
+    j.set("scene_seed", cfg_.scene_seed);
+  }
   j.set("dim", D);
   j.set("resolution", cfg_.resolution);
   j.set("n_particles", static_cast<long long>(n_total_));

@@ -14,7 +14,7 @@ add_test(NAME unit_mpi3 COMMAND ${SPH_MPIEXEC} -n 3 $<TARGET_FILE:sph_unit> --gt
 # Regression runs: each script runs sph on a scene and asserts physics numbers from its outputs.
 foreach(t sod3d_peer sod1d_convergence sound1d_order uniform_rest bad_input mpi_ranks mpi_stress ic_file
           formulations sedov switches blob_contact integrator_order integrators_sod energy_kdk gravity_scenes
-          restart ii ambient gradient viscosity h_predict)
+          restart ii ambient gradient viscosity h_predict realisations)
   add_test(NAME ${t} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/regression/${t}.sh)
   set_tests_properties(${t} PROPERTIES ENVIRONMENT "SPH=$<TARGET_FILE:sph>")
 endforeach()

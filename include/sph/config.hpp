@@ -69,6 +69,8 @@ struct Config {
   double scene_velocity[3] = {0, 0, 0}; // bulk velocity added to every particle (Galilean tests)
   double scene_amplitude = -1;          // scene-specific amplitude (shear: A); < 0: the scene default
   double scene_width = -1;              // scene-specific width (ring: Gaussian width w; annulus: edge taper); < 0: the scene default
+  double scene_jitter = 0;              // random displacement of every free particle, in units of 1/resolution
+  int scene_seed = 1;                   // seed of that displacement (a function of seed, ID and axis only)
   // formulation and kernel
   Formulation formulation = Formulation::SSPH;
   KernelType kernel = KernelType::M4;

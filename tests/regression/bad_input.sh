@@ -12,6 +12,8 @@ expect_error "-scene_width" -scene ring -scene_variant annulus -scene_width 0.2
 expect_error "-eos_ambient_pressure" -eos_ambient_pressure -1
 expect_error "-sph_gradient" -sph_gradient linear
 expect_error "-sph_h_predict" -sph_h_predict backwards
+expect_error "-scene_jitter" -scene_jitter 0.3
+expect_error "-scene_seed" -scene_seed -2
 expect_error "-sph_gradient_isotropy" -sph_gradient corrected -sph_gradient_isotropy 0
 expect_error "-sph_gradient corrected with -eos_ambient_pressure" -scene gresho -dim 2 -sph_gradient corrected -eos_ambient_pressure 4
 expect_error "-ii_thermal" -scene sound -dim 1 -velocity_separation ii -ii_thermal bogus
