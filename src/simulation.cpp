@@ -364,7 +364,8 @@ template <int D> PetscErrorCode Simulation<D>::setup() {
   // displacement across a wall is mirrored back inside.
   const double jitter = cfg_.scene_jitter / cfg_.resolution;
   auto uniform = [&](std::int64_t id, int a) {
-    std::uint64_t z = (static_cast<std::uint64_t>(cfg_.scene_seed) << 40) ^ (static_cast<std::uint64_t>(id) * 3u + a);
+    std::uint64_t z = static_cast<std::uint64_t>(cfg_.scene_seed) << 40;
+    z ^= static_cast<std::uint64_t>(id) * 3u + static_cast<std::uint64_t>(a);
     z += 0x9e3779b97f4a7c15ULL; // splitmix64
     z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
     z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
