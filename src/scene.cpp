@@ -34,12 +34,15 @@ PetscErrorCode global_max(MPI_Comm comm, double *values, int n) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-double hash_uniform(std::uint64_t id, std::uint64_t stream) {
-  std::uint64_t z = id * 0x9E3779B97F4A7C15ull + stream * 0xD1B54A32D192ED03ull + 0x632BE59BD9B4E019ull;
+double mix_uniform(std::uint64_t z) {
   z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
   z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
   z ^= z >> 31;
   return static_cast<double>(z >> 11) * (1.0 / 9007199254740992.0);
+}
+
+double hash_uniform(std::uint64_t id, std::uint64_t stream) {
+  return mix_uniform(id * 0x9E3779B97F4A7C15ull + stream * 0xD1B54A32D192ED03ull + 0x632BE59BD9B4E019ull);
 }
 
 namespace {

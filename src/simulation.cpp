@@ -366,11 +366,7 @@ template <int D> PetscErrorCode Simulation<D>::setup() {
   auto uniform = [&](std::int64_t id, int a) {
     std::uint64_t z = static_cast<std::uint64_t>(cfg_.scene_seed) << 40;
     z ^= static_cast<std::uint64_t>(id) * 3u + static_cast<std::uint64_t>(a);
-    z += 0x9e3779b97f4a7c15ULL; // splitmix64
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-    z ^= z >> 31;
-    return 2.0 * (static_cast<double>(z >> 11) * 0x1.0p-53) - 1.0;
+    return 2.0 * mix_uniform(z + 0x9e3779b97f4a7c15ULL) - 1.0;
   };
   scene_.generate(cfg_, box_, [&](const ParticleInit &p) {
     ParticleInit q = p;

@@ -111,6 +111,8 @@ std::vector<std::string> scene_names();
 /// Support-radius guess for a particle of local lattice spacing dx.
 double support_guess(const Config &cfg, double dx);
 
+/// SplitMix64's finaliser of z as a number in [0, 1) (the mixing step of hash_uniform).
+double mix_uniform(std::uint64_t z);
 /// Deterministic per-id pseudo-random number in [0, 1) (SplitMix64), identical on every rank.
 double hash_uniform(std::uint64_t id, std::uint64_t stream);
 
