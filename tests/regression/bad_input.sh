@@ -38,6 +38,10 @@ expect_error "unknown option -sph_kernal" -sph_kernal m6 -scene sod -dim 1 -scen
 expect_error "-scene_resolution 1000000: the scene has more than" -scene sod -dim 3 -scene_resolution 1000000
 # A box whose cell grid cannot hold the kernel support (too coarse for the slab's 0.5 width).
 expect_error "cannot hold the kernel support" -scene sod -dim 3 -scene_resolution 4
+# A box that holds the initial support but not the converged one (the thin atmosphere column's
+# upper rows spread out): stopped at once, naming the bound, rather than retrying to a count.
+expect_error "a kernel support outgrew 0.25" -scene atmosphere -dim 2 -scene_resolution 16 -sph_kernel wendland_c4 \
+  -sph_eta 1.6
 # Too many ranks for the box: the halo does not fit, one line before any step.
 set +e
 mpiexec --allow-run-as-root --oversubscribe -n 2 "$SPH" -scene sod -dim 1 -scene_resolution 16 -output_dir "$W/np4" > "$W/stdout" 2> "$W/stderr"
