@@ -95,9 +95,10 @@ PetscErrorCode Domain::create(MPI_Comm c, const Box &b, int d, double cell_hint,
   }
   for (int a = 0; a < dim; ++a)
     PetscCheck(box.length[a] >= halo_depth || !box.periodic(a), comm, PETSC_ERR_USER,
-               "the box (length %.4g along axis %d) cannot hold the kernel support %.4g: raise "
-               "-scene_resolution or lower -sph_eta",
-               box.length[a], a, halo_depth);
+               "the box (length %.4g along axis %d) cannot hold the kernel support %.4g%s: raise "
+               "-scene_resolution or lower -sph_eta%s",
+               box.length[a], a, halo_depth, size > 1 ? " (with the migration skin of several ranks)" : "",
+               size > 1 ? " or -halo_skin" : "");
   PetscCall(choose_process_grid(halo_depth));
 
   // Ownership ranges: equal cell counts, or balanced by the given per-cell work.
