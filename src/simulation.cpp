@@ -137,6 +137,10 @@ private:
   PetscErrorCode ii_record();
   /// Stops with a diagnostic snapshot when the step falls below -ts_dt_min.
   PetscErrorCode check_dt_min(double dt, const char *constraint);
+  /// Without -ts_dt_min: stops with a diagnostic snapshot when an adaptive step falls below
+  /// kCollapse times the explicit bound.
+  PetscErrorCode check_collapse(double dt, double bound);
+  static constexpr double kCollapse = 1e-10;
   PetscErrorCode create_state();
   PetscErrorCode pack();
   PetscErrorCode unpack();
@@ -1041,6 +1045,20 @@ template <int D> PetscErrorCode Simulation<D>::create_integrator() {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+template <int D> PetscErrorCode Simulation<D>::check_collapse(double dt, double bound) {
+  PetscFunctionBeginUser;
+  // Without -ts_dt_min an adaptive method whose error control cannot be met (an implicit solve on a
+  // right-hand side that is not smooth at its differencing scale) would shrink the step for ever.
+  if (cfg_.ts_dt_min > 0 || !(dt < kCollapse * bound)) PetscFunctionReturn(PETSC_SUCCESS);
+  PetscCall(write_output(Output::Failure)); // failure.h5: derived fields of the last evaluation
+  SETERRQ(comm_, PETSC_ERR_NOT_CONVERGED,
+          "the adaptive time step collapsed to %g at t = %g (step %lld), %g of the explicit bound %g: the "
+          "integrator cannot meet its tolerances (loosen them; implicit methods: -sph_h_tolerance 1e-4 keeps the "
+          "right-hand side smooth for the difference Jacobian; -ts_dt_min sets this floor); diagnostic snapshot "
+          "%s/failure.h5",
+          dt, t_, step_, kCollapse, bound, cfg_.output_dir.c_str());
+}
+
 template <int D> PetscErrorCode Simulation<D>::check_dt_min(double dt, const char *constraint) {
   PetscFunctionBeginUser;
   if (!(cfg_.ts_dt_min > 0) || dt >= cfg_.ts_dt_min) PetscFunctionReturn(PETSC_SUCCESS);
@@ -1797,12 +1815,19 @@ template <int D> PetscErrorCode Simulation<D>::run() {
     PetscCall(PetscLogEventBegin(log_events().integrate, 0, 0, 0, 0));
     if (sundials) {
       double tnew;
-      PetscCall(sun_->step(bound, target, !adaptive, &tnew));
+      std::string failure;
+      PetscCall(sun_->step(bound, target, !adaptive, &tnew, &failure));
+      if (!failure.empty()) {
+        PetscCall(write_output(Output::Failure)); // failure.h5: the state the step started from
+        SETERRQ(comm_, PETSC_ERR_NOT_CONVERGED, "%s; diagnostic snapshot %s/failure.h5", failure.c_str(),
+                cfg_.output_dir.c_str());
+      }
       t_ = tnew;
       dt_ = t_ - t_before;
       if (adaptive && dt_ < bound * (1 - 1e-9) && !(landing && std::fabs(t_ - target) <= eps)) {
         dt_reason_ = "adapt";
         PetscCall(check_dt_min(dt_, "adapt"));
+        PetscCall(check_collapse(dt_, bound));
       }
     } else {
       dt_ = dt;
@@ -1810,8 +1835,11 @@ template <int D> PetscErrorCode Simulation<D>::run() {
       PetscCall(TSStep(ts_));
       TSConvergedReason reason;
       PetscCall(TSGetConvergedReason(ts_, &reason));
-      PetscCheck(reason >= 0, comm_, PETSC_ERR_NOT_CONVERGED, "the time step failed at t = %g (TS reason %s)", t_,
-                 TSConvergedReasons[reason]);
+      if (reason < 0) {
+        PetscCall(write_output(Output::Failure)); // failure.h5: derived fields of the last evaluation
+        SETERRQ(comm_, PETSC_ERR_NOT_CONVERGED, "the time step failed at t = %g (TS reason %s); diagnostic snapshot "
+                "%s/failure.h5", t_, TSConvergedReasons[reason], cfg_.output_dir.c_str());
+      }
       PetscReal tnow;
       PetscCall(TSGetTime(ts_, &tnow));
       dt_ = tnow - t_;
@@ -1821,6 +1849,7 @@ template <int D> PetscErrorCode Simulation<D>::run() {
         PetscCall(TSGetTimeStep(ts_, &next));
         dt_adapt = next;
         if (!landing) PetscCall(check_dt_min(dt_, "adapt"));
+        if (!landing) PetscCall(check_collapse(dt_, bound));
       }
     }
     PetscCall(PetscLogEventEnd(log_events().integrate, 0, 0, 0, 0));

@@ -8,6 +8,7 @@
 #include <sunnonlinsol/sunnonlinsol_petscsnes.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <cstring>
 
 namespace sph {
@@ -63,6 +64,8 @@ PetscErrorCode SundialsStepper::make_snes(const char *prefix) {
   // Matrix-free Newton-Krylov: finite-difference Jacobian products of the SUNDIALS nonlinear
   // system, no preconditioner unless the options ask for one (DESIGN §12: after the NLS).
   PetscCall(MatCreateSNESMF(snes_, &J_));
+  PetscCall(MatMFFDSetOptionsPrefix(J_, prefix));
+  PetscCall(MatSetFromOptions(J_)); // -<prefix>mat_mffd_err, -<prefix>mat_mffd_type, ...
   PetscCall(SNESSetJacobian(snes_, J_, J_, MatMFFDComputeJacobian, nullptr));
   KSP ksp;
   PC pc;
@@ -146,7 +149,7 @@ PetscErrorCode SundialsStepper::setup(Vec U, double t, double h_initial) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode SundialsStepper::step(double h_max, double t_stop, bool fixed, double *t_new) {
+PetscErrorCode SundialsStepper::step(double h_max, double t_stop, bool fixed, double *t_new, std::string *failure) {
   PetscFunctionBeginUser;
   PetscCheck(mem_, comm_, PETSC_ERR_ORDER, "SundialsStepper::step before setup");
   const double h = std::min(h_max, t_stop - t_);
@@ -175,9 +178,13 @@ PetscErrorCode SundialsStepper::step(double h_max, double t_stop, bool fixed, do
     if (flag < 0) name = CVodeGetReturnFlagName(flag);
     CVodeGetCurrentStep(mem_, &h_next_);
   }
+  failure->clear();
   if (flag < 0) {
     PetscCall(rhs_error_); // the right-hand side failed: its own error says why
-    SETERRQ(comm_, PETSC_ERR_NOT_CONVERGED, "%s step failed at t = %g (%s)", describe().c_str(), t_, name);
+    char msg[256];
+    std::snprintf(msg, sizeof msg, "%s step failed at t = %g (%s)", describe().c_str(), t_, name);
+    *failure = msg;
+    PetscFunctionReturn(PETSC_SUCCESS);
   }
   t_ = tret;
   *t_new = tret;

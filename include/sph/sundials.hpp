@@ -32,8 +32,9 @@ public:
   /// (Re)creates the integrator for the state U (whose size may have changed) at time t.
   PetscErrorCode setup(Vec U, double t, double h_initial);
   /// Takes one step of at most h_max without passing t_stop (fixed: exactly min(h_max, t_stop - t)).
-  /// On return *t_new is the time reached.
-  PetscErrorCode step(double h_max, double t_stop, bool fixed, double *t_new);
+  /// On return *t_new is the time reached; a step the method could not take (its error or
+  /// nonlinear convergence test, not the right-hand side) leaves *failure non-empty, saying why.
+  PetscErrorCode step(double h_max, double t_stop, bool fixed, double *t_new, std::string *failure);
   /// The state vector was changed outside the integrator at time t: restart the method there.
   PetscErrorCode reset(double t);
   bool adaptive() const { return !(cfg_.integrator == IntegratorKind::Arkode && cfg_.arkode_fixed_step); }
