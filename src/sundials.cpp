@@ -8,6 +8,7 @@
 #include <sunnonlinsol/sunnonlinsol_petscsnes.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 
@@ -54,6 +55,32 @@ PetscErrorCode SundialsStepper::ksp_monitor(KSP, PetscInt it, PetscReal, void *c
   return PETSC_SUCCESS;
 }
 
+// The integrator's own nonlinear convergence test on top of PETSc's (SUNNonlinSol_PetscSNES leaves
+// convergence to the SNES): the Newton correction is small enough once its weighted RMS norm with
+// the integrator's error weights 1 / (rtol |y| + atol) is at most 0.1, the tolerance factor CVODE
+// and ARKODE apply to their own Newton iterations. PETSc's default test alone asks for a residual
+// reduction of 1e-8, which a right-hand side with a noise floor (H converged to a tolerance) cannot
+// give: every step then failed its solve and the step size collapsed.
+PetscErrorCode SundialsStepper::snes_converged(SNES snes, PetscInt it, PetscReal xnorm, PetscReal snorm,
+                                               PetscReal fnorm, SNESConvergedReason *reason, void *ctx) {
+  PetscFunctionBeginUser;
+  auto *self = static_cast<SundialsStepper *>(ctx);
+  PetscCall(SNESConvergedDefault(snes, it, xnorm, snorm, fnorm, reason, nullptr));
+  if (*reason != SNES_CONVERGED_ITERATING || it == 0 || !self->ewt_) PetscFunctionReturn(PETSC_SUCCESS);
+  const int flag = self->kind_ == 1 ? ARKStepGetErrWeights(self->mem_, self->ewt_)
+                                    : CVodeGetErrWeights(self->mem_, self->ewt_);
+  if (flag < 0) PetscFunctionReturn(PETSC_SUCCESS);
+  Vec dx;
+  PetscCall(SNESGetSolutionUpdate(snes, &dx));
+  PetscCall(VecPointwiseMult(self->scratch_, dx, N_VGetVector_Petsc(self->ewt_)));
+  PetscReal norm;
+  PetscInt n;
+  PetscCall(VecNorm(self->scratch_, NORM_2, &norm));
+  PetscCall(VecGetSize(self->scratch_, &n));
+  if (n > 0 && norm / std::sqrt(static_cast<double>(n)) <= 0.1) *reason = SNES_CONVERGED_SNORM_RELATIVE;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 PetscErrorCode SundialsStepper::make_snes(const char *prefix) {
   PetscFunctionBeginUser;
   SUNContext sctx = static_cast<SUNContext>(sunctx_);
@@ -75,6 +102,10 @@ PetscErrorCode SundialsStepper::make_snes(const char *prefix) {
   PetscCall(PCSetType(pc, PCNONE));
   PetscCall(SNESMonitorSet(snes_, snes_monitor, this, nullptr));
   PetscCall(KSPMonitorSet(ksp, ksp_monitor, this, nullptr));
+  ewt_ = N_VClone(y_);
+  PetscCheck(ewt_, comm_, PETSC_ERR_LIB, "N_VClone failed");
+  PetscCall(VecDuplicate(U_, &scratch_));
+  PetscCall(SNESSetConvergenceTest(snes_, snes_converged, this, nullptr));
   PetscCall(SNESSetFromOptions(snes_));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -284,6 +315,8 @@ void SundialsStepper::destroy() {
   if (nls_) SUNNonlinSolFree(nls_), nls_ = nullptr;
   if (J_) MatDestroy(&J_);
   if (snes_) SNESDestroy(&snes_);
+  if (ewt_) N_VDestroy(ewt_), ewt_ = nullptr;
+  if (scratch_) VecDestroy(&scratch_);
   if (y_) N_VDestroy(y_), y_ = nullptr; // leaves the PETSc Vec alive
 }
 

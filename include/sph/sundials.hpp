@@ -50,6 +50,8 @@ private:
   static int rhs_implicit(double t, ::_generic_N_Vector *y, ::_generic_N_Vector *f, void *ctx);
   static PetscErrorCode snes_monitor(SNES, PetscInt it, PetscReal, void *ctx);
   static PetscErrorCode ksp_monitor(KSP, PetscInt it, PetscReal, void *ctx);
+  static PetscErrorCode snes_converged(SNES, PetscInt it, PetscReal xnorm, PetscReal snorm, PetscReal fnorm,
+                                       SNESConvergedReason *reason, void *ctx);
   int call(double t, ::_generic_N_Vector *y, ::_generic_N_Vector *f, int part);
   void harvest(); // adds the current memory's counters to stats_
   PetscErrorCode make_snes(const char *prefix);
@@ -65,6 +67,8 @@ private:
   SNES snes_ = nullptr;
   Mat J_ = nullptr;
   Vec U_ = nullptr;
+  ::_generic_N_Vector *ewt_ = nullptr; // the integrator's error weights (its convergence test)
+  Vec scratch_ = nullptr;
   double t_ = 0, h_next_ = 0;
   int kind_ = 0; // 0 ERKStep, 1 ARKStep, 2 CVODE
   PetscErrorCode rhs_error_ = PETSC_SUCCESS;

@@ -61,12 +61,14 @@ expect_error "-arkode_method imex" -scene sod -integrator arkode -arkode_method 
 in_run_error "-ts_dt_min" -scene sod -dim 1 -scene_resolution 64 -ts_dt_min 0.01
 in_run_error "-ts_dt_min" -scene sod -dim 1 -scene_resolution 64 -ts_type rk -ts_dt_min 0.01
 in_run_error "u = .* <= 0" -scene noh -sph_formulation disph -scene_resolution 32 -cfl_energy 0
-# Without -ts_dt_min a collapsing adaptive step stops too (CVODE's difference Jacobian on the sound
-# wave at H tolerance 1e-10 stalls its Newton solves; it used to shrink dt to 1e-19 and run for ever).
+# Without -ts_dt_min a collapsing adaptive step stops too: CVODE on the sound wave with PETSc's own
+# SNES test alone (a residual reduction of 1e-8 the noise floor of H converged to 1e-10 does not allow)
+# fails every Newton solve; it used to shrink dt to 1e-19 and run for ever.
 in_run_error "the adaptive time step collapsed" -options_file "$ROOT/options/sound1d.opts" -scene_resolution 64 \
-  -integrator cvode
-# A step the integrator cannot take (here CVODE's nonlinear solve at the first step, default resolution).
-in_run_error "CVODE BDF + SNES (cvode_) step failed" -options_file "$ROOT/options/sound1d.opts" -integrator cvode
+  -integrator cvode -cvode_snes_convergence_test default
+# A step the integrator cannot take (the same, default resolution: CVODE gives up at the first step).
+in_run_error "CVODE BDF + SNES (cvode_) step failed" -options_file "$ROOT/options/sound1d.opts" -integrator cvode \
+  -cvode_snes_convergence_test default
 # -version names our version and the linked libraries, and runs nothing (no output directory).
 (cd "$W" && "$SPH" -version > "$W/version.out" 2>&1) || { echo "FAIL: -version exit"; exit 1; }
 grep -q "^sph .*petsc 3\..*sundials .*hdf5 .*mpi " "$W/version.out" && [ ! -e "$W/output" ] ||

@@ -2,6 +2,7 @@
 # Issue 5, acceptance 2: Sod 3-D (foundation setup, R = 32) with every integrator family — kdk,
 # rk4, ssp, ARKODE ERK (adaptive), ARKODE implicit (SDIRK + SNES), CVODE BDF (+ SNES) — on 1 and 2
 # ranks: L1_density within 10% of kdk's, and the summary records the integrator's cost.
+# Then CVODE on the sound wave (below).
 source "$(dirname "$0")/common.sh"
 base=(-options_file "$ROOT/options/sod3d.opts" -scene_resolution 32)
 declare -A opts=(
@@ -43,3 +44,10 @@ for name in ["kdk", "rk4", "ssp", "arkode_erk", "arkode_dirk", "cvode_bdf"]:
 if bad:
     sys.exit("FAIL: " + "; ".join(bad))
 PY
+# The implicit solves on a right-hand side with a noise floor: the 1-D sound wave converges H to 1e-10,
+# which PETSc's residual-reduction test alone (1e-8) cannot see met; with the integrator's own weighted
+# test CVODE BDF (default tolerances) runs and its L1_velocity is within 10% of kdk's (1.24e-7 vs 1.28e-7).
+quiet "$SPH" -options_file "$ROOT/options/sound1d.opts" -output_dir "$W/sound_kdk"
+quiet "$SPH" -options_file "$ROOT/options/sound1d.opts" -integrator cvode -output_dir "$W/sound_cvode"
+$CHECK vs errors.L1_velocity "$W/sound_cvode" '<=' 1.1 "$W/sound_kdk"
+$CHECK vs errors.L1_velocity "$W/sound_cvode" '>=' 0.9 "$W/sound_kdk"
