@@ -95,8 +95,13 @@ template <int D> PetscErrorCode IISolver<D>::create() {
 
 template <int D> PetscErrorCode IISolver<D>::ensure_size(int n) {
   PetscFunctionBeginUser;
-  if (n == n_) PetscFunctionReturn(PETSC_SUCCESS);
-  if (n_ >= 0) PetscCall(KSPReset(ksp_)); // new local size after a migration
+  // Collective: the vectors are recreated on every rank when any rank's particle count changed (a
+  // local test let the ranks whose count stayed go on to the solve while the others waited in
+  // VecCreateMPI: Sod 1-D on three ranks hung at the first migration).
+  int changed = n != n_ ? 1 : 0, any = 0;
+  PetscCallMPI(MPI_Allreduce(&changed, &any, 1, MPI_INT, MPI_MAX, comm_));
+  if (!any) PetscFunctionReturn(PETSC_SUCCESS);
+  if (n_ >= 0) PetscCall(KSPReset(ksp_)); // new local sizes after a migration
   for (Vec *v : {&b_, &x_, &r_, &t1_, &t2_, &t3_})
     if (*v) PetscCall(VecDestroy(v));
   if (A_) PetscCall(MatDestroy(&A_));
@@ -440,7 +445,9 @@ PetscErrorCode IISolver<D>::solve_implicit(const HydroState &in, double dt, cons
   PetscCall(hydro_.ii_assemble(comm_, &P_, D, cfg_.ii_lambda, lam()));
   PetscInt cur = -1;
   if (X_) PetscCall(VecGetLocalSize(X_, &cur));
-  if (cur != nl) {
+  int changed = cur != nl ? 1 : 0, any = 0; // collective, as in ensure_size
+  PetscCallMPI(MPI_Allreduce(&changed, &any, 1, MPI_INT, MPI_MAX, comm_));
+  if (any) {
     if (X_) PetscCall(SNESReset(snes_)); // new local size after a migration
     if (X_) PetscCall(VecDestroy(&X_));
     if (R_) PetscCall(VecDestroy(&R_));

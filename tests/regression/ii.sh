@@ -10,6 +10,7 @@
 # - the per-step solver record (ii_solver.csv) and the summary totals are written;
 # - the thermal-equation choice (-ii_thermal fluid|particle): each conserves its own invariant;
 # - the hydrodynamics with the scheme still conserves energy on Sod (kdk, 3-D, R = 16).
+# - Sod 1-D on three ranks (migrations not on every rank at once) gives the 1-rank particles.
 source "$(dirname "$0")/common.sh"
 SH="-options_file $ROOT/options/shear.opts -velocity_separation ii -ii_lambda 1e-2"
 best=1000000
@@ -158,5 +159,14 @@ quiet "$SPH" -options_file "$ROOT/options/sound1d.opts" -velocity_separation ii 
   -output_dir "$W/snd_comp"
 for e in errors.L1_density errors.L1_density_perturbation errors.L1_velocity; do
   $CHECK vs $e "$W/snd_comp" "<=" 1.1 "$W/snd_none"
+done
+# Migrations on three ranks (Sod 1-D: particles cross the subdomain boundaries every few steps, and not
+# on every rank at once): the solvers recreate their vectors collectively (a per-rank test hung here),
+# and level 0 and 1 give the 1-rank particles to 1e-8 (measured 4e-11 and 1e-10).
+for l in 0 1; do
+  quiet "$SPH" -options_file "$ROOT/options/sod1d.opts" -velocity_separation ii -ii_level $l -output_dir "$W/mig1_$l"
+  quiet mpirun_n 3 "$SPH" -options_file "$ROOT/options/sod1d.opts" -velocity_separation ii -ii_level $l \
+    -output_dir "$W/mig3_$l"
+  $CHECK same "$W/mig1_$l/snapshot_0001.h5" "$W/mig3_$l/snapshot_0001.h5" 1e-8
 done
 echo "ii ok"
