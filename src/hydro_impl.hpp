@@ -1553,11 +1553,12 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
     if (gneed <= 0) break;
     const double grown = std::min(std::max(gneed, 1.3 * r_cut_), limit / (1.0 + skin_fraction()));
     // At the bound the loop cannot make progress: say why instead of retrying to the count.
-    PetscCheck(grown > r_cut_ * (1 + 1e-12), dom_.comm, PETSC_ERR_USER,
-               "a kernel support outgrew %.4g, the most the narrowest subdomain (%.4g wide; the periodic box on "
-               "one rank) can hold: raise -scene_resolution, lower -sph_eta, use fewer ranks or bound it with "
-               "-sph_h_max",
-               r_cut_, limit);
+    PetscCheck(
+        grown > r_cut_ * (1 + 1e-12), dom_.comm, PETSC_ERR_USER,
+        "a kernel support outgrew %.4g, the most the narrowest subdomain (%.4g wide; the periodic box on "
+        "one rank) can hold: raise -scene_resolution, lower -sph_eta, use fewer ranks or bound it with "
+        "-sph_h_max",
+        r_cut_, limit);
     r_cut_ = grown;
     ++stats_.halo_retries;
     PetscCheck(stats_.halo_retries < 20, dom_.comm, PETSC_ERR_CONV_FAILED,

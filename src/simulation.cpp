@@ -1047,16 +1047,17 @@ template <int D> PetscErrorCode Simulation<D>::create_integrator() {
 
 template <int D> PetscErrorCode Simulation<D>::check_collapse(double dt, double bound) {
   PetscFunctionBeginUser;
-  // Without -ts_dt_min an adaptive method whose error control cannot be met (an implicit solve on a
-  // right-hand side that is not smooth at its differencing scale) would shrink the step for ever.
+  // Without -ts_dt_min an adaptive method whose error or nonlinear convergence test cannot be met
+  // (e.g. an implicit solve asked for a residual reduction the right-hand side's noise floor does not
+  // allow) would shrink the step for ever.
   if (cfg_.ts_dt_min > 0 || !(dt < kCollapse * bound)) PetscFunctionReturn(PETSC_SUCCESS);
   PetscCall(write_output(Output::Failure)); // failure.h5: derived fields of the last evaluation
-  SETERRQ(comm_, PETSC_ERR_NOT_CONVERGED,
-          "the adaptive time step collapsed to %g at t = %g (step %lld), %g of the explicit bound %g: the "
-          "integrator cannot meet its tolerances (loosen them; implicit methods: -sph_h_tolerance 1e-4 keeps the "
-          "right-hand side smooth for the difference Jacobian; -ts_dt_min sets this floor); diagnostic snapshot "
-          "%s/failure.h5",
-          dt, t_, step_, kCollapse, bound, cfg_.output_dir.c_str());
+  SETERRQ(
+      comm_, PETSC_ERR_NOT_CONVERGED,
+      "the adaptive time step collapsed to %g at t = %g (step %lld), %g of the explicit bound %g: the "
+      "integrator cannot meet its tolerances (loosen them, or its nonlinear solver's; -ts_dt_min sets this "
+      "floor); diagnostic snapshot %s/failure.h5",
+      dt, t_, step_, kCollapse, bound, cfg_.output_dir.c_str());
 }
 
 template <int D> PetscErrorCode Simulation<D>::check_dt_min(double dt, const char *constraint) {
@@ -1837,8 +1838,10 @@ template <int D> PetscErrorCode Simulation<D>::run() {
       PetscCall(TSGetConvergedReason(ts_, &reason));
       if (reason < 0) {
         PetscCall(write_output(Output::Failure)); // failure.h5: derived fields of the last evaluation
-        SETERRQ(comm_, PETSC_ERR_NOT_CONVERGED, "the time step failed at t = %g (TS reason %s); diagnostic snapshot "
-                "%s/failure.h5", t_, TSConvergedReasons[reason], cfg_.output_dir.c_str());
+        SETERRQ(comm_, PETSC_ERR_NOT_CONVERGED,
+                "the time step failed at t = %g (TS reason %s); diagnostic snapshot "
+                "%s/failure.h5",
+                t_, TSConvergedReasons[reason], cfg_.output_dir.c_str());
       }
       PetscReal tnow;
       PetscCall(TSGetTime(ts_, &tnow));

@@ -180,7 +180,8 @@ PetscErrorCode SundialsStepper::setup(Vec U, double t, double h_initial) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode SundialsStepper::step(double h_max, double t_stop, bool fixed, double *t_new, std::string *failure) {
+PetscErrorCode SundialsStepper::step(double h_max, double t_stop, bool fixed, double *t_new,
+                                     std::string *failure) {
   PetscFunctionBeginUser;
   PetscCheck(mem_, comm_, PETSC_ERR_ORDER, "SundialsStepper::step before setup");
   const double h = std::min(h_max, t_stop - t_);

@@ -40,8 +40,8 @@ expect_error "-scene_resolution 1000000: the scene has more than" -scene sod -di
 expect_error "cannot hold the kernel support" -scene sod -dim 3 -scene_resolution 4
 # A box that holds the initial support but not the converged one (the thin atmosphere column's
 # upper rows spread out): stopped at once, naming the bound, rather than retrying to a count.
-expect_error "a kernel support outgrew 0.25" -scene atmosphere -dim 2 -scene_resolution 16 -sph_kernel wendland_c4 \
-  -sph_eta 1.6
+expect_error "a kernel support outgrew 0.25" -scene atmosphere -dim 2 -scene_resolution 16 \
+  -sph_kernel wendland_c4 -sph_eta 1.6
 # Too many ranks for the box: the halo does not fit, one line before any step.
 set +e
 mpiexec --allow-run-as-root --oversubscribe -n 2 "$SPH" -scene sod -dim 1 -scene_resolution 16 -output_dir "$W/np4" > "$W/stdout" 2> "$W/stderr"
@@ -64,11 +64,11 @@ in_run_error "u = .* <= 0" -scene noh -sph_formulation disph -scene_resolution 3
 # Without -ts_dt_min a collapsing adaptive step stops too: CVODE on the sound wave with PETSc's own
 # SNES test alone (a residual reduction of 1e-8 the noise floor of H converged to 1e-10 does not allow)
 # fails every Newton solve; it used to shrink dt to 1e-19 and run for ever.
-in_run_error "the adaptive time step collapsed" -options_file "$ROOT/options/sound1d.opts" -scene_resolution 64 \
-  -integrator cvode -cvode_snes_convergence_test default
+in_run_error "the adaptive time step collapsed" -options_file "$ROOT/options/sound1d.opts" \
+  -scene_resolution 64 -integrator cvode -cvode_snes_convergence_test default
 # A step the integrator cannot take (the same, default resolution: CVODE gives up at the first step).
-in_run_error "CVODE BDF + SNES (cvode_) step failed" -options_file "$ROOT/options/sound1d.opts" -integrator cvode \
-  -cvode_snes_convergence_test default
+in_run_error "CVODE BDF + SNES (cvode_) step failed" -options_file "$ROOT/options/sound1d.opts" \
+  -integrator cvode -cvode_snes_convergence_test default
 # -version names our version and the linked libraries, and runs nothing (no output directory).
 (cd "$W" && "$SPH" -version > "$W/version.out" 2>&1) || { echo "FAIL: -version exit"; exit 1; }
 grep -q "^sph .*petsc 3\..*sundials .*hdf5 .*mpi " "$W/version.out" && [ ! -e "$W/output" ] ||

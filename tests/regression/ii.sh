@@ -164,7 +164,8 @@ done
 # on every rank at once): the solvers recreate their vectors collectively (a per-rank test hung here),
 # and level 0 and 1 give the 1-rank particles to 1e-8 (measured 4e-11 and 1e-10).
 for l in 0 1; do
-  quiet "$SPH" -options_file "$ROOT/options/sod1d.opts" -velocity_separation ii -ii_level $l -output_dir "$W/mig1_$l"
+  quiet "$SPH" -options_file "$ROOT/options/sod1d.opts" -velocity_separation ii -ii_level $l \
+    -output_dir "$W/mig1_$l"
   quiet mpirun_n 3 "$SPH" -options_file "$ROOT/options/sod1d.opts" -velocity_separation ii -ii_level $l \
     -output_dir "$W/mig3_$l"
   $CHECK same "$W/mig1_$l/snapshot_0001.h5" "$W/mig3_$l/snapshot_0001.h5" 1e-8
