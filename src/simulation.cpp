@@ -8,6 +8,7 @@
 #include <cerrno>
 #include <climits>
 #include <cmath>
+#include <cstdarg>
 #include <cstring>
 #include <fstream>
 #include <limits>
@@ -141,6 +142,9 @@ private:
   /// kCollapse times the explicit bound.
   PetscErrorCode check_collapse(double dt, double bound);
   static constexpr double kCollapse = 1e-10;
+  /// In-run failure: writes failure.h5 (the derived fields of the last evaluation) and stops with
+  /// "<message>; diagnostic snapshot DIR/failure.h5" (printf-style message).
+  PetscErrorCode stop_with_snapshot(const char *format, ...) __attribute__((format(printf, 2, 3)));
   PetscErrorCode create_state();
   PetscErrorCode pack();
   PetscErrorCode unpack();
@@ -1051,13 +1055,24 @@ template <int D> PetscErrorCode Simulation<D>::check_collapse(double dt, double 
   // (e.g. an implicit solve asked for a residual reduction the right-hand side's noise floor does not
   // allow) would shrink the step for ever.
   if (cfg_.ts_dt_min > 0 || !(dt < kCollapse * bound)) PetscFunctionReturn(PETSC_SUCCESS);
-  PetscCall(write_output(Output::Failure)); // failure.h5: derived fields of the last evaluation
-  SETERRQ(
-      comm_, PETSC_ERR_NOT_CONVERGED,
-      "the adaptive time step collapsed to %g at t = %g (step %lld), %g of the explicit bound %g: the "
-      "integrator cannot meet its tolerances (loosen them, or its nonlinear solver's; -ts_dt_min sets this "
-      "floor); diagnostic snapshot %s/failure.h5",
-      dt, t_, step_, kCollapse, bound, cfg_.output_dir.c_str());
+  PetscCall(
+      stop_with_snapshot("the adaptive time step collapsed to %g at t = %g (step %lld), %g of the explicit "
+                         "bound %g: the integrator cannot meet its tolerances (loosen them, or its "
+                         "nonlinear solver's; -ts_dt_min sets this floor)",
+                         dt, t_, step_, kCollapse, bound));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode Simulation<D>::stop_with_snapshot(const char *format, ...) {
+  PetscFunctionBeginUser;
+  char why[512];
+  va_list args;
+  va_start(args, format);
+  PetscCall(PetscVSNPrintf(why, sizeof why, format, nullptr, args)); // PETSc's %g, as SETERRQ formats it
+  va_end(args);
+  PetscCall(write_output(Output::Failure));
+  SETERRQ(comm_, PETSC_ERR_NOT_CONVERGED, "%s; diagnostic snapshot %s/failure.h5", why,
+          cfg_.output_dir.c_str());
 }
 
 template <int D> PetscErrorCode Simulation<D>::check_dt_min(double dt, const char *constraint) {
@@ -1085,15 +1100,14 @@ template <int D> PetscErrorCode Simulation<D>::check_dt_min(double dt, const cha
     PetscCall(parts_.restore_ids(&id));
   }
   PetscCallMPI(MPI_Bcast(info, 4, MPI_DOUBLE, glob.rank, comm_));
-  PetscCall(write_output(Output::Failure)); // failure.h5: derived fields of the last evaluation
   char where[160] = "";
   if (info[0] >= 0)
     std::snprintf(where, sizeof where, ", set by particle id %lld at (%g, %g, %g)", static_cast<long long>(info[0]),
                   info[1], info[2], info[3]);
-  SETERRQ(comm_, PETSC_ERR_NOT_CONVERGED,
-          "-ts_dt_min %g: the time step fell to %g at t = %g (step %lld; constraint: %s%s); diagnostic snapshot "
-          "%s/failure.h5",
-          cfg_.ts_dt_min, dt, t_, step_, constraint, where, cfg_.output_dir.c_str());
+  PetscCall(
+      stop_with_snapshot("-ts_dt_min %g: the time step fell to %g at t = %g (step %lld; constraint: %s%s)",
+                         cfg_.ts_dt_min, dt, t_, step_, constraint, where));
+  PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 template <int D> PetscErrorCode Simulation<D>::create_ts() {
@@ -1818,11 +1832,7 @@ template <int D> PetscErrorCode Simulation<D>::run() {
       double tnew;
       std::string failure;
       PetscCall(sun_->step(bound, target, !adaptive, &tnew, &failure));
-      if (!failure.empty()) {
-        PetscCall(write_output(Output::Failure)); // failure.h5: the state the step started from
-        SETERRQ(comm_, PETSC_ERR_NOT_CONVERGED, "%s; diagnostic snapshot %s/failure.h5", failure.c_str(),
-                cfg_.output_dir.c_str());
-      }
+      if (!failure.empty()) PetscCall(stop_with_snapshot("%s", failure.c_str()));
       t_ = tnew;
       dt_ = t_ - t_before;
       if (adaptive && dt_ < bound * (1 - 1e-9) && !(landing && std::fabs(t_ - target) <= eps)) {
@@ -1836,13 +1846,9 @@ template <int D> PetscErrorCode Simulation<D>::run() {
       PetscCall(TSStep(ts_));
       TSConvergedReason reason;
       PetscCall(TSGetConvergedReason(ts_, &reason));
-      if (reason < 0) {
-        PetscCall(write_output(Output::Failure)); // failure.h5: derived fields of the last evaluation
-        SETERRQ(comm_, PETSC_ERR_NOT_CONVERGED,
-                "the time step failed at t = %g (TS reason %s); diagnostic snapshot "
-                "%s/failure.h5",
-                t_, TSConvergedReasons[reason], cfg_.output_dir.c_str());
-      }
+      if (reason < 0)
+        PetscCall(stop_with_snapshot("the time step failed at t = %g (TS reason %s)", t_,
+                                     TSConvergedReasons[reason]));
       PetscReal tnow;
       PetscCall(TSGetTime(ts_, &tnow));
       dt_ = tnow - t_;
