@@ -33,7 +33,8 @@ PetscErrorCode one_line_error_handler(MPI_Comm comm, int line, const char *func,
   if (flag && comm != MPI_COMM_NULL && comm != PETSC_COMM_SELF) MPI_Comm_rank(comm, &rank);
   if (rank != 0) return n;
   const bool user = n == PETSC_ERR_USER || n == PETSC_ERR_ARG_OUTOFRANGE || n == PETSC_ERR_FILE_OPEN ||
-                    n == PETSC_ERR_FILE_READ || n == PETSC_ERR_FILE_UNEXPECTED || n == PETSC_ERR_ARG_WRONG;
+                    n == PETSC_ERR_FILE_READ || n == PETSC_ERR_FILE_UNEXPECTED || n == PETSC_ERR_ARG_WRONG ||
+                    n == PETSC_ERR_NOT_CONVERGED; // the in-run stops, each with its diagnosis
   if (user) std::fprintf(stderr, "sph: error: %s\n", mess ? mess : "(no message)");
   else
     std::fprintf(stderr, "sph: error: %s [PETSc error %d in %s at %s:%d]\n", mess ? mess : "(no message)",

@@ -136,12 +136,14 @@ private:
   PetscErrorCode ii_solve(const double *x, const double *rhs, const double *u, const double *m, const double *H,
                           const double *c, const double *div, const double *curl, double *out);
   PetscErrorCode ii_record();
-  /// Stops with a diagnostic snapshot when the step falls below -ts_dt_min.
+  /// Stops with a diagnostic snapshot when the step falls below -ts_dt_min or, without it, when an
+  /// explicit bound cannot advance the run.
   PetscErrorCode check_dt_min(double dt, const char *constraint);
   /// Without -ts_dt_min: stops with a diagnostic snapshot when an adaptive step falls below
   /// kCollapse times the explicit bound.
   PetscErrorCode check_collapse(double dt, double bound);
   static constexpr double kCollapse = 1e-10;
+  double bound_max_ = 0; ///< the largest explicit step bound so far (check_dt_min)
   /// In-run failure: writes failure.h5 (the derived fields of the last evaluation) and stops with
   /// "<message>; diagnostic snapshot DIR/failure.h5" (printf-style message).
   PetscErrorCode stop_with_snapshot(const char *format, ...) __attribute__((format(printf, 2, 3)));
@@ -1077,7 +1079,15 @@ template <int D> PetscErrorCode Simulation<D>::stop_with_snapshot(const char *fo
 
 template <int D> PetscErrorCode Simulation<D>::check_dt_min(double dt, const char *constraint) {
   PetscFunctionBeginUser;
-  if (!(cfg_.ts_dt_min > 0) || dt >= cfg_.ts_dt_min) PetscFunctionReturn(PETSC_SUCCESS);
+  // Without -ts_dt_min an explicit bound that cannot advance the run stops it too: zero, not finite, or
+  // below kCollapse of the largest so far (e.g. an unsoftened point mass with a particle on it). An
+  // adaptive step's own floor is check_collapse's.
+  const bool floor_set = cfg_.ts_dt_min > 0;
+  if (floor_set && dt >= cfg_.ts_dt_min) PetscFunctionReturn(PETSC_SUCCESS);
+  if (!floor_set && (!std::strcmp(constraint, "adapt") || (dt > kCollapse * bound_max_ && std::isfinite(dt)))) {
+    if (std::strcmp(constraint, "adapt")) bound_max_ = std::max(bound_max_, dt);
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
   // The particle that sets the constraint (smallest local bound, then the global minimum).
   const int which = !std::strcmp(constraint, "cfl") ? 0 : !std::strcmp(constraint, "energy") ? 1
                     : !std::strcmp(constraint, "force") ? 2 : -1;
@@ -1104,9 +1114,13 @@ template <int D> PetscErrorCode Simulation<D>::check_dt_min(double dt, const cha
   if (info[0] >= 0)
     std::snprintf(where, sizeof where, ", set by particle id %lld at (%g, %g, %g)", static_cast<long long>(info[0]),
                   info[1], info[2], info[3]);
-  PetscCall(
-      stop_with_snapshot("-ts_dt_min %g: the time step fell to %g at t = %g (step %lld; constraint: %s%s)",
-                         cfg_.ts_dt_min, dt, t_, step_, constraint, where));
+  if (floor_set)
+    PetscCall(
+        stop_with_snapshot("-ts_dt_min %g: the time step fell to %g at t = %g (step %lld; constraint: %s%s)",
+                           cfg_.ts_dt_min, dt, t_, step_, constraint, where));
+  PetscCall(stop_with_snapshot("the time step fell to %g at t = %g (step %lld; constraint: %s%s), below %g of "
+                               "the largest so far (%g): the run cannot advance (-ts_dt_min sets this floor)",
+                               dt, t_, step_, constraint, where, kCollapse, bound_max_));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

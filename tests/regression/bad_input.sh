@@ -27,6 +27,14 @@ expect_error "-cfl" -cfl 0
 # A real option must be a finite number (PETSc parses nan and inf): every one is checked on reading.
 expect_error "-scene_amplitude nan" -scene shear -dim 2 -scene_amplitude nan
 expect_error "-gravity_g: component 1" -scene atmosphere -dim 2 -gravity_g 0,inf
+# A value PETSc cannot parse, or none at all (PETSc would ignore it), is named with its option.
+expect_error "-cfl abc: not a number" -cfl abc
+expect_error "-cfl: missing value" -scene sod -dim 1 -cfl
+expect_error "-scene_seed 1.5: not an integer" -scene_seed 1.5
+expect_error "-av_directional maybe: not true or false" -av_directional maybe
+# A vector option takes one component per axis (or three, the ones beyond the dimension zero).
+expect_error "-gravity_centre: 4 components" -scene ring -gravity_centre 0,0,0,1
+expect_error "-scene_velocity: component 2 is 1. in a 2-D run" -scene gresho -dim 2 -scene_velocity 0,0,1
 # Range checks on the switch and step-control knobs.
 expect_error "-av_alpha_initial" -av_switch cullen_dehnen -av_alpha_initial 3
 expect_error "-balance_threshold" -balance_threshold 0.5
@@ -69,6 +77,11 @@ in_run_error "the adaptive time step collapsed" -options_file "$ROOT/options/sou
 # A step the integrator cannot take (the same, default resolution: CVODE gives up at the first step).
 in_run_error "CVODE BDF + SNES (cvode_) step failed" -options_file "$ROOT/options/sound1d.opts" \
   -integrator cvode -cvode_snes_convergence_test default
+# An explicit bound that cannot advance the run stops it without -ts_dt_min too: an unsoftened point
+# mass at the centre of the Sod tube, which a particle reaches (the step used to fall to 0 and the run
+# to spin for ever at t = 0.0022).
+in_run_error "the time step fell to .* constraint: gravity), below 1e-10 of the largest" -scene sod -dim 1 \
+  -scene_resolution 32 -gravity point
 # -version names our version and the linked libraries, and runs nothing (no output directory).
 (cd "$W" && "$SPH" -version > "$W/version.out" 2>&1) || { echo "FAIL: -version exit"; exit 1; }
 grep -q "^sph .*petsc 3\..*sundials .*hdf5 .*mpi " "$W/version.out" && [ ! -e "$W/output" ] ||
