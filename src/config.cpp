@@ -4,6 +4,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <sstream>
 
 #include "sph/scene.hpp"
@@ -296,6 +297,25 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
     int bi = 0;
     PetscCall(choice_option(PetscOptionsObject, comm, "-ic_boundary", "Boundary of every axis of the IC box",
                             {"periodic", "mirror", "open"}, &bi));
+    // The box overrides (the scene reads them): one value for every axis, or one per axis.
+    for (const char *opt : {"-ic_box_size", "-ic_box_origin"}) {
+      const bool size = !std::strcmp(opt, "-ic_box_size");
+      int given = 0;
+      PetscCall(check_value(PetscOptionsObject, opt, ValueKind::Real, &given));
+      PetscCheck(given <= 3, comm, PETSC_ERR_USER, "%s: %d components given (1, or one per axis)", opt,
+                 given);
+      PetscReal v[3] = {1, 1, 1};
+      PetscInt n = 3;
+      PetscBool set = PETSC_FALSE;
+      PetscCall(PetscOptionsRealArray(opt,
+                                      size ? "Box size L or Lx,Ly,Lz (default: Header/BoxSize)"
+                                           : "Box origin x,y,z (default: Header/BoxOrigin or 0)",
+                                      "", v, &n, &set));
+      for (PetscInt k = 0; set && k < n; ++k)
+        PetscCheck(std::isfinite(v[k]) && (!size || v[k] > 0), comm, PETSC_ERR_USER,
+                   "%s: component %d is %g, %s", opt, static_cast<int>(k), static_cast<double>(v[k]),
+                   size ? "not a positive finite number" : "not a finite number");
+    }
   }
   PetscOptionsEnd();
 

@@ -70,6 +70,23 @@ ICHeader read_header(const std::string &path) {
     if (h.problem.empty() && !h.has_masses && !(h.mass_table > 0))
       h.problem = "-ic " + path + ": missing dataset /PartType0/Masses (and no MassTable)";
     if (h.problem.empty() && h.n == 0) h.problem = "-ic " + path + ": no particles in /PartType0";
+    // Every dataset has one row per particle; vectors one column per axis (missing ones would read as 0).
+    if (h.problem.empty() && ncol < h.dim)
+      h.problem = "-ic " + path + ": /PartType0/Coordinates has " + std::to_string(ncol) + " columns for a " +
+                  std::to_string(h.dim) + "-D run";
+    for (const char *name : {"Velocities", "Masses", "InternalEnergy", "SmoothingLength", "ParticleIDs"}) {
+      const std::string ds = std::string("/PartType0/") + name;
+      if (!h.problem.empty() || !r.exists(ds)) continue;
+      int nc = 1;
+      const long long rows = r.rows(ds, &nc);
+      const bool vector = !std::strcmp(name, "Velocities");
+      if (rows != h.n)
+        h.problem = "-ic " + path + ": " + ds + " has " + std::to_string(rows) +
+                    " rows, /PartType0/Coordinates " + std::to_string(h.n);
+      else if (vector ? nc < h.dim : nc != 1)
+        h.problem = "-ic " + path + ": " + ds + " has " + std::to_string(nc) + " columns, " +
+                    (vector ? "fewer than the dimension " + std::to_string(h.dim) : std::string("not 1"));
+    }
   }
   h.ok = h.problem.empty();
   return h;

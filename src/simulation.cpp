@@ -260,6 +260,31 @@ template <int D> PetscErrorCode Simulation<D>::check_particles(const std::vector
     PetscCallMPI(MPI_Bcast(buf, sizeof buf, MPI_CHAR, owner, comm_));
     SETERRQ(comm_, PETSC_ERR_USER, "initial condition: particle id %lld has an invalid %s", gbad, buf);
   }
+  // IDs from a file must be unique (the built-in scenes number their particles): each id is sent to
+  // the rank id mod P, which sorts what it receives.
+  if (scene_.distributed()) {
+    std::vector<int> scount(size_, 0), rcount(size_), sdisp(size_ + 1, 0), rdisp(size_ + 1, 0);
+    auto owner = [this](long long id) {
+      return static_cast<int>(static_cast<unsigned long long>(id) % size_);
+    };
+    for (const ParticleInit &q : p) ++scount[owner(q.id)];
+    PetscCallMPI(MPI_Alltoall(scount.data(), 1, MPI_INT, rcount.data(), 1, MPI_INT, comm_));
+    for (int r = 0; r < size_; ++r) sdisp[r + 1] = sdisp[r] + scount[r], rdisp[r + 1] = rdisp[r] + rcount[r];
+    std::vector<long long> send(p.size()), recv(rdisp[size_]);
+    std::vector<int> fill(sdisp.begin(), sdisp.end() - 1);
+    for (const ParticleInit &q : p) send[fill[owner(q.id)]++] = q.id;
+    PetscCallMPI(MPI_Alltoallv(send.data(), scount.data(), sdisp.data(), MPI_LONG_LONG, recv.data(),
+                               rcount.data(), rdisp.data(), MPI_LONG_LONG, comm_));
+    std::sort(recv.begin(), recv.end());
+    long long dup = LLONG_MAX, gdup;
+    for (size_t k = 1; k < recv.size(); ++k)
+      if (recv[k] == recv[k - 1]) dup = std::min(dup, recv[k]);
+    PetscCallMPI(MPI_Allreduce(&dup, &gdup, 1, MPI_LONG_LONG, MPI_MIN, comm_));
+    PetscCheck(
+        gdup == LLONG_MAX, comm_, PETSC_ERR_USER,
+        "initial condition: particle id %lld is used by more than one particle (ParticleIDs must be unique)",
+        gdup);
+  }
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -1118,6 +1143,11 @@ template <int D> PetscErrorCode Simulation<D>::check_dt_min(double dt, const cha
     PetscCall(
         stop_with_snapshot("-ts_dt_min %g: the time step fell to %g at t = %g (step %lld; constraint: %s%s)",
                            cfg_.ts_dt_min, dt, t_, step_, constraint, where));
+  if (!std::isfinite(dt))
+    PetscCall(
+        stop_with_snapshot("the time step bound is %g at t = %g (step %lld; constraint: %s%s): no finite "
+                           "step (are the sound speeds and accelerations all zero, or not finite?)",
+                           dt, t_, step_, constraint, where));
   PetscCall(stop_with_snapshot("the time step fell to %g at t = %g (step %lld; constraint: %s%s), below %g of "
                                "the largest so far (%g): the run cannot advance (-ts_dt_min sets this floor)",
                                dt, t_, step_, constraint, where, kCollapse, bound_max_));

@@ -55,4 +55,17 @@ bad negu "e = f['PartType0/InternalEnergy']; a = e[:]; a[4567] = -1.0; e[...] = 
 expect_error "particle id 4567 has an invalid internal energy" -scene file -ic "$W/negu.h5"
 bad smallbox "f['Header'].attrs['BoxSize'] = np.array([1.5, 0.5, 0.5])"
 expect_error "outside the box" -scene file -ic "$W/smallbox.h5"
+bad shortu "a = f['PartType0/InternalEnergy'][:]; del f['PartType0/InternalEnergy']; f['PartType0/InternalEnergy'] = a[:-3]"
+expect_error "PartType0/InternalEnergy has 9213 rows, /PartType0/Coordinates 9216" -scene file -ic "$W/shortu.h5"
+bad coord2 "a = f['PartType0/Coordinates'][:]; del f['PartType0/Coordinates']; f['PartType0/Coordinates'] = a[:, :2]"
+expect_error "PartType0/Coordinates has 2 columns for a 3-D run" -scene file -ic "$W/coord2.h5"
+bad dupid "d = f['PartType0/ParticleIDs']; a = d[:]; a[6000] = a[17]; d[...] = a"
+expect_error "particle id 17 is used by more than one particle" -scene file -ic "$W/dupid.h5"
+set +e  # the same on 2 ranks, where the two copies are read by different ranks
+mpiexec --allow-run-as-root --oversubscribe -n 2 "$SPH" -scene file -ic "$W/dupid.h5" -output_dir "$W/dup2" \
+  > /dev/null 2> "$W/dup2.err"
+rc=$?
+set -e
+[ $rc -ne 0 ] && [ "$(grep -c '^sph: error: initial condition: particle id 17 is used' "$W/dup2.err")" -eq 1 ] &&
+  [ ! -e "$W/dup2" ] || { echo "FAIL: duplicate ids on 2 ranks"; cat "$W/dup2.err"; exit 1; }
 echo "file input ok"
