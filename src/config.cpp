@@ -195,7 +195,9 @@ PetscErrorCode check_value(PetscOptionItems *PetscOptionsObject, const char *opt
   PetscCall(PetscOptionsFindPair(PetscOptionsObject->options, PetscOptionsObject->prefix, opt, &value, &set));
   if (!set || (kind == ValueKind::Bool && (!value || !*value))) PetscFunctionReturn(PETSC_SUCCESS);
   PetscCheck(value && *value, comm, PETSC_ERR_USER, "%s: missing value", opt);
-  const char *what = kind == ValueKind::Real ? "a number" : kind == ValueKind::Int ? "an integer" : "true or false";
+  const char *what = kind == ValueKind::Real  ? "a number"
+                     : kind == ValueKind::Int ? "an integer"
+                                              : "true or false";
   std::stringstream all(value);
   std::string item;
   int n = 0;
@@ -205,21 +207,23 @@ PetscErrorCode check_value(PetscOptionItems *PetscOptionsObject, const char *opt
     PetscInt i;
     PetscBool b;
     PetscCall(PetscPushErrorHandler(PetscReturnErrorHandler, nullptr)); // PETSc's parser, silenced
-    e = item.empty() ? PETSC_ERR_USER
+    e = item.empty()              ? PETSC_ERR_USER
         : kind == ValueKind::Real ? PetscOptionsStringToReal(item.c_str(), &r)
         : kind == ValueKind::Int  ? PetscOptionsStringToInt(item.c_str(), &i)
                                   : PetscOptionsStringToBool(item.c_str(), &b);
     PetscCall(PetscPopErrorHandler());
-    if (components) PetscCheck(!e, comm, PETSC_ERR_USER, "%s %s: component %d is not %s", opt, value, n, what);
-    else PetscCheck(!e, comm, PETSC_ERR_USER, "%s %s: not %s", opt, value, what);
+    if (components)
+      PetscCheck(!e, comm, PETSC_ERR_USER, "%s %s: component %d is not %s", opt, value, n, what);
+    else
+      PetscCheck(!e, comm, PETSC_ERR_USER, "%s %s: not %s", opt, value, what);
     ++n;
   }
   if (components) *components = n;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 /// Reads an integer option.
-PetscErrorCode int_option(PetscOptionItems *PetscOptionsObject, const char *opt, const char *help, const char *man,
-                          PetscInt *value) {
+PetscErrorCode int_option(PetscOptionItems *PetscOptionsObject, const char *opt, const char *help,
+                          const char *man, PetscInt *value) {
   PetscFunctionBeginUser;
   PetscCall(check_value(PetscOptionsObject, opt, ValueKind::Int));
   PetscCall(PetscOptionsInt(opt, help, man, *value, value, nullptr));
@@ -254,13 +258,13 @@ PetscErrorCode finite_real_array(PetscOptionItems *PetscOptionsObject, MPI_Comm 
   int given = 0;
   PetscCall(check_value(PetscOptionsObject, opt, ValueKind::Real, &given));
   PetscCheck(given == 0 || given == dim || given == 3, comm, PETSC_ERR_USER,
-             "%s: %d components given; a %d-D run takes %d (or 3 with the ones beyond %d zero)", opt, given, dim,
-             dim, dim);
+             "%s: %d components given; a %d-D run takes %d (or 3 with the ones beyond %d zero)", opt, given,
+             dim, dim, dim);
   PetscInt nmax = 3, *n = &nmax;
   PetscCall(PetscOptionsRealArray(opt, help, "", value, n, &set));
   for (int k = dim; set && k < *n; ++k)
-    PetscCheck(value[k] == 0, comm, PETSC_ERR_USER, "%s: component %d is %g in a %d-D run (must be 0)", opt, k,
-               static_cast<double>(value[k]), dim);
+    PetscCheck(value[k] == 0, comm, PETSC_ERR_USER, "%s: component %d is %g in a %d-D run (must be 0)", opt,
+               k, static_cast<double>(value[k]), dim);
   for (PetscInt k = 0; set && k < *n; ++k)
     PetscCheck(std::isfinite(value[k]), comm, PETSC_ERR_USER, "%s: component %d is %g, not a finite number",
                opt, static_cast<int>(k), static_cast<double>(value[k]));
@@ -342,7 +346,8 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
   PetscOptionsBegin(comm, "", "Scene geometry and equation of state", "sph");
   PetscCall(int_option(PetscOptionsObject, "-dim", "Dimension (1, 2 or 3)", "", &dim));
   PetscCheck(dim >= 1 && dim <= 3, comm, PETSC_ERR_USER, "-dim %d: the dimension must be 1, 2 or 3", dim);
-  PetscCall(int_option(PetscOptionsObject, "-scene_resolution", "Particles per unit length of the scene's reference region", "", &resolution));
+  PetscCall(int_option(PetscOptionsObject, "-scene_resolution",
+                       "Particles per unit length of the scene's reference region", "", &resolution));
   PetscCall(finite_real(PetscOptionsObject, comm, "-eos_gamma", "Adiabatic index of the ideal gas", "", gamma,
                         &gamma));
   PetscCall(finite_real(PetscOptionsObject, comm, "-eos_ambient_pressure",
@@ -360,8 +365,11 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
                           "Imaeda-Inutsuka velocity separation (fluid velocity = smoothed particle velocity)",
                           {"none", "ii"}, &ii));
     if (ii) {
-      PetscCall(int_option(PetscOptionsObject, "-ii_level", "0: positions frozen at the predictor (linear solve); 1: positions x + dt V implicit "
-                                "(Newton-Krylov, kdk)", "", &ii_level));
+      PetscCall(
+          int_option(PetscOptionsObject, "-ii_level",
+                     "0: positions frozen at the predictor (linear solve); 1: positions x + dt V implicit "
+                     "(Newton-Krylov, kdk)",
+                     "", &ii_level));
       PetscCheck(ii_level == 0 || ii_level == 1, comm, PETSC_ERR_USER, "-ii_level %d: must be 0 or 1", ii_level);
       PetscCall(choice_flag(PetscOptionsObject, comm, "-ii_form",
                             "filter: V from S V = u; mass_matrix: dV/dt from S A = a", {"filter", "mass_matrix"},
@@ -386,7 +394,8 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
       PetscCall(choice_option(PetscOptionsObject, comm, "-ii_preconditioner",
                               "petsc (-ii_pc_type), or our Jacobi-scaled Neumann / Chebyshev polynomial", pcs, &pc));
       ii_preconditioner = pcs[pc];
-      PetscCall(int_option(PetscOptionsObject, "-ii_poly_degree", "Degree of the polynomial preconditioner", "", &ii_poly_degree));
+      PetscCall(int_option(PetscOptionsObject, "-ii_poly_degree", "Degree of the polynomial preconditioner",
+                           "", &ii_poly_degree));
       PetscCheck(ii_poly_degree >= 1 && ii_poly_degree <= 50, comm, PETSC_ERR_USER,
                  "-ii_poly_degree %d: must lie in 1..50", ii_poly_degree);
       const std::vector<std::string> guesses = {"u", "previous", "zero", "perturbed"};
@@ -400,8 +409,8 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
     }
     PetscCall(finite_real_array(PetscOptionsObject, comm, "-gravity_g",
                                 "Uniform gravity: acceleration gx,gy,gz", dim, gravity_g));
-    PetscCall(finite_real_array(PetscOptionsObject, comm, "-gravity_centre", "Point mass: position x,y,z", dim,
-                                gravity_centre));
+    PetscCall(finite_real_array(PetscOptionsObject, comm, "-gravity_centre", "Point mass: position x,y,z",
+                                dim, gravity_centre));
     PetscCall(finite_real(PetscOptionsObject, comm, "-gravity_mass", "Point mass: G M", "", gravity_mass,
                           &gravity_mass));
     PetscCall(bool_option(PetscOptionsObject, "-gravity_rotation_equilibrium",
@@ -629,7 +638,8 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
                           &cvode_rtol));
     PetscCall(finite_real(PetscOptionsObject, comm, "-cvode_atol", "CVODE absolute tolerance", "", cvode_atol,
                           &cvode_atol));
-    PetscCall(int_option(PetscOptionsObject, "-cvode_max_order", "CVODE maximum order (0: 5 for BDF, 12 for Adams)", "", &cvode_max_order));
+    PetscCall(int_option(PetscOptionsObject, "-cvode_max_order",
+                         "CVODE maximum order (0: 5 for BDF, 12 for Adams)", "", &cvode_max_order));
     PetscCall(finite_real(PetscOptionsObject, comm, "-ts_dt_min",
                           "Stop with a diagnostic snapshot if the step falls below this", "", ts_dt_min,
                           &ts_dt_min));
@@ -657,7 +667,8 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
                         "Force criterion dt <= C_a sqrt(h / |a|) (0: off)", "", cfl_force, &cfl_force));
   PetscCall(finite_real(PetscOptionsObject, comm, "-ts_max_time", "End time (scene default)", "TSSetMaxTime",
                         t_end, &t_end));
-  PetscCall(int_option(PetscOptionsObject, "-ts_max_steps", "Maximum number of steps (-1: none)", "TSSetMaxSteps", &max_steps));
+  PetscCall(int_option(PetscOptionsObject, "-ts_max_steps", "Maximum number of steps (-1: none)",
+                       "TSSetMaxSteps", &max_steps));
   {
     char buf[PETSC_MAX_PATH_LEN];
     const std::string def = "output/" + scene + "_" + std::to_string(dim) + "d";
@@ -667,7 +678,8 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
     output_dir = buf;
     PetscCall(choice_flag(PetscOptionsObject, comm, "-output_precision", "Snapshot floating-point precision",
                           {"double", "single"}, &output_single));
-    PetscCall(int_option(PetscOptionsObject, "-output_compression", "gzip level of the snapshot datasets (0: none, 1-9)", "", &output_compression));
+    PetscCall(int_option(PetscOptionsObject, "-output_compression",
+                         "gzip level of the snapshot datasets (0: none, 1-9)", "", &output_compression));
     PetscCall(finite_real(PetscOptionsObject, comm, "-checkpoint_interval",
                           "Wall-clock seconds between checkpoints (restartable snapshots; the last two kept)",
                           "", checkpoint_interval, &checkpoint_interval));
@@ -685,13 +697,17 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
   PetscCall(finite_real(PetscOptionsObject, comm, "-progress_interval",
                         "Wall-clock seconds between progress lines (0: every step)", "", progress_interval,
                         &progress_interval));
-  PetscCall(int_option(PetscOptionsObject, "-bench_rhs", "Benchmark: evaluate the RHS this many times on the initial state", "", &bench_rhs));
-  PetscCall(int_option(PetscOptionsObject, "-sort_interval", "Steps between reorderings of the particles by cell (0: never)", "", &sort_interval));
+  PetscCall(int_option(PetscOptionsObject, "-bench_rhs",
+                       "Benchmark: evaluate the RHS this many times on the initial state", "", &bench_rhs));
+  PetscCall(int_option(PetscOptionsObject, "-sort_interval",
+                       "Steps between reorderings of the particles by cell (0: never)", "", &sort_interval));
   PetscCall(finite_real(PetscOptionsObject, comm, "-halo_skin",
                         "How far (relative to the support radius bound) a particle may leave its subdomain "
                         "before it migrates",
                         "", halo_skin, &halo_skin));
-  PetscCall(int_option(PetscOptionsObject, "-balance_interval", "Steps between load-balancing of the decomposition (0: never)", "", &balance_interval));
+  PetscCall(int_option(PetscOptionsObject, "-balance_interval",
+                       "Steps between load-balancing of the decomposition (0: never)", "",
+                       &balance_interval));
   PetscCall(finite_real(PetscOptionsObject, comm, "-balance_threshold",
                         "Rebalance when max/mean particles per rank exceeds this", "", balance_threshold,
                         &balance_threshold));

@@ -1109,7 +1109,8 @@ template <int D> PetscErrorCode Simulation<D>::check_dt_min(double dt, const cha
   // adaptive step's own floor is check_collapse's.
   const bool floor_set = cfg_.ts_dt_min > 0;
   if (floor_set && dt >= cfg_.ts_dt_min) PetscFunctionReturn(PETSC_SUCCESS);
-  if (!floor_set && (!std::strcmp(constraint, "adapt") || (dt > kCollapse * bound_max_ && std::isfinite(dt)))) {
+  if (!floor_set &&
+      (!std::strcmp(constraint, "adapt") || (dt > kCollapse * bound_max_ && std::isfinite(dt)))) {
     if (std::strcmp(constraint, "adapt")) bound_max_ = std::max(bound_max_, dt);
     PetscFunctionReturn(PETSC_SUCCESS);
   }
@@ -1148,9 +1149,10 @@ template <int D> PetscErrorCode Simulation<D>::check_dt_min(double dt, const cha
         stop_with_snapshot("the time step bound is %g at t = %g (step %lld; constraint: %s%s): no finite "
                            "step (are the sound speeds and accelerations all zero, or not finite?)",
                            dt, t_, step_, constraint, where));
-  PetscCall(stop_with_snapshot("the time step fell to %g at t = %g (step %lld; constraint: %s%s), below %g of "
-                               "the largest so far (%g): the run cannot advance (-ts_dt_min sets this floor)",
-                               dt, t_, step_, constraint, where, kCollapse, bound_max_));
+  PetscCall(
+      stop_with_snapshot("the time step fell to %g at t = %g (step %lld; constraint: %s%s), below %g of "
+                         "the largest so far (%g): the run cannot advance (-ts_dt_min sets this floor)",
+                         dt, t_, step_, constraint, where, kCollapse, bound_max_));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
