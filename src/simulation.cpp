@@ -143,6 +143,9 @@ private:
   /// kCollapse times the explicit bound.
   PetscErrorCode check_collapse(double dt, double bound);
   static constexpr double kCollapse = 1e-10;
+  PetscErrorCode first_bad_particle(const double *u, bool with_u, long long *gid, double *u_bad);
+  std::string remedy() const;
+  PetscErrorCode stop_nonfinite(long long id, double t);
   double bound_max_ = 0; ///< the largest explicit step bound so far (check_dt_min)
   /// In-run failure: writes failure.h5 (the derived fields of the last evaluation) and stops with
   /// "<message>; diagnostic snapshot DIR/failure.h5" (printf-style message).
@@ -816,6 +819,15 @@ template <int D> PetscErrorCode Simulation<D>::evaluate(Vec U, Vec F, double t, 
   const double *u;
   double *f, *m, *H, *rho, *P, *c, *gradh, *div, *curl, *vsig, *bal, *ngb;
   PetscCall(VecGetArrayRead(U, &u));
+  { // a stage state with a non-finite position or velocity (its cell would be undefined)
+    long long bad;
+    double ubad;
+    PetscCall(first_bad_particle(u, false, &bad, &ubad));
+    if (bad >= 0) {
+      PetscCall(VecRestoreArrayRead(U, &u));
+      PetscCall(stop_nonfinite(bad, t));
+    }
+  }
   PetscCall(VecGetArray(F, &f));
   PetscCall(parts_.get(field::mass, &m));
   PetscCall(parts_.get(field::H, &H));
@@ -1402,34 +1414,62 @@ template <int D> PetscErrorCode Simulation<D>::update_switches(double dt) {
 
 /// Wraps periodic coordinates and reflects particles that crossed a wall; reports whether any
 /// particle left this rank's subdomain (collective).
-template <int D> PetscErrorCode Simulation<D>::post_step(bool wrap_periodic, bool *need_migrate, bool *changed) {
+/// The first particle (largest id over the ranks) whose position or velocity is not finite or, with
+/// with_u, whose u is not positive; -1 if none. u_bad: its u, from the rank that holds it. Collective.
+template <int D>
+PetscErrorCode Simulation<D>::first_bad_particle(const double *u, bool with_u, long long *gid,
+                                                 double *u_bad) {
+  PetscFunctionBeginUser;
+  long long bad_id = -1;
+  double bad_u = 0;
+  std::int64_t *id;
+  PetscCall(parts_.get_ids(&id));
+  for (int i = 0; i < n_ && bad_id < 0; ++i) {
+    bool ok = !with_u || u[2 * D * n_ + i] > 0;
+    for (int a = 0; a < D; ++a)
+      ok = ok && std::isfinite(u[D * i + a]) && std::isfinite(u[D * n_ + D * i + a]);
+    if (!ok) bad_id = id[i], bad_u = u[2 * D * n_ + i];
+  }
+  PetscCall(parts_.restore_ids(&id));
+  PetscCallMPI(MPI_Allreduce(&bad_id, gid, 1, MPI_LONG_LONG, MPI_MAX, comm_));
+  *u_bad = bad_u;
+  if (*gid >= 0) {
+    int me = bad_id == *gid ? rank_ : size_, owner; // the rank that holds the particle says its u
+    PetscCallMPI(MPI_Allreduce(&me, &owner, 1, MPI_INT, MPI_MIN, comm_));
+    PetscCallMPI(MPI_Bcast(u_bad, 1, MPI_DOUBLE, owner, comm_));
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// What to change when a step broke the state.
+template <int D> std::string Simulation<D>::remedy() const {
+  return std::string(cfg_.ts_fixed_dt > 0 ? "lower -ts_fixed_dt" : "lower -cfl / -cfl_energy") +
+         (cfg_.formulation == Formulation::DISPH ? ", or use -sph_formulation ssph for cold gas" : "");
+}
+
+template <int D> PetscErrorCode Simulation<D>::stop_nonfinite(long long id, double t) {
+  PetscFunctionBeginUser;
+  PetscCall(
+      stop_with_snapshot("particle id %lld has a non-finite position or velocity at t = %g (step %lld): %s",
+                         id, t, step_, remedy().c_str()));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D>
+PetscErrorCode Simulation<D>::post_step(bool wrap_periodic, bool *need_migrate, bool *changed) {
   PetscFunctionBeginUser;
   double *u;
   PetscCall(VecGetArray(U_, &u));
-  // u <= 0 (or NaN) after a step: stop with a diagnostic snapshot naming the particle.
-  long long bad_id = -1;
-  double bad_u = 0;
-  {
-    std::int64_t *id;
-    PetscCall(parts_.get_ids(&id));
-    for (int i = 0; i < n_; ++i)
-      if (!(u[2 * D * n_ + i] > 0)) {
-        bad_id = id[i], bad_u = u[2 * D * n_ + i];
-        break;
-      }
-    PetscCall(parts_.restore_ids(&id));
-  }
+  // u <= 0 (or NaN), or a non-finite position or velocity, after a step: stop with a diagnostic snapshot
+  // naming the particle.
   long long gbad;
-  PetscCallMPI(MPI_Allreduce(&bad_id, &gbad, 1, MPI_LONG_LONG, MPI_MAX, comm_));
+  double gu2;
+  PetscCall(first_bad_particle(u, true, &gbad, &gu2));
   if (gbad >= 0) {
-    double gu = bad_id == gbad ? bad_u : 0, gu2;
-    PetscCallMPI(MPI_Allreduce(&gu, &gu2, 1, MPI_DOUBLE, MPI_MIN, comm_));
     PetscCall(VecRestoreArray(U_, &u));
-    PetscCall(write_output(Output::Failure)); // failure.h5: derived fields of the last evaluation
-    SETERRQ(comm_, PETSC_ERR_NOT_CONVERGED,
-            "particle id %lld reached u = %g <= 0 at t = %g (step %lld); diagnostic snapshot %s/failure.h5: lower "
-            "-cfl / -cfl_energy, or use -sph_formulation ssph for cold gas",
-            gbad, gu2, t_, step_, cfg_.output_dir.c_str());
+    if (gu2 > 0) PetscCall(stop_nonfinite(gbad, t_)); // u is fine: the position or velocity is not
+    PetscCall(stop_with_snapshot("particle id %lld reached u = %g <= 0 at t = %g (step %lld): %s", gbad, gu2,
+                                 t_, step_, remedy().c_str()));
   }
   int out = 0, moved = 0;
   const double skin = hydro_.skin();

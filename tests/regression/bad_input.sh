@@ -82,6 +82,10 @@ in_run_error "CVODE BDF + SNES (cvode_) step failed" -options_file "$ROOT/option
 # to spin for ever at t = 0.0022).
 in_run_error "the time step fell to .* constraint: gravity), below 1e-10 of the largest" -scene sod -dim 1 \
   -scene_resolution 32 -gravity point
+# A state that is no longer finite (here a bulk velocity of 1.7e308 drifts the particles to inf) is
+# caught before its cells are binned, naming the particle.
+in_run_error "particle id .* has a non-finite position or velocity" -scene uniform -dim 1 -scene_resolution 16 \
+  -scene_velocity 1.7e308 -ts_fixed_dt 10 -ts_max_time 20
 # -version names our version and the linked libraries, and runs nothing (no output directory).
 (cd "$W" && "$SPH" -version > "$W/version.out" 2>&1) || { echo "FAIL: -version exit"; exit 1; }
 grep -q "^sph .*petsc 3\..*sundials .*hdf5 .*mpi " "$W/version.out" && [ ! -e "$W/output" ] ||
