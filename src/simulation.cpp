@@ -364,7 +364,7 @@ template <int D> PetscErrorCode Simulation<D>::setup() {
   int over = 0;
   try {
     scene_.generate(cfg_, box_, [&](const ParticleInit &p) {
-      hmax = std::max(hmax, p.H);
+      hmax = std::max(hmax, cfg_.h_max > 0 ? std::min(p.H, cfg_.h_max) : p.H); // as pass 2 caps it
       if (++count > limit) throw TooMany{};
     });
   } catch (const TooMany &) {
@@ -408,6 +408,7 @@ template <int D> PetscErrorCode Simulation<D>::setup() {
   };
   scene_.generate(cfg_, box_, [&](const ParticleInit &p) {
     ParticleInit q = p;
+    if (cfg_.h_max > 0) q.H = std::min(q.H, cfg_.h_max); // -sph_h_max bounds the first guess too
     if (jitter > 0 && !q.fixed)
       for (int a = 0; a < D; ++a) {
         q.x[a] += jitter * uniform(q.id, a);
