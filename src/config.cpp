@@ -72,7 +72,8 @@ std::vector<std::pair<std::string, std::string>> Config::as_pairs() const {
       {"scene_seed", std::to_string(scene_seed)},
       {"eos_gamma", num(gamma)},
       {"eos_ambient_pressure", num(ambient_pressure)},
-      {"scene_velocity", num(scene_velocity[0]) + "," + num(scene_velocity[1]) + "," + num(scene_velocity[2])},
+      {"scene_velocity",
+       num(scene_velocity[0]) + "," + num(scene_velocity[1]) + "," + num(scene_velocity[2])},
       {"sph_formulation", formulation_name(formulation)},
       {"sph_kernel", kernel_info(kernel).name},
       {"sph_eta", num(eta)},
@@ -112,7 +113,8 @@ std::vector<std::pair<std::string, std::string>> Config::as_pairs() const {
       {"ii_thermal", ii_thermal_particle ? "particle" : "fluid"},
       {"gravity_g", num(gravity_g[0]) + "," + num(gravity_g[1]) + "," + num(gravity_g[2])},
       {"gravity_mass", num(gravity_mass)},
-      {"gravity_centre", num(gravity_centre[0]) + "," + num(gravity_centre[1]) + "," + num(gravity_centre[2])},
+      {"gravity_centre",
+       num(gravity_centre[0]) + "," + num(gravity_centre[1]) + "," + num(gravity_centre[2])},
       {"gravity_softening", num(gravity_softening)},
       {"gravity_rotation_equilibrium", rotation_equilibrium ? "true" : "false"},
       {"integrator", integrator_name(integrator)},
@@ -139,6 +141,7 @@ std::vector<std::pair<std::string, std::string>> Config::as_pairs() const {
       {"output_precision", output_single ? "single" : "double"},
       {"output_compression", std::to_string(output_compression)},
       {"checkpoint_interval", num(checkpoint_interval)},
+      {"wall_time_limit", num(wall_time_limit)},
       {"restart", restart},
       {"halo_skin", num(halo_skin)},
       {"balance_interval", std::to_string(balance_interval)},
@@ -683,6 +686,10 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
     PetscCall(finite_real(PetscOptionsObject, comm, "-checkpoint_interval",
                           "Wall-clock seconds between checkpoints (restartable snapshots; the last two kept)",
                           "", checkpoint_interval, &checkpoint_interval));
+    PetscCall(finite_real(PetscOptionsObject, comm, "-wall_time_limit",
+                          "Stop with a checkpoint before this many wall-clock seconds (0: none; SIGUSR1 and "
+                          "SIGTERM stop the same way at the end of the step)",
+                          "", wall_time_limit, &wall_time_limit));
     buf[0] = 0;
     PetscCall(PetscOptionsString("-restart", "Resume the run stored in this snapshot", "", buf, buf, sizeof buf,
                                  nullptr));
@@ -740,6 +747,8 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
              "-output_compression %d: must lie in 0..9", output_compression);
   PetscCheck(checkpoint_interval >= 0, comm, PETSC_ERR_USER, "-checkpoint_interval %g: must be >= 0",
              checkpoint_interval);
+  PetscCheck(wall_time_limit >= 0, comm, PETSC_ERR_USER, "-wall_time_limit %g: must be >= 0 (0: none)",
+             wall_time_limit);
   PetscCall(sc->check(comm, *this));
   PetscFunctionReturn(PETSC_SUCCESS);
 }

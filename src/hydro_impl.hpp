@@ -1535,11 +1535,12 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
   for (;;) {
     // Ghost depth must fit the narrowest decomposed subdomain (or the box, for a single periodic rank).
     const double limit = width;
-    PetscCheck(halo_depth() <= limit * (1 + 1e-12), dom_.comm, PETSC_ERR_USER,
-               "the kernel support grew to %.4g; with the migration skin (-halo_skin %g of it) the halo is %.4g "
-               "deep, more than the narrowest subdomain (%.4g) can hold: use fewer ranks, a smaller -halo_skin "
-               "or bound the support with -sph_h_max",
-               r_cut_ / 1.1, cfg_.halo_skin, halo_depth(), limit);
+    PetscCheck(
+        halo_depth() <= limit * (1 + 1e-12), dom_.comm, PETSC_ERR_USER,
+        "the kernel support grew to %.4g; with the migration skin (-halo_skin %g of it) the halo is %.4g "
+        "deep, more than the narrowest subdomain (%.4g) can hold: use fewer ranks, a smaller -halo_skin "
+        "or bound the support with -sph_h_max",
+        r_cut_ / 1.1, cfg_.halo_skin, halo_depth(), limit);
     n_raw_ = n_own_;
     raw_x_.resize(static_cast<size_t>(D) * n_own_), raw_v_.resize(static_cast<size_t>(D) * n_own_);
     raw_m_.resize(n_own_), raw_u_.resize(n_own_), raw_H_.resize(n_own_);

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <csignal>
 #include <climits>
 #include <cmath>
 #include <cstdarg>
@@ -28,6 +29,15 @@
 #include "sph/viscosity.hpp"
 
 namespace sph {
+
+namespace {
+// SIGUSR1 / SIGTERM: stop at the end of the step with a checkpoint (the batch system's warning signal;
+// mpiexec forwards SIGUSR1 to every rank). Only the flag is set here.
+volatile std::sig_atomic_t g_stop_signal = 0;
+extern "C" void request_stop(int sig) {
+  g_stop_signal = sig;
+}
+} // namespace
 
 namespace {
 
@@ -143,6 +153,13 @@ private:
   /// kCollapse times the explicit bound.
   PetscErrorCode check_collapse(double dt, double bound);
   static constexpr double kCollapse = 1e-10;
+  /// -wall_time_limit and the stop signals: true when the run must stop now (collective).
+  PetscErrorCode stop_requested(double step_wall, std::string *why);
+  /// Writes a checkpoint, the time series and the summary, and says how to continue.
+  PetscErrorCode stop_early(const std::string &why);
+  double step_wall_max_ = 0, output_wall_max_ = 0;
+  Json stopped_;
+  bool stopped_early_ = false;
   PetscErrorCode first_bad_particle(const double *u, bool with_u, long long *gid, double *u_bad);
   std::string remedy() const;
   PetscErrorCode stop_nonfinite(long long id, double t);
@@ -1764,7 +1781,46 @@ template <int D> PetscErrorCode Simulation<D>::write_output(Output kind) {
   }
   bytes_output_ += bytes;
   time_output_ += MPI_Wtime() - t0;
+  output_wall_max_ = std::max(output_wall_max_, MPI_Wtime() - t0);
   PetscCall(PetscLogEventEnd(log_events().output, 0, 0, 0, 0));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode Simulation<D>::stop_requested(double step_wall, std::string *why) {
+  PetscFunctionBeginUser;
+  // 0: go on; 1: the wall-clock limit (rank 0's clock decides for all); 100 + n: signal n on some rank.
+  step_wall_max_ = std::max(step_wall_max_, step_wall);
+  int code = g_stop_signal ? 100 + static_cast<int>(g_stop_signal) : 0;
+  // Stop while the next step and a checkpoint still fit (twice the longest step and write so far).
+  if (!code && cfg_.wall_time_limit > 0 && rank_ == 0 &&
+      MPI_Wtime() - wall_start_ + 2 * (step_wall_max_ + output_wall_max_) >= cfg_.wall_time_limit)
+    code = 1;
+  int all;
+  PetscCallMPI(MPI_Allreduce(&code, &all, 1, MPI_INT, MPI_MAX, comm_));
+  why->clear();
+  char limit[64];
+  std::snprintf(limit, sizeof limit, "-wall_time_limit %g s", cfg_.wall_time_limit);
+  if (all == 1)
+    *why = limit;
+  else if (all > 100)
+    *why = all - 100 == SIGUSR1 ? "SIGUSR1" : all - 100 == SIGTERM ? "SIGTERM" : "a signal";
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode Simulation<D>::stop_early(const std::string &why) {
+  PetscFunctionBeginUser;
+  PetscCall(write_output(Output::Checkpoint));
+  PetscCall(write_timeseries());
+  PetscCall(progress(true));
+  stopped_ = Json::object();
+  stopped_early_ = true;
+  stopped_.set("reason", why);
+  stopped_.set("t", t_);
+  stopped_.set("step", static_cast<long long>(step_));
+  stopped_.set("restart", checkpoints_.back());
+  PetscCall(write_summary());
+  PetscCall(PetscPrintf(comm_, "stopped at t = %g, step %lld (%s): continue with -restart %s\n", t_, step_,
+                        why.c_str(), checkpoints_.back().c_str()));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -1897,7 +1953,14 @@ template <int D> PetscErrorCode Simulation<D>::run() {
   const bool switch_updates = cfg_.av_switch == AVSwitch::CullenDehnen || cfg_.av_switch == AVSwitch::Sphenix ||
                               cfg_.av_switch == AVSwitch::Compression || cfg_.ac_type == ACType::Sphenix;
   double &dt_adapt = dt_adapt_;
+  struct sigaction stop_action = {};
+  stop_action.sa_handler = request_stop;
+  sigemptyset(&stop_action.sa_mask);
+  stop_action.sa_flags = SA_RESTART;
+  sigaction(SIGUSR1, &stop_action, nullptr);
+  sigaction(SIGTERM, &stop_action, nullptr);
   while (t_ < t_end_ - eps && (cfg_.max_steps < 0 || step_ < cfg_.max_steps)) {
+    const double step_start = MPI_Wtime();
     // Step size: the explicit bounds (CFL, energy, force incl. gravity), or a fixed step; an adaptive
     // method may take less. Outputs and diagnostics are landed on exactly.
     const HydroStats &hs = hydro_.stats();
@@ -1989,7 +2052,15 @@ template <int D> PetscErrorCode Simulation<D>::run() {
       while (next_diag_ <= t_ + eps) next_diag_ += cfg_.diagnostics_interval;
     }
     PetscCall(progress(cfg_.progress_interval <= 0));
-    if (t_ < t_end_ - eps && (cfg_.max_steps < 0 || step_ < cfg_.max_steps)) PetscCall(checkpoint());
+    if (t_ < t_end_ - eps && (cfg_.max_steps < 0 || step_ < cfg_.max_steps)) {
+      PetscCall(checkpoint());
+      std::string why;
+      PetscCall(stop_requested(MPI_Wtime() - step_start, &why));
+      if (!why.empty()) {
+        PetscCall(stop_early(why));
+        PetscFunctionReturn(PETSC_SUCCESS);
+      }
+    }
   }
   // Final state: consistent derived fields, snapshot, diagnostics.
   if (sundials) {
@@ -2136,6 +2207,7 @@ template <int D> PetscErrorCode Simulation<D>::write_summary() {
     j.set("libraries", libs);
   }
   j.set("scene", cfg_.scene);
+  if (stopped_early_) j.set("stopped", stopped_); // stopped early, restartable (-wall_time_limit, signals)
   if (!cfg_.scene_variant.empty()) j.set("scene_variant", cfg_.scene_variant);
   if (cfg_.scene_jitter > 0) {
     j.set("scene_jitter", cfg_.scene_jitter);

@@ -153,6 +153,7 @@ struct Config {
   int output_compression = 0;       // gzip level of the snapshot datasets (0: none)
   std::string restart;              // -restart snap.h5: resume the run stored in that snapshot
   double checkpoint_interval = 0.0; // wall-clock seconds between checkpoints (0: none); the last two are kept
+  double wall_time_limit = 0.0;     // stop with a checkpoint before this many wall-clock seconds (0: none)
   double progress_interval = 2.0;
   // run control
   int bench_rhs = 0;       // >0: evaluate the RHS this many times on the initial state, report, stop

@@ -47,6 +47,27 @@ ls "$W/ck" | grep -c '^checkpoint_step.*\.h5$' | grep -qx 2 || { echo "FAIL: exp
 quiet "$SPH" -restart "$W/ck/checkpoint_step00000019.h5" -output_dir "$W/ck_r"
 $CHECK same "$W/ck/snapshot_0001.h5" "$W/ck_r/snapshot_0001.h5" 0
 
+# Stopping early: -wall_time_limit (here shorter than the run) and SIGUSR1 (sent to mpiexec, which
+# forwards it to every rank) stop at the end of a step with a checkpoint, exit 0, name it in
+# summary.json; the restart (without the limit) ends bitwise where the uninterrupted run does.
+quiet "$SPH" $SOD -ts_max_steps $((2 * K)) -wall_time_limit 0.6 -output_dir "$W/wl"
+grep -q "^stopped at t = .* (-wall_time_limit 0.6 s): continue with -restart $W/wl/checkpoint_step" "$W/last.log" ||
+  { echo "FAIL: no wall-limit stop"; cat "$W/last.log"; exit 1; }
+ck=$(/usr/bin/python3 -c "import json; s=json.load(open('$W/wl/summary.json'))['stopped']; print(s['restart'])")
+quiet "$SPH" -restart "$ck" -wall_time_limit 0 -output_dir "$W/wl"
+$CHECK same "$W/full1/snapshot_0001.h5" "$W/wl/snapshot_0001.h5" 0
+(mpirun_n 2 "$SPH" $SOD -ts_max_steps $((2 * K)) -progress_interval 0 -output_dir "$W/sig" > "$W/sig.log" 2>&1) &
+sig=$!
+for _ in $(seq 600); do grep -q " step 3 " "$W/sig.log" 2> /dev/null && break; sleep 0.05; done
+kill -USR1 "$(pgrep -P $sig mpiexec || echo $sig)"
+wait $sig || { echo "FAIL: the signalled run exited non-zero"; cat "$W/sig.log"; exit 1; }
+grep -q "^stopped at t = .* (SIGUSR1): continue with -restart" "$W/sig.log" ||
+  { echo "FAIL: no SIGUSR1 stop"; cat "$W/sig.log"; exit 1; }
+ck=$(/usr/bin/python3 -c "import json; s=json.load(open('$W/sig/summary.json'))['stopped']; print(s['restart'])")
+quiet mpirun_n 2 "$SPH" -restart "$ck" -output_dir "$W/sig"
+$CHECK same "$W/full2/snapshot_0001.h5" "$W/sig/snapshot_0001.h5" 0
+echo "early stops ok: $(grep -o 'step [0-9]* (SIGUSR1)' "$W/sig.log")"
+
 # Single precision, compressed snapshots still restart exactly (double restart copies).
 quiet "$SPH" $SOD -ts_max_steps $((2 * K)) -output_precision single -output_compression 4 -output_dir "$W/sp_full"
 quiet "$SPH" $SOD -ts_max_steps $K -output_precision single -output_compression 4 -output_dir "$W/sp_half"
