@@ -1956,7 +1956,7 @@ template <int D> PetscErrorCode Simulation<D>::run() {
   struct sigaction stop_action = {};
   stop_action.sa_handler = request_stop;
   sigemptyset(&stop_action.sa_mask);
-  stop_action.sa_flags = SA_RESTART;
+  stop_action.sa_flags = SA_RESTART | SA_RESETHAND; // a second signal ends the process at once (a hung run)
   sigaction(SIGUSR1, &stop_action, nullptr);
   sigaction(SIGTERM, &stop_action, nullptr);
   while (t_ < t_end_ - eps && (cfg_.max_steps < 0 || step_ < cfg_.max_steps)) {
