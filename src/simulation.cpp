@@ -1430,8 +1430,6 @@ template <int D> PetscErrorCode Simulation<D>::update_switches(double dt) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-/// Wraps periodic coordinates and reflects particles that crossed a wall; reports whether any
-/// particle left this rank's subdomain (collective).
 /// The first particle (largest id over the ranks) whose position or velocity is not finite or, with
 /// with_u, whose u is not positive; -1 if none. u_bad: its u, from the rank that holds it. Collective.
 template <int D>
@@ -1440,15 +1438,19 @@ PetscErrorCode Simulation<D>::first_bad_particle(const double *u, bool with_u, l
   PetscFunctionBeginUser;
   long long bad_id = -1;
   double bad_u = 0;
-  std::int64_t *id;
-  PetscCall(parts_.get_ids(&id));
-  for (int i = 0; i < n_ && bad_id < 0; ++i) {
+  int bad = -1;
+  for (int i = 0; i < n_ && bad < 0; ++i) {
     bool ok = !with_u || u[2 * D * n_ + i] > 0;
     for (int a = 0; a < D; ++a)
       ok = ok && std::isfinite(u[D * i + a]) && std::isfinite(u[D * n_ + D * i + a]);
-    if (!ok) bad_id = id[i], bad_u = u[2 * D * n_ + i];
+    if (!ok) bad = i;
   }
-  PetscCall(parts_.restore_ids(&id));
+  if (bad >= 0) { // the ids only when needed
+    std::int64_t *id;
+    PetscCall(parts_.get_ids(&id));
+    bad_id = id[bad], bad_u = u[2 * D * n_ + bad];
+    PetscCall(parts_.restore_ids(&id));
+  }
   PetscCallMPI(MPI_Allreduce(&bad_id, gid, 1, MPI_LONG_LONG, MPI_MAX, comm_));
   *u_bad = bad_u;
   if (*gid >= 0) {
@@ -1473,6 +1475,8 @@ template <int D> PetscErrorCode Simulation<D>::stop_nonfinite(long long id, doub
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+/// Wraps periodic coordinates and reflects particles that crossed a wall; reports whether any
+/// particle left this rank's subdomain (collective).
 template <int D>
 PetscErrorCode Simulation<D>::post_step(bool wrap_periodic, bool *need_migrate, bool *changed) {
   PetscFunctionBeginUser;
