@@ -23,6 +23,28 @@ static const char help[] =
 
 namespace {
 
+/// PETSc's parse errors of its own options ("Input string abc has no numeric value", "Unknown logical
+/// value: abc") do not say which option: the options whose value is that string, or "".
+std::string options_with_value(const char *mess) {
+  const std::string m = mess ? mess : "", in = "Input string ", logical = "Unknown logical value: ";
+  std::string value;
+  if (m.rfind(in, 0) == 0 && m.find(" has no ") != std::string::npos)
+    value = m.substr(in.size(), m.find(" has no ") - in.size());
+  else if (m.rfind(logical, 0) == 0)
+    value = m.substr(logical.size());
+  if (value.empty()) return "";
+  char *all = nullptr; // "-name value -name value ..." of the whole database
+  if (PetscOptionsGetAll(nullptr, &all) || !all) return "";
+  std::string names, prev;
+  char *save = nullptr;
+  for (char *tok = strtok_r(all, " ", &save); tok; tok = strtok_r(nullptr, " ", &save)) {
+    if (tok == value && prev.size() > 1 && prev[0] == '-') names += (names.empty() ? "" : "/") + prev;
+    prev = tok;
+  }
+  PetscFree(all);
+  return names;
+}
+
 /// Prints the first message of an error as one line (rank 0 for collective errors) and stays
 /// silent on the traceback, so bad input yields exactly one clear line.
 PetscErrorCode one_line_error_handler(MPI_Comm comm, int line, const char *func, const char *file, PetscErrorCode n,
@@ -34,8 +56,13 @@ PetscErrorCode one_line_error_handler(MPI_Comm comm, int line, const char *func,
   if (rank != 0) return n;
   const bool user = n == PETSC_ERR_USER || n == PETSC_ERR_ARG_OUTOFRANGE || n == PETSC_ERR_FILE_OPEN ||
                     n == PETSC_ERR_FILE_READ || n == PETSC_ERR_FILE_UNEXPECTED || n == PETSC_ERR_ARG_WRONG ||
-                    n == PETSC_ERR_NOT_CONVERGED; // the in-run stops, each with its diagnosis
-  if (user) std::fprintf(stderr, "sph: error: %s\n", mess ? mess : "(no message)");
+                    n == PETSC_ERR_NOT_CONVERGED /* the in-run stops, each with its diagnosis */ ||
+                    n == PETSC_ERR_ARG_UNKNOWN_TYPE; // -ts_type, -ii_ksp_type, ... not one PETSc knows
+  const std::string named = options_with_value(mess);
+  if (!named.empty())
+    std::fprintf(stderr, "sph: error: %s: %s\n", named.c_str(), mess);
+  else if (user)
+    std::fprintf(stderr, "sph: error: %s\n", mess ? mess : "(no message)");
   else
     std::fprintf(stderr, "sph: error: %s [PETSc error %d in %s at %s:%d]\n", mess ? mess : "(no message)",
                  static_cast<int>(n), func, file, line);

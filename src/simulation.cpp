@@ -2451,9 +2451,12 @@ PetscErrorCode check_unused_options(MPI_Comm comm) {
   for (PetscInt i = 0; i < n; ++i) {
     const std::string o = names[i];
     bool mine = false;
-    for (const char *p : {"sph_", "av_", "ac_", "scene", "output_", "eos_", "cfl", "dim", "progress_", "bench_",
-                          "sort_", "check_", "integrator", "gravity", "velocity_separation", "ic", "restart",
-                          "arkode_", "cvode_", "ts_dt_min", "ts_fixed_dt"})
+    for (const char *p : {"sph_",        "av_",       "ac_",        "scene",     "output_",
+                          "eos_",        "cfl",       "dim",        "progress_", "bench_",
+                          "sort_",       "check_",    "integrator", "gravity",   "velocity_separation",
+                          "ic",          "restart",   "arkode_",    "cvode_",    "ts_dt_min",
+                          "ts_fixed_dt", "wall_time", "halo_",      "balance_",  "checkpoint_",
+                          "diagnostics_"})
       mine = mine || o.rfind(p, 0) == 0;
     (mine ? ours : others) += " -" + o;
   }

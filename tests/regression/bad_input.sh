@@ -32,6 +32,11 @@ expect_error "-cfl abc: not a number" -cfl abc
 expect_error "-cfl: missing value" -scene sod -dim 1 -cfl
 expect_error "-scene_seed 1.5: not an integer" -scene_seed 1.5
 expect_error "-av_directional maybe: not true or false" -av_directional maybe
+# PETSc's own options: an unknown type, and a value its parser rejects, named with the option.
+expect_error "^sph: error: Unknown TS type: bogus$" -scene sod -dim 1 -ts_type bogus
+expect_error "-ii_ksp_rtol: Input string abc has no numeric value" -scene sound -dim 1 -velocity_separation ii \
+  -ii_ksp_rtol abc
+expect_error "unknown option -halo_skinn" -scene sod -dim 1 -halo_skinn 0.1
 # A vector option takes one component per axis (or three, the ones beyond the dimension zero).
 expect_error "-gravity_centre: 4 components" -scene ring -gravity_centre 0,0,0,1
 expect_error "-scene_velocity: component 2 is 1. in a 2-D run" -scene gresho -dim 2 -scene_velocity 0,0,1
