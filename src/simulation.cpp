@@ -1430,8 +1430,9 @@ template <int D> PetscErrorCode Simulation<D>::update_switches(double dt) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-/// The first particle (largest id over the ranks) whose position or velocity is not finite or, with
-/// with_u, whose u is not positive; -1 if none. u_bad: its u, from the rank that holds it. Collective.
+/// A particle whose position or velocity is not finite or, with with_u, whose u is not positive: each
+/// rank's first, and of those the largest id; -1 if none. u_bad: its u, from the rank that holds it.
+/// Collective.
 template <int D>
 PetscErrorCode Simulation<D>::first_bad_particle(const double *u, bool with_u, long long *gid,
                                                  double *u_bad) {
