@@ -33,15 +33,9 @@ std::string options_with_value(const char *mess) {
   else if (m.rfind(logical, 0) == 0)
     value = m.substr(logical.size());
   if (value.empty()) return "";
-  char *all = nullptr; // "-name value -name value ..." of the whole database
-  if (PetscOptionsGetAll(nullptr, &all) || !all) return "";
-  std::string names, prev;
-  char *save = nullptr;
-  for (char *tok = strtok_r(all, " ", &save); tok; tok = strtok_r(nullptr, " ", &save)) {
-    if (tok == value && prev.size() > 1 && prev[0] == '-') names += (names.empty() ? "" : "/") + prev;
-    prev = tok;
-  }
-  PetscFree(all);
+  std::string names;
+  for (const auto &kv : sph::options_as_pairs())
+    if (kv.second == value) names += (names.empty() ? "-" : "/-") + kv.first;
   return names;
 }
 
