@@ -1905,7 +1905,11 @@ template <int D> PetscErrorCode Simulation<D>::banner() {
 template <int D> PetscErrorCode Simulation<D>::progress(bool force) {
   PetscFunctionBeginUser;
   const double now = MPI_Wtime();
-  if (!force && now - last_progress_ < cfg_.progress_interval) PetscFunctionReturn(PETSC_SUCCESS);
+  int due = force || now - last_progress_ >= cfg_.progress_interval;
+  // The line needs a reduction, so all ranks must agree on printing it: rank 0's clock decides (each
+  // rank's own clock let them disagree, and the unmatched MPI_Allreduce hung a 2-rank ring run).
+  if (!force) PetscCallMPI(MPI_Bcast(&due, 1, MPI_INT, 0, comm_));
+  if (!due) PetscFunctionReturn(PETSC_SUCCESS);
   last_progress_ = now;
   const double run_wall = now - wall_start_ - wall_setup_;
   const double rate = run_wall > 0 ? static_cast<double>(n_total_) * (step_ - step0_) / run_wall : 0;
