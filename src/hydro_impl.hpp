@@ -410,14 +410,16 @@ void Hydro<D>::density_pairs(int i, const int *list, int nlist) {
     sr += mj * wi;
     sdr += mj * (D * wi + qi * dwi);
     sdv += fi * vdx;
-    c0 += fi * cr0, c1 += fi * cr1, c2 += fi * cr2;
+    if constexpr (D == 3) c0 += fi * cr0, c1 += fi * cr1; // (zero in 1-D and 2-D: not summed)
+    if constexpr (D > 1) c2 += fi * cr2;
     n += in_i;
     S[j] += wj;
     Sq[j] += qj * dwj;
     Sr[j] += mi * wj;
     Sdr[j] += mi * (D * wj + qj * dwj);
     Sdv[j] += fj * vdx;
-    C0[j] += fj * cr0, C1[j] += fj * cr1, C2[j] += fj * cr2;
+    if constexpr (D == 3) C0[j] += fj * cr0, C1[j] += fj * cr1;
+    if constexpr (D > 1) C2[j] += fj * cr2;
     N[j] += in_j;
     if constexpr (DI) {
       const double Uj = mj * uu[j];
@@ -1150,81 +1152,131 @@ void Hydro<D>::force_pass() {
   PetscLogEventEnd(log_events().force, 0, 0, 0, 0);
 }
 
-// Gradient pass over the partner lists at the converged H (switches, SPHENIX conduction): the
-// matrix-corrected estimators of Cullen & Dehnen (2010), METHODS §4.5:
-//   D_i = -sum_j m_j v_ij x_ij^T w~_ij, T_i = -sum_j m_j x_ij x_ij^T w~_ij, grad v = D T^-1,
-// the same for the previous accelerations, the limiter sum R_i = sum_j sign(div_j) m_j W_ij (H_i),
-// the CD signal velocity, the Laplacian of u and the largest neighbour alpha.
+// Gradient pass over the partner lists at the converged H, for both particles of each pair
+// (vectorised): the matrix-corrected estimators of Cullen & Dehnen (2010), METHODS §4.5,
+//   D_i = -sum_j m_j v_ij x_ij^T w~_ij, T_i = -sum_j m_j x_ij x_ij^T w~_ij, grad v = D T^-1
+// (T symmetric: its upper triangle). MODE 0: only these (the vnr viscosity's div v, the compression
+// switch); bit 1 (SPHENIX conduction): also the Laplacian of u and the largest neighbour alpha; bit 2
+// (Cullen-Dehnen): also D for the previous accelerations, the limiter sum
+// R_i = sum_j sign(div_j) m_j W_ij (H_i) and the CD signal velocity. The max-reductions over j go
+// through per-pair buffers (a max-reduction would keep GCC from vectorising).
 template <int D>
-template <class K, bool CD>
+template <class K, int MODE>
 void Hydro<D>::gradient_pairs(int i, const int *list, int nlist) {
-  constexpr int DD = D * D;
-  const double *x[3] = {fx_[0].data(), fx_[D > 1 ? 1 : 0].data(), fx_[D > 2 ? 2 : 0].data()};
-  const double *v[3] = {fv_[0].data(), fv_[D > 1 ? 1 : 0].data(), fv_[D > 2 ? 2 : 0].data()};
-  const double *ap[3] = {nullptr, nullptr, nullptr};
-  if (CD)
-    for (int a = 0; a < D; ++a) ap[a] = fap_[a].data();
-  const double *H2 = fH2_.data(), *invH = finvH_.data(), *dWf = fdWf_.data(), *m = fm_.data();
-  const double *rho = frho_.data(), *uu = fu_.data(), *c = fc_.data(), *div = fdiv_.data(), *al = falpha_.data();
-  double dv_i[DD] = {}, t_i[DD] = {}, da_i[DD] = {};
-  double r_i = 0, lap_i = 0, vs_i = 0, am_i = 0;
-  const double Hi2 = H2[i], invHi = invH[i], dWi = dWf[i], mi = m[i], ui = uu[i], rhoi = rho[i], ci = c[i];
-  const double sgn_i = div[i] > 0 ? 1.0 : (div[i] < 0 ? -1.0 : 0.0), ali = al[i];
-  const double CiD = K::C / ipow<D>(std::sqrt(Hi2));
+  constexpr bool FULL = MODE & 1, CD = MODE & 2; // FULL: the Laplacian of u and the largest alpha
+  const PairFrame f = pair_frame();
+  const double *v0 = fv_[0].data(), *v1 = fv_[D > 1 ? 1 : 0].data(), *v2 = fv_[D > 2 ? 2 : 0].data();
+  const double *p0 = fap_[0].data(), *p1 = fap_[D > 1 ? 1 : 0].data(), *p2 = fap_[D > 2 ? 2 : 0].data();
+  const double *m = fm_.data(), *H2 = fH2_.data(), *invH = f.invH, *rho = frho_.data(), *uu = fu_.data();
+  const double *c = fc_.data(), *div = fdiv_.data(), *al = falpha_.data();
+  constexpr int S = CD ? kGDa + D * D : kGDa; // the record stride, grad_stride_
+  double *acc = grad_acc_.data(), *G[9], *T[9], *A[9];
+  for (int e = 0; e < 9; ++e) {
+    const int s = e < D * D ? e : 0;
+    G[e] = acc + kGDv + s, T[e] = acc + kGT + s, A[e] = acc + kGDa + s;
+  }
+  double *R = acc + kGR, *Lap = acc + kGLap, *Vs = acc + kGVs, *Am = acc + kGAm;
+  const int is = i * S;
+  const double mi = m[i], vi0 = v0[i], vi1 = D > 1 ? v1[i] : 0.0, vi2 = D > 2 ? v2[i] : 0.0;
+  const double pi0 = CD ? p0[i] : 0.0, pi1 = CD && D > 1 ? p1[i] : 0.0, pi2 = CD && D > 2 ? p2[i] : 0.0;
+  const double Hi2 = H2[i], invHi = invH[i], ui = uu[i], ci = c[i], ali = al[i], mrhoi = 2.0 * mi / rho[i];
+  const double sgn_i = div[i] > 0 ? 1.0 : (div[i] < 0 ? -1.0 : 0.0), CWi = K::C * ipow<D>(invHi);
+  double g00 = 0, g01 = 0, g02 = 0, g10 = 0, g11 = 0, g12 = 0, g20 = 0, g21 = 0, g22 = 0;
+  double t00 = 0, t01 = 0, t02 = 0, t11 = 0, t12 = 0, t22 = 0;
+  double h00 = 0, h01 = 0, h02 = 0, h10 = 0, h11 = 0, h12 = 0, h20 = 0, h21 = 0, h22 = 0;
+  double r_i = 0, lap_i = 0;
+  if ((FULL || CD) && vsig_buf_.size() < 2 * static_cast<size_t>(nlist))
+    vsig_buf_.resize(4 * static_cast<size_t>(nlist));
+  double *vsb = vsig_buf_.data(), *amb = vsb + nlist;
+#pragma omp simd reduction(+ : g00, g01, g02, g10, g11, g12, g20, g21, g22, t00, t01, t02, t11, t12, t22, h00, h01, \
+                               h02, h10, h11, h12, h20, h21, h22, r_i, lap_i)
   for (int l = 0; l < nlist; ++l) {
-    const int j = list[l];
-    double dx[3] = {0, 0, 0}, dv[3] = {0, 0, 0}, da[3] = {0, 0, 0}, r2 = 0;
-    for (int a = 0; a < D; ++a) {
-      dx[a] = x[a][i] - x[a][j];
-      dv[a] = v[a][i] - v[a][j];
-      if (CD) da[a] = ap[a][i] - ap[a][j];
-      r2 += dx[a] * dx[a];
+    const int j = list[l], js = j * S;
+    const PairKernel k = pair_kernel<K>(f, i, j);
+    const double ca = -m[j] * k.wi * k.rinv, cb = -mi * k.wj * k.rinv; // m W' / r at both supports
+    const double d0 = vi0 - v0[j], d1 = D > 1 ? vi1 - v1[j] : 0.0, d2 = D > 2 ? vi2 - v2[j] : 0.0;
+    g00 += ca * d0 * k.dx0, G[0][js] += cb * d0 * k.dx0;
+    t00 += ca * k.dx0 * k.dx0, T[0][js] += cb * k.dx0 * k.dx0;
+    if constexpr (D == 2) {
+      g01 += ca * d0 * k.dx1, G[1][js] += cb * d0 * k.dx1;
+      g10 += ca * d1 * k.dx0, G[2][js] += cb * d1 * k.dx0;
+      g11 += ca * d1 * k.dx1, G[3][js] += cb * d1 * k.dx1;
+      t01 += ca * k.dx0 * k.dx1, T[1][js] += cb * k.dx0 * k.dx1;
+      t11 += ca * k.dx1 * k.dx1, T[3][js] += cb * k.dx1 * k.dx1;
     }
-    const bool in_i = r2 < Hi2, in_j = r2 < H2[j];
-    if (!in_i && !in_j) continue;
-    const double r = std::sqrt(r2), rinv = 1.0 / r;
-    const double qi = r * invHi, qj = r * invH[j];
-    const double wti = in_i ? dWi * K::dw(qi) * rinv : 0.0, wtj = in_j ? dWf[j] * K::dw(qj) * rinv : 0.0;
-    const double mj = m[j];
-    double *dvj = nullptr;
-    (void)dvj;
-    for (int a = 0; a < D; ++a)
-      for (int b = 0; b < D; ++b) {
-        const double vx = dv[a] * dx[b], xx = dx[a] * dx[b];
-        dv_i[a * D + b] -= mj * vx * wti;
-        t_i[a * D + b] -= mj * xx * wti;
-        gDv_[a * D + b][j] -= mi * vx * wtj;
-        gT_[a * D + b][j] -= mi * xx * wtj;
-        if (CD) {
-          const double ax = da[a] * dx[b];
-          da_i[a * D + b] -= mj * ax * wti;
-          gDa_[a * D + b][j] -= mi * ax * wtj;
-        }
+    if constexpr (D == 3) {
+      g01 += ca * d0 * k.dx1, G[1][js] += cb * d0 * k.dx1;
+      g02 += ca * d0 * k.dx2, G[2][js] += cb * d0 * k.dx2;
+      g10 += ca * d1 * k.dx0, G[3][js] += cb * d1 * k.dx0;
+      g11 += ca * d1 * k.dx1, G[4][js] += cb * d1 * k.dx1;
+      g12 += ca * d1 * k.dx2, G[5][js] += cb * d1 * k.dx2;
+      g20 += ca * d2 * k.dx0, G[6][js] += cb * d2 * k.dx0;
+      g21 += ca * d2 * k.dx1, G[7][js] += cb * d2 * k.dx1;
+      g22 += ca * d2 * k.dx2, G[8][js] += cb * d2 * k.dx2;
+      t01 += ca * k.dx0 * k.dx1, T[1][js] += cb * k.dx0 * k.dx1;
+      t02 += ca * k.dx0 * k.dx2, T[2][js] += cb * k.dx0 * k.dx2;
+      t11 += ca * k.dx1 * k.dx1, T[4][js] += cb * k.dx1 * k.dx1;
+      t12 += ca * k.dx1 * k.dx2, T[5][js] += cb * k.dx1 * k.dx2;
+      t22 += ca * k.dx2 * k.dx2, T[8][js] += cb * k.dx2 * k.dx2;
+    }
+    const double r2 = k.dx0 * k.dx0 + k.dx1 * k.dx1 + k.dx2 * k.dx2; // the masks: inside H_i, H_j
+    const double in_i = r2 < Hi2 ? 1.0 : 0.0, in_j = r2 < H2[j] ? 1.0 : 0.0;
+    if constexpr (FULL) {
+      lap_i -= ca * (ui - uu[j]) * 2.0 / rho[j];
+      Lap[js] += k.wj * k.rinv * mrhoi * (uu[j] - ui);
+      amb[l] = in_i * al[j];
+      Am[js] = Am[js] > in_j * ali ? Am[js] : in_j * ali;
+    }
+    if constexpr (CD) {
+      const double e0 = pi0 - p0[j], e1 = D > 1 ? pi1 - p1[j] : 0.0, e2 = D > 2 ? pi2 - p2[j] : 0.0;
+      h00 += ca * e0 * k.dx0, A[0][js] += cb * e0 * k.dx0;
+      if constexpr (D == 2) {
+        h01 += ca * e0 * k.dx1, A[1][js] += cb * e0 * k.dx1;
+        h10 += ca * e1 * k.dx0, A[2][js] += cb * e1 * k.dx0;
+        h11 += ca * e1 * k.dx1, A[3][js] += cb * e1 * k.dx1;
       }
-    if (CD) {
-      const double sgn_j = div[j] > 0 ? 1.0 : (div[j] < 0 ? -1.0 : 0.0);
-      if (in_i) r_i += sgn_j * mj * CiD * K::w(qi);
-      if (in_j) gR_[j] += sgn_i * mi * K::C / ipow<D>(std::sqrt(H2[j])) * K::w(qj);
-      double vr = 0;
-      for (int a = 0; a < D; ++a) vr += dv[a] * dx[a];
-      vr *= rinv;
-      const double vsig = 0.5 * (ci + c[j]) - std::fmin(0.0, vr);
-      if (in_i) vs_i = std::fmax(vs_i, vsig);
-      if (in_j) gVsig_[j] = std::fmax(gVsig_[j], vsig);
+      if constexpr (D == 3) {
+        h01 += ca * e0 * k.dx1, A[1][js] += cb * e0 * k.dx1;
+        h02 += ca * e0 * k.dx2, A[2][js] += cb * e0 * k.dx2;
+        h10 += ca * e1 * k.dx0, A[3][js] += cb * e1 * k.dx0;
+        h11 += ca * e1 * k.dx1, A[4][js] += cb * e1 * k.dx1;
+        h12 += ca * e1 * k.dx2, A[5][js] += cb * e1 * k.dx2;
+        h20 += ca * e2 * k.dx0, A[6][js] += cb * e2 * k.dx0;
+        h21 += ca * e2 * k.dx1, A[7][js] += cb * e2 * k.dx1;
+        h22 += ca * e2 * k.dx2, A[8][js] += cb * e2 * k.dx2;
+      }
+      const double r = r2 * k.rinv, sgn_j = div[j] > 0 ? 1.0 : (div[j] < 0 ? -1.0 : 0.0);
+      r_i += sgn_j * m[j] * CWi * K::w(r * invHi); // the kernel vanishes outside its support
+      R[js] += sgn_i * mi * K::C * ipow<D>(invH[j]) * K::w(r * invH[j]);
+      const double vr = (d0 * k.dx0 + d1 * k.dx1 + d2 * k.dx2) * k.rinv;
+      const double vsig = 0.5 * (ci + c[j]) - (vr < 0.0 ? vr : 0.0); // >= 0
+      vsb[l] = in_i * vsig;
+      Vs[js] = Vs[js] > in_j * vsig ? Vs[js] : in_j * vsig;
     }
-    lap_i += 2.0 * mj / rho[j] * (ui - uu[j]) * wti;
-    gLap_[j] += 2.0 * mi / rhoi * (uu[j] - ui) * wtj;
-    if (in_i) am_i = std::fmax(am_i, al[j]);
-    if (in_j) gAmax_[j] = std::fmax(gAmax_[j], ali);
   }
-  for (int e = 0; e < DD; ++e) {
-    gDv_[e][i] += dv_i[e];
-    gT_[e][i] += t_i[e];
-    if (CD) gDa_[e][i] += da_i[e];
+  G[0][is] += g00, T[0][is] += t00;
+  if constexpr (D == 2) G[1][is] += g01, G[2][is] += g10, G[3][is] += g11, T[1][is] += t01, T[3][is] += t11;
+  if constexpr (D == 3) {
+    G[1][is] += g01, G[2][is] += g02, G[3][is] += g10, G[4][is] += g11, G[5][is] += g12;
+    G[6][is] += g20, G[7][is] += g21, G[8][is] += g22;
+    T[1][is] += t01, T[2][is] += t02, T[4][is] += t11, T[5][is] += t12, T[8][is] += t22;
   }
-  if (CD) gR_[i] += r_i, gVsig_[i] = std::fmax(gVsig_[i], vs_i);
-  gLap_[i] += lap_i;
-  gAmax_[i] = std::fmax(gAmax_[i], am_i);
+  if constexpr (FULL) {
+    double am_i = Am[is];
+    for (int l = 0; l < nlist; ++l) am_i = std::max(am_i, amb[l]);
+    Am[is] = am_i, Lap[is] += lap_i;
+  }
+  if constexpr (CD) {
+    A[0][is] += h00;
+    if constexpr (D == 2) A[1][is] += h01, A[2][is] += h10, A[3][is] += h11;
+    if constexpr (D == 3) {
+      A[1][is] += h01, A[2][is] += h02, A[3][is] += h10, A[4][is] += h11, A[5][is] += h12;
+      A[6][is] += h20, A[7][is] += h21, A[8][is] += h22;
+    }
+    double vs_i = Vs[is];
+    for (int l = 0; l < nlist; ++l) vs_i = std::max(vs_i, vsb[l]);
+    Vs[is] = vs_i, R[is] += r_i;
+  }
 }
 
 // -sph_gradient corrected: the moment matrices M_k = -sum_j V_j x_kj x_kj^T W'(H_k) / r (upper
@@ -1259,59 +1311,6 @@ void Hydro<D>::moment_pairs(int i, const int *list, int nlist) {
   if constexpr (D > 2) M02[i] += s02, M12[i] += s12, M22[i] += s22;
 }
 
-// -av_type vnr without a switch that needs the full gradient pass: only the sums D_i and T_i of the
-// matrix-corrected velocity gradient, for both particles of each pair (vectorised).
-template <int D>
-template <class K>
-void Hydro<D>::velocity_gradient_pairs(int i, const int *list, int nlist) {
-  const PairFrame f = pair_frame();
-  const double *v0 = fv_[0].data(), *v1 = fv_[D > 1 ? 1 : 0].data(), *v2 = fv_[D > 2 ? 2 : 0].data();
-  const double *m = fm_.data();
-  double *G[9], *T[9];
-  for (int e = 0; e < 9; ++e) G[e] = gDv_[e < D * D ? e : 0].data(), T[e] = gT_[e < D * D ? e : 0].data();
-  const double mi = m[i], vi0 = v0[i], vi1 = D > 1 ? v1[i] : 0.0, vi2 = D > 2 ? v2[i] : 0.0;
-  double g00 = 0, g01 = 0, g02 = 0, g10 = 0, g11 = 0, g12 = 0, g20 = 0, g21 = 0, g22 = 0;
-  double t00 = 0, t01 = 0, t02 = 0, t11 = 0, t12 = 0, t22 = 0;
-#pragma omp simd reduction(+ : g00, g01, g02, g10, g11, g12, g20, g21, g22, t00, t01, t02, t11, t12, t22)
-  for (int l = 0; l < nlist; ++l) {
-    const int j = list[l];
-    const PairKernel k = pair_kernel<K>(f, i, j);
-    const double ci = -m[j] * k.wi * k.rinv, cj = -mi * k.wj * k.rinv; // m W' / r at both supports
-    const double d0 = vi0 - v0[j], d1 = D > 1 ? vi1 - v1[j] : 0.0, d2 = D > 2 ? vi2 - v2[j] : 0.0;
-    g00 += ci * d0 * k.dx0, G[0][j] += cj * d0 * k.dx0;
-    t00 += ci * k.dx0 * k.dx0, T[0][j] += cj * k.dx0 * k.dx0;
-    if constexpr (D == 2) {
-      g01 += ci * d0 * k.dx1, G[1][j] += cj * d0 * k.dx1;
-      g10 += ci * d1 * k.dx0, G[2][j] += cj * d1 * k.dx0;
-      g11 += ci * d1 * k.dx1, G[3][j] += cj * d1 * k.dx1;
-      t01 += ci * k.dx0 * k.dx1, T[1][j] += cj * k.dx0 * k.dx1;
-      t11 += ci * k.dx1 * k.dx1, T[3][j] += cj * k.dx1 * k.dx1;
-    }
-    if constexpr (D == 3) {
-      g01 += ci * d0 * k.dx1, G[1][j] += cj * d0 * k.dx1;
-      g02 += ci * d0 * k.dx2, G[2][j] += cj * d0 * k.dx2;
-      g10 += ci * d1 * k.dx0, G[3][j] += cj * d1 * k.dx0;
-      g11 += ci * d1 * k.dx1, G[4][j] += cj * d1 * k.dx1;
-      g12 += ci * d1 * k.dx2, G[5][j] += cj * d1 * k.dx2;
-      g20 += ci * d2 * k.dx0, G[6][j] += cj * d2 * k.dx0;
-      g21 += ci * d2 * k.dx1, G[7][j] += cj * d2 * k.dx1;
-      g22 += ci * d2 * k.dx2, G[8][j] += cj * d2 * k.dx2;
-      t01 += ci * k.dx0 * k.dx1, T[1][j] += cj * k.dx0 * k.dx1;
-      t02 += ci * k.dx0 * k.dx2, T[2][j] += cj * k.dx0 * k.dx2;
-      t11 += ci * k.dx1 * k.dx1, T[4][j] += cj * k.dx1 * k.dx1;
-      t12 += ci * k.dx1 * k.dx2, T[5][j] += cj * k.dx1 * k.dx2;
-      t22 += ci * k.dx2 * k.dx2, T[8][j] += cj * k.dx2 * k.dx2;
-    }
-  }
-  G[0][i] += g00, T[0][i] += t00;
-  if constexpr (D == 2) G[1][i] += g01, G[2][i] += g10, G[3][i] += g11, T[1][i] += t01, T[3][i] += t11;
-  if constexpr (D == 3) {
-    G[1][i] += g01, G[2][i] += g02, G[3][i] += g10, G[4][i] += g11, G[5][i] += g12;
-    G[6][i] += g20, G[7][i] += g21, G[8][i] += g22;
-    T[1][i] += t01, T[2][i] += t02, T[4][i] += t11, T[5][i] += t12, T[8][i] += t22;
-  }
-}
-
 template <int D>
 template <class K>
 void Hydro<D>::gradient_pass() {
@@ -1339,33 +1338,29 @@ void Hydro<D>::gradient_pass() {
     }
   }
   const bool cd = cfg_.av_switch == AVSwitch::CullenDehnen;
-  for (int e = 0; e < D * D; ++e) {
-    gDv_[e].assign(n_raw_, 0.0), gT_[e].assign(n_raw_, 0.0);
-    if (cd) gDa_[e].assign(n_raw_, 0.0);
-  }
-  gR_.assign(n_raw_, 0.0), gLap_.assign(n_raw_, 0.0), gVsig_.assign(n_raw_, 0.0), gAmax_.assign(n_raw_, 0.0);
+  const int S = grad_stride_ = cd ? kGDa + D * D : kGDa;
+  grad_acc_.assign(static_cast<size_t>(S) * n_raw_, 0.0);
   if (cfg_.av_switch == AVSwitch::Compression && cfg_.av_directional)
     for (int a = 0; a < D; ++a) fn1_[a].assign(n_raw_, 0.0);
   for (int k = 0; k < n_raw_; ++k) { // self terms: R includes particle i itself, v_sig >= c_i
-    gR_[k] = (fdiv_[k] > 0 ? 1.0 : fdiv_[k] < 0 ? -1.0 : 0.0) * fm_[k] * K::C / ipow<D>(fH_[k]) * K::w0;
-    gVsig_[k] = fc_[k];
+    double *g = &grad_acc_[static_cast<size_t>(S) * k];
+    g[kGR] = (fdiv_[k] > 0 ? 1.0 : fdiv_[k] < 0 ? -1.0 : 0.0) * fm_[k] * K::C / ipow<D>(fH_[k]) * K::w0;
+    g[kGVs] = fc_[k];
   }
-  // Only the viscosity's div v is wanted: the lean pass, T symmetric (lower triangle copied after).
-  if (!full_gradients_) {
-    for (int i = 0; i < n_raw_; ++i) {
-      const int n = nbr_start_[i + 1] - nbr_start_[i];
-      if (n) velocity_gradient_pairs<K>(i, &nbr_list_[nbr_start_[i]], n);
-    }
-    for (int a = 0; a < D; ++a)
-      for (int b = 0; b < a; ++b) gT_[a * D + b] = gT_[b * D + a];
-    PetscLogEventEnd(log_events().force, 0, 0, 0, 0);
-    return;
-  }
+  // the sums each module needs: the Laplacian of u for SPHENIX conduction, the CD terms for that switch
+  const int mode = (cfg_.ac_type == ACType::Sphenix ? 1 : 0) | (cd ? 2 : 0);
   for (int i = 0; i < n_raw_; ++i) {
     const int n = nbr_start_[i + 1] - nbr_start_[i];
     if (!n) continue;
-    if (cd) gradient_pairs<K, true>(i, &nbr_list_[nbr_start_[i]], n);
-    else gradient_pairs<K, false>(i, &nbr_list_[nbr_start_[i]], n);
+    const int *list = &nbr_list_[nbr_start_[i]];
+    if (mode == 0)
+      gradient_pairs<K, 0>(i, list, n);
+    else if (mode == 1)
+      gradient_pairs<K, 1>(i, list, n);
+    else if (mode == 2)
+      gradient_pairs<K, 2>(i, list, n);
+    else
+      gradient_pairs<K, 3>(i, list, n);
   }
   PetscLogEventEnd(log_events().force, 0, 0, 0, 0);
 }
@@ -1374,7 +1369,10 @@ void Hydro<D>::gradient_pass() {
 template <int D> void Hydro<D>::finish_gradients(int k, HydroOutput &out, int i) {
   constexpr int DD = D * D;
   double Dm[DD], T[DD], Ti[DD], G[DD] = {}, Ga[DD] = {};
-  for (int e = 0; e < DD; ++e) Dm[e] = gDv_[e][k], T[e] = gT_[e][k];
+  const double *g = &grad_acc_[static_cast<size_t>(grad_stride_) * k];
+  for (int a = 0; a < D; ++a) // T is symmetric: the pairs filled its upper triangle
+    for (int b = 0; b < D; ++b)
+      Dm[a * D + b] = g[kGDv + a * D + b], T[a * D + b] = g[kGT + std::min(a, b) * D + std::max(a, b)];
   const bool ok = invert_matrix(D, T, Ti);
   if (ok)
     for (int a = 0; a < D; ++a)
@@ -1404,10 +1402,11 @@ template <int D> void Hydro<D>::finish_gradients(int k, HydroOutput &out, int i)
     if (ok)
       for (int a = 0; a < D; ++a)
         for (int b = 0; b < D; ++b)
-          for (int c = 0; c < D; ++c) Ga[a * D + b] += gDa_[a * D + c][k] * Ti[c * D + b];
-    const double R = gR_[k] / frho_[k];
-    if (out.alpha_loc) out.alpha_loc[i] = ok ? cullen_dehnen_alpha_loc(D, G, Ga, R, gVsig_[k], H, cfg_.av_alpha_max) : 0.0;
-    if (out.vsig_cd) out.vsig_cd[i] = gVsig_[k];
+          for (int c = 0; c < D; ++c) Ga[a * D + b] += g[kGDa + a * D + c] * Ti[c * D + b];
+    const double R = g[kGR] / frho_[k];
+    if (out.alpha_loc)
+      out.alpha_loc[i] = ok ? cullen_dehnen_alpha_loc(D, G, Ga, R, g[kGVs], H, cfg_.av_alpha_max) : 0.0;
+    if (out.vsig_cd) out.vsig_cd[i] = g[kGVs];
   }
   if (cfg_.av_switch == AVSwitch::Compression) {
     const CompressionIndicator ci = compression_indicator(D, G, cs, H, cfg_.compression_epsilon);
@@ -1416,8 +1415,8 @@ template <int D> void Hydro<D>::finish_gradients(int k, HydroOutput &out, int i)
     if (cfg_.av_directional)
       for (int a = 0; a < D; ++a) fn1_[a][k] = ci.n1[a];
   }
-  if (out.laplace_u) out.laplace_u[i] = gLap_[k];
-  if (out.alpha_max_ngb) out.alpha_max_ngb[i] = gAmax_[k];
+  if (out.laplace_u) out.laplace_u[i] = g[kGLap];
+  if (out.alpha_max_ngb) out.alpha_max_ngb[i] = g[kGAm];
 }
 
 // Sends nc per-particle fields f[0..nc) of the owned particles to their halo ghosts and sets the

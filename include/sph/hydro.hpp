@@ -141,9 +141,8 @@ private:
   };
   template <class K> static PairKernel pair_kernel(const PairFrame &f, int i, int j);
   template <class K> void gradient_pass();
-  template <class K, bool CD> void gradient_pairs(int i, const int *list, int n);
+  template <class K, int MODE> void gradient_pairs(int i, const int *list, int n);
   template <class K> void moment_pairs(int i, const int *list, int n);
-  template <class K> void velocity_gradient_pairs(int i, const int *list, int n);
   void finish_gradients(int k, HydroOutput &out, int owned_index);
   PetscErrorCode exchange_normals();
   template <class Sign> PetscErrorCode send_to_ghosts(std::vector<double> *f, int nc, Sign &&sign);
@@ -196,8 +195,14 @@ private:
   std::vector<double> fQ_; // -av_type vnr: each particle's viscous pressure over rho^2
   std::vector<double> fB_; // -eos_ambient_pressure: each particle's coefficient A P_b / P (SSPH P_b / rho^2)
   std::vector<double> sS_, sSq_, sRho_, sDrho_, sDiv_, sCurl_[3], sCount_, sU_, sdU_;
-  // gradient-pass accumulators (D x D matrices by component, plus scalars)
-  std::vector<double> gDv_[D * D], gT_[D * D], gDa_[D * D], gR_, gLap_, gVsig_, gAmax_;
+  // gradient-pass accumulators, one record of grad_stride_ doubles per frame particle (a pair's
+  // contributions to its partner land in one record, not in as many arrays): D v (D x D), T (upper
+  // triangle), R, the Laplacian of u, the CD signal velocity, the largest neighbour alpha and, for
+  // Cullen-Dehnen only, D a (D x D)
+  static constexpr int kGDv = 0, kGT = D * D, kGR = 2 * D * D, kGLap = kGR + 1, kGVs = kGR + 2,
+                       kGAm = kGR + 3, kGDa = kGR + 4;
+  std::vector<double> grad_acc_;
+  int grad_stride_ = kGDa;
   // -sph_gradient corrected: moment matrix M_i = -sum_j V_j x_ij x_ij^T W'_ij / r (H_i) (V = m / rho,
   // DISPH U / q) and its
   // inverse L_i (identity where M is near-singular), per frame particle (ghosts by exchange)
