@@ -1169,7 +1169,9 @@ void Hydro<D>::gradient_pairs(int i, const int *list, int nlist) {
   const double *p0 = fap_[0].data(), *p1 = fap_[D > 1 ? 1 : 0].data(), *p2 = fap_[D > 2 ? 2 : 0].data();
   const double *m = fm_.data(), *H2 = fH2_.data(), *invH = f.invH, *rho = frho_.data(), *uu = fu_.data();
   const double *c = fc_.data(), *div = fdiv_.data(), *al = falpha_.data();
-  constexpr int S = CD ? kGDa + D * D : kGDa; // the record stride, grad_stride_
+  // the record stride, grad_stride_ (int offsets for the vector scatters: S n_raw_ < 2^31, i.e. up to
+  // 69 million frame particles per rank, far beyond memory here)
+  constexpr int S = CD ? kGDa + D * D : kGDa;
   double *acc = grad_acc_.data(), *G[9], *T[9], *A[9];
   for (int e = 0; e < 9; ++e) {
     const int s = e < D * D ? e : 0;
@@ -1524,9 +1526,8 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
   PetscFunctionBeginUser;
   PetscCall(load_owned(in));
   const bool vnr = cfg_.av_type == AVType::VNR;
-  full_gradients_ = cfg_.av_switch == AVSwitch::CullenDehnen || cfg_.av_switch == AVSwitch::Compression ||
-                    cfg_.ac_type == ACType::Sphenix;
-  need_gradients_ = full_gradients_ || vnr;
+  need_gradients_ = vnr || cfg_.av_switch == AVSwitch::CullenDehnen ||
+                    cfg_.av_switch == AVSwitch::Compression || cfg_.ac_type == ACType::Sphenix;
   const bool corrected = cfg_.gradient != GradientType::Kernel;
   stats_.halo_retries = 0;
   stats_.density_candidates = 0;

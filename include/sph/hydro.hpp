@@ -207,9 +207,8 @@ private:
   // DISPH U / q) and its
   // inverse L_i (identity where M is near-singular), per frame particle (ghosts by exchange)
   std::vector<double> gM_[D * D], fL_[D * D], fvol_;
-  // need_gradients_: a gradient pass with finish_gradients; full_gradients_: the switches' full pass
-  // (otherwise only the velocity gradient, for -av_type vnr)
-  bool need_gradients_ = false, full_gradients_ = false, lists_final_ = false;
+  // need_gradients_: a gradient pass with finish_gradients (a switch, SPHENIX conduction or vnr)
+  bool need_gradients_ = false, lists_final_ = false;
   void ensure_lists();
   void lists_at_support();
   std::vector<int> gather_idx_;
