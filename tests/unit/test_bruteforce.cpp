@@ -1,5 +1,7 @@
 // The production cell/list loops against an O(N^2) sum over explicit periodic or mirror images
-// (STYLE §5): density, grad-h factor, div/curl v, accelerations and du/dt to 1e-12 relative, for
+// (STYLE §5): density, grad-h factor, div/curl v, accelerations and du/dt to 1e-12 relative (and the
+// gradient pass: grad v, the Cullen-Dehnen signal velocity and local alpha, the Laplacian of u and the
+// largest neighbour alpha of SPHENIX conduction), for
 // randomly perturbed particles with varying masses and smoothing lengths, in 1-D, 2-D and 3-D,
 // periodic and between reflecting walls. Runs on any number of ranks (results are gathered).
 #include <gtest/gtest.h>
@@ -289,6 +291,14 @@ template <int D, class K> void run_case(const CaseSetup &s) {
   double RdV = 0; // rate of the total volume sum m/rho (SSPH) or U/q (DISPH): m du/dt = -P dV/dt
   const double Pb = s.ambient;
   std::vector<double> RG(static_cast<size_t>(D) * D * N, 0.0), RT(static_cast<size_t>(D) * D * N, 0.0), Rlap(N, 0.0);
+  // Cullen-Dehnen sums: the previous accelerations' D (as for v), the limiter sum
+  // R_i = sum_j sign(div_j) m_j W(H_i) (self included), the CD signal velocity (>= c_i); SPHENIX
+  // conduction: the largest neighbour alpha.
+  std::vector<double> RDa(static_cast<size_t>(D) * D * N, 0.0), RR(N), Rvcd(N), Ramax(N, 0.0);
+  for (int i = 0; i < N; ++i) {
+    RR[i] = (Rdiv[i] > 0 ? 1.0 : -1.0) * M[i] * K::C / std::pow(gH[i], D) * K::w(0.0);
+    Rvcd[i] = Rc[i];
+  }
   for (int i = 0; i < N; ++i) {
     const double Hi = gH[i], Ai = AW[i];
     for (const Image &im : img) {
@@ -337,6 +347,15 @@ template <int D, class K> void run_case(const CaseSetup &s) {
             RT[D * D * i + D * a + b] -= mj * d[a] * d[b] * wi / r;
           }
       if (r < Hi) Rlap[i] += 2.0 * mj / Rrho[j] * (U[i] - U[j]) * wi / r;
+      if (s.per_particle_alpha && r < Hi) {
+        for (int a = 0; a < D; ++a) { // mirror images carry reflected accelerations
+          const double da = AP[3 * i + a] - ((im.refl >> a & 1) ? -1.0 : 1.0) * AP[3 * j + a];
+          for (int b = 0; b < D; ++b) RDa[D * D * i + D * a + b] -= mj * da * d[b] * wi / r;
+        }
+        RR[i] += (Rdiv[j] > 0 ? 1.0 : -1.0) * mj * K::C / std::pow(Hi, D) * K::w(r / Hi);
+        Rvcd[i] = std::max(Rvcd[i], 0.5 * (Rc[i] + Rc[j]) - std::min(0.0, vr));
+      }
+      if (s.ac == ACType::Sphenix && r < Hi) Ramax[i] = std::max(Ramax[i], AL[j]);
       if (s.ac == ACType::Price08) {
         const double rb = 0.5 * (Rrho[i] + Rrho[j]);
         dui += mj * cfg.ac_alpha * std::sqrt(std::fabs(RP[i] - RP[j]) / rb) * (U[i] - U[j]) * 0.5 * (wi + wj) / rb;
@@ -394,9 +413,26 @@ template <int D, class K> void run_case(const CaseSetup &s) {
           for (int c2 = 0; c2 < D; ++c2) Rgv[D * D * i + D * a + b] += RG[D * D * i + D * a + c2] * Ti[D * c2 + b];
     }
     EXPECT_LT(rel(ggv, Rgv), 1e-11) << "matrix-corrected velocity gradient";
+    // the switch's local alpha from the reference sums (D a T^-1, R / rho, v_sig): exercises the
+    // acceleration gradient, the limiter and the signal velocity of the gradient pass
+    std::vector<double> Raloc(N);
+    for (int i = 0; i < N; ++i) {
+      double Ti[9], Ga[9] = {};
+      ASSERT_TRUE(invert_matrix(D, &RT[D * D * i], Ti));
+      for (int a = 0; a < D; ++a)
+        for (int b = 0; b < D; ++b)
+          for (int c2 = 0; c2 < D; ++c2) Ga[D * a + b] += RDa[D * D * i + D * a + c2] * Ti[D * c2 + b];
+      Raloc[i] =
+          cullen_dehnen_alpha_loc(D, &Rgv[D * D * i], Ga, RR[i] / Rrho[i], Rvcd[i], gH[i], cfg.av_alpha_max);
+    }
+    EXPECT_LT(rel(gather(vcd, 1), Rvcd), 1e-12) << "Cullen-Dehnen signal velocity";
+    EXPECT_LT(rel(gather(aloc, 1), Raloc), 1e-9) << "Cullen-Dehnen local alpha";
+    const long nz = std::count_if(Raloc.begin(), Raloc.end(), [](double a) { return a > 1e-6; });
+    EXPECT_GT(nz, N / 10) << "the local alpha is not exercised";
   }
   if (s.ac == ACType::Sphenix) {
     EXPECT_LT(rel(glap, Rlap), 1e-12) << "Laplacian of u";
+    EXPECT_EQ(rel(gather(amax, 1), Ramax), 0.0) << "largest neighbour alpha";
   }
 
   // Smoothing lengths vary (the test must exercise the per-particle H).
@@ -454,6 +490,8 @@ INSTANTIATE_TEST_SUITE_P(
                       std::make_tuple(1, 0, true, 1, 1, 1, false, 0.0, 0), std::make_tuple(2, 0, true, 1, 1, 2, true, 0.0, 0),
                       std::make_tuple(2, 3, false, 2, 0, 2, true, 0.0, 0), std::make_tuple(3, 0, true, 1, 1, 0, true, 0.0, 0),
                       std::make_tuple(3, 3, false, 1, 0, 1, false, 0.0, 0), std::make_tuple(3, 0, true, 1, 0, 2, true, 0.0, 0),
+                      // SPHENIX conduction without the Cullen-Dehnen terms (periodic, walls)
+                      std::make_tuple(2, 0, true, 1, 0, 2, false, 0.0, 0), std::make_tuple(3, 3, false, 1, 1, 2, false, 0.0, 0),
                       // ambient pressure (SSPH and DISPH, periodic and between walls)
                       std::make_tuple(2, 0, true, 1, 0, 0, false, 0.9, 0), std::make_tuple(2, 3, false, 1, 1, 0, false, 0.5, 0),
                       std::make_tuple(3, 0, true, 1, 1, 0, true, 0.7, 0), std::make_tuple(1, 0, true, 2, 0, 1, false, 1.3, 0),
