@@ -1152,6 +1152,31 @@ void Hydro<D>::force_pass() {
   PetscLogEventEnd(log_events().force, 0, 0, 0, 0);
 }
 
+// One pair's share of D = -sum m (e_i - e_j) x_ij^T W' / r for a vector field e (velocity, previous
+// acceleration): into i's row-major sums s (kept as scalars so that the pair loop's reduction
+// vectorises) and into j's record P[.][js]. ca, cb: -m_j W'_i / r and -m_i W'_j / r; de = e_i - e_j.
+template <int D, class PK>
+inline void outer_pair(double &s00, double &s01, double &s02, double &s10, double &s11, double &s12,
+                       double &s20, double &s21, double &s22, double *const *P, int js, double ca, double cb,
+                       double de0, double de1, double de2, const PK &k) {
+  s00 += ca * de0 * k.dx0, P[0][js] += cb * de0 * k.dx0;
+  if constexpr (D == 2) {
+    s01 += ca * de0 * k.dx1, P[1][js] += cb * de0 * k.dx1;
+    s10 += ca * de1 * k.dx0, P[2][js] += cb * de1 * k.dx0;
+    s11 += ca * de1 * k.dx1, P[3][js] += cb * de1 * k.dx1;
+  }
+  if constexpr (D == 3) {
+    s01 += ca * de0 * k.dx1, P[1][js] += cb * de0 * k.dx1;
+    s02 += ca * de0 * k.dx2, P[2][js] += cb * de0 * k.dx2;
+    s10 += ca * de1 * k.dx0, P[3][js] += cb * de1 * k.dx0;
+    s11 += ca * de1 * k.dx1, P[4][js] += cb * de1 * k.dx1;
+    s12 += ca * de1 * k.dx2, P[5][js] += cb * de1 * k.dx2;
+    s20 += ca * de2 * k.dx0, P[6][js] += cb * de2 * k.dx0;
+    s21 += ca * de2 * k.dx1, P[7][js] += cb * de2 * k.dx1;
+    s22 += ca * de2 * k.dx2, P[8][js] += cb * de2 * k.dx2;
+  }
+}
+
 // Gradient pass over the partner lists at the converged H, for both particles of each pair
 // (vectorised): the matrix-corrected estimators of Cullen & Dehnen (2010), METHODS §4.5,
 //   D_i = -sum_j m_j v_ij x_ij^T w~_ij, T_i = -sum_j m_j x_ij x_ij^T w~_ij, grad v = D T^-1
@@ -1197,24 +1222,13 @@ void Hydro<D>::gradient_pairs(int i, const int *list, int nlist) {
     const PairKernel k = pair_kernel<K>(f, i, j);
     const double ca = -m[j] * k.wi * k.rinv, cb = -mi * k.wj * k.rinv; // m W' / r at both supports
     const double d0 = vi0 - v0[j], d1 = D > 1 ? vi1 - v1[j] : 0.0, d2 = D > 2 ? vi2 - v2[j] : 0.0;
-    g00 += ca * d0 * k.dx0, G[0][js] += cb * d0 * k.dx0;
+    outer_pair<D>(g00, g01, g02, g10, g11, g12, g20, g21, g22, G, js, ca, cb, d0, d1, d2, k);
     t00 += ca * k.dx0 * k.dx0, T[0][js] += cb * k.dx0 * k.dx0;
     if constexpr (D == 2) {
-      g01 += ca * d0 * k.dx1, G[1][js] += cb * d0 * k.dx1;
-      g10 += ca * d1 * k.dx0, G[2][js] += cb * d1 * k.dx0;
-      g11 += ca * d1 * k.dx1, G[3][js] += cb * d1 * k.dx1;
       t01 += ca * k.dx0 * k.dx1, T[1][js] += cb * k.dx0 * k.dx1;
       t11 += ca * k.dx1 * k.dx1, T[3][js] += cb * k.dx1 * k.dx1;
     }
     if constexpr (D == 3) {
-      g01 += ca * d0 * k.dx1, G[1][js] += cb * d0 * k.dx1;
-      g02 += ca * d0 * k.dx2, G[2][js] += cb * d0 * k.dx2;
-      g10 += ca * d1 * k.dx0, G[3][js] += cb * d1 * k.dx0;
-      g11 += ca * d1 * k.dx1, G[4][js] += cb * d1 * k.dx1;
-      g12 += ca * d1 * k.dx2, G[5][js] += cb * d1 * k.dx2;
-      g20 += ca * d2 * k.dx0, G[6][js] += cb * d2 * k.dx0;
-      g21 += ca * d2 * k.dx1, G[7][js] += cb * d2 * k.dx1;
-      g22 += ca * d2 * k.dx2, G[8][js] += cb * d2 * k.dx2;
       t01 += ca * k.dx0 * k.dx1, T[1][js] += cb * k.dx0 * k.dx1;
       t02 += ca * k.dx0 * k.dx2, T[2][js] += cb * k.dx0 * k.dx2;
       t11 += ca * k.dx1 * k.dx1, T[4][js] += cb * k.dx1 * k.dx1;
@@ -1231,22 +1245,7 @@ void Hydro<D>::gradient_pairs(int i, const int *list, int nlist) {
     }
     if constexpr (CD) {
       const double e0 = pi0 - p0[j], e1 = D > 1 ? pi1 - p1[j] : 0.0, e2 = D > 2 ? pi2 - p2[j] : 0.0;
-      h00 += ca * e0 * k.dx0, A[0][js] += cb * e0 * k.dx0;
-      if constexpr (D == 2) {
-        h01 += ca * e0 * k.dx1, A[1][js] += cb * e0 * k.dx1;
-        h10 += ca * e1 * k.dx0, A[2][js] += cb * e1 * k.dx0;
-        h11 += ca * e1 * k.dx1, A[3][js] += cb * e1 * k.dx1;
-      }
-      if constexpr (D == 3) {
-        h01 += ca * e0 * k.dx1, A[1][js] += cb * e0 * k.dx1;
-        h02 += ca * e0 * k.dx2, A[2][js] += cb * e0 * k.dx2;
-        h10 += ca * e1 * k.dx0, A[3][js] += cb * e1 * k.dx0;
-        h11 += ca * e1 * k.dx1, A[4][js] += cb * e1 * k.dx1;
-        h12 += ca * e1 * k.dx2, A[5][js] += cb * e1 * k.dx2;
-        h20 += ca * e2 * k.dx0, A[6][js] += cb * e2 * k.dx0;
-        h21 += ca * e2 * k.dx1, A[7][js] += cb * e2 * k.dx1;
-        h22 += ca * e2 * k.dx2, A[8][js] += cb * e2 * k.dx2;
-      }
+      outer_pair<D>(h00, h01, h02, h10, h11, h12, h20, h21, h22, A, js, ca, cb, e0, e1, e2, k);
       const double r = r2 * k.rinv, sgn_j = div[j] > 0 ? 1.0 : (div[j] < 0 ? -1.0 : 0.0);
       r_i += sgn_j * m[j] * CWi * K::w(r * invHi); // the kernel vanishes outside its support
       R[js] += sgn_i * mi * K::C * ipow<D>(invH[j]) * K::w(r * invH[j]);
