@@ -794,6 +794,20 @@ void Hydro<D>::force_pairs(int i, const int *list, int nlist) {
   const double *Q = AV == 4 ? fQ_.data() : nullptr; // vnr: viscous pressure over rho^2
   const double Qi = AV == 4 ? Q[i] : 0.0;
   constexpr bool directional = AV == 3; // Monaghan-97 form along the compression axes
+  constexpr bool rec = AV == 5 || AV == 6; // -av_reconstruct linear (Monaghan-97 or mg form)
+  constexpr int NS = D * (D + 1) / 2;
+  const double *G0 = rec ? fGs_[0].data() : nullptr, *G1 = rec ? fGs_[NS > 1 ? 1 : 0].data() : nullptr,
+               *G2 = rec ? fGs_[NS > 2 ? 2 : 0].data() : nullptr,
+               *G3 = rec ? fGs_[NS > 3 ? 3 : 0].data() : nullptr,
+               *G4 = rec ? fGs_[NS > 4 ? 4 : 0].data() : nullptr,
+               *G5 = rec ? fGs_[NS > 5 ? 5 : 0].data() : nullptr;
+  const double *spc = rec ? fspc_.data() : nullptr;
+  // i's symmetric gradient: 1-D (xx); 2-D (xx, xy, yy); 3-D (xx, xy, xz, yy, yz, zz)
+  const double gi0 = rec ? G0[i] : 0.0, gi1 = rec && NS > 1 ? G1[i] : 0.0, gi2 = rec && NS > 2 ? G2[i] : 0.0,
+               gi3 = rec && NS > 3 ? G3[i] : 0.0, gi4 = rec && NS > 4 ? G4[i] : 0.0,
+               gi5 = rec && NS > 5 ? G5[i] : 0.0;
+  const double spci = rec ? spc[i] : 0.0;
+  (void)gi0, (void)gi1, (void)gi2, (void)gi3, (void)gi4, (void)gi5, (void)spci;
   const double noncentral = cfg_.av_torque_correction ? 0.0 : 1.0;
   const double *n0 = directional ? fn1_[0].data() : nullptr, *n1 = directional ? fn1_[D > 1 ? 1 : 0].data() : nullptr,
                *n2 = directional ? fn1_[D > 2 ? 2 : 0].data() : nullptr;
@@ -851,12 +865,41 @@ void Hydro<D>::force_pairs(int i, const int *list, int nlist) {
       const double sw = 0.5 * (Bi + B[j]);
       const double alj = al[j];
       const double alpha_ij = 0.5 * (ali + alj) * sw;
+      double wv = w; // the approach speed the viscosity sees
+      if constexpr (rec) {
+        // Velocities reconstructed linearly to the pair midpoint, v_i - G_i x_ij / 2 and v_j + G_j x_ij / 2
+        // (Frontiere, Raskin & Owen 2017; Rosswog 2020; not in METHODS): along xhat the jump becomes
+        // vr - phi (q_i + q_j) / (2 r) with q = x_ij . G x_ij, zero for a linear flow. The van Leer
+        // limiter phi = 4 q_i q_j / (q_i + q_j)^2 (0 where the slopes disagree in sign) keeps the full
+        // jump at particle-scale noise and shocks; it fades out (a rational exp(-z^2)) for pairs closer
+        // than the mean spacing s, z = (s - r) / (0.2 h), h = H / 2, so that particles cannot interpenetrate.
+        double qi, qj;
+        if constexpr (D == 1) {
+          qi = gi0 * dx0 * dx0, qj = G0[j] * dx0 * dx0;
+        } else if constexpr (D == 2) {
+          qi = gi0 * dx0 * dx0 + 2.0 * gi1 * dx0 * dx1 + gi2 * dx1 * dx1;
+          qj = G0[j] * dx0 * dx0 + 2.0 * G1[j] * dx0 * dx1 + G2[j] * dx1 * dx1;
+        } else {
+          qi = gi0 * dx0 * dx0 + gi3 * dx1 * dx1 + gi5 * dx2 * dx2 +
+               2.0 * (gi1 * dx0 * dx1 + gi2 * dx0 * dx2 + gi4 * dx1 * dx2);
+          qj = G0[j] * dx0 * dx0 + G3[j] * dx1 * dx1 + G5[j] * dx2 * dx2 +
+               2.0 * (G1[j] * dx0 * dx1 + G2[j] * dx0 * dx2 + G4[j] * dx1 * dx2);
+        }
+        const double qs = qi + qj, qq = qi * qj;
+        const double phi = qq > 0.0 ? 4.0 * qq / (qs * qs) : 0.0;
+        const double s = spci > spc[j] ? spci : spc[j], Hm = Hi > H[j] ? Hi : H[j];
+        double z = (s - r) / (0.1 * Hm);
+        z = z > 0.0 ? z * z : 0.0;
+        const double fade = 1.0 / (1.0 + z * (1.0 + z * (0.5 + z * (1.0 / 6.0))));
+        const double vrr = vr - phi * fade * 0.5 * qs * rinv;
+        wv = vrr < 0.0 ? vrr : 0.0;
+      }
       double Pi;
-      if constexpr (AV == 1 || AV == 3) {
-        Pi = -alpha_ij * (ci + cj - beta * w) * w / (rhoi + rho[j]);
+      if constexpr (AV == 1 || AV == 3 || AV == 5) {
+        Pi = -alpha_ij * (ci + cj - beta * wv) * wv / (rhoi + rho[j]);
       } else {
         const double hbar = 0.25 * (Hi + H[j]);
-        const double mu = hbar * w * r / (r2s + 0.01 * hbar * hbar);
+        const double mu = hbar * wv * r / (r2s + 0.01 * hbar * hbar);
         Pi = 2.0 * (-alpha_ij * 0.5 * (ci + cj) * mu + beta * sw * mu * mu) / (rhoi + rho[j]);
       }
       double q = Pi * gbar;
@@ -1135,7 +1178,15 @@ void Hydro<D>::force_pass() {
     else run(av_tag, std::integral_constant<int, 2>{});
   };
   const bool directional = cfg_.av_switch == AVSwitch::Compression && cfg_.av_directional;
+  if (cfg_.av_reconstruct) { // the midpoint reconstruction's mean spacings
+    fspc_.resize(n_raw_);
+    for (int k = 0; k < n_raw_; ++k) fspc_[k] = std::pow(fm_[k] / frho_[k], 1.0 / D);
+  }
   if (cfg_.av_type == AVType::None) run_ac(std::integral_constant<int, 0>{});
+  else if (cfg_.av_reconstruct && cfg_.av_type == AVType::Monaghan97)
+    run_ac(std::integral_constant<int, 5>{});
+  else if (cfg_.av_reconstruct)
+    run_ac(std::integral_constant<int, 6>{});
   else if (cfg_.av_type == AVType::Monaghan97 && directional) run_ac(std::integral_constant<int, 3>{});
   else if (cfg_.av_type == AVType::Monaghan97) run_ac(std::integral_constant<int, 1>{});
   else if (cfg_.av_type == AVType::VNR) run_ac(std::integral_constant<int, 4>{});
@@ -1381,6 +1432,11 @@ template <int D> void Hydro<D>::finish_gradients(int k, HydroOutput &out, int i)
         for (int c = 0; c < D; ++c) G[a * D + b] += Dm[a * D + c] * Ti[c * D + b];
   if (out.grad_v)
     for (int e = 0; e < DD; ++e) out.grad_v[DD * i + e] = G[e];
+  if (cfg_.av_reconstruct) {
+    int n = 0;
+    for (int a = 0; a < D; ++a)
+      for (int b = a; b < D; ++b) fGs_[n++][k] = 0.5 * (G[a * D + b] + G[b * D + a]);
+  }
   const double H = fH_[k], cs = fc_[k];
   if (cfg_.av_type == AVType::VNR) {
     // q = alpha B rho h |div v| (c + beta h |div v|) where div v < 0, h = H / 2 (the von Neumann-
@@ -1525,7 +1581,7 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
   PetscFunctionBeginUser;
   PetscCall(load_owned(in));
   const bool vnr = cfg_.av_type == AVType::VNR;
-  need_gradients_ = vnr || cfg_.av_switch == AVSwitch::CullenDehnen ||
+  need_gradients_ = vnr || cfg_.av_switch == AVSwitch::CullenDehnen || cfg_.av_reconstruct ||
                     cfg_.av_switch == AVSwitch::Compression || cfg_.ac_type == ACType::Sphenix;
   const bool corrected = cfg_.gradient != GradientType::Kernel;
   stats_.halo_retries = 0;
@@ -1591,9 +1647,19 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
       this->template gradient_pass<K>();
     });
     if (vnr) fQ_.assign(n_raw_, 0.0);
+    if (cfg_.av_reconstruct)
+      for (auto &f : fGs_) f.assign(n_raw_, 0.0);
     if (need_gradients_)
       for (int i = 0; i < n_own_; ++i) finish_gradients(frame_of_[i], out, i);
     if (vnr) PetscCall(send_to_ghosts(&fQ_, 1, [](int, int) { return 1.0; }));
+    if (cfg_.av_reconstruct) { // a mirror image's gradient is S G S: component (a, b) flips with s_a s_b
+      int ca[D * (D + 1) / 2], cb[D * (D + 1) / 2], n = 0;
+      for (int a = 0; a < D; ++a)
+        for (int b = a; b < D; ++b) ca[n] = a, cb[n] = b, ++n;
+      PetscCall(send_to_ghosts(fGs_, n, [&](int c, int axes) {
+        return ((axes >> ca[c] & 1) ^ (axes >> cb[c] & 1)) ? -1.0 : 1.0;
+      }));
+    }
     // Both particles' compression axes enter every pair (ghosts included), with or without the
     // torque correction.
     if (cfg_.av_switch == AVSwitch::Compression && cfg_.av_directional) PetscCall(exchange_normals());

@@ -97,6 +97,9 @@ struct Config {
   double av_alpha_initial = 0.1;
   bool av_directional = false;       // compression switch: viscosity along the compression axis only
   bool av_torque_correction = true;  // ... with its directional pair force projected on x_ij (central)
+  // -av_reconstruct linear: the pair viscosity sees the velocities reconstructed to the pair midpoint
+  // with the matrix-corrected gradients and a van Leer limiter (not in METHODS; README)
+  bool av_reconstruct = false;
   double compression_epsilon = 0.01; // eps c/H floor in the compression indicator
   double compression_on = 2.0, compression_off = 1.0, mach_on = 0.1, mach_off = 0.03;
   // artificial conduction (METHODS §4.7)

@@ -193,6 +193,9 @@ private:
   // (m for SSPH, U = m u for DISPH), A its pressure factor (P/rho^2, or (gamma-1) u / q)
   std::vector<double> fH2_, finvH_, fdWf_, fA_, finvm_, fX_, finvX_, fq_, falphaD_, fap_[D], fn1_[D], fpv_[D];
   std::vector<double> fQ_; // -av_type vnr: each particle's viscous pressure over rho^2
+  // -av_reconstruct linear: the symmetric part of each particle's velocity gradient (upper triangle,
+  // row by row) and its mean spacing (m / rho)^(1/D)
+  std::vector<double> fGs_[D * (D + 1) / 2], fspc_;
   std::vector<double> fB_; // -eos_ambient_pressure: each particle's coefficient A P_b / P (SSPH P_b / rho^2)
   std::vector<double> sS_, sSq_, sRho_, sDrho_, sDiv_, sCurl_[3], sCount_, sU_, sdU_;
   // gradient-pass accumulators, one record of grad_stride_ doubles per frame particle (a pair's

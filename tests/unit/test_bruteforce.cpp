@@ -29,6 +29,7 @@ struct CaseSetup {
   bool per_particle_alpha = false; // alpha from the state (time-dependent switches)
   double ambient = 0.0;            // -eos_ambient_pressure P_b
   GradientType gradient = GradientType::Kernel;
+  bool reconstruct = false; // -av_reconstruct linear
 };
 
 struct Image {
@@ -58,6 +59,7 @@ template <int D, class K> void run_case(const CaseSetup &s) {
   cfg.ac_alpha = 0.7;
   cfg.ambient_pressure = s.ambient;
   cfg.gradient = s.gradient;
+  cfg.av_reconstruct = s.reconstruct;
   // vnr: a high isotropy threshold so that the blend of corrected and kernel div v is exercised
   if (s.av == AVType::VNR) cfg.gradient_isotropy = D == 3 ? 0.99 : 0.95;
   // With per-particle alpha the Cullen-Dehnen switch is on: its gradient pass is checked too
@@ -280,6 +282,29 @@ template <int D, class K> void run_case(const CaseSetup &s) {
     }
   }
 
+  // -av_reconstruct linear: each particle's matrix-corrected grad v = D T^-1 (zero where T is singular)
+  // and mean spacing (m / rho)^(1/D).
+  std::vector<double> RGr(static_cast<size_t>(D) * D * N, 0.0), Rspc(N);
+  for (int i = 0; s.reconstruct && i < N; ++i) {
+    const double Hi = gH[i];
+    double Gd[9] = {}, Tm[9] = {}, Ti[9];
+    for (const Image &im : img) {
+      double d[3] = {0, 0, 0}, dv[3] = {0, 0, 0}, r2 = 0;
+      for (int a = 0; a < D; ++a) d[a] = X[3 * i + a] - im.x[a], dv[a] = V[3 * i + a] - im.v[a], r2 += d[a] * d[a];
+      const double r = std::sqrt(r2);
+      if (r == 0 || r >= Hi) continue;
+      const double wt = M[im.src] * K::C / std::pow(Hi, D + 1) * K::dw(r / Hi) / r;
+      for (int a = 0; a < D; ++a)
+        for (int b = 0; b < D; ++b) Gd[D * a + b] -= dv[a] * d[b] * wt, Tm[D * a + b] -= d[a] * d[b] * wt;
+    }
+    ASSERT_TRUE(invert_matrix(D, Tm, Ti));
+    for (int a = 0; a < D; ++a)
+      for (int b = 0; b < D; ++b)
+        for (int c2 = 0; c2 < D; ++c2) RGr[D * D * i + D * a + b] += Gd[D * a + c2] * Ti[D * c2 + b];
+    Rspc[i] = std::pow(M[i] / Rrho[i], 1.0 / D);
+  }
+  long n_limited = 0, n_faded = 0; // pairs with 0 < phi < 1, and pairs closer than the spacing
+
   // Reference force pass.
   std::vector<double> Racc(D * N, 0.0), Rdu(N, 0.0);
   // Formulation weights: X = m (SSPH) or U = m u (DISPH); A = P/rho^2 or (gamma-1) u / q.
@@ -369,14 +394,32 @@ template <int D, class K> void run_case(const CaseSetup &s) {
         F += mi * mj * (RQv[i] * wi + RQv[j] * wj);
         dui += mj * RQv[i] * wi * vr;
       }
-      if (s.av != AVType::None && !vnr && vr < 0) {
+      // the approach speed the viscosity sees: with -av_reconstruct, that of v_i - G_i x_ij / 2 and
+      // v_j + G_j x_ij / 2 (a mirror image's gradient is S G S), limited (van Leer) and faded for pairs
+      // closer than the larger mean spacing s: phi / (1 + z + z^2 / 2 + z^3 / 6), z = ((s - r) / (0.1 H))^2
+      double vw = vr;
+      if (s.reconstruct) {
+        double qi = 0, qj = 0;
+        for (int a = 0; a < D; ++a)
+          for (int b = 0; b < D; ++b) {
+            const double sab = ((im.refl >> a & 1) ? -1.0 : 1.0) * ((im.refl >> b & 1) ? -1.0 : 1.0);
+            qi += d[a] * RGr[D * D * i + D * a + b] * d[b];
+            qj += d[a] * sab * RGr[D * D * j + D * a + b] * d[b];
+          }
+        const double phi = qi * qj > 0 ? 4 * qi * qj / ((qi + qj) * (qi + qj)) : 0.0;
+        const double sp = std::max(Rspc[i], Rspc[j]), z = std::pow(std::max(0.0, (sp - r) / (0.1 * std::max(Hi, Hj))), 2);
+        vw = vr - phi / (1 + z + z * z / 2 + z * z * z / 6) * (qi + qj) / (2 * r);
+        n_limited += phi > 0.01 && phi < 0.99;
+        n_faded += z > 0.01;
+      }
+      if (s.av != AVType::None && !vnr && vw < 0) {
         const double gbar = 0.5 * (fij * wi + fji * wj);
         const double sw = 0.5 * (RB[i] + RB[j]);
         const double al = 0.5 * (AL[i] + AL[j]) * sw, rbar = 0.5 * (Rrho[i] + Rrho[j]);
         double Pi;
-        if (s.av == AVType::Monaghan97) Pi = -0.5 * al * (Rc[i] + Rc[j] - cfg.av_beta * vr) * vr / rbar;
+        if (s.av == AVType::Monaghan97) Pi = -0.5 * al * (Rc[i] + Rc[j] - cfg.av_beta * vw) * vw / rbar;
         else {
-          const double hb = 0.25 * (Hi + Hj), mu = hb * vr * r / (r2 + 0.01 * hb * hb);
+          const double hb = 0.25 * (Hi + Hj), mu = hb * vw * r / (r2 + 0.01 * hb * hb);
           Pi = (-al * 0.5 * (Rc[i] + Rc[j]) * mu + cfg.av_beta * sw * mu * mu) / rbar;
         }
         F += mi * mj * Pi * gbar;
@@ -397,6 +440,10 @@ template <int D, class K> void run_case(const CaseSetup &s) {
   EXPECT_LT(rel(gdiv, Rdiv), 1e-12) << "div v";
   if (D > 1) {
     EXPECT_LT(rel(gcurl, Rcurl), 1e-12) << "curl v";
+  }
+  if (s.reconstruct) { // the limiter and the close-pair fade must both be exercised
+    EXPECT_GT(n_limited, N) << "the van Leer limiter is not exercised";
+    EXPECT_GT(n_faded, N / 10) << "the close-pair fade is not exercised";
   }
   EXPECT_LT(rel(gacc, Racc), 1e-12) << "accelerations";
   EXPECT_LT(rel(gdu, Rdu), 1e-12) << "du/dt";
@@ -470,8 +517,10 @@ class BruteForce : public ::testing::TestWithParam<std::tuple<int, int, bool, in
 
 TEST_P(BruteForce, ProductionLoopsMatchDirectSum) {
   const auto [dim, kernel, periodic, av, form, ac, alpha, ambient, grad] = GetParam();
-  CaseSetup s{static_cast<KernelType>(kernel), periodic, static_cast<AVType>(av), static_cast<Formulation>(form),
-              static_cast<ACType>(ac), alpha, ambient, static_cast<GradientType>(grad)};
+  // av 4 and 5: monaghan97 and mg with -av_reconstruct linear
+  const AVType type = av == 4 ? AVType::Monaghan97 : av == 5 ? AVType::MonaghanGingold : static_cast<AVType>(av);
+  CaseSetup s{static_cast<KernelType>(kernel), periodic, type, static_cast<Formulation>(form),
+              static_cast<ACType>(ac), alpha, ambient, static_cast<GradientType>(grad), av >= 4};
   if (dim == 1) run_all<1>(s);
   else if (dim == 2) run_all<2>(s);
   else run_all<3>(s);
@@ -479,7 +528,7 @@ TEST_P(BruteForce, ProductionLoopsMatchDirectSum) {
 
 INSTANTIATE_TEST_SUITE_P(
     AllDims, BruteForce,
-    // (dim, kernel, periodic, av type (0 none, 1 monaghan97, 2 mg, 3 vnr), formulation, conduction, per-particle alpha + gradient pass,
+    // (dim, kernel, periodic, av type (0 none, 1 monaghan97, 2 mg, 3 vnr, 4/5 monaghan97/mg reconstructed), formulation, conduction, per-particle alpha + gradient pass,
     //  ambient pressure, pressure gradient: 0 kernel, 1 corrected, 2 corrected_central)
     ::testing::Values(std::make_tuple(1, 0, true, 1, 0, 0, false, 0.0, 0), std::make_tuple(1, 3, false, 2, 0, 0, false, 0.0, 0),
                       std::make_tuple(1, 1, true, 0, 0, 0, false, 0.0, 0), std::make_tuple(2, 0, true, 1, 0, 0, false, 0.0, 0),
@@ -503,4 +552,9 @@ INSTANTIATE_TEST_SUITE_P(
                       // DISPH, conduction, with the corrected gradient
                       std::make_tuple(1, 0, true, 3, 0, 1, false, 0.0, 0), std::make_tuple(2, 0, true, 3, 0, 0, false, 0.0, 0),
                       std::make_tuple(2, 3, false, 3, 1, 0, true, 0.0, 0), std::make_tuple(3, 0, true, 3, 1, 2, true, 0.0, 0),
-                      std::make_tuple(3, 3, false, 3, 0, 0, false, 0.0, 1)));
+                      std::make_tuple(3, 3, false, 3, 0, 0, false, 0.0, 1),
+                      // -av_reconstruct linear: periodic and walls (mirror gradients), mg, DISPH, the CD
+                      // switch's alpha, SPHENIX conduction
+                      std::make_tuple(1, 0, true, 4, 0, 0, false, 0.0, 0), std::make_tuple(2, 0, true, 4, 0, 0, false, 0.0, 0),
+                      std::make_tuple(2, 3, false, 5, 1, 0, true, 0.0, 0), std::make_tuple(3, 0, true, 4, 1, 2, true, 0.0, 0),
+                      std::make_tuple(3, 3, false, 4, 0, 0, false, 0.0, 0), std::make_tuple(2, 4, false, 4, 0, 2, false, 0.0, 0)));
