@@ -18,11 +18,11 @@ function(sph_regression name script)
 endfunction()
 foreach(t sod3d_peer sod1d_convergence sound1d_order uniform_rest bad_input mpi_ranks mpi_stress ic_file
           formulations sedov switches blob_contact integrator_order energy_kdk gravity_scenes
-          restart ii ambient gradient viscosity h_predict realisations)
+          restart ii ambient gradient viscosity h_predict realisations reconstruct)
   sph_regression(${t} ${t})
 endforeach()
 # integrators_sod in two halves: its 1-rank runs (one core most of the time) and its 2-rank runs.
 sph_regression(integrators_sod_1 integrators_sod 1)
 sph_regression(integrators_sod_2 integrators_sod 2)
 set_tests_properties(mpi_ranks mpi_stress ic_file unit_mpi2 unit_mpi3 integrators_sod_2 gravity_scenes restart ii ambient gradient
-                     viscosity PROPERTIES PROCESSORS 2)
+                     viscosity reconstruct PROPERTIES PROCESSORS 2)

@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# -av_reconstruct linear: the pair viscosity sees the velocities reconstructed to the pair midpoint
+# (van Leer-limited, faded for pairs closer than the mean spacing). A linear flow then has no velocity
+# jump to damp, while shocks and particle-scale noise keep the full viscosity:
+#  1. sinusoidal shear 64^2 (options/shear.opts) at fixed alpha = 1: nu_eff <= 0.05 x that of the plain
+#     Monaghan-97 form (measured -3.6e-5 vs 1.43e-3: the inviscid run's floor, -4.9e-5);
+#  2. Sod 1-D (options/sod1d.opts): L1_density <= 4.0e-3 (measured 0.00382; plain 0.00385), energy
+#     conserved to 1e-4;
+#  3. Gresho 64^2 (options/gresho.opts) at fixed alpha = 1: binned L1(v_phi) <= 0.9 x the plain form's
+#     (measured 0.256 vs 0.312: the vortex's particle noise keeps the limiter off in many pairs);
+#  4. the same particles on 1 and 2 ranks (10 steps; the gradients travel with the ghosts) to 1e-10;
+#  5. with vnr (no pair velocity jump), one clear line.
+# The pair force itself is checked against a direct sum by the BruteForce unit tests (cases 33-38).
+source "$(dirname "$0")/common.sh"
+S=(-options_file "$ROOT/options/shear.opts" -av_switch none -av_alpha 1)
+quiet "$SPH" "${S[@]}" -output_dir "$W/sm" &
+quiet "$SPH" "${S[@]}" -av_reconstruct linear -output_dir "$W/sr" &
+wait_all
+$CHECK vs errors.nu_eff "$W/sr" '<=' 0.05 "$W/sm"
+quiet "$SPH" -options_file "$ROOT/options/sod1d.opts" -av_reconstruct linear -output_dir "$W/sod"
+$CHECK value "$W/sod" errors.L1_density '<=' 4.0e-3
+$CHECK value "$W/sod" conservation.energy_rel_drift_max '<=' 1e-4
+G=(-options_file "$ROOT/options/gresho.opts" -scene_resolution 64 -av_switch none -av_alpha 1)
+quiet "$SPH" "${G[@]}" -output_dir "$W/gm" &
+quiet "$SPH" "${G[@]}" -av_reconstruct linear -output_dir "$W/gr" &
+wait_all
+$CHECK vs errors.L1_vphi_binned "$W/gr" '<=' 0.9 "$W/gm"
+quiet "$SPH" "${S[@]}" -av_reconstruct linear -ts_max_steps 10 -output_dir "$W/r1"
+quiet mpirun_n 2 "$SPH" "${S[@]}" -av_reconstruct linear -ts_max_steps 10 -output_dir "$W/r2"
+$CHECK same "$W/r1/snapshot_0001.h5" "$W/r2/snapshot_0001.h5" 1e-10
+expect_error "-av_reconstruct" -scene sod -av_type vnr -av_reconstruct linear -output_dir "$W/bad"
+echo "reconstruct: OK"
