@@ -891,11 +891,13 @@ void Hydro<D>::force_pairs(int i, const int *list, int nlist) {
         double z = (s - r) / (0.1 * Hm);
         z = z > 0.0 ? z * z : 0.0;
         const double fade = 1.0 / (1.0 + z * (1.0 + z * (0.5 + z * (1.0 / 6.0))));
-        // Only pairs that approach (vr < 0) are damped, as without the reconstruction: the viscous
-        // heating, with the actual vr, is then never negative (a receding pair whose reconstructed
-        // velocities approach would cool cold gas below u = 0, as in the Noh implosion).
+        // The reconstruction only lowers the approach speed, w = min(0, max(vr_rec, vr)) for vr < 0, else 0:
+        // receding pairs stay undamped, so the viscous heating (with the actual vr) is never negative (a
+        // receding pair whose reconstructed velocities approach would cool cold gas below u = 0, as in
+        // the Noh implosion), and w stays continuous in vr (1 and 2 ranks agree to round-off).
         const double vrr = vr - phi * fade * 0.5 * qs * rinv;
-        wv = vrr < 0.0 && vr < 0.0 ? vrr : 0.0;
+        const double vm = vrr > vr ? vrr : vr;
+        wv = vr < 0.0 && vm < 0.0 ? vm : 0.0;
       }
       double Pi;
       if constexpr (AV == 1 || AV == 3 || AV == 5) {

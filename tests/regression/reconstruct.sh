@@ -1,15 +1,19 @@
 #!/usr/bin/env bash
 # -av_reconstruct linear: the pair viscosity sees the velocities reconstructed to the pair midpoint
-# (van Leer-limited, faded for pairs closer than the mean spacing). A linear flow then has no velocity
+# (van Leer-limited, faded for pairs closer than the mean spacing, never above the actual approach speed). A linear flow then has no velocity
 # jump to damp, while shocks and particle-scale noise keep the full viscosity:
 #  1. sinusoidal shear 64^2 (options/shear.opts) at fixed alpha = 1: nu_eff <= 0.05 x that of the plain
-#     Monaghan-97 form (measured -3.6e-5 vs 1.43e-3: the inviscid run's floor, -4.9e-5);
-#  2. Sod 1-D (options/sod1d.opts): L1_density <= 4.0e-3 (measured 0.00382; plain 0.00385), energy
+#     Monaghan-97 form (measured -3.4e-5 vs 1.43e-3: the inviscid run's floor, -4.9e-5);
+#  2. Sod 1-D (options/sod1d.opts): L1_density <= 4.0e-3 (measured 0.00385, as the plain form), energy
 #     conserved to 1e-4;
 #  3. Gresho 64^2 (options/gresho.opts) at fixed alpha = 1: binned L1(v_phi) <= 0.9 x the plain form's
-#     (measured 0.256 vs 0.312: the vortex's particle noise keeps the limiter off in many pairs);
-#  4. the same particles on 1 and 2 ranks (10 steps; the gradients travel with the ghosts) to 1e-10;
-#  5. with vnr (no pair velocity jump), one clear line.
+#     (measured 0.273 vs 0.312; 1e-6-jittered lattices, seeds 1 and 2: 0.270 vs 0.312, 0.262 vs 0.309 — the
+#     vortex's particle noise keeps the limiter off in many pairs);
+#  4. Noh 2-D at 32^2 (options/noh.opts, cold gas): the viscous heating is never negative (only approaching
+#     pairs are damped), so the implosion runs: plateau >= 13.6 (0.85 x exact; measured 15.05, plain 14.23),
+#     L1_density <= 1.6 (measured 1.52, plain 1.60), no particle penetrates, energy to 2e-4 (measured 8.2e-5);
+#  5. the same particles on 1 and 2 ranks (10 steps; the gradients travel with the ghosts) to 1e-10;
+#  6. with vnr (no pair velocity jump), one clear line.
 # The pair force itself is checked against a direct sum by the BruteForce unit tests (cases 33-38).
 source "$(dirname "$0")/common.sh"
 S=(-options_file "$ROOT/options/shear.opts" -av_switch none -av_alpha 1)
@@ -25,6 +29,12 @@ quiet "$SPH" "${G[@]}" -output_dir "$W/gm" &
 quiet "$SPH" "${G[@]}" -av_reconstruct linear -output_dir "$W/gr" &
 wait_all
 $CHECK vs errors.L1_vphi_binned "$W/gr" '<=' 0.9 "$W/gm"
+N=(-options_file "$ROOT/options/noh.opts" -scene_resolution 32 -av_reconstruct linear)
+quiet "$SPH" "${N[@]}" -output_dir "$W/noh"
+$CHECK value "$W/noh" errors.plateau_density '>=' 13.6
+$CHECK value "$W/noh" errors.L1_density '<=' 1.6
+$CHECK value "$W/noh" errors.penetrating_particles '<=' 0
+$CHECK value "$W/noh" conservation.energy_rel_drift_max '<=' 2e-4
 quiet "$SPH" "${S[@]}" -av_reconstruct linear -ts_max_steps 10 -output_dir "$W/r1"
 quiet mpirun_n 2 "$SPH" "${S[@]}" -av_reconstruct linear -ts_max_steps 10 -output_dir "$W/r2"
 $CHECK same "$W/r1/snapshot_0001.h5" "$W/r2/snapshot_0001.h5" 1e-10
