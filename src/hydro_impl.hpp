@@ -870,9 +870,10 @@ void Hydro<D>::force_pairs(int i, const int *list, int nlist) {
         // Velocities reconstructed linearly to the pair midpoint, v_i - G_i x_ij / 2 and v_j + G_j x_ij / 2
         // (Frontiere, Raskin & Owen 2017; Rosswog 2020; not in METHODS): along xhat the jump becomes
         // vr - phi (q_i + q_j) / (2 r) with q = x_ij . G x_ij, zero for a linear flow. The van Leer
-        // limiter phi = 4 q_i q_j / (q_i + q_j)^2 (0 where the slopes disagree in sign) keeps the full
-        // jump at particle-scale noise and shocks; it fades out (a rational exp(-z^2)) for pairs closer
-        // than the mean spacing s, z = (s - r) / (0.2 h), h = H / 2, so that particles cannot interpenetrate.
+        // limiter phi = 4 q_i q_j / (q_i + q_j)^2 is 0 where the two slopes disagree in sign (particle-scale
+        // noise keeps the full jump) and falls off as they differ (across a shock front); it fades out (a
+        // rational exp(-z^2)) for pairs closer than the mean spacing s, z = (s - r) / (0.2 h), h = H / 2, so
+        // that particles cannot interpenetrate.
         double qi, qj;
         if constexpr (D == 1) {
           qi = gi0 * dx0 * dx0, qj = G0[j] * dx0 * dx0;
@@ -896,8 +897,8 @@ void Hydro<D>::force_pairs(int i, const int *list, int nlist) {
         // receding pair whose reconstructed velocities approach would cool cold gas below u = 0, as in
         // the Noh implosion), and w stays continuous in vr (1 and 2 ranks agree to round-off).
         const double vrr = vr - phi * fade * 0.5 * qs * rinv;
-        const double vm = vrr > vr ? vrr : vr;
-        wv = vr < 0.0 && vm < 0.0 ? vm : 0.0;
+        const double vm = vrr > vr ? vrr : vr; // vm >= vr: vm < 0 implies vr < 0
+        wv = vm < 0.0 ? vm : 0.0;
       }
       double Pi;
       if constexpr (AV == 1 || AV == 3 || AV == 5) {
