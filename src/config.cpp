@@ -95,6 +95,7 @@ std::vector<std::pair<std::string, std::string>> Config::as_pairs() const {
       {"av_directional", av_directional ? "true" : "false"},
       {"av_torque_correction", av_torque_correction ? "true" : "false"},
       {"av_reconstruct", av_reconstruct ? "linear" : "none"},
+      {"av_reconstruct_cap", num(av_reconstruct_cap)},
       {"ac_type", ac_type_name(ac_type)},
       {"ac_alpha", num(ac_alpha)},
       {"ac_beta", num(ac_beta)},
@@ -550,6 +551,9 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
                             kReconstructNames, &ri));
     av_reconstruct = ri == 1;
   }
+  PetscCall(finite_real(PetscOptionsObject, comm, "-av_reconstruct_cap",
+                        "Reconstructed approach speed at most this times the actual one (>= 1)", "",
+                        av_reconstruct_cap, &av_reconstruct_cap));
   PetscCall(finite_real(PetscOptionsObject, comm, "-av_compression_epsilon",
                         "Compression switch: eps of the eps c/H floor", "", compression_epsilon,
                         &compression_epsilon));
@@ -606,6 +610,8 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
           ((av_type == AVType::Monaghan97 || av_type == AVType::MonaghanGingold) && !av_directional),
       comm, PETSC_ERR_USER,
       "-av_reconstruct linear needs a pair viscosity: -av_type monaghan97 or mg, without -av_directional");
+  PetscCheck(av_reconstruct_cap >= 1.0, comm, PETSC_ERR_USER, "-av_reconstruct_cap %g: must be >= 1",
+             av_reconstruct_cap);
   PetscCheck(ac_alpha >= 0 && ac_beta >= 0 && ac_alpha_max >= 0, comm, PETSC_ERR_USER,
              "-ac_alpha/-ac_beta/-ac_alpha_max: must be >= 0");
 

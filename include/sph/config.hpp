@@ -100,6 +100,7 @@ struct Config {
   // -av_reconstruct linear: the pair viscosity sees the velocities reconstructed to the pair midpoint
   // with the matrix-corrected gradients and a van Leer limiter (not in METHODS; README)
   bool av_reconstruct = false;
+  double av_reconstruct_cap = 1.0;   // the reconstructed approach speed is at most this times the actual one
   double compression_epsilon = 0.01; // eps c/H floor in the compression indicator
   double compression_on = 2.0, compression_off = 1.0, mach_on = 0.1, mach_off = 0.03;
   // artificial conduction (METHODS §4.7)

@@ -13,7 +13,7 @@
 #     pairs are damped), so the implosion runs: plateau >= 13.6 (0.85 x exact; measured 15.05, plain 14.23),
 #     L1_density <= 1.6 (measured 1.52, plain 1.60), no particle penetrates, energy to 2e-4 (measured 8.2e-5);
 #  5. the same particles on 1 and 2 ranks (10 steps; the gradients travel with the ghosts) to 1e-10;
-#  6. with vnr (no pair velocity jump), one clear line.
+#  6. with vnr (no pair velocity jump), or a cap below 1, one clear line.
 # The pair force itself is checked against a direct sum by the BruteForce unit tests (cases 33-38).
 source "$(dirname "$0")/common.sh"
 S=(-options_file "$ROOT/options/shear.opts" -av_switch none -av_alpha 1)
@@ -39,4 +39,5 @@ quiet "$SPH" "${S[@]}" -av_reconstruct linear -ts_max_steps 10 -output_dir "$W/r
 quiet mpirun_n 2 "$SPH" "${S[@]}" -av_reconstruct linear -ts_max_steps 10 -output_dir "$W/r2"
 $CHECK same "$W/r1/snapshot_0001.h5" "$W/r2/snapshot_0001.h5" 1e-10
 expect_error "-av_reconstruct" -scene sod -av_type vnr -av_reconstruct linear -output_dir "$W/bad"
+expect_error "-av_reconstruct_cap" -scene sod -av_reconstruct linear -av_reconstruct_cap 0.5 -output_dir "$W/bad"
 echo "reconstruct: OK"

@@ -60,6 +60,7 @@ template <int D, class K> void run_case(const CaseSetup &s) {
   cfg.ambient_pressure = s.ambient;
   cfg.gradient = s.gradient;
   cfg.av_reconstruct = s.reconstruct;
+  cfg.av_reconstruct_cap = 2.5; // exercised: the cap binds in some pairs, not in others
   // vnr: a high isotropy threshold so that the blend of corrected and kernel div v is exercised
   if (s.av == AVType::VNR) cfg.gradient_isotropy = D == 3 ? 0.99 : 0.95;
   // With per-particle alpha the Cullen-Dehnen switch is on: its gradient pass is checked too
@@ -397,7 +398,7 @@ template <int D, class K> void run_case(const CaseSetup &s) {
       // the approach speed the viscosity sees: with -av_reconstruct, that of v_i - G_i x_ij / 2 and
       // v_j + G_j x_ij / 2 (a mirror image's gradient is S G S), limited (van Leer) and faded for pairs
       // closer than the larger mean spacing s: phi / (1 + z + z^2 / 2 + z^3 / 6), z = ((s - r) / (0.1 H))^2
-      // (only approaching pairs, vr < 0, are damped, at most at their actual approach speed)
+      // (only approaching pairs, vr < 0, are damped, at most at k = -av_reconstruct_cap times their approach speed)
       double vw = vr;
       if (s.reconstruct) {
         double qi = 0, qj = 0;
@@ -413,7 +414,7 @@ template <int D, class K> void run_case(const CaseSetup &s) {
         n_limited += phi > 0.01 && phi < 0.99;
         n_faded += z > 0.01;
       }
-      if (s.reconstruct) vw = std::max(vw, vr); // never more than the actual approach speed
+      if (s.reconstruct) vw = std::max(std::min(vw, 0.0), cfg.av_reconstruct_cap * vr); // at most k times vr
       if (s.av != AVType::None && !vnr && vw < 0 && vr < 0) {
         const double gbar = 0.5 * (fij * wi + fji * wj);
         const double sw = 0.5 * (RB[i] + RB[j]);
