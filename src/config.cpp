@@ -94,7 +94,9 @@ std::vector<std::pair<std::string, std::string>> Config::as_pairs() const {
       {"av_alpha_initial", num(av_alpha_initial)},
       {"av_directional", av_directional ? "true" : "false"},
       {"av_torque_correction", av_torque_correction ? "true" : "false"},
-      {"av_reconstruct", av_reconstruct ? "linear" : "none"},
+      {"av_reconstruct", !av_reconstruct           ? "none"
+                         : av_reconstruct_receding ? "linear"
+                                                   : "linear_approaching"},
       {"av_reconstruct_cap", num(av_reconstruct_cap)},
       {"ac_type", ac_type_name(ac_type)},
       {"ac_alpha", num(ac_alpha)},
@@ -544,16 +546,19 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
                         "Compression switch: viscosity acts along the compression axes (tensor form)",
                         &av_directional));
   {
-    static const std::vector<std::string> kReconstructNames = {"none", "linear"};
-    int ri = av_reconstruct ? 1 : 0;
-    PetscCall(choice_option(PetscOptionsObject, comm, "-av_reconstruct",
-                            "Pair viscosity on velocities reconstructed to the pair midpoint (slope-limited)",
-                            kReconstructNames, &ri));
-    av_reconstruct = ri == 1;
+    static const std::vector<std::string> kReconstructNames = {"none", "linear", "linear_approaching"};
+    int ri = !av_reconstruct ? 0 : av_reconstruct_receding ? 1 : 2;
+    PetscCall(
+        choice_option(PetscOptionsObject, comm, "-av_reconstruct",
+                      "Pair viscosity on velocities reconstructed to the pair midpoint (slope-limited): "
+                      "every pair they close (linear) or only approaching pairs (linear_approaching)",
+                      kReconstructNames, &ri));
+    av_reconstruct = ri > 0, av_reconstruct_receding = ri == 1;
   }
-  PetscCall(finite_real(PetscOptionsObject, comm, "-av_reconstruct_cap",
-                        "Reconstructed approach speed at most this times the actual one (>= 1)", "",
-                        av_reconstruct_cap, &av_reconstruct_cap));
+  PetscCall(
+      finite_real(PetscOptionsObject, comm, "-av_reconstruct_cap",
+                  "linear_approaching: reconstructed approach speed at most this times the actual one (>= 1)",
+                  "", av_reconstruct_cap, &av_reconstruct_cap));
   PetscCall(finite_real(PetscOptionsObject, comm, "-av_compression_epsilon",
                         "Compression switch: eps of the eps c/H floor", "", compression_epsilon,
                         &compression_epsilon));
@@ -605,11 +610,10 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
              "-av_compression_epsilon/-av_compression_on/-av_compression_off/-av_mach_on/-av_mach_off: must be >= 0");
   PetscCheck(!av_directional || (av_switch == AVSwitch::Compression && av_type == AVType::Monaghan97), comm,
              PETSC_ERR_USER, "-av_directional needs -av_switch compression with -av_type monaghan97");
-  PetscCheck(
-      !av_reconstruct ||
-          ((av_type == AVType::Monaghan97 || av_type == AVType::MonaghanGingold) && !av_directional),
-      comm, PETSC_ERR_USER,
-      "-av_reconstruct linear needs a pair viscosity: -av_type monaghan97 or mg, without -av_directional");
+  PetscCheck(!av_reconstruct ||
+                 ((av_type == AVType::Monaghan97 || av_type == AVType::MonaghanGingold) && !av_directional),
+             comm, PETSC_ERR_USER,
+             "-av_reconstruct needs a pair viscosity: -av_type monaghan97 or mg, without -av_directional");
   PetscCheck(av_reconstruct_cap >= 1.0, comm, PETSC_ERR_USER, "-av_reconstruct_cap %g: must be >= 1",
              av_reconstruct_cap);
   PetscCheck(ac_alpha >= 0 && ac_beta >= 0 && ac_alpha_max >= 0, comm, PETSC_ERR_USER,

@@ -807,7 +807,8 @@ void Hydro<D>::force_pairs(int i, const int *list, int nlist) {
                gi3 = rec && NS > 3 ? G3[i] : 0.0, gi4 = rec && NS > 4 ? G4[i] : 0.0,
                gi5 = rec && NS > 5 ? G5[i] : 0.0;
   const double spci = rec ? spc[i] : 0.0, rcap = cfg_.av_reconstruct_cap;
-  (void)gi0, (void)gi1, (void)gi2, (void)gi3, (void)gi4, (void)gi5, (void)spci, (void)rcap;
+  const bool receding = cfg_.av_reconstruct_receding;
+  (void)gi0, (void)gi1, (void)gi2, (void)gi3, (void)gi4, (void)gi5, (void)spci, (void)rcap, (void)receding;
   const double noncentral = cfg_.av_torque_correction ? 0.0 : 1.0;
   const double *n0 = directional ? fn1_[0].data() : nullptr, *n1 = directional ? fn1_[D > 1 ? 1 : 0].data() : nullptr,
                *n2 = directional ? fn1_[D > 2 ? 2 : 0].data() : nullptr;
@@ -892,15 +893,14 @@ void Hydro<D>::force_pairs(int i, const int *list, int nlist) {
         double z = (s - r) / (0.1 * Hm);
         z = z > 0.0 ? z * z : 0.0;
         const double fade = 1.0 / (1.0 + z * (1.0 + z * (0.5 + z * (1.0 / 6.0))));
-        // Only approaching pairs are damped, at w = max(min(vr_rec, 0), k vr) for vr < 0 (k =
-        // -av_reconstruct_cap), else 0: receding pairs stay undamped, so the viscous heating (with the
-        // actual vr) is never negative (a receding pair whose reconstructed velocities approach would cool
-        // cold gas below u = 0, as in the Noh implosion), and w stays continuous in vr (1 and 2 ranks
-        // agree to round-off). k = 1 never exceeds the plain viscosity; k > 1 lets pairs that approach
-        // while both their slopes expand (particle-scale noise) be damped up to k times harder.
+        // linear: w = min(vr_rec, 0), every pair the reconstructed velocities close is damped (Rosswog's
+        // form). Its heating, with the actual vr (energy is conserved), is negative for a receding pair,
+        // which can cool cold gas below u = 0 (the Noh implosion stalls). linear_approaching: only
+        // approaching pairs, w = max(min(vr_rec, 0), k vr) for vr < 0 (k = -av_reconstruct_cap), else 0:
+        // the heating is never negative and w is continuous in vr; k = 1 never exceeds the plain viscosity.
         const double vrr = vr - phi * fade * 0.5 * qs * rinv;
         const double lo = rcap * vr, vn = vrr < 0.0 ? vrr : 0.0, vm = vn > lo ? vn : lo;
-        wv = vr < 0.0 ? vm : 0.0;
+        wv = receding ? vn : vr < 0.0 ? vm : 0.0;
       }
       double Pi;
       if constexpr (AV == 1 || AV == 3 || AV == 5) {

@@ -97,10 +97,12 @@ struct Config {
   double av_alpha_initial = 0.1;
   bool av_directional = false;       // compression switch: viscosity along the compression axis only
   bool av_torque_correction = true;  // ... with its directional pair force projected on x_ij (central)
-  // -av_reconstruct linear: the pair viscosity sees the velocities reconstructed to the pair midpoint
-  // with the matrix-corrected gradients and a van Leer limiter (not in METHODS; README)
-  bool av_reconstruct = false;
-  double av_reconstruct_cap = 1.0;   // the reconstructed approach speed is at most this times the actual one
+  // -av_reconstruct linear | linear_approaching: the pair viscosity sees the velocities reconstructed to
+  // the pair midpoint with the matrix-corrected gradients and a van Leer limiter (not in METHODS; README).
+  // linear (av_reconstruct_receding): every pair whose reconstructed velocities approach is damped;
+  // linear_approaching: only approaching pairs, at most av_reconstruct_cap times their approach speed.
+  bool av_reconstruct = false, av_reconstruct_receding = false;
+  double av_reconstruct_cap = 1.0;
   double compression_epsilon = 0.01; // eps c/H floor in the compression indicator
   double compression_on = 2.0, compression_off = 1.0, mach_on = 0.1, mach_off = 0.03;
   // artificial conduction (METHODS §4.7)

@@ -1,43 +1,55 @@
 #!/usr/bin/env bash
-# -av_reconstruct linear: the pair viscosity sees the velocities reconstructed to the pair midpoint
-# (van Leer-limited, faded for pairs closer than the mean spacing, never above the actual approach speed). A linear flow then has no velocity
-# jump to damp, while shocks and particle-scale noise keep the full viscosity:
+# -av_reconstruct: the pair viscosity sees the velocities reconstructed to the pair midpoint
+# (van Leer-limited, faded for pairs closer than the mean spacing). A linear flow then has no velocity
+# jump to damp, while shocks and particle-scale noise keep the viscosity. Both forms: linear (every pair
+# the reconstructed velocities close) and linear_approaching (approaching pairs only, never above the
+# actual approach speed with the default -av_reconstruct_cap 1):
 #  1. sinusoidal shear 64^2 (options/shear.opts) at fixed alpha = 1: nu_eff <= 0.05 x that of the plain
-#     Monaghan-97 form (measured -3.4e-5 vs 1.43e-3: the inviscid run's floor, -4.9e-5);
-#  2. Sod 1-D (options/sod1d.opts): L1_density <= 4.0e-3 (measured 0.00385, as the plain form), energy
-#     conserved to 1e-4;
+#     Monaghan-97 form (measured -3.6e-5 and -3.4e-5 vs 1.43e-3: the inviscid run's floor, -4.9e-5);
+#  2. Sod 1-D (options/sod1d.opts): L1_density <= 4.0e-3 (measured 0.00382 and 0.00385; plain 0.00385),
+#     energy conserved to 1e-4;
 #  3. Gresho 64^2 (options/gresho.opts) at fixed alpha = 1: binned L1(v_phi) <= 0.9 x the plain form's
-#     (measured 0.273 vs 0.312; 1e-6-jittered lattices, seeds 1 and 2: 0.270 vs 0.312, 0.262 vs 0.309 — the
-#     vortex's particle noise keeps the limiter off in many pairs);
-#  4. Noh 2-D at 32^2 (options/noh.opts, cold gas): the viscous heating is never negative (only approaching
-#     pairs are damped), so the implosion runs: plateau >= 13.6 (0.85 x exact; measured 15.05, plain 14.23),
-#     L1_density <= 1.6 (measured 1.52, plain 1.60), no particle penetrates, energy to 2e-4 (measured 8.2e-5);
+#     (measured 0.256 and 0.273 vs 0.312; linear_approaching on 1e-6-jittered lattices, seeds 1 and 2:
+#     0.270 vs 0.312, 0.262 vs 0.309 — the vortex's particle noise keeps the limiter off in many pairs);
+#  4. Noh 2-D at 32^2 (options/noh.opts, cold gas) with linear_approaching, whose viscous heating is never
+#     negative (linear's can be: at 64^2 it cools a particle to u = 0 and the step collapses): plateau
+#     >= 13.6 (0.85 x exact; measured 15.05, plain 14.23), L1_density <= 1.6 (measured 1.52, plain 1.60),
+#     no particle penetrates, energy to 2e-4 (measured 8.2e-5);
 #  5. the same particles on 1 and 2 ranks (10 steps; the gradients travel with the ghosts) to 1e-10;
 #  6. with vnr (no pair velocity jump), or a cap below 1, one clear line.
-# The pair force itself is checked against a direct sum by the BruteForce unit tests (cases 33-38).
+# The pair force itself is checked against a direct sum by the BruteForce unit tests (cases 33-40).
 source "$(dirname "$0")/common.sh"
 S=(-options_file "$ROOT/options/shear.opts" -av_switch none -av_alpha 1)
 quiet "$SPH" "${S[@]}" -output_dir "$W/sm" &
-quiet "$SPH" "${S[@]}" -av_reconstruct linear -output_dir "$W/sr" &
+quiet "$SPH" "${S[@]}" -av_reconstruct linear -output_dir "$W/sl" &
 wait_all
-$CHECK vs errors.nu_eff "$W/sr" '<=' 0.05 "$W/sm"
-quiet "$SPH" -options_file "$ROOT/options/sod1d.opts" -av_reconstruct linear -output_dir "$W/sod"
-$CHECK value "$W/sod" errors.L1_density '<=' 4.0e-3
-$CHECK value "$W/sod" conservation.energy_rel_drift_max '<=' 1e-4
+quiet "$SPH" "${S[@]}" -av_reconstruct linear_approaching -output_dir "$W/sa"
+$CHECK vs errors.nu_eff "$W/sl" '<=' 0.05 "$W/sm"
+$CHECK vs errors.nu_eff "$W/sa" '<=' 0.05 "$W/sm"
+for m in linear linear_approaching; do
+  quiet "$SPH" -options_file "$ROOT/options/sod1d.opts" -av_reconstruct $m -output_dir "$W/sod_$m"
+  $CHECK value "$W/sod_$m" errors.L1_density '<=' 4.0e-3
+  $CHECK value "$W/sod_$m" conservation.energy_rel_drift_max '<=' 1e-4
+done
 G=(-options_file "$ROOT/options/gresho.opts" -scene_resolution 64 -av_switch none -av_alpha 1)
 quiet "$SPH" "${G[@]}" -output_dir "$W/gm" &
-quiet "$SPH" "${G[@]}" -av_reconstruct linear -output_dir "$W/gr" &
+quiet "$SPH" "${G[@]}" -av_reconstruct linear -output_dir "$W/gl" &
 wait_all
-$CHECK vs errors.L1_vphi_binned "$W/gr" '<=' 0.9 "$W/gm"
-N=(-options_file "$ROOT/options/noh.opts" -scene_resolution 32 -av_reconstruct linear)
+quiet "$SPH" "${G[@]}" -av_reconstruct linear_approaching -output_dir "$W/ga"
+$CHECK vs errors.L1_vphi_binned "$W/gl" '<=' 0.9 "$W/gm"
+$CHECK vs errors.L1_vphi_binned "$W/ga" '<=' 0.9 "$W/gm"
+N=(-options_file "$ROOT/options/noh.opts" -scene_resolution 32 -av_reconstruct linear_approaching)
 quiet "$SPH" "${N[@]}" -output_dir "$W/noh"
 $CHECK value "$W/noh" errors.plateau_density '>=' 13.6
 $CHECK value "$W/noh" errors.L1_density '<=' 1.6
 $CHECK value "$W/noh" errors.penetrating_particles '<=' 0
 $CHECK value "$W/noh" conservation.energy_rel_drift_max '<=' 2e-4
-quiet "$SPH" "${S[@]}" -av_reconstruct linear -ts_max_steps 10 -output_dir "$W/r1"
-quiet mpirun_n 2 "$SPH" "${S[@]}" -av_reconstruct linear -ts_max_steps 10 -output_dir "$W/r2"
-$CHECK same "$W/r1/snapshot_0001.h5" "$W/r2/snapshot_0001.h5" 1e-10
+for m in linear linear_approaching; do
+  quiet "$SPH" "${S[@]}" -av_reconstruct $m -ts_max_steps 10 -output_dir "$W/r1_$m"
+  quiet mpirun_n 2 "$SPH" "${S[@]}" -av_reconstruct $m -ts_max_steps 10 -output_dir "$W/r2_$m"
+  $CHECK same "$W/r1_$m/snapshot_0001.h5" "$W/r2_$m/snapshot_0001.h5" 1e-10
+done
 expect_error "-av_reconstruct" -scene sod -av_type vnr -av_reconstruct linear -output_dir "$W/bad"
-expect_error "-av_reconstruct_cap" -scene sod -av_reconstruct linear -av_reconstruct_cap 0.5 -output_dir "$W/bad"
+expect_error "-av_reconstruct_cap" -scene sod -av_reconstruct linear_approaching -av_reconstruct_cap 0.5 \
+  -output_dir "$W/bad"
 echo "reconstruct: OK"

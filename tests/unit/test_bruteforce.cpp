@@ -29,7 +29,8 @@ struct CaseSetup {
   bool per_particle_alpha = false; // alpha from the state (time-dependent switches)
   double ambient = 0.0;            // -eos_ambient_pressure P_b
   GradientType gradient = GradientType::Kernel;
-  bool reconstruct = false; // -av_reconstruct linear
+  bool reconstruct = false; // -av_reconstruct linear_approaching (receding: linear)
+  bool receding = false;
 };
 
 struct Image {
@@ -61,6 +62,7 @@ template <int D, class K> void run_case(const CaseSetup &s) {
   cfg.gradient = s.gradient;
   cfg.av_reconstruct = s.reconstruct;
   cfg.av_reconstruct_cap = 2.5; // exercised: the cap binds in some pairs, not in others
+  cfg.av_reconstruct_receding = s.receding;
   // vnr: a high isotropy threshold so that the blend of corrected and kernel div v is exercised
   if (s.av == AVType::VNR) cfg.gradient_isotropy = D == 3 ? 0.99 : 0.95;
   // With per-particle alpha the Cullen-Dehnen switch is on: its gradient pass is checked too
@@ -398,7 +400,8 @@ template <int D, class K> void run_case(const CaseSetup &s) {
       // the approach speed the viscosity sees: with -av_reconstruct, that of v_i - G_i x_ij / 2 and
       // v_j + G_j x_ij / 2 (a mirror image's gradient is S G S), limited (van Leer) and faded for pairs
       // closer than the larger mean spacing s: phi / (1 + z + z^2 / 2 + z^3 / 6), z = ((s - r) / (0.1 H))^2
-      // (only approaching pairs, vr < 0, are damped, at most at k = -av_reconstruct_cap times their approach speed)
+      // (linear_approaching: only approaching pairs, vr < 0, are damped, at most at k = -av_reconstruct_cap
+      // times their approach speed; linear: every pair with vw < 0)
       double vw = vr;
       if (s.reconstruct) {
         double qi = 0, qj = 0;
@@ -414,8 +417,8 @@ template <int D, class K> void run_case(const CaseSetup &s) {
         n_limited += phi > 0.01 && phi < 0.99;
         n_faded += z > 0.01;
       }
-      if (s.reconstruct) vw = std::max(std::min(vw, 0.0), cfg.av_reconstruct_cap * vr); // at most k times vr
-      if (s.av != AVType::None && !vnr && vw < 0 && vr < 0) {
+      if (s.reconstruct && !s.receding) vw = std::max(std::min(vw, 0.0), cfg.av_reconstruct_cap * vr); // <= k vr
+      if (s.av != AVType::None && !vnr && vw < 0 && (vr < 0 || s.receding)) {
         const double gbar = 0.5 * (fij * wi + fji * wj);
         const double sw = 0.5 * (RB[i] + RB[j]);
         const double al = 0.5 * (AL[i] + AL[j]) * sw, rbar = 0.5 * (Rrho[i] + Rrho[j]);
@@ -520,10 +523,12 @@ class BruteForce : public ::testing::TestWithParam<std::tuple<int, int, bool, in
 
 TEST_P(BruteForce, ProductionLoopsMatchDirectSum) {
   const auto [dim, kernel, periodic, av, form, ac, alpha, ambient, grad] = GetParam();
-  // av 4 and 5: monaghan97 and mg with -av_reconstruct linear
-  const AVType type = av == 4 ? AVType::Monaghan97 : av == 5 ? AVType::MonaghanGingold : static_cast<AVType>(av);
+  // av 4 and 5: monaghan97 and mg with -av_reconstruct linear_approaching, 6 and 7 with linear
+  const AVType type = av == 4 || av == 6   ? AVType::Monaghan97
+                      : av == 5 || av == 7 ? AVType::MonaghanGingold
+                                           : static_cast<AVType>(av);
   CaseSetup s{static_cast<KernelType>(kernel), periodic, type, static_cast<Formulation>(form),
-              static_cast<ACType>(ac), alpha, ambient, static_cast<GradientType>(grad), av >= 4};
+              static_cast<ACType>(ac), alpha, ambient, static_cast<GradientType>(grad), av >= 4, av >= 6};
   if (dim == 1) run_all<1>(s);
   else if (dim == 2) run_all<2>(s);
   else run_all<3>(s);
@@ -531,7 +536,7 @@ TEST_P(BruteForce, ProductionLoopsMatchDirectSum) {
 
 INSTANTIATE_TEST_SUITE_P(
     AllDims, BruteForce,
-    // (dim, kernel, periodic, av type (0 none, 1 monaghan97, 2 mg, 3 vnr, 4/5 monaghan97/mg reconstructed), formulation, conduction, per-particle alpha + gradient pass,
+    // (dim, kernel, periodic, av type (0 none, 1 monaghan97, 2 mg, 3 vnr, 4/5 monaghan97/mg reconstructed for approaching pairs, 6/7 for all), formulation, conduction, per-particle alpha + gradient pass,
     //  ambient pressure, pressure gradient: 0 kernel, 1 corrected, 2 corrected_central)
     ::testing::Values(std::make_tuple(1, 0, true, 1, 0, 0, false, 0.0, 0), std::make_tuple(1, 3, false, 2, 0, 0, false, 0.0, 0),
                       std::make_tuple(1, 1, true, 0, 0, 0, false, 0.0, 0), std::make_tuple(2, 0, true, 1, 0, 0, false, 0.0, 0),
@@ -560,4 +565,5 @@ INSTANTIATE_TEST_SUITE_P(
                       // switch's alpha, SPHENIX conduction
                       std::make_tuple(1, 0, true, 4, 0, 0, false, 0.0, 0), std::make_tuple(2, 0, true, 4, 0, 0, false, 0.0, 0),
                       std::make_tuple(2, 3, false, 5, 1, 0, true, 0.0, 0), std::make_tuple(3, 0, true, 4, 1, 2, true, 0.0, 0),
-                      std::make_tuple(3, 3, false, 4, 0, 0, false, 0.0, 0), std::make_tuple(2, 4, false, 4, 0, 2, false, 0.0, 0)));
+                      std::make_tuple(3, 3, false, 4, 0, 0, false, 0.0, 0), std::make_tuple(2, 4, false, 4, 0, 2, false, 0.0, 0),
+                      std::make_tuple(2, 0, true, 6, 0, 0, false, 0.0, 0), std::make_tuple(3, 3, false, 7, 1, 0, true, 0.0, 0)));
