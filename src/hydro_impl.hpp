@@ -23,6 +23,18 @@ template <int D> inline double ipow(double x) {
   else if constexpr (D == 2) return x * x;
   else return x * x * x;
 }
+// x^T G x for a symmetric G given by its upper triangle row by row: 1-D (xx); 2-D (xx, xy, yy);
+// 3-D (xx, xy, xz, yy, yz, zz) -- the slope of a velocity gradient along a pair separation.
+template <int D>
+inline double sym_quadratic(double g0, double g1, double g2, double g3, double g4, double g5, double x0,
+                            double x1, double x2) {
+  if constexpr (D == 1)
+    return g0 * x0 * x0;
+  else if constexpr (D == 2)
+    return g0 * x0 * x0 + 2.0 * g1 * x0 * x1 + g2 * x1 * x1;
+  else
+    return g0 * x0 * x0 + g3 * x1 * x1 + g5 * x2 * x2 + 2.0 * (g1 * x0 * x1 + g2 * x0 * x2 + g4 * x1 * x2);
+}
 // Weight of a matrix correction from the isotropy of a symmetric moment matrix M (d x d, row-major):
 // iso = lambda_min(M) / mean eigenvalue (1 on a lattice, 0 for a one-sided or collinear
 // neighbourhood); 1 for iso >= thr, 0 for iso <= thr/2, linear between.
@@ -794,7 +806,7 @@ void Hydro<D>::force_pairs(int i, const int *list, int nlist) {
   const double *Q = AV == 4 ? fQ_.data() : nullptr; // vnr: viscous pressure over rho^2
   const double Qi = AV == 4 ? Q[i] : 0.0;
   constexpr bool directional = AV == 3; // Monaghan-97 form along the compression axes
-  constexpr bool rec = AV == 5 || AV == 6; // -av_reconstruct linear (Monaghan-97 or mg form)
+  constexpr bool rec = AV == 5 || AV == 6; // -av_reconstruct, either form (Monaghan-97 or mg viscosity)
   constexpr int NS = D * (D + 1) / 2;
   const double *G0 = rec ? fGs_[0].data() : nullptr, *G1 = rec ? fGs_[NS > 1 ? 1 : 0].data() : nullptr,
                *G2 = rec ? fGs_[NS > 2 ? 2 : 0].data() : nullptr,
@@ -875,18 +887,10 @@ void Hydro<D>::force_pairs(int i, const int *list, int nlist) {
         // noise keeps the full jump) and falls off as they differ (across a shock front); it fades out (a
         // rational exp(-z^2)) for pairs closer than the mean spacing s, z = (s - r) / (0.2 h), h = H / 2, so
         // that particles cannot interpenetrate.
-        double qi, qj;
-        if constexpr (D == 1) {
-          qi = gi0 * dx0 * dx0, qj = G0[j] * dx0 * dx0;
-        } else if constexpr (D == 2) {
-          qi = gi0 * dx0 * dx0 + 2.0 * gi1 * dx0 * dx1 + gi2 * dx1 * dx1;
-          qj = G0[j] * dx0 * dx0 + 2.0 * G1[j] * dx0 * dx1 + G2[j] * dx1 * dx1;
-        } else {
-          qi = gi0 * dx0 * dx0 + gi3 * dx1 * dx1 + gi5 * dx2 * dx2 +
-               2.0 * (gi1 * dx0 * dx1 + gi2 * dx0 * dx2 + gi4 * dx1 * dx2);
-          qj = G0[j] * dx0 * dx0 + G3[j] * dx1 * dx1 + G5[j] * dx2 * dx2 +
-               2.0 * (G1[j] * dx0 * dx1 + G2[j] * dx0 * dx2 + G4[j] * dx1 * dx2);
-        }
+        const double qi = sym_quadratic<D>(gi0, gi1, gi2, gi3, gi4, gi5, dx0, dx1, dx2);
+        const double qj =
+            sym_quadratic<D>(G0[j], NS > 1 ? G1[j] : 0.0, NS > 2 ? G2[j] : 0.0, NS > 3 ? G3[j] : 0.0,
+                             NS > 4 ? G4[j] : 0.0, NS > 5 ? G5[j] : 0.0, dx0, dx1, dx2);
         const double qs = qi + qj, qq = qi * qj;
         const double phi = qq > 0.0 ? 4.0 * qq / (qs * qs) : 0.0;
         const double s = spci > spc[j] ? spci : spc[j], Hm = Hi > H[j] ? Hi : H[j];

@@ -15,7 +15,8 @@
 #     negative (linear's can be: at 64^2 it cools a particle to u = 0 and the step collapses): plateau
 #     >= 13.6 (0.85 x exact; measured 15.05, plain 14.23), L1_density <= 1.6 (measured 1.52, plain 1.60),
 #     no particle penetrates, energy to 2e-4 (measured 8.2e-5);
-#  5. the same particles on 1 and 2 ranks (10 steps; the gradients travel with the ghosts) to 1e-10;
+#  5. the same particles on 1 and 2 ranks (10 steps, linear_approaching, whose w must stay continuous in v_r;
+#     the gradients travel with the ghosts) to 1e-10 (measured 6e-14; linear's 1e-13);
 #  6. with vnr (no pair velocity jump), or a cap below 1, one clear line.
 # The pair force itself is checked against a direct sum by the BruteForce unit tests (cases 33-40).
 source "$(dirname "$0")/common.sh"
@@ -44,11 +45,9 @@ $CHECK value "$W/noh" errors.plateau_density '>=' 13.6
 $CHECK value "$W/noh" errors.L1_density '<=' 1.6
 $CHECK value "$W/noh" errors.penetrating_particles '<=' 0
 $CHECK value "$W/noh" conservation.energy_rel_drift_max '<=' 2e-4
-for m in linear linear_approaching; do
-  quiet "$SPH" "${S[@]}" -av_reconstruct $m -ts_max_steps 10 -output_dir "$W/r1_$m"
-  quiet mpirun_n 2 "$SPH" "${S[@]}" -av_reconstruct $m -ts_max_steps 10 -output_dir "$W/r2_$m"
-  $CHECK same "$W/r1_$m/snapshot_0001.h5" "$W/r2_$m/snapshot_0001.h5" 1e-10
-done
+quiet "$SPH" "${S[@]}" -av_reconstruct linear_approaching -ts_max_steps 10 -output_dir "$W/r1"
+quiet mpirun_n 2 "$SPH" "${S[@]}" -av_reconstruct linear_approaching -ts_max_steps 10 -output_dir "$W/r2"
+$CHECK same "$W/r1/snapshot_0001.h5" "$W/r2/snapshot_0001.h5" 1e-10
 expect_error "-av_reconstruct" -scene sod -av_type vnr -av_reconstruct linear -output_dir "$W/bad"
 expect_error "-av_reconstruct_cap" -scene sod -av_reconstruct linear_approaching -av_reconstruct_cap 0.5 \
   -output_dir "$W/bad"

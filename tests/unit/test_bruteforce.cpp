@@ -1,7 +1,7 @@
 // The production cell/list loops against an O(N^2) sum over explicit periodic or mirror images
 // (STYLE §5): density, grad-h factor, div/curl v, accelerations and du/dt to 1e-12 relative (and the
 // gradient pass: grad v, the Cullen-Dehnen signal velocity and local alpha, the Laplacian of u and the
-// largest neighbour alpha of SPHENIX conduction), for
+// largest neighbour alpha of SPHENIX conduction; the viscosity on reconstructed velocities), for
 // randomly perturbed particles with varying masses and smoothing lengths, in 1-D, 2-D and 3-D,
 // periodic and between reflecting walls. Runs on any number of ranks (results are gathered).
 #include <gtest/gtest.h>
