@@ -20,11 +20,17 @@
 #  6. with vnr (no pair velocity jump), or a cap below 1, one clear line.
 # The pair force itself is checked against a direct sum by the BruteForce unit tests (cases 33-40).
 source "$(dirname "$0")/common.sh"
+# Runs a scene plain (${1}m), with linear (${1}l) and with linear_approaching (${1}a); the arguments after
+# the prefix are sph's.
+three_forms() {
+  local p=$1; shift
+  quiet "$SPH" "$@" -output_dir "$W/${p}m" &
+  quiet "$SPH" "$@" -av_reconstruct linear -output_dir "$W/${p}l" &
+  wait_all
+  quiet "$SPH" "$@" -av_reconstruct linear_approaching -output_dir "$W/${p}a"
+}
 S=(-options_file "$ROOT/options/shear.opts" -av_switch none -av_alpha 1)
-quiet "$SPH" "${S[@]}" -output_dir "$W/sm" &
-quiet "$SPH" "${S[@]}" -av_reconstruct linear -output_dir "$W/sl" &
-wait_all
-quiet "$SPH" "${S[@]}" -av_reconstruct linear_approaching -output_dir "$W/sa"
+three_forms s "${S[@]}"
 $CHECK vs errors.nu_eff "$W/sl" '<=' 0.05 "$W/sm"
 $CHECK vs errors.nu_eff "$W/sa" '<=' 0.05 "$W/sm"
 for m in linear linear_approaching; do
@@ -32,11 +38,7 @@ for m in linear linear_approaching; do
   $CHECK value "$W/sod_$m" errors.L1_density '<=' 4.0e-3
   $CHECK value "$W/sod_$m" conservation.energy_rel_drift_max '<=' 1e-4
 done
-G=(-options_file "$ROOT/options/gresho.opts" -scene_resolution 64 -av_switch none -av_alpha 1)
-quiet "$SPH" "${G[@]}" -output_dir "$W/gm" &
-quiet "$SPH" "${G[@]}" -av_reconstruct linear -output_dir "$W/gl" &
-wait_all
-quiet "$SPH" "${G[@]}" -av_reconstruct linear_approaching -output_dir "$W/ga"
+three_forms g -options_file "$ROOT/options/gresho.opts" -scene_resolution 64 -av_switch none -av_alpha 1
 $CHECK vs errors.L1_vphi_binned "$W/gl" '<=' 0.9 "$W/gm"
 $CHECK vs errors.L1_vphi_binned "$W/ga" '<=' 0.9 "$W/gm"
 N=(-options_file "$ROOT/options/noh.opts" -scene_resolution 32 -av_reconstruct linear_approaching)

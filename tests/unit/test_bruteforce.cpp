@@ -242,14 +242,10 @@ template <int D, class K> void run_case(const CaseSetup &s) {
     for (int a = 0; a < D; ++a) EXPECT_NEAR(est[a], gl[a], 1e-12) << "corrected gradient of a linear field";
   }
 
-  // -av_type vnr: the viscous pressure over rho^2 of each particle, Q = alpha B s (c + beta s) / rho with
-  // s = max(0, -div v) H / 2 and div v the trace of the matrix-corrected gradient D T^-1.
-  const bool vnr = s.av == AVType::VNR;
-  std::vector<double> RQv(N, 0.0);
-  int nblend = 0;
-  for (int i = 0; vnr && i < N; ++i) {
+  // The gradient pass's sums of particle i at its own H: D = -sum_j m_j v_ij x_ij^T W'/r and
+  // T = -sum_j m_j x_ij x_ij^T W'/r (grad v = D T^-1), for vnr and the reconstruction.
+  auto gradient_sums = [&](int i, double *Gd, double *Tm) {
     const double Hi = gH[i];
-    double Gd[9] = {}, Tm[9] = {}, Ti[9];
     for (const Image &im : img) {
       double d[3] = {0, 0, 0}, dv[3] = {0, 0, 0}, r2 = 0;
       for (int a = 0; a < D; ++a) d[a] = X[3 * i + a] - im.x[a], dv[a] = V[3 * i + a] - im.v[a], r2 += d[a] * d[a];
@@ -259,6 +255,17 @@ template <int D, class K> void run_case(const CaseSetup &s) {
       for (int a = 0; a < D; ++a)
         for (int b = 0; b < D; ++b) Gd[D * a + b] -= dv[a] * d[b] * wt, Tm[D * a + b] -= d[a] * d[b] * wt;
     }
+  };
+
+  // -av_type vnr: the viscous pressure over rho^2 of each particle, Q = alpha B s (c + beta s) / rho with
+  // s = max(0, -div v) H / 2 and div v the trace of the matrix-corrected gradient D T^-1.
+  const bool vnr = s.av == AVType::VNR;
+  std::vector<double> RQv(N, 0.0);
+  int nblend = 0;
+  for (int i = 0; vnr && i < N; ++i) {
+    const double Hi = gH[i];
+    double Gd[9] = {}, Tm[9] = {}, Ti[9];
+    gradient_sums(i, Gd, Tm);
     ASSERT_TRUE(invert_matrix(D, Tm, Ti));
     double dvg = 0;
     for (int a = 0; a < D; ++a)
@@ -289,17 +296,8 @@ template <int D, class K> void run_case(const CaseSetup &s) {
   // and mean spacing (m / rho)^(1/D).
   std::vector<double> RGr(static_cast<size_t>(D) * D * N, 0.0), Rspc(N);
   for (int i = 0; s.reconstruct && i < N; ++i) {
-    const double Hi = gH[i];
     double Gd[9] = {}, Tm[9] = {}, Ti[9];
-    for (const Image &im : img) {
-      double d[3] = {0, 0, 0}, dv[3] = {0, 0, 0}, r2 = 0;
-      for (int a = 0; a < D; ++a) d[a] = X[3 * i + a] - im.x[a], dv[a] = V[3 * i + a] - im.v[a], r2 += d[a] * d[a];
-      const double r = std::sqrt(r2);
-      if (r == 0 || r >= Hi) continue;
-      const double wt = M[im.src] * K::C / std::pow(Hi, D + 1) * K::dw(r / Hi) / r;
-      for (int a = 0; a < D; ++a)
-        for (int b = 0; b < D; ++b) Gd[D * a + b] -= dv[a] * d[b] * wt, Tm[D * a + b] -= d[a] * d[b] * wt;
-    }
+    gradient_sums(i, Gd, Tm);
     ASSERT_TRUE(invert_matrix(D, Tm, Ti));
     for (int a = 0; a < D; ++a)
       for (int b = 0; b < D; ++b)
