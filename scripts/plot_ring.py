@@ -68,16 +68,23 @@ def main():
         ax.set_xlim(-1.6, 1.6)
         ax.set_ylim(-1.6, 1.6)
         ax.set_title("%.1f orbits" % (s.time / (2 * math.pi)))
-    fig.colorbar(sc, ax=axes[0, len(chosen) - 1], shrink=0.8, label="surface density")
+    # The colour bar in an inset beside the last panel, so that every panel keeps the same size.
+    cax = axes[0, len(chosen) - 1].inset_axes([1.03, 0.1, 0.04, 0.8])
+    fig.colorbar(sc, cax=cax, label="surface density")
     if rows:
         ax = axes[0, -1]
         t = [float(r["orbits"]) for r in rows]
-        for key in ("rms_vphi_deviation", "displaced_fraction", "alpha_mean"):
+        for key in ("rms_vphi_deviation", "displaced_fraction"):
             if key in rows[0]:
                 ax.plot(t, [float(r[key]) for r in rows], label=key)
         ax.axhline(0.1, color="k", lw=0.6, ls=":")
         ax.set_xlabel("orbits")
-        ax.legend(fontsize=7)
+        ax.legend(fontsize=7, loc="upper left")
+        if "alpha_mean" in rows[0]:  # on its own axis: a floor of alpha = 4 would flatten the criteria
+            ax2 = ax.twinx()
+            ax2.plot(t, [float(r["alpha_mean"]) for r in rows], color="tab:green", lw=0.8)
+            ax2.set_ylabel("mean alpha", color="tab:green")
+            ax2.set_ylim(bottom=0)
         ax.set_title("break criterion: 0.1")
     out = a.out or os.path.join(a.run, "ring.png")
     fig.tight_layout()

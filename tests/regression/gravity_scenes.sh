@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# Issue 5, acceptance 4-5 (what holds today): the Keplerian ring with the Cullen-Dehnen switch
-# conserves angular momentum to < 1e-8 per orbit on 1 and 2 ranks and is intact after 2 orbits by
-# the METHODS §6.10 criteria; the isothermal atmosphere stays static (max |v| < 1e-3 c after 10
+# Issue 5, acceptance 4-5: the Keplerian ring with the Cullen-Dehnen switch conserves angular
+# momentum to < 1e-8 per orbit on 1 and 2 ranks and is intact after 2 orbits by the METHODS §6.10
+# criteria; with the switch on reconstructed velocities above a floor of 4 (options/ring_cd.opts, whose
+# 12 orbits at R = 32 are a study: scripts/realisations, README) it is intact after 4.5 orbits at R = 16
+# (measured: breaks at 6.8; with the switch's usual floor 0 at 3.7); the isothermal atmosphere stays static (max |v| < 1e-3 c after 10
 # sound crossings) and no particle crosses a wall, on 1 and 2 ranks; Rayleigh-Taylor grows with DISPH;
 # the tapered annulus starts in equilibrium; the ring's survival figures, and what the ring's and the
 # atmosphere's summaries accumulate over a run, are the same after a restart.
@@ -15,6 +17,8 @@ quiet "$SPH" "${ring[@]}" -output_dir "$W/ring1" &
 quiet "$SPH" -options_file "$ROOT/options/ring.opts" -scene_resolution 16 -av_switch none -av_alpha 1 \
   -ts_max_time 25.13 -output_interval 6.283185307179586 -output_dir "$W/ring_a1" &
 wait_all
+quiet "$SPH" -options_file "$ROOT/options/ring_cd.opts" -scene_resolution 16 -ts_max_time 28.274333882308138 \
+  -output_interval 0 -output_dir "$W/ring_cd" &
 quiet "$SPH" -restart "$W/ring_a1/snapshot_0003.h5" -output_dir "$W/ring_a1r"
 /usr/bin/python3 - "$W/ring_a1" "$W/ring_a1r" <<'PY'
 import json, sys
@@ -41,6 +45,10 @@ print("ring, alpha = 1: survival %.2f orbits (recomputed %.2f), sustained %.2f (
 ok = abs(e["survival_orbits"] - first) < 1e-9 and abs(e["survival_orbits_sustained"] - sus) < 1e-9 and first < 4
 sys.exit(0 if ok else "FAIL: the ring's survival times")
 PY
+wait_all
+$CHECK value "$W/ring_cd" errors.survival_orbits '>=' 4.49
+$CHECK value "$W/ring_cd" errors.displaced_fraction '<' 0.1
+$CHECK value "$W/ring_cd" errors.angular_momentum_drift_per_orbit '<' 1e-8
 quiet mpirun_n 2 "$SPH" "${ring[@]}" -output_dir "$W/ring2"
 for d in ring1 ring2; do
   $CHECK value "$W/$d" errors.angular_momentum_drift_per_orbit '<' 1e-8
@@ -79,8 +87,9 @@ done
 # Issue 5, acceptance 6: Rayleigh-Taylor (options/rt.opts: DISPH, Wendland C4, t = 3): the seeded
 # mode grows from 0.005 (t = 0.5) to >= 0.05, and standard SPH — which suppresses the instability
 # at this resolution — stays below half of DISPH's amplitude.
-quiet "$SPH" -options_file "$ROOT/options/rt.opts" -output_interval 0 -output_dir "$W/rt_disph"
-quiet "$SPH" -options_file "$ROOT/options/rt.opts" -output_interval 0 -sph_formulation ssph -output_dir "$W/rt_ssph"
+quiet "$SPH" -options_file "$ROOT/options/rt.opts" -output_interval 0 -output_dir "$W/rt_disph" &
+quiet "$SPH" -options_file "$ROOT/options/rt.opts" -output_interval 0 -sph_formulation ssph -output_dir "$W/rt_ssph" &
+wait_all
 $CHECK value "$W/rt_disph" errors.mode_amplitude '>=' 0.05
 $CHECK value "$W/rt_disph" errors.bubble_height '>=' 0.03
 /usr/bin/python3 - "$W" <<'PY'
