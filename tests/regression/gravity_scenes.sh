@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
-# Issue 5, acceptance 4-5: the Keplerian ring with the Cullen-Dehnen switch conserves angular
-# momentum to < 1e-8 per orbit on 1 and 2 ranks and is intact after 2 orbits by the METHODS §6.10
-# criteria; with the switch on reconstructed velocities above a floor of 4 (options/ring_cd.opts, whose
-# 12 orbits at R = 32 are a study: scripts/realisations, README) it is intact after 4.5 orbits at R = 16
-# (measured: breaks at 6.8; with the switch's usual floor 0 at 3.7); the isothermal atmosphere stays static (max |v| < 1e-3 c after 10
-# sound crossings) and no particle crosses a wall, on 1 and 2 ranks; Rayleigh-Taylor grows with DISPH;
-# the tapered annulus starts in equilibrium; the ring's survival figures, and what the ring's and the
-# atmosphere's summaries accumulate over a run, are the same after a restart.
+# Issue 5, acceptance 4-5: the Keplerian ring with the Cullen-Dehnen switch conserves angular momentum
+# to < 1e-8 per orbit on 1 and 2 ranks and is intact after 2 orbits by the METHODS §6.10 criteria;
+# with the switch on reconstructed velocities above a floor of 4 (options/ring_cd.opts, whose 12
+# orbits at R = 32 are a study: scripts/realisations, README) it is intact after 4.5 orbits at R = 16
+# (measured: breaks at 6.8; with the switch's usual floor 0 at 3.7); the isothermal atmosphere stays
+# static (max |v| < 1e-3 c after 10 sound crossings) and no particle crosses a wall, on 1 and 2 ranks;
+# Rayleigh-Taylor grows with DISPH; the tapered annulus starts in equilibrium; the ring's survival
+# figures, and what the ring's and the atmosphere's summaries accumulate over a run, are the same
+# after a restart.
 source "$(dirname "$0")/common.sh"
 ring=(-options_file "$ROOT/options/ring.opts" -ts_max_time 12.566370614359172 -output_interval 0)
 quiet "$SPH" "${ring[@]}" -output_dir "$W/ring1" &
@@ -88,7 +89,8 @@ done
 # mode grows from 0.005 (t = 0.5) to >= 0.05, and standard SPH — which suppresses the instability
 # at this resolution — stays below half of DISPH's amplitude.
 quiet "$SPH" -options_file "$ROOT/options/rt.opts" -output_interval 0 -output_dir "$W/rt_disph" &
-quiet "$SPH" -options_file "$ROOT/options/rt.opts" -output_interval 0 -sph_formulation ssph -output_dir "$W/rt_ssph" &
+quiet "$SPH" -options_file "$ROOT/options/rt.opts" -output_interval 0 -sph_formulation ssph \
+  -output_dir "$W/rt_ssph" &
 wait_all
 $CHECK value "$W/rt_disph" errors.mode_amplitude '>=' 0.05
 $CHECK value "$W/rt_disph" errors.bubble_height '>=' 0.03
