@@ -1134,10 +1134,11 @@ template <int D> PetscErrorCode Simulation<D>::create_integrator() {
     h0 = std::min({hs.dt_cfl, hs.dt_energy, hs.dt_force, dt_body_});
     if (cfg_.ts_fixed_dt > 0) h0 = cfg_.ts_fixed_dt;
   }
-  Vec scales;
-  PetscCall(tolerance_vector(1.0, &scales));
-  PetscCall(sun_->setup(U_, t_, h0, scales));
-  PetscCall(VecDestroy(&scales));
+  Vec atol; // -arkode_atol / -cvode_atol per state entry, in the run's scales
+  PetscCall(tolerance_vector(cfg_.integrator == IntegratorKind::Arkode ? cfg_.arkode_atol : cfg_.cvode_atol,
+                             &atol));
+  PetscCall(sun_->setup(U_, t_, h0, atol));
+  PetscCall(VecDestroy(&atol));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -110,7 +110,7 @@ PetscErrorCode SundialsStepper::make_snes(const char *prefix) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode SundialsStepper::setup(Vec U, double t, double h_initial, Vec scales) {
+PetscErrorCode SundialsStepper::setup(Vec U, double t, double h_initial, Vec atol) {
   PetscFunctionBeginUser;
   if (mem_) {
     harvest();
@@ -128,13 +128,8 @@ PetscErrorCode SundialsStepper::setup(Vec U, double t, double h_initial, Vec sca
   y_ = N_VMake_Petsc(U, sctx);
   PetscCheck(y_, comm_, PETSC_ERR_LIB, "N_VMake_Petsc failed");
   int flag = 0;
-  // The absolute tolerance per entry: atol times the state's scales (the integrators copy it).
-  const double atol = cfg_.integrator == IntegratorKind::Arkode ? cfg_.arkode_atol : cfg_.cvode_atol;
-  Vec av;
-  PetscCall(VecDuplicate(scales, &av));
-  PetscCall(VecCopy(scales, av));
-  PetscCall(VecScale(av, atol));
-  N_Vector abstol = N_VMake_Petsc(av, sctx);
+  // The absolute tolerance per entry (the *SVtolerances calls copy it into the integrator's memory).
+  N_Vector abstol = N_VMake_Petsc(atol, sctx);
   PetscCheck(abstol, comm_, PETSC_ERR_LIB, "N_VMake_Petsc failed");
   auto ok = [&](int f, const char *what) -> PetscErrorCode {
     PetscFunctionBeginUser;
@@ -185,7 +180,6 @@ PetscErrorCode SundialsStepper::setup(Vec U, double t, double h_initial, Vec sca
     PetscCall(ok(CVodeSetNonlinearSolver(mem_, nls_), "CVodeSetNonlinearSolver"));
   }
   N_VDestroy(abstol);
-  PetscCall(VecDestroy(&av));
   h_next_ = h_initial;
   PetscFunctionReturn(PETSC_SUCCESS);
 }

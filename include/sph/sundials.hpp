@@ -30,8 +30,8 @@ public:
   SundialsStepper(MPI_Comm comm, const Config &cfg, Rhs rhs, void *ctx) : comm_(comm), cfg_(cfg), rhs_(rhs), ctx_(ctx) {}
   ~SundialsStepper();
   /// (Re)creates the integrator for the state U (whose size may have changed) at time t.
-  /// scales: the absolute tolerance's factor per state entry (shaped as U).
-  PetscErrorCode setup(Vec U, double t, double h_initial, Vec scales);
+  /// atol: the absolute tolerance per state entry (shaped as U; the caller keeps it).
+  PetscErrorCode setup(Vec U, double t, double h_initial, Vec atol);
   /// Takes one step of at most h_max without passing t_stop (fixed: exactly min(h_max, t_stop - t)).
   /// On return *t_new is the time reached; a step the method could not take (its error or
   /// nonlinear convergence test, not the right-hand side) leaves *failure non-empty, saying why.
