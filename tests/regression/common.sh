@@ -31,6 +31,12 @@ wait_all() {
   for p in $(jobs -p); do wait "$p"; done
   if [ -s "$W/failed" ]; then echo "FAIL: a background run failed: $(head -n 1 "$W/failed")"; exit 1; fi
 }
+# Waits for the given background jobs only (others keep running), failing as wait_all does.
+wait_for() {
+  local p
+  for p in "$@"; do wait "$p"; done
+  if [ -s "$W/failed" ]; then echo "FAIL: a background run failed: $(head -n 1 "$W/failed")"; exit 1; fi
+}
 # Runs sph with a fresh output directory: sets $out and $rc, stderr in $W/stderr.
 run_capture() {
   out="$W/run_$RANDOM"

@@ -30,8 +30,10 @@ with h5py.File(sys.argv[2], "r+") as f:
 PY
 for opt in "-ts_type rk -ts_adapt_type basic" "-integrator arkode"; do
   d="$W/units_$(echo $opt | tr -d ' -')"
-  quiet "$SPH" -scene file -ic "$W/ic16.h5" -ts_max_time 0.2 $opt -output_dir "$d.code"
+  quiet "$SPH" -scene file -ic "$W/ic16.h5" -ts_max_time 0.2 $opt -output_dir "$d.code" &
+  pid=$!
   quiet "$SPH" -scene file -ic "$W/ic_cgs.h5" -ts_max_time 2000 $opt -output_dir "$d.cgs"
+  wait_for $pid
   /usr/bin/python3 - "$d.code/snapshot_0001.h5" "$d.cgs/snapshot_0001.h5" "$opt" <<'PY'
 import sys
 import h5py

@@ -13,6 +13,10 @@
 # - Sod 1-D on three ranks (migrations not on every rank at once) gives the 1-rank particles.
 source "$(dirname "$0")/common.sh"
 SH="-options_file $ROOT/options/shear.opts -velocity_separation ii -ii_lambda 1e-2"
+# The longest run (Sod 3-D with the scheme, checked below) goes beside the others from the start.
+quiet "$SPH" -options_file "$ROOT/options/sod3d.opts" -velocity_separation ii -ii_lambda_mode compression \
+  -output_dir "$W/sod_comp" &
+sod_comp=$!
 best=1000000
 printf "%-44s %10s %12s %10s\n" "preconditioner (128^2, 20 steps)" "its/solve" "max rel res" "s/solve"
 pcs=("-ii_pc_type none" "-ii_pc_type jacobi" "-ii_preconditioner neumann" "-ii_preconditioner chebyshev"
@@ -26,8 +30,9 @@ lane() { # the runs k, k + 2, k + 4 one after another (two lanes; the test holds
   done
 }
 lane 0 &
+l0=$!
 lane 1 &
-wait_all
+wait_for $l0 $!
 for k in "${!pcs[@]}"; do
   pc=${pcs[$k]}
   line=$(/usr/bin/python3 - "$W/pc$k" "$pc" <<'PY'
@@ -141,12 +146,14 @@ $CHECK value "$W/mm1/summary.json" velocity_separation.failures == 0
 # Noise amplification on the Keplerian ring (R 16, 0.8 orbits): the level-0 solve amplifies modes of S
 # near sqrt(lambda) by up to ~1/(2 sqrt(lambda)) (5.5x at 1e-2), and in the sheared ring sigma_V passes 1
 # within an orbit (the run warns once); at lambda = 1 (gain <= 1.21) V stays near u.
+rn=()
 for lam in 1e-2 1; do
   ("$SPH" -options_file "$ROOT/options/ring.opts" -scene_resolution 16 -ts_max_time 5 -output_interval 0 \
     -velocity_separation ii -ii_lambda $lam -output_dir "$W/rn$lam" > "$W/rn$lam.log" 2>&1 ||
     { cat "$W/rn$lam.log"; mark_failed "ring, -ii_lambda $lam"; exit 1; }) &
+  rn+=($!)
 done
-wait_all
+wait_for "${rn[@]}"
 grep -q "warning: .*sigma_V .* > 1" "$W/rn1e-2.log" && ! grep -q "sigma_V" "$W/rn1.log" ||
   { echo "FAIL: the sigma_V > 1 warning (expected at lambda 1e-2 only)"; exit 1; }
 $CHECK value "$W/rn1e-2/summary.json" velocity_separation.sigma_V_max ">=" 1
@@ -160,10 +167,8 @@ $CHECK value "$W/sod/summary.json" velocity_separation.failures == 0
 # the deconvolution amplifies the post-shock particle noise; sound L1 v 1.82e-7 vs 1.28e-7, V ~ 1.002 u
 # moves the particles off the fluid); -ii_lambda_mode compression raises lambda_i towards
 # -ii_lambda_compression (10) where |div u| outweighs |curl u|: measured Sod 0.0259, sound 1.33e-7.
-quiet "$SPH" -options_file "$ROOT/options/sod3d.opts" -output_dir "$W/sod_none" &
-quiet "$SPH" -options_file "$ROOT/options/sod3d.opts" -velocity_separation ii -ii_lambda_mode compression \
-  -output_dir "$W/sod_comp" &
-wait_all
+quiet "$SPH" -options_file "$ROOT/options/sod3d.opts" -output_dir "$W/sod_none"
+wait_for $sod_comp
 $CHECK vs errors.L1_density "$W/sod_comp" "<=" 1.1 "$W/sod_none"
 $CHECK value "$W/sod_comp/summary.json" velocity_separation.failures == 0
 $CHECK value "$W/sod_comp/summary.json" velocity_separation.lambda_local_max ">=" 5

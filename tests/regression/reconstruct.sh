@@ -23,12 +23,17 @@ source "$(dirname "$0")/common.sh"
 # Runs a scene plain (${1}m), with linear (${1}l) and with linear_approaching (${1}a); the arguments after
 # the prefix are sph's.
 three_forms() {
-  local p=$1; shift
+  local p=$1 pid; shift
   quiet "$SPH" "$@" -output_dir "$W/${p}m" &
-  quiet "$SPH" "$@" -av_reconstruct linear -output_dir "$W/${p}l" &
-  wait_all
+  pid=$!
+  quiet "$SPH" "$@" -av_reconstruct linear -output_dir "$W/${p}l"
+  wait_for $pid
   quiet "$SPH" "$@" -av_reconstruct linear_approaching -output_dir "$W/${p}a"
 }
+# The Noh run (checked below) goes beside the others from the start.
+N=(-options_file "$ROOT/options/noh.opts" -scene_resolution 32 -av_reconstruct linear_approaching)
+quiet "$SPH" "${N[@]}" -output_dir "$W/noh" &
+noh=$!
 S=(-options_file "$ROOT/options/shear.opts" -av_switch none -av_alpha 1)
 three_forms s "${S[@]}"
 $CHECK vs errors.nu_eff "$W/sl" '<=' 0.05 "$W/sm"
@@ -41,8 +46,7 @@ done
 three_forms g -options_file "$ROOT/options/gresho.opts" -scene_resolution 64 -av_switch none -av_alpha 1
 $CHECK vs errors.L1_vphi_binned "$W/gl" '<=' 0.9 "$W/gm"
 $CHECK vs errors.L1_vphi_binned "$W/ga" '<=' 0.9 "$W/gm"
-N=(-options_file "$ROOT/options/noh.opts" -scene_resolution 32 -av_reconstruct linear_approaching)
-quiet "$SPH" "${N[@]}" -output_dir "$W/noh"
+wait_for $noh
 $CHECK value "$W/noh" errors.plateau_density '>=' 13.6
 $CHECK value "$W/noh" errors.L1_density '<=' 1.6
 $CHECK value "$W/noh" errors.penetrating_particles '<=' 0
