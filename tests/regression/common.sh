@@ -23,19 +23,20 @@ quiet() {
 }
 # Records a failed run (what it was) for wait_all; a background run that fails outside quiet calls it.
 mark_failed() { echo "$*" >> "$W/failed"; }
-# Waits for each background job, failing when one failed (a plain `wait` returns 0 regardless, and
-# `jobs -p` no longer lists a job that has already ended: a background run records its failure in
-# $W/failed, checked here).
-wait_all() {
-  local p
-  for p in $(jobs -p); do wait "$p"; done
-  if [ -s "$W/failed" ]; then echo "FAIL: a background run failed: $(head -n 1 "$W/failed")"; exit 1; fi
-}
-# Waits for the given background jobs only (others keep running), failing as wait_all does.
+# wait_for PIDS waits for those background jobs (others keep running), wait_all for every job; each
+# fails when a run failed (a plain `wait` returns 0 regardless, and `jobs -p` no longer lists a job
+# that has already ended: a background run records its failure in $W/failed, checked here).
 wait_for() {
-  local p
-  for p in "$@"; do wait "$p"; done
-  if [ -s "$W/failed" ]; then echo "FAIL: a background run failed: $(head -n 1 "$W/failed")"; exit 1; fi
+  local p rc=0
+  for p in "$@"; do wait "$p" || rc=$?; done
+  if [ -s "$W/failed" ] || [ "$rc" -ne 0 ]; then
+    echo "FAIL: a background run failed: $(head -n 1 "$W/failed" 2> /dev/null || echo "exit $rc")"
+    exit 1
+  fi
+}
+wait_all() {
+  # shellcheck disable=SC2046
+  wait_for $(jobs -p)
 }
 # Runs sph with a fresh output directory: sets $out and $rc, stderr in $W/stderr.
 run_capture() {
