@@ -419,6 +419,10 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
                             "Compression work in the energy equation from the fluid velocity u (energy "
                             "conserving) or the particle velocity V (the SPH density's own rate)",
                             {"fluid", "particle"}, &ii_thermal_particle));
+      PetscCall(choice_flag(PetscOptionsObject, comm, "-ii_on_divergence",
+                            "A solve that does not converge stops the run with a diagnostic snapshot, or is "
+                            "counted (summary.json) and the run goes on",
+                            {"stop", "continue"}, &ii_continue_on_divergence));
     }
     PetscCall(finite_real_array(PetscOptionsObject, comm, "-gravity_g",
                                 "Uniform gravity: acceleration gx,gy,gz", dim, gravity_g));

@@ -358,6 +358,7 @@ PetscErrorCode IISolver<D>::solve(const double *rhs, double *V, const double *c,
   stats_.last_rel = bsq > 0 ? std::sqrt(rsq / bsq) : 0.0;
   stats_.max_rel = std::max(stats_.max_rel, stats_.last_rel);
   stats_.last_reason = worst_reason;
+  stats_.last_snes = false;
   if (worst_reason < 0) ++stats_.failures;
   ++stats_.solves;
   stats_.krylov += its_total;
@@ -493,6 +494,7 @@ PetscErrorCode IISolver<D>::solve_implicit(const HydroState &in, double dt, cons
   stats_.last_rel = f0 > 0 ? f1 / f0 : 0.0;
   stats_.max_rel = std::max(stats_.max_rel, stats_.last_rel);
   stats_.last_reason = static_cast<int>(reason);
+  stats_.last_snes = true;
   if (reason < 0) ++stats_.failures;
   ++stats_.solves;
   stats_.last_seconds = MPI_Wtime() - t0;

@@ -146,6 +146,10 @@ private:
   PetscErrorCode ii_solve(const double *x, const double *rhs, const double *u, const double *m, const double *H,
                           const double *c, const double *div, const double *curl, double *out);
   PetscErrorCode ii_record();
+  PetscErrorCode ii_write_rows();
+  /// After the set-up and after every step: a solve that did not converge since the last check stops
+  /// the run with a diagnostic snapshot, or with -ii_on_divergence continue is reported once.
+  PetscErrorCode check_ii_failure();
   /// Stops with a diagnostic snapshot when the step falls below -ts_dt_min or, without it, when an
   /// explicit bound cannot advance the run.
   PetscErrorCode check_dt_min(double dt, const char *constraint);
@@ -212,6 +216,8 @@ private:
   std::unique_ptr<IISolver<D>> ii_;      // -velocity_separation ii
   bool kdk_ = false, ii_header_ = false, ii_in_rhs_ = false, dirs_ready_ = false;
   bool ii_noise_warned_ = false; // sigma_V > 1 reported once
+  std::string ii_failure_;       // the first solve that did not converge since the last check
+  bool ii_failure_warned_ = false;
   std::string ii_rows_; // solver records not yet written
   Vec U_ = nullptr, F_ = nullptr;
   double dt_body_ = std::numeric_limits<double>::infinity(); // force bound including gravity
@@ -1089,8 +1095,20 @@ template <int D> PetscErrorCode Simulation<D>::ii_drift(Vec U, PetscScalar *vd, 
 /// solves wait until the run has its output directory).
 template <int D> PetscErrorCode Simulation<D>::ii_record() {
   PetscFunctionBeginUser;
-  if (rank_ != 0) PetscFunctionReturn(PETSC_SUCCESS);
   const IIStats &st = ii_->stats();
+  if (st.last_reason < 0 && ii_failure_.empty()) { // the reason is collective: the same on every rank
+    char why[384];
+    std::snprintf(
+        why, sizeof why,
+        "the velocity-separation solve did not converge at t = %g (after %lld steps): %s %s after %d %s, "
+        "relative residual %.3g",
+        t_, step_, st.last_snes ? "SNES" : "KSP",
+        st.last_snes ? SNESConvergedReasons[st.last_reason] : KSPConvergedReasons[st.last_reason],
+        st.last_snes ? st.last_newton : st.last_krylov,
+        st.last_snes ? "Newton iterations" : "Krylov iterations", st.last_rel);
+    ii_failure_ = why;
+  }
+  if (rank_ != 0) PetscFunctionReturn(PETSC_SUCCESS);
   char buf[256];
   std::snprintf(buf, sizeof buf, "%lld,%.12g,%d,%d,%.6e,%.6e,%.6e,%.6e,%.6e,%d\n", step_, t_, st.last_newton,
                 st.last_krylov, st.last_r0, st.last_r, st.last_rel, st.last_seconds, st.last_sigma, st.last_reason);
@@ -1107,7 +1125,15 @@ template <int D> PetscErrorCode Simulation<D>::ii_record() {
                     t_, st.last_sigma, gain, lam));
     ii_noise_warned_ = true;
   }
-  if (!dirs_ready_) PetscFunctionReturn(PETSC_SUCCESS);
+  PetscCall(ii_write_rows());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// Appends the solver records not yet written to output_dir/ii_solver.csv (rank 0, once the run has
+/// its output directory).
+template <int D> PetscErrorCode Simulation<D>::ii_write_rows() {
+  PetscFunctionBeginUser;
+  if (rank_ != 0 || !dirs_ready_ || ii_rows_.empty()) PetscFunctionReturn(PETSC_SUCCESS);
   const std::string path = cfg_.output_dir + "/ii_solver.csv";
   std::ofstream out(path, ii_header_ ? std::ios::app : std::ios::trunc);
   if (!ii_header_) out << "step,time,newton,krylov,residual_initial,residual_final,residual_relative,seconds,sigma_V,reason\n";
@@ -1115,6 +1141,25 @@ template <int D> PetscErrorCode Simulation<D>::ii_record() {
   out << ii_rows_;
   ii_rows_.clear();
   PetscCheck(out.good(), PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "cannot write %s", path.c_str());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode Simulation<D>::check_ii_failure() {
+  PetscFunctionBeginUser;
+  if (ii_failure_.empty()) PetscFunctionReturn(PETSC_SUCCESS);
+  const std::string why = ii_failure_;
+  ii_failure_.clear();
+  PetscCall(ii_write_rows()); // the set-up solves' records too
+  if (!cfg_.ii_continue_on_divergence)
+    PetscCall(stop_with_snapshot("%s (a larger -ii_lambda, -ii_ksp_max_it / -ii_snes_max_it, or "
+                                 "-ii_on_divergence continue)",
+                                 why.c_str()));
+  if (!ii_failure_warned_)
+    PetscCall(PetscPrintf(comm_,
+                          "sph: warning: %s; going on (-ii_on_divergence continue): failed solves are "
+                          "counted in summary.json, velocity_separation.failures\n",
+                          why.c_str()));
+  ii_failure_warned_ = true;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -2029,6 +2074,7 @@ template <int D> PetscErrorCode Simulation<D>::run() {
   PetscCall(banner());
   PetscCall(make_dirs(comm_, cfg_.output_dir));
   dirs_ready_ = true;
+  PetscCall(check_ii_failure()); // the set-up solves
   const double eps = 1e-12 * std::max(1.0, t_end_);
   if (!restarted_) {
     next_output_ = cfg_.output_interval > 0 ? cfg_.output_interval : t_end_;
@@ -2119,6 +2165,7 @@ template <int D> PetscErrorCode Simulation<D>::run() {
       }
     }
     PetscCall(PetscLogEventEnd(log_events().integrate, 0, 0, 0, 0));
+    PetscCall(check_ii_failure());
     if (std::fabs(t_ - target) < 1e-9 * std::max(1.0, target)) t_ = target;
     ++step_;
     bool migrate = false, changed = false;

@@ -138,6 +138,7 @@ struct Config {
   int ii_poly_degree = 3;                // terms of the Neumann / Chebyshev polynomial
   std::string ii_initial_guess = "u";    // u | previous | zero | perturbed
   bool ii_thermal_particle = false;      // -ii_thermal particle: compression work along the particle paths (V)
+  bool ii_continue_on_divergence = false; // -ii_on_divergence continue: count a failed solve and go on
   // time integrator (DESIGN §7)
   IntegratorKind integrator = IntegratorKind::TS;
   std::string arkode_method = "erk";          // erk | dirk | imex

@@ -31,7 +31,8 @@ struct IIStats {
   double last_rel = 0;            // last_r / |b|
   double last_sigma = 0;          // rms(V - u) / mean c over the owned particles (global)
   double last_seconds = 0;
-  int last_reason = 0;
+  int last_reason = 0;    // KSPConvergedReason (level 0, mass matrix) or SNESConvergedReason (level 1)
+  bool last_snes = false; // the last solve was level 1's Newton-Krylov solve
   double max_rel = 0;             // worst final relative residual over the run
   double sigma_max = 0;
   double lambda_max = 0, lambda_mean_sum = 0; // -ii_lambda_mode compression: over the set_local_lambda calls

@@ -19,6 +19,8 @@ expect_error "-sph_gradient corrected with -eos_ambient_pressure" -scene gresho 
 expect_error "-ii_thermal" -scene sound -dim 1 -velocity_separation ii -ii_thermal bogus
 expect_error "-ii_lambda_mode" -scene sound -dim 1 -velocity_separation ii -ii_lambda_mode noise
 expect_error "-ii_lambda_compression" -scene sound -dim 1 -velocity_separation ii -ii_lambda_compression 1e-3
+expect_error "-ii_lambda -1.: must be > 0" -scene sound -dim 1 -velocity_separation ii -ii_lambda -1
+expect_error "-ii_on_divergence" -scene sound -dim 1 -velocity_separation ii -ii_on_divergence ignore
 expect_error "-options_file" -options_file "$W/does_not_exist.opts"
 expect_error "-dim" -dim 4
 expect_error "-av_type" -av_type strong
@@ -108,6 +110,20 @@ in_run_error "the time step fell to .* constraint: gravity), below 1e-10 of the 
 # caught before its cells are binned, naming the particle.
 in_run_error "particle id .* has a non-finite position or velocity" -scene uniform -dim 1 -scene_resolution 16 \
   -scene_velocity 1.7e308 -ts_fixed_dt 10 -ts_max_time 20
+# Issue 6, acceptance 8: a velocity-separation solve that does not converge stops the run with one line
+# naming the solver and its reason (diagnostic snapshot and solver record kept): the set-up solve (KSP),
+# and level 1's Newton solve in the first step; -ii_on_divergence continue counts it and goes on.
+G=(-scene gresho -scene_resolution 32 -velocity_separation ii -ts_max_steps 3)
+in_run_error "velocity-separation solve did not converge at t = 0 (after 0 steps): KSP DIVERGED_ITS" "${G[@]}" \
+  -ii_ksp_max_it 3
+in_run_error "velocity-separation solve did not converge at t = 0 (after 0 steps): SNES DIVERGED_MAX_IT" \
+  "${G[@]}" -ii_level 1 -ii_snes_max_it 1
+[ -s "$out/snapshot_0000.h5" ] && [ "$(tail -n 1 "$out/ii_solver.csv" | awk -F, '{print $NF}')" -lt 0 ] ||
+  { echo "FAIL: the failed Newton solve: initial snapshot and its record"; exit 1; }
+run_capture "${G[@]}" -ii_level 1 -ii_snes_max_it 1 -ii_on_divergence continue
+[ "$rc" -eq 0 ] && grep -q "warning: the velocity-separation solve did not converge.*going on" "$W/stdout" ||
+  { echo "FAIL: -ii_on_divergence continue"; exit 1; }
+$CHECK value "$out/summary.json" velocity_separation.failures '==' 3
 # -version names our version and the linked libraries, and runs nothing (no output directory).
 (cd "$W" && "$SPH" -version > "$W/version.out" 2>&1) || { echo "FAIL: -version exit"; exit 1; }
 grep -q "^sph .*petsc 3\..*sundials .*hdf5 .*mpi " "$W/version.out" && [ ! -e "$W/output" ] ||
