@@ -10,9 +10,36 @@ endif()
 # -fno-math-errno lets sqrt vectorise (PERFORMANCE.md); no -ffast-math: results must be
 # reproducible and rank-count independent.
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG -fno-math-errno")
-option(SPH_NATIVE "Tune for the build machine (-march=native)" ON)
-if(SPH_NATIVE)
-  add_compile_options(-march=native -mprefer-vector-width=256)
+# One instruction set for every machine: x86-64-v3 (AVX2 and FMA; Intel since 2013, AMD since 2015)
+# unless the build machine lacks it, so a Zen 3 and a Zen 5 run the same code and give the same
+# results. The pair-selection kernels (src/simd.cpp) add AVX-512 at run time where the CPU has it,
+# with identical results (-sph_simd). SPH_ARCH=native tunes the whole code for the build machine: a
+# little faster there, but its results then differ from other machines' in round-off, which the
+# noise-driven scenes amplify.
+set(SPH_ARCH "" CACHE STRING "-march of the build (empty: x86-64-v3 if the build machine runs it)")
+if(NOT SPH_ARCH AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  foreach(level x86-64-v3 x86-64-v2)
+    try_run(sph_runs sph_compiles ${CMAKE_BINARY_DIR}/arch_${level} ${CMAKE_SOURCE_DIR}/cmake/cpu_level.c
+            COMPILE_DEFINITIONS -DSPH_LEVEL="${level}")
+    if(sph_compiles AND sph_runs EQUAL 0)
+      set(SPH_ARCH ${level})
+      break()
+    endif()
+  endforeach()
+  if(NOT SPH_ARCH)
+    set(SPH_ARCH x86-64)
+  endif()
+  message(STATUS "sph: building for -march=${SPH_ARCH}")
+endif()
+set(SPH_ARCH_LABEL "${SPH_ARCH}") # for -version, the banner and summary.json
+if(NOT SPH_ARCH)
+  set(SPH_ARCH_LABEL "compiler default")
+endif()
+if(SPH_ARCH)
+  add_compile_options(-march=${SPH_ARCH})
+  if(SPH_ARCH STREQUAL "native")
+    add_compile_options(-mprefer-vector-width=256)
+  endif()
 endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter -fopenmp-simd)
 
@@ -34,6 +61,7 @@ if(NOT HDF5_IS_PARALLEL)
 endif()
 
 find_package(SUNDIALS 6.4 REQUIRED COMPONENTS arkode cvode nvecpetsc sunnonlinsolpetscsnes)
+pkg_check_modules(HWY REQUIRED IMPORTED_TARGET libhwy>=1.0) # Highway: the SIMD layer (src/simd.cpp)
 
 find_package(Git QUIET)
 set(SPH_GIT_HASH "unknown")
@@ -55,14 +83,22 @@ endif()
 configure_file(include/sph/version.hpp.in ${CMAKE_BINARY_DIR}/generated/sph/version.hpp @ONLY)
 
 file(GLOB SPH_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp)
-list(REMOVE_ITEM SPH_LIB_SOURCES ${CMAKE_SOURCE_DIR}/src/main.cpp ${CMAKE_SOURCE_DIR}/src/riemann_main.cpp)
+list(REMOVE_ITEM SPH_LIB_SOURCES ${CMAKE_SOURCE_DIR}/src/main.cpp ${CMAKE_SOURCE_DIR}/src/riemann_main.cpp
+     ${CMAKE_SOURCE_DIR}/src/cpu_check.cpp)
 add_library(sphcore STATIC ${SPH_LIB_SOURCES})
 target_include_directories(sphcore PUBLIC ${CMAKE_SOURCE_DIR}/include ${CMAKE_BINARY_DIR}/generated
                                           ${HDF5_INCLUDE_DIRS})
+target_include_directories(sphcore PRIVATE ${CMAKE_SOURCE_DIR}/src) # Highway re-includes src/simd.cpp
 target_link_libraries(sphcore PUBLIC PkgConfig::PETSC MPI::MPI_CXX MPI::MPI_C ${HDF5_C_LIBRARIES}
-  SUNDIALS::arkode SUNDIALS::cvode SUNDIALS::nvecpetsc SUNDIALS::sunnonlinsolpetscsnes)
+  SUNDIALS::arkode SUNDIALS::cvode SUNDIALS::nvecpetsc SUNDIALS::sunnonlinsolpetscsnes PkgConfig::HWY)
 
-add_executable(sph src/main.cpp)
+# cpu_check.cpp is compiled for the x86-64 baseline: it tells a CPU without the build's instruction
+# set so in one line, before any code of the build's instruction set runs.
+add_executable(sph src/main.cpp src/cpu_check.cpp)
+set_source_files_properties(src/cpu_check.cpp PROPERTIES COMPILE_OPTIONS "-march=x86-64")
+if(SPH_ARCH MATCHES "^x86-64-v[234]$")
+  set_source_files_properties(src/cpu_check.cpp PROPERTIES COMPILE_DEFINITIONS SPH_LEVEL="${SPH_ARCH}")
+endif()
 target_link_libraries(sph PRIVATE sphcore)
 add_executable(sph_riemann src/riemann_main.cpp src/riemann.cpp)
 target_include_directories(sph_riemann PRIVATE ${CMAKE_SOURCE_DIR}/include)

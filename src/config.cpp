@@ -81,6 +81,7 @@ std::vector<std::pair<std::string, std::string>> Config::as_pairs() const {
       {"sph_h_predict", h_predict_name(h_predict)},
       {"sph_h_max", num(h_max)},
       {"sph_cell_factor", num(cell_factor)},
+      {"sph_simd", simd::path_name(simd)},
       {"sph_gradient", gradient_name(gradient)},
       {"sph_gradient_isotropy", num(gradient_isotropy)},
       {"av_type", av_type_name(av_type)},
@@ -487,7 +488,17 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
                             "the historical default; number_density: +H div v / d; none: last H)",
                             kHPredictNames, &pi));
     h_predict = static_cast<HPredict>(pi);
+    int si = static_cast<int>(simd);
+    PetscCall(
+        choice_option(PetscOptionsObject, comm, "-sph_simd",
+                      "Pair-selection kernels (auto: the best this CPU runs; every choice gives the same "
+                      "results)",
+                      simd::path_names(), &si));
+    simd = static_cast<simd::Path>(si);
   }
+  PetscCheck(simd::runs_here(simd), comm, PETSC_ERR_USER,
+             "-sph_simd %s: this CPU does not run it (it runs: %s)", simd::path_name(simd),
+             simd::paths_here().c_str());
   PetscCall(finite_real(PetscOptionsObject, comm, "-sph_eta",
                         "Resolution eta = h/dx (Dehnen-Aly h = H/gamma_K)", "", eta, &eta));
   PetscCall(finite_real(PetscOptionsObject, comm, "-sph_h_tolerance",

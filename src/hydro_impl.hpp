@@ -3,9 +3,6 @@
 #include "sph/hydro.hpp"
 
 #include <algorithm>
-#if defined(__AVX512F__)
-#include <immintrin.h>
-#endif
 #include <cmath>
 #include <limits>
 #include <type_traits>
@@ -34,6 +31,56 @@ inline double sym_quadratic(double g0, double g1, double g2, double g3, double g
     return g0 * x0 * x0 + 2.0 * g1 * x0 * x1 + g2 * x1 * x1;
   else
     return g0 * x0 * x0 + g3 * x1 * x1 + g5 * x2 * x2 + 2.0 * (g1 * x0 * x1 + g2 * x0 * x2 + g4 * x1 * x2);
+}
+// The partner terms of one particle's pair loop. The loops are symmetric (each pair once, both
+// particles updated), but GCC vectorises a loop with AVX2 only if it gathers and never scatters: so a
+// pair loop writes what partner list[l] receives into column c at col(c)[l], and add_to() adds the
+// columns to the partners after the loop (the same additions, in the same order, as in the loop).
+class PartnerTerms {
+public:
+  PartnerTerms(std::vector<double> &buf, int columns, int n) : n_(n) {
+    const size_t need = static_cast<size_t>(columns) * static_cast<size_t>(n);
+    if (buf.size() < need) buf.resize(2 * need);
+    b_ = buf.data();
+  }
+  double *col(int c) const { return b_ + static_cast<size_t>(c) * n_; }
+  /// out[c][list[l] * stride] += col(c)[l] for the first NC columns.
+  template <int NC> void add_to(const int *list, double *const *out, int stride = 1) const {
+    for (int l = 0; l < n_; ++l) {
+      const size_t j = static_cast<size_t>(list[l]) * static_cast<size_t>(stride);
+      for (int c = 0; c < NC; ++c) out[c][j] += b_[static_cast<size_t>(c) * n_ + l];
+    }
+  }
+
+  /// rec[list[l] * stride + o] += col(o)[l], or = max(., col(o)[l]) where MAX, for the offsets o.
+  template <bool MAX = false>
+  void add_to_records(const int *list, double *rec, int stride, const int *offs, int no) const {
+    for (int l = 0; l < n_; ++l) {
+      double *r = rec + static_cast<size_t>(list[l]) * static_cast<size_t>(stride);
+      for (int c = 0; c < no; ++c) {
+        const double v = b_[static_cast<size_t>(offs[c]) * n_ + l];
+        if constexpr (MAX)
+          r[offs[c]] = r[offs[c]] > v ? r[offs[c]] : v;
+        else
+          r[offs[c]] += v;
+      }
+    }
+  }
+
+private:
+  double *b_ = nullptr;
+  int n_ = 0;
+};
+// Adds a pair loop's partner accelerations (columns 0 .. D-1) and, where du is given, du/dt (column D).
+template <int D>
+void add_partner_forces(const PartnerTerms &pt, const int *list, std::vector<double> *acc, double *du) {
+  double *a[D + 1];
+  for (int c = 0; c < D; ++c) a[c] = acc[c].data();
+  a[D] = du;
+  if (du)
+    pt.add_to<D + 1>(list, a);
+  else
+    pt.add_to<D>(list, a);
 }
 // Weight of a matrix correction from the isotropy of a symmetric moment matrix M (d x d, row-major):
 // iso = lambda_min(M) / mean eigenvalue (1 on a lattice, 0 for a one-sided or collinear
@@ -69,7 +116,8 @@ template <int D> inline double isotropy_weight(const double *M, double thr) {
 } // namespace
 
 template <int D>
-Hydro<D>::Hydro(const Config &cfg, const Box &box, Domain &domain) : cfg_(cfg), box_(box), dom_(domain) {}
+Hydro<D>::Hydro(const Config &cfg, const Box &box, Domain &domain)
+    : cfg_(cfg), box_(box), dom_(domain), select_(simd::pair_select(D, cfg.simd)) {}
 
 // Periodic image of an owned position nearest to this rank's subdomain: a particle that has just
 // crossed a periodic face (it migrates only after the step) stays next to its subdomain.
@@ -288,105 +336,44 @@ void Hydro<D>::for_each_cell_run(Visit &&visit) const {
       }
 }
 
-#if defined(__AVX512F__) && defined(__AVX512VL__)
-/// Squared distances from (xi0, xi1, xi2) to the eight candidates j..j+7; lanes outside `valid`
-/// are loaded as zero (the caller masks them out).
-template <int D>
-inline __m512d lane_r2(__m512d vxi0, __m512d vxi1, __m512d vxi2, const double *x0, const double *x1, const double *x2,
-                       int j, __mmask8 valid) {
-  const __m512d d0 = _mm512_sub_pd(vxi0, _mm512_maskz_loadu_pd(valid, x0 + j));
-  __m512d r2 = _mm512_mul_pd(d0, d0);
-  if constexpr (D > 1) {
-    const __m512d d1 = _mm512_sub_pd(vxi1, _mm512_maskz_loadu_pd(valid, x1 + j));
-    r2 = _mm512_fmadd_pd(d1, d1, r2);
-  }
-  if constexpr (D > 2) {
-    const __m512d d2 = _mm512_sub_pd(vxi2, _mm512_maskz_loadu_pd(valid, x2 + j));
-    r2 = _mm512_fmadd_pd(d2, d2, r2);
-  }
-  return r2;
-}
-#endif
-
-// Compacts the indices j of [j0, j1) that interact with i (r < max(H_i, H_j)) into list.
-template <int D> inline int compact_pairs(const std::vector<double> *x, const double *H2, int i, int j0, int j1,
-                                          int *list, int n) {
-  const double xi0 = x[0][i], xi1 = x[D > 1 ? 1 : 0][i], xi2 = x[D > 2 ? 2 : 0][i], Hi2 = H2[i];
-  const double *x0 = x[0].data(), *x1 = x[D > 1 ? 1 : 0].data(), *x2 = x[D > 2 ? 2 : 0].data();
-  int j = j0;
-#if defined(__AVX512F__) && defined(__AVX512VL__)
-  // Eight candidates at a time: distance test in 512-bit lanes, matching indices compress-stored.
-  const __m512d vxi0 = _mm512_set1_pd(xi0), vxi1 = _mm512_set1_pd(xi1), vxi2 = _mm512_set1_pd(xi2);
-  const __m512d vHi2 = _mm512_set1_pd(Hi2), zero = _mm512_setzero_pd();
-  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-  for (; j + 8 <= j1; j += 8) {
-    const __m512d r2 = lane_r2<D>(vxi0, vxi1, vxi2, x0, x1, x2, j, 0xFF);
-    const __mmask8 in = (_mm512_cmp_pd_mask(r2, vHi2, _CMP_LT_OQ) | _mm512_cmp_pd_mask(r2, _mm512_loadu_pd(H2 + j), _CMP_LT_OQ)) &
-                        _mm512_cmp_pd_mask(r2, zero, _CMP_GT_OQ);
-    _mm256_mask_compressstoreu_epi32(list + n, in, _mm256_add_epi32(lane, _mm256_set1_epi32(j)));
-    n += __builtin_popcount(static_cast<unsigned>(in));
-  }
-  if (j < j1) { // the tail with masked loads (runs are short, a scalar tail would dominate)
-    const __mmask8 valid = static_cast<__mmask8>((1u << (j1 - j)) - 1u);
-    const __m512d r2 = lane_r2<D>(vxi0, vxi1, vxi2, x0, x1, x2, j, valid);
-    const __mmask8 in = valid &
-                        (_mm512_cmp_pd_mask(r2, vHi2, _CMP_LT_OQ) |
-                         _mm512_cmp_pd_mask(r2, _mm512_maskz_loadu_pd(valid, H2 + j), _CMP_LT_OQ)) &
-                        _mm512_cmp_pd_mask(r2, zero, _CMP_GT_OQ);
-    _mm256_mask_compressstoreu_epi32(list + n, in, _mm256_add_epi32(lane, _mm256_set1_epi32(j)));
-    n += __builtin_popcount(static_cast<unsigned>(in));
-    j = j1;
-  }
-#endif
-  for (; j < j1; ++j) {
-    const double dx0 = xi0 - x0[j];
-    const double dx1 = D > 1 ? xi1 - x1[j] : 0.0;
-    const double dx2 = D > 2 ? xi2 - x2[j] : 0.0;
-    const double r2 = dx0 * dx0 + dx1 * dx1 + dx2 * dx2;
-    list[n] = j;
-    n += (r2 < Hi2 || r2 < H2[j]) && r2 > 0.0;
-  }
-  return n;
-}
-
 /// Builds, for every particle of the frame (owned ones against all, ghosts against owned ones), the
 /// list of partners of its half stencil within max(H_i, H_j) for the support radii whose squares
 /// are H2 (CSR in frame order: partners of i at list[start[i] .. start[i+1])).
-template <int D>
-template <class Unused>
-void Hydro<D>::build_neighbour_lists(const std::vector<double> &H2) {
+template <int D> template <class Unused> void Hydro<D>::build_neighbour_lists(const std::vector<double> &H2) {
   nbr_start_.assign(n_raw_ + 1, 0);
   size_t used = 0;
-  if (nbr_list_.size() < 64 * static_cast<size_t>(n_raw_) + 4096) nbr_list_.resize(64 * static_cast<size_t>(n_raw_) + 4096);
-  for_each_cell_run([&](int a, const std::vector<std::pair<int, int>> &own,
-                        const std::vector<std::pair<int, int>> &ghost) {
-    const int i0 = cell_start_[a], iown = i0 + cell_owned_[a], i1 = cell_start_[a + 1];
-    size_t cap = static_cast<size_t>(i1 - i0);
-    for (const auto &r : own) cap += static_cast<size_t>(r.second - r.first);
-    for (const auto &r : ghost) cap += static_cast<size_t>(r.second - r.first);
-    for (int i = i0; i < i1; ++i) {
-      if (used + cap > nbr_list_.size()) nbr_list_.resize(2 * (used + cap));
-      int *list = nbr_list_.data() + used;
-      int n = 0;
-      if (i < iown) {
-        n = compact_pairs<D>(fx_, H2.data(), i, i + 1, i1, list, 0);
-        for (const auto &r : own) n = compact_pairs<D>(fx_, H2.data(), i, r.first, r.second, list, n);
-      } else {
-        for (const auto &r : ghost) n = compact_pairs<D>(fx_, H2.data(), i, r.first, r.second, list, n);
-      }
-      used += static_cast<size_t>(n);
-      nbr_start_[i + 1] = static_cast<int>(used);
-    }
-  });
+  if (nbr_list_.size() < 64 * static_cast<size_t>(n_raw_) + 4096)
+    nbr_list_.resize(64 * static_cast<size_t>(n_raw_) + 4096);
+  for_each_cell_run(
+      [&](int a, const std::vector<std::pair<int, int>> &own, const std::vector<std::pair<int, int>> &ghost) {
+        const int i0 = cell_start_[a], iown = i0 + cell_owned_[a], i1 = cell_start_[a + 1];
+        size_t cap = static_cast<size_t>(i1 - i0);
+        for (const auto &r : own) cap += static_cast<size_t>(r.second - r.first);
+        for (const auto &r : ghost) cap += static_cast<size_t>(r.second - r.first);
+        const double *const x[3] = {fx_[0].data(), fx_[D > 1 ? 1 : 0].data(), fx_[D > 2 ? 2 : 0].data()};
+        const simd::CompactFn compact = select_.compact;
+        for (int i = i0; i < i1; ++i) {
+          if (used + cap + simd::kListPad > nbr_list_.size())
+            nbr_list_.resize(2 * (used + cap + simd::kListPad));
+          int *list = nbr_list_.data() + used;
+          int n = 0;
+          if (i < iown) {
+            n = compact(x, H2.data(), i, i + 1, i1, list, 0);
+            for (const auto &r : own) n = compact(x, H2.data(), i, r.first, r.second, list, n);
+          } else {
+            for (const auto &r : ghost) n = compact(x, H2.data(), i, r.first, r.second, list, n);
+          }
+          used += static_cast<size_t>(n);
+          nbr_start_[i + 1] = static_cast<int>(used);
+        }
+      });
   // Cells without particles leave no entries; make start monotone for particles never visited.
   for (int i = 0; i < n_raw_; ++i) nbr_start_[i + 1] = std::max(nbr_start_[i + 1], nbr_start_[i]);
 }
 
 // One particle i against its partner list: symmetric density sums at fixed H (plus, for DISPH,
 // the energy-density sums with weights U = m u, METHODS §3b).
-template <int D>
-template <class K, bool DI>
-void Hydro<D>::density_pairs(int i, const int *list, int nlist) {
+template <int D> template <class K, bool DI> void Hydro<D>::density_pairs(int i, const int *list, int nlist) {
   const double *x0 = fx_[0].data(), *x1 = fx_[D > 1 ? 1 : 0].data(), *x2 = fx_[D > 2 ? 2 : 0].data();
   const double *v0 = fv_[0].data(), *v1 = fv_[D > 1 ? 1 : 0].data(), *v2 = fv_[D > 2 ? 2 : 0].data();
   const double *H2 = fH2_.data(), *invH = finvH_.data(), *m = fm_.data();
@@ -397,6 +384,13 @@ void Hydro<D>::density_pairs(int i, const int *list, int nlist) {
   const double *uu = fu_.data();
   double *SU = DI ? sU_.data() : nullptr, *SdU = DI ? sdU_.data() : nullptr;
   const double Ui = DI ? mi * uu[i] : 0.0;
+  // partner columns: S, Sq, Sr, Sdr, Sdv, N [, C2 [, C0, C1]] [, SU, SdU]
+  constexpr int NCURL = D == 3 ? 3 : D == 2 ? 1 : 0, NC = 6 + NCURL + (DI ? 2 : 0);
+  const PartnerTerms pt(pair_buf_, NC, nlist);
+  double *bS = pt.col(0), *bSq = pt.col(1), *bSr = pt.col(2), *bSdr = pt.col(3), *bSdv = pt.col(4),
+         *bN = pt.col(5);
+  double *bC2 = pt.col(6), *bC0 = pt.col(7), *bC1 = pt.col(8); // (columns past NC are never read)
+  double *bSU = pt.col(6 + NCURL), *bSdU = pt.col(7 + NCURL);
   double s = 0, sq = 0, sr = 0, sdr = 0, sdv = 0, c0 = 0, c1 = 0, c2 = 0, n = 0, su = 0, sdu = 0;
 #pragma omp simd reduction(+ : s, sq, sr, sdr, sdv, c0, c1, c2, n, su, sdu)
   for (int l = 0; l < nlist; ++l) {
@@ -425,22 +419,27 @@ void Hydro<D>::density_pairs(int i, const int *list, int nlist) {
     if constexpr (D == 3) c0 += fi * cr0, c1 += fi * cr1; // (zero in 1-D and 2-D: not summed)
     if constexpr (D > 1) c2 += fi * cr2;
     n += in_i;
-    S[j] += wj;
-    Sq[j] += qj * dwj;
-    Sr[j] += mi * wj;
-    Sdr[j] += mi * (D * wj + qj * dwj);
-    Sdv[j] += fj * vdx;
-    if constexpr (D == 3) C0[j] += fj * cr0, C1[j] += fj * cr1;
-    if constexpr (D > 1) C2[j] += fj * cr2;
-    N[j] += in_j;
+    bS[l] = wj;
+    bSq[l] = qj * dwj;
+    bSr[l] = mi * wj;
+    bSdr[l] = mi * (D * wj + qj * dwj);
+    bSdv[l] = fj * vdx;
+    if constexpr (D == 3) bC0[l] = fj * cr0, bC1[l] = fj * cr1;
+    if constexpr (D > 1) bC2[l] = fj * cr2;
+    bN[l] = in_j;
     if constexpr (DI) {
       const double Uj = mj * uu[j];
       su += Uj * wi;
       sdu += Uj * (D * wi + qi * dwi);
-      SU[j] += Ui * wj;
-      SdU[j] += Ui * (D * wj + qj * dwj);
+      bSU[l] = Ui * wj;
+      bSdU[l] = Ui * (D * wj + qj * dwj);
     }
   }
+  double *const all[11] = {S, Sq, Sr, Sdr, Sdv, N, C2, C0, C1, SU, SdU};
+  double *out[NC];
+  for (int c = 0; c < 6 + NCURL; ++c) out[c] = all[c];
+  if constexpr (DI) out[6 + NCURL] = SU, out[7 + NCURL] = SdU;
+  pt.add_to<NC>(list, out);
   S[i] += s, Sq[i] += sq, Sr[i] += sr, Sdr[i] += sdr, Sdv[i] += sdv;
   C0[i] += c0, C1[i] += c1, C2[i] += c2, N[i] += n;
   if constexpr (DI) SU[i] += su, SdU[i] += sdu;
@@ -475,40 +474,6 @@ void Hydro<D>::finish_density(int k, double H, bool capped) {
   if (D == 1) fcurl_[k] = 0;
 }
 
-// Indices j of [j0, j1) within distance sqrt(R2) of point xi (self included), appended to list.
-template <int D> inline int gather_within(const std::vector<double> *x, const double *xi, double R2, int j0, int j1,
-                                          int *list, int n) {
-  const double *x0 = x[0].data(), *x1 = x[D > 1 ? 1 : 0].data(), *x2 = x[D > 2 ? 2 : 0].data();
-  int j = j0;
-#if defined(__AVX512F__) && defined(__AVX512VL__)
-  const __m512d vxi0 = _mm512_set1_pd(xi[0]), vxi1 = _mm512_set1_pd(xi[1]), vxi2 = _mm512_set1_pd(xi[2]);
-  const __m512d vR2 = _mm512_set1_pd(R2);
-  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-  for (; j + 8 <= j1; j += 8) {
-    const __m512d r2 = lane_r2<D>(vxi0, vxi1, vxi2, x0, x1, x2, j, 0xFF);
-    const __mmask8 in = _mm512_cmp_pd_mask(r2, vR2, _CMP_LT_OQ);
-    _mm256_mask_compressstoreu_epi32(list + n, in, _mm256_add_epi32(lane, _mm256_set1_epi32(j)));
-    n += __builtin_popcount(static_cast<unsigned>(in));
-  }
-  if (j < j1) {
-    const __mmask8 valid = static_cast<__mmask8>((1u << (j1 - j)) - 1u);
-    const __m512d r2 = lane_r2<D>(vxi0, vxi1, vxi2, x0, x1, x2, j, valid);
-    const __mmask8 in = valid & _mm512_cmp_pd_mask(r2, vR2, _CMP_LT_OQ);
-    _mm256_mask_compressstoreu_epi32(list + n, in, _mm256_add_epi32(lane, _mm256_set1_epi32(j)));
-    n += __builtin_popcount(static_cast<unsigned>(in));
-    j = j1;
-  }
-#endif
-  for (; j < j1; ++j) {
-    const double dx0 = xi[0] - x0[j];
-    const double dx1 = D > 1 ? xi[1] - x1[j] : 0.0;
-    const double dx2 = D > 2 ? xi[2] - x2[j] : 0.0;
-    list[n] = j;
-    n += dx0 * dx0 + dx1 * dx1 + dx2 * dx2 < R2;
-  }
-  return n;
-}
-
 // Robust one-sided path for a particle whose support radius moved: gather candidates, Newton on
 // G(H) = sum_j w(r_j/H) - target (monotone in H) with bracketing and bisection, sums at the result.
 template <int D>
@@ -522,6 +487,7 @@ void Hydro<D>::density_particle(int k, double *need, const int *l1, int n1, cons
   int cell[3];
   cell_of(k, cell);
   const double xk[3] = {fx_[0][k], fx_[D > 1 ? 1 : 0][k], fx_[D > 2 ? 2 : 0][k]};
+  const double *const x[3] = {fx_[0].data(), fx_[D > 1 ? 1 : 0].data(), fx_[D > 2 ? 2 : 0].data()};
   std::vector<int> &idx = gather_idx_;
   std::vector<double> &dist = gather_r_;
   int n = 0;
@@ -537,8 +503,9 @@ void Hydro<D>::density_particle(int k, double *need, const int *l1, int n1, cons
       for (int cy = lo[1]; cy <= hi[1]; ++cy) {
         const int row = ncell_[0] * (cy + ncell_[1] * cz);
         const int j0 = cell_start_[row + lo[0]], j1 = cell_start_[row + hi[0] + 1];
-        if (idx.size() < static_cast<size_t>(n + j1 - j0)) idx.resize(2 * static_cast<size_t>(n + j1 - j0));
-        n = gather_within<D>(fx_, xk, radius * radius, j0, j1, idx.data(), n);
+        if (idx.size() < static_cast<size_t>(n + j1 - j0 + simd::kListPad))
+          idx.resize(2 * static_cast<size_t>(n + j1 - j0 + simd::kListPad));
+        n = select_.gather(x, xk, radius * radius, j0, j1, idx.data(), n);
       }
     if (dist.size() < static_cast<size_t>(n)) dist.resize(2 * static_cast<size_t>(n));
     for (int l = 0; l < n; ++l) {
@@ -840,6 +807,8 @@ void Hydro<D>::force_pairs(int i, const int *list, int nlist) {
   if (vsig_buf_.size() < static_cast<size_t>(nlist)) vsig_buf_.resize(2 * static_cast<size_t>(nlist));
   double *vsb = vsig_buf_.data();
   // (A max-reduction would keep GCC from vectorising; the pair signal velocities go to a buffer.)
+  const PartnerTerms pt(pair_buf_, D + 1, nlist); // the partner's acceleration and du/dt
+  double *ba0 = pt.col(0), *ba1 = pt.col(D > 1 ? 1 : 0), *ba2 = pt.col(D > 2 ? 2 : 0), *bdu = pt.col(D);
 #pragma omp simd reduction(+ : acc0, acc1, acc2, dui, pairs)
   for (int l = 0; l < nlist; ++l) {
     const int j = list[l];
@@ -866,7 +835,7 @@ void Hydro<D>::force_pairs(int i, const int *list, int nlist) {
     double dui_p = ti * vr, duj_p = tj * vr;
     double T0 = 0, T1 = 0, T2 = 0; // non-central (directional) viscous force on i, if any
     const double cj = c[j];
-    const double w = vr < 0.0 ? vr : 0.0;
+    const double w = min0(vr); // the approach speed
     const double fij = 1.0 - gi * (DI ? invX[j] : invm[j]), fji = 1.0 - g[j] * invXi;
     if constexpr (AV == 4) {
       // von Neumann-Richtmyer-Landshoff viscosity: a bulk viscous pressure q_i added like the
@@ -895,10 +864,10 @@ void Hydro<D>::force_pairs(int i, const int *list, int nlist) {
             sym_quadratic<D>(G0[j], NS > 1 ? G1[j] : 0.0, NS > 2 ? G2[j] : 0.0, NS > 3 ? G3[j] : 0.0,
                              NS > 4 ? G4[j] : 0.0, NS > 5 ? G5[j] : 0.0, dx0, dx1, dx2);
         const double qs = qi + qj, qq = qi * qj;
-        const double phi = qq > 0.0 ? 4.0 * qq / (qs * qs) : 0.0;
-        const double s = spci > spc[j] ? spci : spc[j], Hm = Hi > H[j] ? Hi : H[j];
-        double z = (s - r) / (0.1 * Hm);
-        z = z > 0.0 ? z * z : 0.0;
+        const double phi = pick(qq > 0.0, 4.0 * qq / (qs * qs), 0.0);
+        const double s = pick(spci > spc[j], spci, spc[j]), Hm = pick(Hi > H[j], Hi, H[j]);
+        double z = max0((s - r) / (0.1 * Hm));
+        z = z * z;
         const double fade = 1.0 / (1.0 + z * (1.0 + z * (0.5 + z * (1.0 / 6.0))));
         // linear: w = min(vr_rec, 0), every pair the reconstructed velocities close is damped (Rosswog's
         // form). Its heating, with the actual vr (energy is conserved), is negative for a receding pair,
@@ -906,8 +875,8 @@ void Hydro<D>::force_pairs(int i, const int *list, int nlist) {
         // approaching pairs, w = max(min(vr_rec, 0), k vr) for vr < 0 (k = -av_reconstruct_cap), else 0:
         // the heating is never negative and w is continuous in vr; k = 1 never exceeds the plain viscosity.
         const double vrr = vr - phi * fade * 0.5 * qs * rinv;
-        const double lo = rcap * vr, vn = vrr < 0.0 ? vrr : 0.0, vm = vn > lo ? vn : lo;
-        wv = receding ? vn : vr < 0.0 ? vm : 0.0;
+        const double lo = rcap * vr, vn = min0(vrr), vm = pick(vn > lo, vn, lo);
+        wv = pick(receding, vn, pick(vr < 0.0, vm, 0.0));
       }
       double Pi;
       if constexpr (AV == 1 || AV == 3 || AV == 5) {
@@ -924,15 +893,18 @@ void Hydro<D>::force_pairs(int i, const int *list, int nlist) {
         // component along xhat (central, angular momentum conserved); without it the transverse part
         // acts too.
         const double nj0 = n0[j], nj1 = D > 1 ? n1[j] : 0.0, nj2 = D > 2 ? n2[j] : 0.0;
-        const double pi_ = (ni0 * dx0 + ni1 * dx1 + ni2 * dx2) * rinv, pj_ = (nj0 * dx0 + nj1 * dx1 + nj2 * dx2) * rinv;
-        const double asum = ali + alj, wa = asum > 0 ? ali / asum : 0.5, wb = 1.0 - wa;
+        const double pi_ = (ni0 * dx0 + ni1 * dx1 + ni2 * dx2) * rinv,
+                     pj_ = (nj0 * dx0 + nj1 * dx1 + nj2 * dx2) * rinv;
+        const double asum = ali + alj, wa = pick(asum > 0, ali / asum, 0.5), wb = 1.0 - wa;
         const double e0 = wa * pi_ * ni0 + wb * pj_ * nj0, e1 = wa * pi_ * ni1 + wb * pj_ * nj1,
                      e2 = wa * pi_ * ni2 + wb * pj_ * nj2; // E_ij xhat
         const double along = (e0 * dx0 + e1 * dx1 + e2 * dx2) * rinv;
         { // transverse part, zero with the torque correction
           const double Fv = noncentral * mi * mj * q;
-          T0 = Fv * (e0 - along * dx0 * rinv), T1 = Fv * (e1 - along * dx1 * rinv), T2 = Fv * (e2 - along * dx2 * rinv);
-          const double vt = dv0 * (e0 - along * dx0 * rinv) + dv1 * (e1 - along * dx1 * rinv) + dv2 * (e2 - along * dx2 * rinv);
+          T0 = Fv * (e0 - along * dx0 * rinv), T1 = Fv * (e1 - along * dx1 * rinv),
+          T2 = Fv * (e2 - along * dx2 * rinv);
+          const double vt = dv0 * (e0 - along * dx0 * rinv) + dv1 * (e1 - along * dx1 * rinv) +
+                            dv2 * (e2 - along * dx2 * rinv);
           dui_p += noncentral * 0.5 * mj * q * vt;
           duj_p += noncentral * 0.5 * mi * q * vt;
         }
@@ -944,38 +916,44 @@ void Hydro<D>::force_pairs(int i, const int *list, int nlist) {
     }
     if constexpr (AC == 1) { // Price (2008) conduction, v_sig^u = sqrt(|P_i - P_j| / rho_bar)
       const double rhobar = 0.5 * (rhoi + rho[j]);
-      const double k = ac_alpha * std::sqrt(std::fabs(Pi_ - P[j]) / rhobar) * (ui - uu[j]) * 0.5 * (wi + wj) / rhobar;
+      const double k =
+          ac_alpha * std::sqrt(std::fabs(Pi_ - P[j]) / rhobar) * (ui - uu[j]) * 0.5 * (wi + wj) / rhobar;
       dui_p += mj * k;
       duj_p -= mi * k;
     }
     if constexpr (AC == 2) { // SPHENIX conduction (Borrow et al. 2022)
       const double Pj_ = P[j], adj = aD[j];
-      const double abar = Pi_ + Pj_ > 0 ? (Pi_ * aDi + Pj_ * adj) / (Pi_ + Pj_) : 0.0;
-      const double vD = abar * 0.5 * (std::sqrt(2.0 * std::fabs(Pi_ - Pj_) / (rhoi + rho[j])) + std::fabs(vr));
+      const double abar = pick(Pi_ + Pj_ > 0, (Pi_ * aDi + Pj_ * adj) / (Pi_ + Pj_), 0.0);
+      const double vD =
+          abar * 0.5 * (std::sqrt(2.0 * std::fabs(Pi_ - Pj_) / (rhoi + rho[j])) + std::fabs(vr));
       const double k = vD * (ui - uu[j]) * (fij * wi / rhoi + fji * wj / rho[j]);
       dui_p += mj * k;
       duj_p -= mi * k;
     }
     const double Fr = F * rinv;
     acc0 -= Fr * dx0 * invmi + T0 * invmi;
-    a0[j] += Fr * dx0 * invm[j] + T0 * invm[j];
+    ba0[l] = Fr * dx0 * invm[j] + T0 * invm[j];
     if constexpr (D > 1) {
       acc1 -= Fr * dx1 * invmi + T1 * invmi;
-      a1[j] += Fr * dx1 * invm[j] + T1 * invm[j];
+      ba1[l] = Fr * dx1 * invm[j] + T1 * invm[j];
     }
     if constexpr (D > 2) {
       acc2 -= Fr * dx2 * invmi + T2 * invmi;
-      a2[j] += Fr * dx2 * invm[j] + T2 * invm[j];
+      ba2[l] = Fr * dx2 * invm[j] + T2 * invm[j];
     }
     dui += dui_p;
-    du[j] += duj_p;
+    bdu[l] = duj_p;
     const double vsig = msk * (ci + cj - 3.0 * w);
     vsb[l] = vsig;
-    vs[j] = vs[j] > vsig ? vs[j] : vsig;
     pairs += msk;
   }
+  add_partner_forces<D>(pt, list, facc_, du);
   double vsi = vs[i];
-  for (int l = 0; l < nlist; ++l) vsi = std::max(vsi, vsb[l]);
+  for (int l = 0; l < nlist; ++l) {
+    const int j = list[l];
+    vs[j] = vs[j] > vsb[l] ? vs[j] : vsb[l];
+    vsi = std::max(vsi, vsb[l]);
+  }
   a0[i] += acc0;
   if constexpr (D > 1) a1[i] += acc1;
   if constexpr (D > 2) a2[i] += acc2;
@@ -999,6 +977,8 @@ void Hydro<D>::particle_work_pairs(int i, const int *list, int nlist) {
   const double wi0 = p0[i] - v0[i], wi1 = D > 1 ? p1[i] - v1[i] : 0.0, wi2 = D > 2 ? p2[i] - v2[i] : 0.0;
   const double Ai = A[i], gi = g[i], Xi = X[i];
   const PairFrame f = pair_frame();
+  const PartnerTerms pt(pair_buf_, 1, nlist);
+  double *bdu = pt.col(0);
   double dui = 0;
 #pragma omp simd reduction(+ : dui)
   for (int l = 0; l < nlist; ++l) {
@@ -1010,8 +990,10 @@ void Hydro<D>::particle_work_pairs(int i, const int *list, int nlist) {
     const double wr = (dw0 * k.dx0 + dw1 * k.dx1 + dw2 * k.dx2) * k.rinv;
     const double ti = (X[j] - gi) * Ai * k.wi, tj = (Xi - g[j]) * A[j] * k.wj;
     dui += ti * wr;
-    du[j] += tj * wr;
+    bdu[l] = tj * wr;
   }
+  double *const out[1] = {du};
+  pt.add_to<1>(list, out);
   du[i] += dui;
 }
 
@@ -1043,6 +1025,8 @@ void Hydro<D>::ambient_pairs(int i, const int *list, int nlist) {
   const double *X = DI ? fX_.data() : fm_.data();
   const double gi = g[i], Xi = X[i], mi = m[i], invmi = invm[i], Bi = B[i];
   const PairFrame f = pair_frame();
+  const PartnerTerms pt(pair_buf_, D, nlist);
+  double *b0 = pt.col(0), *b1 = pt.col(D > 1 ? 1 : 0), *b2 = pt.col(D > 2 ? 2 : 0);
   double acc0 = 0, acc1 = 0, acc2 = 0;
 #pragma omp simd reduction(+ : acc0, acc1, acc2)
   for (int l = 0; l < nlist; ++l) {
@@ -1051,16 +1035,17 @@ void Hydro<D>::ambient_pairs(int i, const int *list, int nlist) {
     const double F = mi * (X[j] - gi) * Bi * k.wi + m[j] * (Xi - g[j]) * B[j] * k.wj; // on i: +F xhat_ij
     const double Fr = F * k.rinv;
     acc0 += Fr * k.dx0 * invmi;
-    a0[j] -= Fr * k.dx0 * invm[j];
+    b0[l] = -(Fr * k.dx0 * invm[j]);
     if constexpr (D > 1) {
       acc1 += Fr * k.dx1 * invmi;
-      a1[j] -= Fr * k.dx1 * invm[j];
+      b1[l] = -(Fr * k.dx1 * invm[j]);
     }
     if constexpr (D > 2) {
       acc2 += Fr * k.dx2 * invmi;
-      a2[j] -= Fr * k.dx2 * invm[j];
+      b2[l] = -(Fr * k.dx2 * invm[j]);
     }
   }
+  add_partner_forces<D>(pt, list, facc_, nullptr);
   a0[i] += acc0;
   if constexpr (D > 1) a1[i] += acc1;
   if constexpr (D > 2) a2[i] += acc2;
@@ -1091,6 +1076,8 @@ void Hydro<D>::corrected_pairs(int i, const int *list, int nlist) {
   double Li[9] = {};
   for (int e = 0; e < DD; ++e) Li[e] = Lp[e][i];
   const PairFrame f = pair_frame();
+  const PartnerTerms pt(pair_buf_, D + 1, nlist);
+  double *b0 = pt.col(0), *b1 = pt.col(D > 1 ? 1 : 0), *b2 = pt.col(D > 2 ? 2 : 0), *bdu = pt.col(D);
   double acc0 = 0, acc1 = 0, acc2 = 0, dui = 0;
 #pragma omp simd reduction(+ : acc0, acc1, acc2, dui)
   for (int l = 0; l < nlist; ++l) {
@@ -1122,18 +1109,19 @@ void Hydro<D>::corrected_pairs(int i, const int *list, int nlist) {
     const double F0 = fi * ci0 + fj * cj0, F1 = fi * ci1 + fj * cj1, F2 = fi * ci2 + fj * cj2;
     const double dv0 = vi0 - v0[j], dv1 = D > 1 ? vi1 - v1[j] : 0.0, dv2 = D > 2 ? vi2 - v2[j] : 0.0;
     dui += ti * (dv0 * ci0 + dv1 * ci1 + dv2 * ci2);
-    du[j] += tj * (dv0 * cj0 + dv1 * cj1 + dv2 * cj2);
+    bdu[l] = tj * (dv0 * cj0 + dv1 * cj1 + dv2 * cj2);
     acc0 -= F0 * invmi;
-    a0[j] += F0 * invm[j];
+    b0[l] = F0 * invm[j];
     if constexpr (D > 1) {
       acc1 -= F1 * invmi;
-      a1[j] += F1 * invm[j];
+      b1[l] = F1 * invm[j];
     }
     if constexpr (D > 2) {
       acc2 -= F2 * invmi;
-      a2[j] += F2 * invm[j];
+      b2[l] = F2 * invm[j];
     }
   }
+  add_partner_forces<D>(pt, list, facc_, du);
   a0[i] += acc0;
   if constexpr (D > 1) a1[i] += acc1;
   if constexpr (D > 2) a2[i] += acc2;
@@ -1220,26 +1208,27 @@ void Hydro<D>::force_pass() {
 
 // One pair's share of D = -sum m (e_i - e_j) x_ij^T W' / r for a vector field e (velocity, previous
 // acceleration): into i's row-major sums s (kept as scalars so that the pair loop's reduction
-// vectorises) and into j's record P[.][js]. ca, cb: -m_j W'_i / r and -m_i W'_j / r; de = e_i - e_j.
+// vectorises) and j's share into the partner columns P[.][l]. ca, cb: -m_j W'_i / r and -m_i W'_j / r;
+// de = e_i - e_j.
 template <int D, class PK>
 inline void outer_pair(double &s00, double &s01, double &s02, double &s10, double &s11, double &s12,
-                       double &s20, double &s21, double &s22, double *const *P, int js, double ca, double cb,
+                       double &s20, double &s21, double &s22, double *const *P, int l, double ca, double cb,
                        double de0, double de1, double de2, const PK &k) {
-  s00 += ca * de0 * k.dx0, P[0][js] += cb * de0 * k.dx0;
+  s00 += ca * de0 * k.dx0, P[0][l] = cb * de0 * k.dx0;
   if constexpr (D == 2) {
-    s01 += ca * de0 * k.dx1, P[1][js] += cb * de0 * k.dx1;
-    s10 += ca * de1 * k.dx0, P[2][js] += cb * de1 * k.dx0;
-    s11 += ca * de1 * k.dx1, P[3][js] += cb * de1 * k.dx1;
+    s01 += ca * de0 * k.dx1, P[1][l] = cb * de0 * k.dx1;
+    s10 += ca * de1 * k.dx0, P[2][l] = cb * de1 * k.dx0;
+    s11 += ca * de1 * k.dx1, P[3][l] = cb * de1 * k.dx1;
   }
   if constexpr (D == 3) {
-    s01 += ca * de0 * k.dx1, P[1][js] += cb * de0 * k.dx1;
-    s02 += ca * de0 * k.dx2, P[2][js] += cb * de0 * k.dx2;
-    s10 += ca * de1 * k.dx0, P[3][js] += cb * de1 * k.dx0;
-    s11 += ca * de1 * k.dx1, P[4][js] += cb * de1 * k.dx1;
-    s12 += ca * de1 * k.dx2, P[5][js] += cb * de1 * k.dx2;
-    s20 += ca * de2 * k.dx0, P[6][js] += cb * de2 * k.dx0;
-    s21 += ca * de2 * k.dx1, P[7][js] += cb * de2 * k.dx1;
-    s22 += ca * de2 * k.dx2, P[8][js] += cb * de2 * k.dx2;
+    s01 += ca * de0 * k.dx1, P[1][l] = cb * de0 * k.dx1;
+    s02 += ca * de0 * k.dx2, P[2][l] = cb * de0 * k.dx2;
+    s10 += ca * de1 * k.dx0, P[3][l] = cb * de1 * k.dx0;
+    s11 += ca * de1 * k.dx1, P[4][l] = cb * de1 * k.dx1;
+    s12 += ca * de1 * k.dx2, P[5][l] = cb * de1 * k.dx2;
+    s20 += ca * de2 * k.dx0, P[6][l] = cb * de2 * k.dx0;
+    s21 += ca * de2 * k.dx1, P[7][l] = cb * de2 * k.dx1;
+    s22 += ca * de2 * k.dx2, P[8][l] = cb * de2 * k.dx2;
   }
 }
 
@@ -1281,46 +1270,75 @@ void Hydro<D>::gradient_pairs(int i, const int *list, int nlist) {
   if ((FULL || CD) && vsig_buf_.size() < 2 * static_cast<size_t>(nlist))
     vsig_buf_.resize(4 * static_cast<size_t>(nlist));
   double *vsb = vsig_buf_.data(), *amb = vsb + nlist;
+  // the partner's share of each record entry o goes to column o (PartnerTerms); the offsets each
+  // MODE adds to, and the two it raises to a maximum (the largest alpha, the CD signal velocity)
+  static const std::vector<int> add_offs = [] {
+    std::vector<int> o;
+    for (int e = 0; e < D * D; ++e) o.push_back(kGDv + e);
+    for (int a = 0; a < D; ++a)
+      for (int b = a; b < D; ++b) o.push_back(kGT + a * D + b);
+    if (FULL) o.push_back(kGLap);
+    if (CD) {
+      o.push_back(kGR);
+      for (int e = 0; e < D * D; ++e) o.push_back(kGDa + e);
+    }
+    return o;
+  }();
+  static const std::vector<int> max_offs = [] {
+    std::vector<int> o;
+    if (FULL) o.push_back(kGAm);
+    if (CD) o.push_back(kGVs);
+    return o;
+  }();
+  const PartnerTerms pt(pair_buf_, S, nlist);
+  double *Gb[9], *Tb[9], *Ab[9];
+  for (int e = 0; e < 9; ++e) {
+    const int s = e < D * D ? e : 0;
+    Gb[e] = pt.col(kGDv + s), Tb[e] = pt.col(kGT + s), Ab[e] = pt.col(CD ? kGDa + s : 0);
+  }
+  double *Rb = pt.col(kGR), *Lb = pt.col(kGLap), *Vb = pt.col(kGVs), *Amb = pt.col(kGAm);
 #pragma omp simd reduction(+ : g00, g01, g02, g10, g11, g12, g20, g21, g22, t00, t01, t02, t11, t12, t22, h00, h01, \
                                h02, h10, h11, h12, h20, h21, h22, r_i, lap_i)
   for (int l = 0; l < nlist; ++l) {
-    const int j = list[l], js = j * S;
+    const int j = list[l];
     const PairKernel k = pair_kernel<K>(f, i, j);
     const double ca = -m[j] * k.wi * k.rinv, cb = -mi * k.wj * k.rinv; // m W' / r at both supports
     const double d0 = vi0 - v0[j], d1 = D > 1 ? vi1 - v1[j] : 0.0, d2 = D > 2 ? vi2 - v2[j] : 0.0;
-    outer_pair<D>(g00, g01, g02, g10, g11, g12, g20, g21, g22, G, js, ca, cb, d0, d1, d2, k);
-    t00 += ca * k.dx0 * k.dx0, T[0][js] += cb * k.dx0 * k.dx0;
+    outer_pair<D>(g00, g01, g02, g10, g11, g12, g20, g21, g22, Gb, l, ca, cb, d0, d1, d2, k);
+    t00 += ca * k.dx0 * k.dx0, Tb[0][l] = cb * k.dx0 * k.dx0;
     if constexpr (D == 2) {
-      t01 += ca * k.dx0 * k.dx1, T[1][js] += cb * k.dx0 * k.dx1;
-      t11 += ca * k.dx1 * k.dx1, T[3][js] += cb * k.dx1 * k.dx1;
+      t01 += ca * k.dx0 * k.dx1, Tb[1][l] = cb * k.dx0 * k.dx1;
+      t11 += ca * k.dx1 * k.dx1, Tb[3][l] = cb * k.dx1 * k.dx1;
     }
     if constexpr (D == 3) {
-      t01 += ca * k.dx0 * k.dx1, T[1][js] += cb * k.dx0 * k.dx1;
-      t02 += ca * k.dx0 * k.dx2, T[2][js] += cb * k.dx0 * k.dx2;
-      t11 += ca * k.dx1 * k.dx1, T[4][js] += cb * k.dx1 * k.dx1;
-      t12 += ca * k.dx1 * k.dx2, T[5][js] += cb * k.dx1 * k.dx2;
-      t22 += ca * k.dx2 * k.dx2, T[8][js] += cb * k.dx2 * k.dx2;
+      t01 += ca * k.dx0 * k.dx1, Tb[1][l] = cb * k.dx0 * k.dx1;
+      t02 += ca * k.dx0 * k.dx2, Tb[2][l] = cb * k.dx0 * k.dx2;
+      t11 += ca * k.dx1 * k.dx1, Tb[4][l] = cb * k.dx1 * k.dx1;
+      t12 += ca * k.dx1 * k.dx2, Tb[5][l] = cb * k.dx1 * k.dx2;
+      t22 += ca * k.dx2 * k.dx2, Tb[8][l] = cb * k.dx2 * k.dx2;
     }
     const double r2 = k.dx0 * k.dx0 + k.dx1 * k.dx1 + k.dx2 * k.dx2; // the masks: inside H_i, H_j
     const double in_i = r2 < Hi2 ? 1.0 : 0.0, in_j = r2 < H2[j] ? 1.0 : 0.0;
     if constexpr (FULL) {
       lap_i -= ca * (ui - uu[j]) * 2.0 / rho[j];
-      Lap[js] += k.wj * k.rinv * mrhoi * (uu[j] - ui);
+      Lb[l] = k.wj * k.rinv * mrhoi * (uu[j] - ui);
       amb[l] = in_i * al[j];
-      Am[js] = Am[js] > in_j * ali ? Am[js] : in_j * ali;
+      Amb[l] = in_j * ali;
     }
     if constexpr (CD) {
       const double e0 = pi0 - p0[j], e1 = D > 1 ? pi1 - p1[j] : 0.0, e2 = D > 2 ? pi2 - p2[j] : 0.0;
-      outer_pair<D>(h00, h01, h02, h10, h11, h12, h20, h21, h22, A, js, ca, cb, e0, e1, e2, k);
+      outer_pair<D>(h00, h01, h02, h10, h11, h12, h20, h21, h22, Ab, l, ca, cb, e0, e1, e2, k);
       const double r = r2 * k.rinv, sgn_j = div[j] > 0 ? 1.0 : (div[j] < 0 ? -1.0 : 0.0);
       r_i += sgn_j * m[j] * CWi * K::w(r * invHi); // the kernel vanishes outside its support
-      R[js] += sgn_i * mi * K::C * ipow<D>(invH[j]) * K::w(r * invH[j]);
+      Rb[l] = sgn_i * mi * K::C * ipow<D>(invH[j]) * K::w(r * invH[j]);
       const double vr = (d0 * k.dx0 + d1 * k.dx1 + d2 * k.dx2) * k.rinv;
-      const double vsig = 0.5 * (ci + c[j]) - (vr < 0.0 ? vr : 0.0); // >= 0
+      const double vsig = 0.5 * (ci + c[j]) - min0(vr); // >= 0
       vsb[l] = in_i * vsig;
-      Vs[js] = Vs[js] > in_j * vsig ? Vs[js] : in_j * vsig;
+      Vb[l] = in_j * vsig;
     }
   }
+  pt.add_to_records(list, acc, S, add_offs.data(), static_cast<int>(add_offs.size()));
+  pt.add_to_records<true>(list, acc, S, max_offs.data(), static_cast<int>(max_offs.size()));
   G[0][is] += g00, T[0][is] += t00;
   if constexpr (D == 2) G[1][is] += g01, G[2][is] += g10, G[3][is] += g11, T[1][is] += t01, T[3][is] += t11;
   if constexpr (D == 3) {
@@ -1356,23 +1374,29 @@ void Hydro<D>::moment_pairs(int i, const int *list, int nlist) {
   double *M00 = gM_[0].data(), *M01 = gM_[D > 1 ? 1 : 0].data(), *M02 = gM_[D > 2 ? 2 : 0].data();
   double *M11 = gM_[D > 1 ? D + 1 : 0].data(), *M12 = gM_[D > 2 ? D + 2 : 0].data(), *M22 = gM_[D > 2 ? 8 : 0].data();
   const double Vi = vol[i];
+  constexpr int NC = D * (D + 1) / 2; // columns: M00 [, M01, M11 [, M02, M12, M22]]
+  const PartnerTerms pt(pair_buf_, NC, nlist);
+  double *b00 = pt.col(0), *b01 = pt.col(NC > 1 ? 1 : 0), *b11 = pt.col(NC > 2 ? 2 : 0);
+  double *b02 = pt.col(NC > 3 ? 3 : 0), *b12 = pt.col(NC > 4 ? 4 : 0), *b22 = pt.col(NC > 5 ? 5 : 0);
   double s00 = 0, s01 = 0, s02 = 0, s11 = 0, s12 = 0, s22 = 0;
 #pragma omp simd reduction(+ : s00, s01, s02, s11, s12, s22)
   for (int l = 0; l < nlist; ++l) {
     const int j = list[l];
     const PairKernel k = pair_kernel<K>(f, i, j);
     const double ci = -vol[j] * k.wi * k.rinv, cj = -Vi * k.wj * k.rinv; // W' / r at both supports
-    s00 += ci * k.dx0 * k.dx0, M00[j] += cj * k.dx0 * k.dx0;
+    s00 += ci * k.dx0 * k.dx0, b00[l] = cj * k.dx0 * k.dx0;
     if constexpr (D > 1) {
-      s01 += ci * k.dx0 * k.dx1, M01[j] += cj * k.dx0 * k.dx1;
-      s11 += ci * k.dx1 * k.dx1, M11[j] += cj * k.dx1 * k.dx1;
+      s01 += ci * k.dx0 * k.dx1, b01[l] = cj * k.dx0 * k.dx1;
+      s11 += ci * k.dx1 * k.dx1, b11[l] = cj * k.dx1 * k.dx1;
     }
     if constexpr (D > 2) {
-      s02 += ci * k.dx0 * k.dx2, M02[j] += cj * k.dx0 * k.dx2;
-      s12 += ci * k.dx1 * k.dx2, M12[j] += cj * k.dx1 * k.dx2;
-      s22 += ci * k.dx2 * k.dx2, M22[j] += cj * k.dx2 * k.dx2;
+      s02 += ci * k.dx0 * k.dx2, b02[l] = cj * k.dx0 * k.dx2;
+      s12 += ci * k.dx1 * k.dx2, b12[l] = cj * k.dx1 * k.dx2;
+      s22 += ci * k.dx2 * k.dx2, b22[l] = cj * k.dx2 * k.dx2;
     }
   }
+  double *const out[6] = {M00, M01, M11, M02, M12, M22};
+  pt.add_to<NC>(list, out);
   M00[i] += s00;
   if constexpr (D > 1) M01[i] += s01, M11[i] += s11;
   if constexpr (D > 2) M02[i] += s02, M12[i] += s12, M22[i] += s22;

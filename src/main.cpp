@@ -15,6 +15,7 @@
 #include "sph/scene.hpp"
 #include "sph/simulation.hpp"
 #include "sph/snapshot.hpp"
+#include "sph/simd.hpp"
 #include "sph/version.hpp"
 
 static const char help[] =
@@ -86,7 +87,9 @@ PetscErrorCode run() {
     std::string libs;
     for (const auto &lv : sph::library_versions())
       libs += (libs.empty() ? "" : ", ") + lv.first + " " + lv.second;
-    PetscCall(PetscPrintf(PETSC_COMM_WORLD, "sph %s (%s): %s\n", sph::kVersion, sph::kGitHash, libs.c_str()));
+    PetscCall(PetscPrintf(PETSC_COMM_WORLD, "sph %s (%s): %s; built for -march=%s, pair selection: %s\n",
+                          sph::kVersion, sph::kGitHash, libs.c_str(), sph::kArch,
+                          sph::simd::paths_here().c_str()));
     PetscFunctionReturn(PETSC_SUCCESS);
   }
   sph::Config cfg;

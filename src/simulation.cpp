@@ -2035,13 +2035,15 @@ template <int D> PetscErrorCode Simulation<D>::banner() {
                         "sph %s (%s): scene %s%s%s, %dD, %lld particles on %d rank%s (grid %dx%dx%d)\n"
                         "  formulation %s, kernel %s, eta %.4g: neighbours target %.1f, measured %.1f "
                         "(min %.0f, max %.0f)\n"
-                        "  modules: %s\n  integrator: %s, cfl %.3g, t_end %.4g; output to %s\n",
+                        "  modules: %s\n  integrator: %s, cfl %.3g, t_end %.4g; output to %s\n"
+                        "  build: -march=%s, pair selection %s\n",
                         kVersion, kGitHash, cfg_.scene.c_str(), cfg_.scene_variant.empty() ? "" : "/",
-                        cfg_.scene_variant.c_str(), D, static_cast<long long>(n_total_), size_, size_ > 1 ? "s" : "",
-                        dom_.procs[0], dom_.procs[1], dom_.procs[2], formulation_name(cfg_.formulation),
-                        kernel_info(cfg_.kernel).name, cfg_.eta, cfg_.target_neighbours(), s.neighbours_mean,
-                        s.neighbours_min, s.neighbours_max, modules.c_str(), tstype.c_str(), cfg_.cfl, t_end_,
-                        cfg_.output_dir.c_str()));
+                        cfg_.scene_variant.c_str(), D, static_cast<long long>(n_total_), size_,
+                        size_ > 1 ? "s" : "", dom_.procs[0], dom_.procs[1], dom_.procs[2],
+                        formulation_name(cfg_.formulation), kernel_info(cfg_.kernel).name, cfg_.eta,
+                        cfg_.target_neighbours(), s.neighbours_mean, s.neighbours_min, s.neighbours_max,
+                        modules.c_str(), tstype.c_str(), cfg_.cfl, t_end_, cfg_.output_dir.c_str(), kArch,
+                        simd::path_name(hydro_.simd_path())));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -2361,6 +2363,10 @@ template <int D> PetscErrorCode Simulation<D>::write_summary() {
     Json libs = Json::object();
     for (const auto &lv : library_versions()) libs.set(lv.first, lv.second);
     j.set("libraries", libs);
+    Json build = Json::object();
+    build.set("arch", kArch);
+    build.set("simd", simd::path_name(hydro_.simd_path()));
+    j.set("build", build);
   }
   j.set("scene", cfg_.scene);
   if (stopped_early_) j.set("stopped", stopped_); // stopped early, restartable (-wall_time_limit, signals)

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "sph/kernel.hpp"
+#include "sph/simd.hpp"
 
 namespace sph {
 
@@ -83,6 +84,7 @@ struct Config {
   HPredict h_predict = HPredict::Reversed; // -sph_h_predict: reversed | number_density | none
   double h_max = 0.0;       // 0: unlimited (bounded by the halo depth)
   double cell_factor = 1.0; // cell-list edge relative to the typical support radius
+  simd::Path simd = simd::Path::Auto; // -sph_simd: the pair-selection kernels (never changes a result)
   GradientType gradient = GradientType::Kernel; // -sph_gradient: kernel | corrected | corrected_central
   double gradient_isotropy = 0.5; // full correction where lambda_min(M)/mean >= this, none below half of it
   // dissipation

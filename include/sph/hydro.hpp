@@ -9,6 +9,7 @@
 #include "sph/config.hpp"
 #include "sph/domain.hpp"
 #include "sph/halo.hpp"
+#include "sph/simd.hpp"
 
 #include <petscmat.h>
 
@@ -66,6 +67,7 @@ public:
   /// Evaluates accelerations and du/dt for the owned particles (collective).
   PetscErrorCode evaluate(const HydroState &in, HydroOutput &out);
   const HydroStats &stats() const { return stats_; }
+  simd::Path simd_path() const { return select_.path; }
   /// Saves and restores what an evaluation leaves behind for the next step (the time-step bounds
   /// and the halo bound), so that an evaluation for output does not change the run (restart).
   struct Memo {
@@ -165,6 +167,7 @@ private:
   const Config &cfg_;
   Box box_;
   Domain &dom_;
+  simd::PairSelect select_; // the pair-selection kernels of -sph_simd
   Halo halo_;
   double r_cut_ = 0;
   double overhang_ = 0; // largest distance of an owned particle outside its subdomain (all ranks)
@@ -217,6 +220,7 @@ private:
   void lists_at_support();
   std::vector<int> gather_idx_;
   std::vector<double> gather_r_, vsig_buf_;
+  std::vector<double> pair_buf_; // a pair loop's per-pair partner terms, scattered after the loop
   std::vector<int> nbr_start_, nbr_list_;
   std::vector<double> fHguess_;
   std::vector<int> redo_, slot_, rev_start_, rev_list_;

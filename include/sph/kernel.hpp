@@ -6,6 +6,8 @@
 #include <cmath>
 #include <string>
 
+#include "sph/branchless.hpp"
+
 namespace sph {
 
 enum class KernelType { M4, M6, WendlandC2, WendlandC4, WendlandC6 };
@@ -17,7 +19,7 @@ inline constexpr double kPi = 3.14159265358979323846;
 template <KernelType K, int D> struct Kernel;
 
 namespace detail {
-inline double pos(double x) { return x > 0.0 ? x : 0.0; }
+inline double pos(double x) { return max0(x); } // branch-free (branchless.hpp)
 inline double p2(double x) { return x * x; }
 inline double p3(double x) { return x * x * x; }
 inline double p4(double x) { return p2(p2(x)); }
