@@ -119,6 +119,7 @@ HWY_AFTER_NAMESPACE();
 
 #if HWY_ONCE
 #include <cmath>
+#include <cstdlib>
 
 #include <hwy/targets.h>
 
@@ -178,10 +179,19 @@ const std::vector<std::string> &path_names() {
   return v;
 }
 
+// SPH_SIMD_DISABLE=avx512[,avx2] makes the program treat this CPU as lacking those paths, so that the
+// fall-backs and their messages can be tested on any machine (tests/regression/simd_paths.sh).
+static bool disabled(Path p) {
+  const char *env = std::getenv("SPH_SIMD_DISABLE");
+  if (!env) return false;
+  std::string list = std::string(",") + env + ",";
+  return list.find(std::string(",") + path_names()[static_cast<int>(p)] + ",") != std::string::npos;
+}
+
 bool runs_here(Path p) {
   if (p == Path::Auto || p == Path::None) return true;
   const int64_t t = target_of(p);
-  return t != 0 && (hwy::SupportedTargets() & t) != 0;
+  return t != 0 && (hwy::SupportedTargets() & t) != 0 && !disabled(p);
 }
 
 Path best_path() {

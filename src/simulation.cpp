@@ -1813,9 +1813,10 @@ template <int D> PetscErrorCode Simulation<D>::write_output(Output kind) {
   }
   const double gk = kernel_info(cfg_.kernel).gamma_K[D - 1];
   std::vector<double> hsm(n_);
-  double *x, *v, *m, *u, *H, *rho, *P, *c;
+  double *x, *v, *m, *u, *H, *rho, *P, *c, *ngb;
   const double *acc;
   std::int64_t *id;
+  PetscCall(parts_.get(field::neighbours, &ngb));
   PetscCall(parts_.get(field::coordinates, &x));
   PetscCall(parts_.get(field::velocity, &v));
   PetscCall(parts_.get(field::mass, &m));
@@ -1831,7 +1832,7 @@ template <int D> PetscErrorCode Simulation<D>::write_output(Output kind) {
       {"Coordinates", D, x, true},      {"Velocities", D, v, true}, {"Masses", 1, m, false},
       {"InternalEnergy", 1, u, false},  {"Density", 1, rho, false}, {"SmoothingLength", 1, hsm.data(), false},
       {"KernelSupportRadius", 1, H, false}, {"Pressure", 1, P, false}, {"SoundSpeed", 1, c, false},
-      {"Accelerations", D, acc + D * n_, true}};
+      {"Accelerations", D, acc + D * n_, true}, {"NumberOfNeighbours", 1, ngb, false}};
   // Module fields under SWIFT's names where SWIFT has them.
   std::vector<std::pair<const char *, double *>> mod;
   if (cfg_.ii) { // Velocities is the fluid velocity u in both forms; ParticleVelocities is V
@@ -1897,6 +1898,7 @@ template <int D> PetscErrorCode Simulation<D>::write_output(Output kind) {
   PetscCall(parts_.restore(field::rho, &rho));
   PetscCall(parts_.restore(field::H, &H));
   PetscCall(parts_.restore(field::u, &u));
+  PetscCall(parts_.restore(field::neighbours, &ngb));
   PetscCall(parts_.restore(field::mass, &m));
   PetscCall(parts_.restore(field::velocity, &v));
   PetscCall(parts_.restore(field::coordinates, &x));

@@ -17,19 +17,22 @@ function(sph_regression name script)
   set_tests_properties(${name} PROPERTIES ENVIRONMENT "SPH=$<TARGET_FILE:sph>")
 endfunction()
 foreach(t sod3d_peer sod1d_convergence sound1d_order uniform_rest bad_input mpi_ranks mpi_stress ic_file
-          formulations sedov switches blob_contact integrator_order energy_kdk gravity_scenes
-          restart ii ambient gradient viscosity h_predict realisations reconstruct)
+          formulations sedov blob_contact integrator_order energy_kdk gravity_scenes
+          restart ii ambient gradient viscosity h_predict realisations reconstruct simd_paths)
   sph_regression(${t} ${t})
 endforeach()
+# switches in two parts (the Gresho and shear runs; the Sod runs), so that two lanes share them.
+sph_regression(switches_gresho switches gresho)
+sph_regression(switches_sod switches sod)
 # integrators_sod in two halves: its 1-rank runs (one core most of the time) and its 2-rank runs.
 sph_regression(integrators_sod_1 integrators_sod 1)
 sph_regression(integrators_sod_2 integrators_sod 2)
 set_tests_properties(mpi_ranks mpi_stress ic_file unit_mpi2 unit_mpi3 integrators_sod_2 gravity_scenes restart ii ambient gradient
                      viscosity reconstruct PROPERTIES PROCESSORS 2)
 # The longest tests first (ctest -j runs tests in descending COST where it has no timings of its own,
-# as on a clean clone), so that the two lanes finish together: their seconds on this machine.
-set_tests_properties(switches PROPERTIES COST 270)
-set_tests_properties(sedov PROPERTIES COST 230)
-set_tests_properties(formulations PROPERTIES COST 200)
-set_tests_properties(integrators_sod_1 PROPERTIES COST 75)
-set_tests_properties(blob_contact PROPERTIES COST 60)
+# as on a clean clone), so that the two lanes finish together: their seconds alone on a Zen 5 machine.
+set_tests_properties(formulations PROPERTIES COST 170)
+set_tests_properties(switches_gresho PROPERTIES COST 140)
+set_tests_properties(switches_sod PROPERTIES COST 110)
+set_tests_properties(sedov PROPERTIES COST 90)
+set_tests_properties(ii PROPERTIES COST 50)

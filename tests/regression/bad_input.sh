@@ -95,9 +95,11 @@ in_run_error "-ts_dt_min" -scene sod -dim 1 -scene_resolution 64 -ts_type rk -ts
 in_run_error "u = .* <= 0" -scene noh -sph_formulation disph -scene_resolution 32 -cfl_energy 0
 # Without -ts_dt_min a collapsing adaptive step stops too: CVODE on the sound wave with PETSc's own
 # SNES test alone (a residual reduction of 1e-8 the noise floor of H converged to 1e-10 does not allow)
-# fails every Newton solve; it used to shrink dt to 1e-19 and run for ever.
+# fails every Newton solve; it used to shrink dt to 1e-19 and run for ever. (Which of the two ways it
+# stops depends on the round-off of the first steps: at R = 32 and 48 the step collapses within ten
+# steps, at 64, 96 and 128 CVODE gives up at t = 0, the case below.)
 in_run_error "the adaptive time step collapsed" -options_file "$ROOT/options/sound1d.opts" \
-  -scene_resolution 64 -integrator cvode -cvode_snes_convergence_test default
+  -scene_resolution 32 -integrator cvode -cvode_snes_convergence_test default
 # A step the integrator cannot take (the same, default resolution: CVODE gives up at the first step).
 in_run_error "CVODE BDF + SNES (cvode_) step failed" -options_file "$ROOT/options/sound1d.opts" \
   -integrator cvode -cvode_snes_convergence_test default

@@ -1,14 +1,15 @@
 #!/usr/bin/env bash
-# Issue 4: blob smoke test at low resolution (R = 3, 82,014 particles) and the contact discontinuity.
+# Issue 4: blob smoke test at low resolution (R = 2, 24,303 particles) and the contact discontinuity.
 #  - blob (DISPH + Cullen-Dehnen as options/blob.opts) to 0.5 tau_KH: the cloud mass fraction starts
-#    near 1 and decreases (R = 3: 0.85 -> 0.71 in 44 s; R = 4, 2e5 particles: 0.93 -> 0.74 in 130 s).
+#    above 0.5 and decreases (R = 2: 0.82 -> 0.63 in 11 s; R = 3, 82,014 particles: 0.85 -> 0.71 in 48 s;
+#    R = 4, 2e5 particles: 0.93 -> 0.74 in 130 s).
 #    (At R = 4 DISPH with a constant alpha = 1 drives a cold cloud particle to u <= 0 near 0.4 tau_KH
 #    and the run stops with failure.h5; at R = 3 it finishes.)
 #  - contact (rho 4 | 1 at P = 2.5, 5 sound crossings, M4, eta 1.2348): the largest |dP|/P sits on
 #    the interface particles; DISPH keeps it at 0.14 (0.11 at t = 0), density-energy SPH at 0.47
 #    (0.51 at t = 0) with a pressure-gap (METHODS §6.8a). Bounds: DISPH <= 0.2, SSPH >= 0.3.
 source "$(dirname "$0")/common.sh"
-quiet "$SPH" -scene blob -scene_resolution 3 -sph_formulation disph -av_switch cullen_dehnen -ts_max_time 1.45 -diagnostics_interval 0.145 \
+quiet "$SPH" -scene blob -scene_resolution 2 -sph_formulation disph -av_switch cullen_dehnen -ts_max_time 1.45 -diagnostics_interval 0.145 \
   -output_dir "$W/blob"
 /usr/bin/python3 - "$W/blob/timeseries.csv" <<'PY'
 import csv, sys

@@ -14,8 +14,8 @@
 source "$(dirname "$0")/common.sh"
 SH="-options_file $ROOT/options/shear.opts -velocity_separation ii -ii_lambda 1e-2"
 # The longest run (Sod 3-D with the scheme, checked below) goes beside the others from the start.
-quiet "$SPH" -options_file "$ROOT/options/sod3d.opts" -velocity_separation ii -ii_lambda_mode compression \
-  -output_dir "$W/sod_comp" &
+quiet "$SPH" -options_file "$ROOT/options/sod3d.opts" -scene_resolution 32 -velocity_separation ii \
+  -ii_lambda_mode compression -output_dir "$W/sod_comp" &
 sod_comp=$!
 best=1000000
 printf "%-44s %10s %12s %10s\n" "preconditioner (128^2, 20 steps)" "its/solve" "max rel res" "s/solve"
@@ -167,7 +167,9 @@ $CHECK value "$W/sod/summary.json" velocity_separation.failures == 0
 # the deconvolution amplifies the post-shock particle noise; sound L1 v 1.82e-7 vs 1.28e-7, V ~ 1.002 u
 # moves the particles off the fluid); -ii_lambda_mode compression raises lambda_i towards
 # -ii_lambda_compression (10) where |div u| outweighs |curl u|: measured Sod 0.0259, sound 1.33e-7.
-quiet "$SPH" -options_file "$ROOT/options/sod3d.opts" -output_dir "$W/sod_none"
+# The suite runs Sod at R = 32 (8x fewer particles, the same claim): 0.02690 vs 0.02631 without the
+# scheme (1.022; R = 48: 1.015; R = 64: 1.006), deterministic (the same bits on every CPU and path).
+quiet "$SPH" -options_file "$ROOT/options/sod3d.opts" -scene_resolution 32 -output_dir "$W/sod_none"
 wait_for $sod_comp
 $CHECK vs errors.L1_density "$W/sod_comp" "<=" 1.1 "$W/sod_none"
 $CHECK value "$W/sod_comp/summary.json" velocity_separation.failures == 0

@@ -1,13 +1,17 @@
 #!/usr/bin/env bash
-# Issue 5, acceptance 2: Sod 3-D (foundation setup, R = 32) with every integrator family — kdk,
-# rk4, ssp, ARKODE ERK (adaptive), ARKODE implicit (SDIRK + SNES), CVODE BDF (+ SNES) — on 1 and 2
-# ranks: L1_density within 10% of kdk's (on 1 rank), and the summary records the integrator's cost.
+# Issue 5, acceptance 2: Sod 3-D (foundation setup, R = 16: 1,152 particles) with every integrator
+# family — kdk, rk4, ssp, ARKODE ERK (adaptive), ARKODE implicit (SDIRK + SNES), CVODE BDF (+ SNES) — on
+# 1 and 2 ranks: L1_density within 10% of kdk's (on 1 rank), and the summary records the integrator's
+# cost. Measured on 1 rank (deterministic: the same bits on every CPU and path), ratio to kdk's 0.03103:
+# rk4 0.984, ssp 0.989, ARKODE ERK 0.984, DIRK 0.983, CVODE 0.983 (R = 24: 0.981-0.989; R = 64, the
+# README's table: 0.984-0.996): the shock tube's error is spatial at every resolution, and R = 16 costs
+# a tenth of R = 32 (ARKODE DIRK 5 s instead of 65 s).
 # `integrators_sod.sh 1` runs them on 1 rank (two lanes: the implicit ARKODE run, the longest, beside
 # the other five) and CVODE on the sound wave (below); `integrators_sod.sh 2` on 2 ranks, one at a
 # time. Two ctest tests, so that the 1-rank half shares the machine with other 1-core tests.
 source "$(dirname "$0")/common.sh"
 ranks=${1:?usage: integrators_sod.sh 1|2}
-base=(-options_file "$ROOT/options/sod3d.opts" -scene_resolution 32)
+base=(-options_file "$ROOT/options/sod3d.opts" -scene_resolution 16)
 declare -A opts=(
   [kdk]="-ts_type kdk"
   [rk4]="-ts_type rk -ts_rk_type 4"
