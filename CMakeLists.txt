@@ -100,7 +100,7 @@ if(SPH_ARCH MATCHES "^x86-64-v[234]$")
   set_source_files_properties(src/cpu_check.cpp PROPERTIES COMPILE_DEFINITIONS SPH_LEVEL="${SPH_ARCH}")
 endif()
 target_link_libraries(sph PRIVATE sphcore)
-add_executable(sph_riemann src/riemann_main.cpp src/riemann.cpp)
+add_executable(sph_riemann src/riemann_main.cpp src/riemann.cpp src/cpu_check.cpp)
 target_include_directories(sph_riemann PRIVATE ${CMAKE_SOURCE_DIR}/include)
 
 include(CTest)

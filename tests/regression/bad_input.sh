@@ -93,14 +93,15 @@ expect_error "-arkode_method imex" -scene sod -integrator arkode -arkode_method 
 in_run_error "-ts_dt_min" -scene sod -dim 1 -scene_resolution 64 -ts_dt_min 0.01
 in_run_error "-ts_dt_min" -scene sod -dim 1 -scene_resolution 64 -ts_type rk -ts_dt_min 0.01
 in_run_error "u = .* <= 0" -scene noh -sph_formulation disph -scene_resolution 32 -cfl_energy 0
-# Without -ts_dt_min a collapsing adaptive step stops too: CVODE on the sound wave with PETSc's own
-# SNES test alone (a residual reduction of 1e-8 the noise floor of H converged to 1e-10 does not allow)
-# fails every Newton solve; it used to shrink dt to 1e-19 and run for ever. (Which of the two ways it
-# stops depends on the round-off of the first steps: at R = 32 and 48 the step collapses within ten
-# steps, at 64, 96 and 128 CVODE gives up at t = 0, the case below.)
-in_run_error "the adaptive time step collapsed" -options_file "$ROOT/options/sound1d.opts" \
-  -scene_resolution 32 -integrator cvode -cvode_snes_convergence_test default
-# A step the integrator cannot take (the same, default resolution: CVODE gives up at the first step).
+# Without -ts_dt_min a collapsing adaptive step stops too (CVODE on the sound wave with PETSc's own SNES
+# test alone used to shrink dt to 1e-19 and run for ever): an explicit adaptive method asked for a
+# tolerance below round-off rejects every step, whatever the initial state (the CVODE case collapses or
+# gives up at t = 0 depending on the round-off of its first steps: R = 32 and 48 collapsed, 64 gave up,
+# and a jittered R = 32 gave up).
+in_run_error "the adaptive time step collapsed" -scene sod -dim 1 -scene_resolution 64 -ts_type rk \
+  -ts_adapt_type basic -ts_rtol 1e-30 -ts_atol 1e-30 -ts_max_reject 100
+# A step the integrator cannot take: CVODE on the sound wave with PETSc's SNES test alone, at its default
+# resolution, gives up at the first step.
 in_run_error "CVODE BDF + SNES (cvode_) step failed" -options_file "$ROOT/options/sound1d.opts" \
   -integrator cvode -cvode_snes_convergence_test default
 # An explicit bound that cannot advance the run stops it without -ts_dt_min too: an unsoftened point
