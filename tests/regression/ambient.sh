@@ -10,6 +10,11 @@
 #  4. P_b above the core pressure (5.5): the run warns (P - P_b < 0: tensile instability; at
 #     P_b = 5.77 the core empties) and the summary records the fraction.
 # The force terms themselves are checked against a direct sum by the BruteForce unit tests.
+# Spread (scripts/threshold_spread; docs/spread.md): the test's own initial state | the same displaced by
+# up to 1e-6 of the spacing, seeds 1, 2, 3. Every run is the same bits on every CPU and -sph_simd path
+# (simd_paths.sh), so these realisations (and 1 vs 2 ranks where compared) are the whole spread.
+#   L1 ratio on/off 0.371 | 0.328 0.345 0.336 (bound 0.5); energy 4.04e-5 | 3.88e-5 to 3.99e-5 (1e-4);
+#   1 vs 2 ranks, velocity 1.1e-14 | 8.5e-15 to 1.1e-14 (1e-10).
 source "$(dirname "$0")/common.sh"
 G=(-options_file "$ROOT/options/gresho.opts" -scene_resolution 64 -sph_formulation ssph)
 quiet "$SPH" "${G[@]}" -output_dir "$W/off" &

@@ -3,6 +3,12 @@
 # the uniform state (3-D lattice, Wendland C4 -- the M4 cubic lattice is unstable -- moving at Mach
 # 0.5 through the periodic box) and on the 1-D sound
 # wave (A = 1e-2, no viscosity): max over the run of |E - E0| / E0 <= 1e-5.
+# Spread (scripts/threshold_spread; docs/spread.md): the test's own initial state | the same displaced by
+# up to 1e-6 of the spacing, seeds 1, 2, 3. Every run is the same bits on every CPU and -sph_simd path
+# (simd_paths.sh), so these realisations (and 1 vs 2 ranks where compared) are the whole spread.
+#   uniform 9.3e-7 (<= 1e-5), sound 9.5e-10. A claim for the lattice: jittered, the uniform lattice is not an
+#   equilibrium and the motion its relaxation drives gives 1.49e-5 1.57e-5 1.51e-5, above the bound (bounded,
+#   not secular -- the error follows dt^2 -- but not the lattice's figure); glass ICs are issue 35's.
 source "$(dirname "$0")/common.sh"
 quiet "$SPH" -scene uniform -dim 3 -scene_resolution 12 -sph_kernel wendland_c4 -sph_eta 1.6 -scene_velocity 0.645,0,0 -ts_max_steps 2000 \
   -ts_max_time 1e9 -diagnostics_interval 0.5 -output_dir "$W/uniform"

@@ -8,6 +8,17 @@
 # Rayleigh-Taylor grows with DISPH; the tapered annulus starts in equilibrium; the ring's survival
 # figures, and what the ring's and the atmosphere's summaries accumulate over a run, are the same
 # after a restart.
+# Spread (scripts/threshold_spread; docs/spread.md): the test's own initial state | the same displaced by
+# up to 1e-6 of the spacing, seeds 1, 2, 3. Every run is the same bits on every CPU and -sph_simd path
+# (simd_paths.sh), so these realisations (and 1 vs 2 ranks where compared) are the whole spread.
+#   ring_cd survival 4.5 orbits in every run, i.e. to the end of the run (>= 4.49; it breaks at 6.8),
+#   displaced 0.025 | 0.022 to 0.025 (< 0.1), L drift 2.9e-15 | 1.0e-15 to 1.3e-15 per orbit (< 1e-8);
+#   ring alpha = 1 (1 and 2 ranks): L 9.5e-15 | 1.7e-15 to 5.3e-15 (< 1e-8), displaced 0.0118 | 0.0116 to
+#   0.0131 (< 0.1), rms v_phi 0.0172 | 0.0172 (< 0.1), survival 2.1 | 2.0 2.1 2.0 (reported);
+#   totals 1 vs 2 ranks 1.5e-12 at most (1e-9).
+#   The atmosphere's "static" claim is one for the lattice: max |v|/c 3.1e-4 and 2.5e-4 (< 1e-3) on it,
+#   3.2e-3 to 4.5e-3 on the jittered states (a 1e-6 displacement is not a hydrostatic state and the column
+#   rings); RT grows in every run (DISPH).
 source "$(dirname "$0")/common.sh"
 ring=(-options_file "$ROOT/options/ring.opts" -ts_max_time 12.566370614359172 -output_interval 0)
 quiet "$SPH" "${ring[@]}" -output_dir "$W/ring1" &

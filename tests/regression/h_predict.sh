@@ -7,6 +7,13 @@
 #     per-particle path than the historical `reversed` default (timing.density_redo_fraction, default
 #     tolerance): Gresho 64^2 to t = 0.3 0.11 vs 0.79 (asserted <= 1/4), Sod 3-D R = 32 0.26 vs 0.57
 #     (the shock's onset is not predictable from the last div v; asserted <= 0.6).
+# Spread (scripts/threshold_spread; docs/spread.md): the test's own initial state | the same displaced by
+# up to 1e-6 of the spacing, seeds 1, 2, 3. Every run is the same bits on every CPU and -sph_simd path
+# (simd_paths.sh), so these realisations (and 1 vs 2 ranks where compared) are the whole spread.
+#   item 1 at tolerance 1e-8: H 1.4e-8 to 2.0e-8, density 1.2e-8 to 1.9e-8, velocity 2.7e-7 to 3.8e-7,
+#   position 3.3e-9 to 4.8e-9 over all runs (bounds 1e-6, 1e-5, 1e-6); item 2: Gresho redo ratio
+#   0.134 | 0.128 0.127 0.128 (<= 0.25), Sod 0.450 in every run (<= 0.6), Sod L1 0.026314 against the
+#   reversed prediction's 0.026311 in every run (<= 1.01 x: the prediction leaves the answer as it is).
 source "$(dirname "$0")/common.sh"
 S=(-options_file "$ROOT/options/sod3d.opts" -scene_resolution 32 -sph_h_tolerance 1e-8)
 quiet "$SPH" "${S[@]}" -output_dir "$W/t_reversed" &
@@ -44,4 +51,4 @@ for sb in s:0.6 g:0.25; do
   /usr/bin/python3 -c "import sys; sys.exit(0 if $n <= $b * $r else 1)" ||
     { echo "FAIL: number_density redo fraction $n > $b x reversed's $r"; exit 1; }
 done
-$CHECK value "$W/s_nd" errors.L1_density '<=' 0.0265
+$CHECK vs errors.L1_density "$W/s_nd" '<=' 1.01 "$W/s_rev"

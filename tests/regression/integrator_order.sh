@@ -3,6 +3,12 @@
 # viscosity, R = 128, amplitude 1e-2, t = 0.5): the error against a run of the same integrator at dt0/16 over the
 # steps dt0, dt0/2, dt0/4 (fixed steps, -ts_fixed_dt) converges at kdk >= 1.9, rk4 >= 3.8,
 # ssp rks3 >= 2.8 and ARKODE ERK (Zonneveld, order 4) >= 3.8.
+# Spread (scripts/threshold_spread; docs/spread.md): the test's own initial state | the same displaced by
+# up to 1e-6 of the spacing, seeds 1, 2, 3. Every run is the same bits on every CPU and -sph_simd path
+# (simd_paths.sh), so these realisations (and 1 vs 2 ranks where compared) are the whole spread.
+#   orders on the lattice: kdk 2.01 2.07, rk4 4.00 3.98, ssp 3.00 3.02, ARKODE ERK 4.00 3.98 (deterministic).
+#   A claim for the smooth lattice flow: jittered by 1e-6 the coarsest step is not yet asymptotic (kdk
+#   error at dt0 2.2e-4 to 2.9e-4 against 4.2e-6, order 7.2-7.5 then 1.91-2.04; rk4 2.9-3.3 then 3.96-4.01).
 source "$(dirname "$0")/common.sh"
 run() { # name dt options...
   local name=$1 dt=$2; shift 2

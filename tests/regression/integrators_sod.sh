@@ -9,6 +9,12 @@
 # `integrators_sod.sh 1` runs them on 1 rank (two lanes: the implicit ARKODE run, the longest, beside
 # the other five) and CVODE on the sound wave (below); `integrators_sod.sh 2` on 2 ranks, one at a
 # time. Two ctest tests, so that the 1-rank half shares the machine with other 1-core tests.
+# Spread (scripts/threshold_spread; docs/spread.md): the test's own initial state | the same displaced by
+# up to 1e-6 of the spacing, seeds 1, 2, 3. Every run is the same bits on every CPU and -sph_simd path
+# (simd_paths.sh), so these realisations (and 1 vs 2 ranks where compared) are the whole spread.
+#   L1 ratios to kdk identical to four digits in every run (rk4 0.984, ssp 0.989, ERK 0.984, DIRK 0.983,
+#   CVODE 0.983; bound 0.9-1.1), 1 and 2 ranks alike; CVODE/kdk on the sound wave 0.933 | 0.970 1.043 0.917
+#   (0.9-1.1; with jitter the error is the particle noise's, 5x the lattice's).
 source "$(dirname "$0")/common.sh"
 ranks=${1:?usage: integrators_sod.sh 1|2}
 base=(-options_file "$ROOT/options/sod3d.opts" -scene_resolution 16)

@@ -5,6 +5,11 @@
 #     seed gives other displacements, and walls keep every particle inside (mirror variant);
 #  2. scripts/realisations: three seeds of Gresho 32^2 to t = 0.3 (before the particle noise saturates)
 #     differ, and their mean lies within 1e-3 relative of the unperturbed run's binned L1(v_phi).
+# Spread (scripts/threshold_spread; docs/spread.md): the test's own initial state | the same displaced by
+# up to 1e-6 of the spacing, seeds 1, 2, 3. Every run is the same bits on every CPU and -sph_simd path
+# (simd_paths.sh), so these realisations (and 1 vs 2 ranks where compared) are the whole spread.
+#   the statistics of the displacements (mean |d| R / J 0.515, uniform 0.5 within 10%) are the generator's,
+#   the same on every CPU; the ensemble check compares three seeds with the lattice to 1e-3.
 source "$(dirname "$0")/common.sh"
 G=(-options_file "$ROOT/options/gresho.opts" -scene_resolution 32)
 quiet "$SPH" "${G[@]}" -ts_max_time 0.01 -output_dir "$W/j0" &

@@ -5,6 +5,10 @@
 # positions, velocities, u, density and H within 1e-12 relative (measured: identical bits). A path the
 # CPU lacks (by /proc/cpuinfo) is skipped with a line saying so, and asking for it is refused in one line.
 # -sph_simd auto takes the best path the CPU runs, and summary.json names the path that ran.
+# Spread (scripts/threshold_spread; docs/spread.md): the test's own initial state | the same displaced by
+# up to 1e-6 of the spacing, seeds 1, 2, 3. Every run is the same bits on every CPU and -sph_simd path
+# (simd_paths.sh), so these realisations (and 1 vs 2 ranks where compared) are the whole spread.
+#   the test is the spread's statement: identical neighbour numbers and fields on every path (max difference 0).
 source "$(dirname "$0")/common.sh"
 flags=$(grep -m1 '^flags' /proc/cpuinfo || true)
 has() { for f in "$@"; do [[ " $flags " == *" $f "* ]] || return 1; done; }
