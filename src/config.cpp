@@ -378,7 +378,7 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
     PetscCall(choice_flag(PetscOptionsObject, comm, "-velocity_separation",
                           "Imaeda-Inutsuka velocity separation (fluid velocity = smoothed particle velocity)",
                           {"none", "ii"}, &ii));
-    if (ii) {
+    { // read (and checked) with the scheme off too, so that a misspelt -ii_ option is an error either way
       PetscCall(
           int_option(PetscOptionsObject, "-ii_level",
                      "0: positions frozen at the predictor (linear solve); 1: positions x + dt V implicit "

@@ -1,4 +1,5 @@
 #include "sph/ii.hpp"
+#include "sph/options_check.hpp"
 
 #include <petsc/private/petscimpl.h>
 
@@ -69,6 +70,7 @@ template <int D> PetscErrorCode IISolver<D>::create() {
     PetscCall(KSPSetType(ksp, KSPGMRES));
     PetscCall(KSPSetTolerances(ksp, 1e-6, 1e-50, PETSC_DEFAULT, 500));
     PetscCall(SNESSetFromOptions(snes_));
+    note_options_read("ii_", {"snes_", "ksp_", "pc_"});
   } // level 0's KSP as well: the set-up solve and the first drift velocity
   PetscCall(KSPCreate(comm_, &ksp_));
   PetscCall(KSPSetOptionsPrefix(ksp_, "ii_"));
@@ -89,6 +91,7 @@ template <int D> PetscErrorCode IISolver<D>::create() {
                                                                       : "Jacobi-scaled Chebyshev polynomial"));
   }
   PetscCall(KSPSetFromOptions(ksp_));
+  note_options_read("ii_", {"ksp_", "pc_"});
   PetscCall(KSPGetTolerances(ksp_, &rtol_, &atol_, nullptr, &maxit_));
   PetscFunctionReturn(PETSC_SUCCESS);
 }

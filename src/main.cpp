@@ -110,9 +110,20 @@ PetscErrorCode run() {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+/// The spellings users type for help and version (--help, -h, --version) as PETSc's -help / -version,
+/// which print and stop without running.
+void normalise_help_and_version(int argc, char **argv) {
+  static char help_opt[] = "-help", version_opt[] = "-version";
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--help") || !std::strcmp(argv[i], "-h")) argv[i] = help_opt;
+    else if (!std::strcmp(argv[i], "--version")) argv[i] = version_opt;
+  }
+}
+
 } // namespace
 
 int main(int argc, char **argv) {
+  normalise_help_and_version(argc, argv);
   int mpi_init = 0;
   if (!options_files_exist(argc, argv)) {
     MPI_Initialized(&mpi_init);

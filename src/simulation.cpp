@@ -22,6 +22,7 @@
 #include "sph/integrator.hpp"
 #include "sph/json.hpp"
 #include "sph/log.hpp"
+#include "sph/options_check.hpp"
 #include "sph/particles.hpp"
 #include "sph/snapshot.hpp"
 #include "sph/sundials.hpp"
@@ -61,8 +62,6 @@ PetscErrorCode make_dirs(MPI_Comm comm, const std::string &path) {
   PetscCheck(ok, comm, PETSC_ERR_FILE_OPEN, "-output_dir %s: cannot create the directory", path.c_str());
   PetscFunctionReturn(PETSC_SUCCESS);
 }
-
-PetscErrorCode check_unused_options(MPI_Comm comm);
 
 /// Peak memory per particle of a whole run, in bytes, by dimension: a lower bound from the slope of
 /// the peak resident size against N (all fields, neighbour frames and integrator stages; measured
@@ -197,6 +196,7 @@ private:
   PetscErrorCode write_summary();
   PetscErrorCode banner();
   PetscErrorCode progress(bool force);
+  PetscErrorCode monitor_ts(); // TSMonitor at the TS's step number, time and solution
   PetscErrorCode check_particles(const std::vector<ParticleInit> &p);
   PetscErrorCode update_switches(double dt);
   /// Calls fn(view) with a view of the owned particles (swarm fields, state unpacked first).
@@ -1328,6 +1328,7 @@ template <int D> PetscErrorCode Simulation<D>::create_ts() {
   PetscCall(TSAdaptSetType(adapt, TSADAPTNONE)); // the CFL sets the step unless -ts_adapt_type asks otherwise
   PetscCall(TSSetSolution(ts_, U_));
   PetscCall(TSSetFromOptions(ts_));
+  note_options_read("", {"ts_"});
   PetscCall(TSSetMaxTime(ts_, t_end_));
   {
     // The TS types that integrate dU/dt = F(t, U) here. PETSc's others need what a plain right-hand
@@ -2095,6 +2096,7 @@ template <int D> PetscErrorCode Simulation<D>::run() {
     PetscCall(restart_timeseries());
   }
   step0_ = step_, t_start_ = t_, rhs0_ = rhs_evals_;
+  if (ts_) PetscCall(monitor_ts()); // the initial state, as TSSolve does
   last_progress_ = last_checkpoint_ = MPI_Wtime();
   const bool sundials = sun_ != nullptr;
   bool adaptive = false;
@@ -2160,6 +2162,7 @@ template <int D> PetscErrorCode Simulation<D>::run() {
       PetscCall(TSGetTime(ts_, &tnow));
       dt_ = tnow - t_;
       t_ = tnow;
+      PetscCall(monitor_ts()); // -ts_monitor and the other TS monitors, as TSSolve calls them
       if (adaptive) {
         PetscReal next;
         PetscCall(TSGetTimeStep(ts_, &next));
@@ -2230,7 +2233,20 @@ template <int D> PetscErrorCode Simulation<D>::run() {
   PetscCall(write_timeseries());
   PetscCall(write_output(Output::Final));
   PetscCall(progress(true));
+  if (ts_) PetscCall(TSViewFromOptions(ts_, nullptr, "-ts_view")); // as at the end of TSSolve
   PetscCall(write_summary());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode Simulation<D>::monitor_ts() {
+  PetscFunctionBeginUser;
+  PetscInt steps;
+  PetscReal t;
+  Vec u;
+  PetscCall(TSGetStepNumber(ts_, &steps));
+  PetscCall(TSGetTime(ts_, &t));
+  PetscCall(TSGetSolution(ts_, &u));
+  PetscCall(TSMonitor(ts_, steps, t, u));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -2604,32 +2620,6 @@ template <int D> PetscErrorCode Simulation<D>::bench() {
                         reps, static_cast<long long>(n_total_), wall, reps * static_cast<double>(n_total_) / wall,
                         reps * static_cast<double>(gpairs) / wall, hydro_.stats().neighbours_mean,
                         hydro_.stats().density_redo, bytes_per_eval));
-  PetscFunctionReturn(PETSC_SUCCESS);
-}
-
-/// Options nobody read are typos: an error for our own option families, a warning for the rest
-/// (PETSc reads some of its options later). Runs before anything is written.
-PetscErrorCode check_unused_options(MPI_Comm comm) {
-  PetscFunctionBeginUser;
-  PetscInt n;
-  char **names, **values;
-  PetscCall(PetscOptionsLeftGet(nullptr, &n, &names, &values));
-  std::string ours, others;
-  for (PetscInt i = 0; i < n; ++i) {
-    const std::string o = names[i];
-    bool mine = false;
-    for (const char *p : {"sph_",        "av_",       "ac_",        "scene",     "output_",
-                          "eos_",        "cfl",       "dim",        "progress_", "bench_",
-                          "sort_",       "check_",    "integrator", "gravity",   "velocity_separation",
-                          "ic",          "restart",   "arkode_",    "cvode_",    "ts_dt_min",
-                          "ts_fixed_dt", "wall_time", "halo_",      "balance_",  "checkpoint_",
-                          "diagnostics_"})
-      mine = mine || o.rfind(p, 0) == 0;
-    (mine ? ours : others) += " -" + o;
-  }
-  PetscCall(PetscOptionsLeftRestore(nullptr, &n, &names, &values));
-  PetscCheck(ours.empty(), comm, PETSC_ERR_USER, "unknown option%s (see sph -help)", ours.c_str());
-  if (!others.empty()) PetscCall(PetscPrintf(comm, "sph: warning: options not used so far:%s\n", others.c_str()));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -1,5 +1,7 @@
 #include "sph/sundials.hpp"
 
+#include "sph/options_check.hpp"
+
 #include <arkode/arkode_arkstep.h>
 #include <arkode/arkode_erkstep.h>
 #include <cvode/cvode.h>
@@ -107,6 +109,7 @@ PetscErrorCode SundialsStepper::make_snes(const char *prefix) {
   PetscCall(VecDuplicate(U_, &scratch_));
   PetscCall(SNESSetConvergenceTest(snes_, snes_converged, this, nullptr));
   PetscCall(SNESSetFromOptions(snes_));
+  note_options_read(prefix, {"snes_", "ksp_", "pc_", "mat_"});
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

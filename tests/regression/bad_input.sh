@@ -68,6 +68,32 @@ run_capture -scene sod -dim 1 -sph_h_max 0.05 -ts_max_time 0.01
 grep -q "^sph: warning: -sph_h_max 0.05 holds 8 of 72 particles of the initial state" "$W/stdout" ||
   { echo "FAIL: no warning for the capped particles"; exit 1; }
 expect_error "unknown option -sph_kernal" -sph_kernal m6 -scene sod -dim 1 -scene_resolution 64
+# Every option nothing reads is refused before any output, PETSc's as well as ours, and an option of a
+# module that is off too (the velocity separation's, read either way); PETSc's own solver options under a
+# prefix no solver of the run has get one warning, and the options PETSc reads at the end (-ts_view,
+# -options_left, -*_converged_reason) pass.
+expect_error "^sph: error: unknown option -ii_lamda (misspelled? see sph -help)$" -scene sod -dim 1 -ii_lamda 1
+expect_error "unknown option -ts_max_tme" -scene sod -dim 1 -ts_max_tme 1
+expect_error "unknown option -ts_typ" -scene sod -dim 1 -ts_typ rk
+expect_error "unknown option -cvode_snes_typo" -scene sod -dim 1 -integrator cvode -cvode_snes_typo 1
+run_capture -scene sod -dim 1 -scene_resolution 32 -ts_max_steps 3 -ii_ksp_type cg
+grep -q "^sph: warning: no solver of this run reads -ii_ksp_type$" "$W/stdout" ||
+  { echo "FAIL: no warning for -ii_ksp_type without the velocity separation"; exit 1; }
+run_capture -scene sod -dim 1 -scene_resolution 32 -ts_max_steps 3 -ts_view -options_left -ts_monitor
+[ "$rc" -eq 0 ] && ! grep -qi "warning" "$W/stdout" "$W/stderr" || { echo "FAIL: -ts_view / -options_left flagged"; exit 1; }
+grep -q "^TS Object: 1 MPI process" "$W/stdout" || { echo "FAIL: -ts_view printed nothing"; exit 1; }
+grep -q "There are no unused options" "$W/stdout" || { echo "FAIL: -options_left found unused options"; exit 1; }
+# -ts_monitor prints every step, as TSSolve's loop would, for kdk and for PETSc's own types.
+[ "$(grep -c "^[0-3] TS dt .* time " "$W/stdout")" -eq 4 ] || { echo "FAIL: -ts_monitor (kdk)"; exit 1; }
+run_capture -scene sod -dim 1 -scene_resolution 32 -ts_max_steps 3 -ts_type rk -ts_monitor
+[ "$(grep -c "^[0-3] TS dt .* time " "$W/stdout")" -eq 4 ] || { echo "FAIL: -ts_monitor (rk)"; exit 1; }
+# -help, -h, --help, -version, --version: print, exit 0 without running (no progress line), write nothing.
+for a in -help -h --help -version --version; do
+  ( cd "$W" && mkdir -p "cli$a" && cd "cli$a" && "$SPH" "$a" > out.txt 2> err.txt && [ "$(ls | wc -l)" -eq 2 ] &&
+    [ -s out.txt ] && [ ! -s err.txt ] && ! grep -q "ETA" out.txt ) || { echo "FAIL: sph $a"; exit 1; }
+done
+grep -q "^sph .*pair selection" "$W/cli--version/out.txt" && grep -q -- "-sph_kernel" "$W/cli--help/out.txt" ||
+  { echo "FAIL: --version / --help output"; exit 1; }
 # A resolution whose particles cannot fit the machine's memory: refused while counting, before any
 # allocation (the count would otherwise run for ever: 3-D Sod at 1e6 per unit length is ~1e18 particles).
 expect_error "-scene_resolution 1000000: the scene has more than" -scene sod -dim 3 -scene_resolution 1000000
