@@ -18,7 +18,8 @@ function(sph_regression name script)
 endfunction()
 foreach(t sod3d_peer sod1d_convergence sound1d_order uniform_rest bad_input mpi_ranks mpi_stress ic_file
           formulations sedov blob_contact integrator_order energy_kdk gravity_scenes
-          restart ii ambient gradient viscosity h_predict realisations reconstruct simd_paths)
+          restart ii ambient gradient viscosity h_predict realisations reconstruct simd_paths options_doc
+          readme_tutorial)
   sph_regression(${t} ${t})
 endforeach()
 # switches in two parts (the Gresho and shear runs; the Sod runs), so that two lanes share them.
