@@ -82,7 +82,7 @@ if(GIT_FOUND AND EXISTS ${CMAKE_SOURCE_DIR}/.git)
 endif()
 configure_file(include/sph/version.hpp.in ${CMAKE_BINARY_DIR}/generated/sph/version.hpp @ONLY)
 
-file(GLOB SPH_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp)
+file(GLOB SPH_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp ${CMAKE_SOURCE_DIR}/src/*/*.cpp)
 list(REMOVE_ITEM SPH_LIB_SOURCES ${CMAKE_SOURCE_DIR}/src/main.cpp ${CMAKE_SOURCE_DIR}/src/riemann_main.cpp
      ${CMAKE_SOURCE_DIR}/src/cpu_check.cpp)
 add_library(sphcore STATIC ${SPH_LIB_SOURCES})

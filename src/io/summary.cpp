@@ -1,0 +1,250 @@
+// summary.json: the run's errors, conservation, method and cost.
+#include "run/simulation_impl.hpp"
+
+namespace sph {
+namespace run_detail {
+
+template <int D> PetscErrorCode Simulation<D>::write_summary() {
+  PetscFunctionBeginUser;
+  const double wall = MPI_Wtime() - wall_start_;
+  Totals fin;
+  PetscCall(totals(&fin));
+  // Scene diagnostics on the final state.
+  PetscCall(with_view([&](const ParticleView &p) { return scene_.diagnostics(comm_, cfg_, box_, p, t_, errors_); }));
+  long long redo[2] = {redo_total_, density_total_};
+  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, redo, 2, MPI_LONG_LONG, MPI_SUM, comm_));
+  if (rank_ != 0) PetscFunctionReturn(PETSC_SUCCESS);
+  const HydroStats &s = hydro_.stats();
+  Json j = Json::object();
+  j.set("code", "sph");
+  j.set("version", kVersion);
+  j.set("git", kGitHash);
+  {
+    Json libs = Json::object();
+    for (const auto &lv : library_versions()) libs.set(lv.first, lv.second);
+    j.set("libraries", libs);
+    Json build = Json::object();
+    build.set("arch", kArch);
+    build.set("simd", simd::path_name(hydro_.simd_path()));
+    j.set("build", build);
+  }
+  j.set("scene", cfg_.scene);
+  if (stopped_early_) j.set("stopped", stopped_); // stopped early, restartable (-wall_time_limit, signals)
+  if (!cfg_.scene_variant.empty()) j.set("scene_variant", cfg_.scene_variant);
+  if (cfg_.scene_jitter > 0) {
+    j.set("scene_jitter", cfg_.scene_jitter);
+    j.set("scene_seed", cfg_.scene_seed);
+  }
+  j.set("dim", D);
+  j.set("resolution", cfg_.resolution);
+  j.set("n_particles", static_cast<long long>(n_total_));
+  j.set("ranks", size_);
+  j.set("process_grid", std::to_string(dom_.procs[0]) + "x" + std::to_string(dom_.procs[1]) + "x" +
+                            std::to_string(dom_.procs[2]));
+  j.set("time", t_);
+  j.set("steps", step_);
+  j.set("rhs_evaluations", rhs_evals_);
+  j.set("wall_seconds", wall);
+  const double run_wall = wall - wall_setup_;
+  j.set("setup_seconds", wall_setup_);
+  j.set("particle_updates_per_second",
+        run_wall > 0 ? static_cast<double>(n_total_) * (step_ - step0_) / run_wall : 0.0);
+  if (restarted_) j.set("restarted_from", cfg_.restart);
+  Json &m = j.child("method");
+  m.set("formulation", formulation_name(cfg_.formulation));
+  m.set("kernel", kernel_info(cfg_.kernel).name);
+  m.set("eta", cfg_.eta);
+  m.set("neighbours_target", cfg_.target_neighbours());
+  m.set("neighbours_mean", s.neighbours_mean);
+  m.set("h_tolerance", cfg_.h_tolerance);
+  m.set("h_predict", h_predict_name(cfg_.h_predict));
+  m.set("gamma", cfg_.gamma);
+  m.set("av_type", av_type_name(cfg_.av_type));
+  m.set("av_alpha", cfg_.av_alpha);
+  m.set("av_beta", cfg_.av_beta);
+  m.set("av_switch", av_switch_name(cfg_.av_switch));
+  m.set("cfl", cfg_.cfl);
+  m.set("integrator", integrator_name(cfg_.integrator));
+  m.set("cfl_energy", cfg_.cfl_energy);
+  m.set("cfl_force", cfg_.cfl_force);
+  if (cfg_.ts_fixed_dt > 0) m.set("ts_fixed_dt", cfg_.ts_fixed_dt);
+  if (alpha_is_state(cfg_.av_switch)) {
+    m.set("av_alpha_min", cfg_.av_alpha_min);
+    m.set("av_alpha_max", cfg_.av_alpha_max);
+    m.set("av_decay", cfg_.av_decay);
+  }
+  if (cfg_.ac_type != ACType::None) m.set("ac_type", ac_type_name(cfg_.ac_type));
+  if (cfg_.isothermal) m.set("eos_type", "isothermal");
+  if (cfg_.ambient_pressure > 0) m.set("eos_ambient_pressure", cfg_.ambient_pressure);
+  if (cfg_.gradient != GradientType::Kernel) {
+    m.set("sph_gradient", gradient_name(cfg_.gradient));
+    m.set("sph_gradient_isotropy", cfg_.gradient_isotropy);
+  }
+  if (body_) {
+    m.set("gravity", gravity_name(cfg_.gravity));
+    if (cfg_.gravity == Gravity::Point) {
+      m.set("gravity_mass", cfg_.gravity_mass);
+      m.set("gravity_softening", cfg_.gravity_softening);
+    }
+  }
+  // Trade data (DESIGN §7, issue 5): what the integrator cost.
+  Json &it = j.child("integrator");
+  it.set("name", integrator_name(cfg_.integrator));
+  it.set("steps", step_);
+  it.set("rhs_evaluations", rhs_evals_);
+  it.set("rhs_per_step", step_ > 0 ? static_cast<double>(rhs_evals_) / step_ : 0.0);
+  if (ts_) {
+    TSType tt;
+    PetscCall(TSGetType(ts_, &tt));
+    m.set("ts_type", tt);
+    it.set("ts_type", tt);
+    PetscInt rej = 0, nl = 0, lin = 0;
+    PetscCall(TSGetStepRejections(ts_, &rej));
+    PetscCall(TSGetSNESIterations(ts_, &nl));
+    PetscCall(TSGetKSPIterations(ts_, &lin));
+    it.set("rejected_steps", static_cast<long long>(rej + ts_rejected_));
+    it.set("nonlinear_iterations", static_cast<long long>(nl + ts_nonlinear_));
+    it.set("linear_iterations", static_cast<long long>(lin + ts_linear_));
+    TSAdapt adapt;
+    PetscCall(TSGetAdapt(ts_, &adapt));
+    TSAdaptType at;
+    PetscCall(TSAdaptGetType(adapt, &at));
+    it.set("adapt", at);
+    PetscReal rt, at_;
+    PetscCall(TSGetTolerances(ts_, &at_, nullptr, &rt, nullptr));
+    it.set("rtol", rt);
+    it.set("atol", at_);
+  } else {
+    const StepperStats &st = sun_->stats();
+    it.set("method", sun_->describe());
+    m.set("sundials", sun_->describe());
+    it.set("adaptive", sun_->adaptive() && !(cfg_.ts_fixed_dt > 0));
+    it.set("internal_steps", st.steps);
+    it.set("step_attempts", st.attempts);
+    it.set("rejected_steps", st.attempts - st.steps);
+    it.set("error_test_failures", st.error_failures);
+    it.set("rhs_explicit", st.rhs_explicit);
+    it.set("rhs_implicit", st.rhs_implicit);
+    it.set("nonlinear_iterations", st.nonlinear_iterations);
+    it.set("linear_iterations", st.linear_iterations);
+    it.set("nonlinear_failures", st.nonlinear_failures);
+    it.set("resets", st.resets);
+    it.set("recreations", st.recreations);
+    const bool ark = cfg_.integrator == IntegratorKind::Arkode;
+    it.set("rtol", ark ? cfg_.arkode_rtol : cfg_.cvode_rtol);
+    it.set("atol", ark ? cfg_.arkode_atol : cfg_.cvode_atol);
+  }
+  {
+    Json sc = Json::object();
+    sc.set("length", tol_scale_[0]);
+    sc.set("speed", tol_scale_[1]);
+    sc.set("energy", tol_scale_[2]);
+    it.set("atol_scales", sc);
+  }
+  it.set("wall_seconds", wall);
+  it.set("rhs_seconds", time_rhs_);
+  if (ii_) {
+    const IIStats &st = ii_->stats();
+    Json &v = j.child("velocity_separation");
+    v.set("scheme", "ii");
+    v.set("level", cfg_.ii_level);
+    v.set("form", cfg_.ii_mass_matrix ? "mass_matrix" : "filter");
+    v.set("lambda", cfg_.ii_lambda);
+    v.set("lambda_mode", cfg_.ii_lambda_local ? "compression" : "constant");
+    if (cfg_.ii_lambda_local) {
+      v.set("lambda_compression", cfg_.ii_lambda_compression);
+      v.set("lambda_local_mean", st.lambda_sets > 0 ? st.lambda_mean_sum / st.lambda_sets : cfg_.ii_lambda);
+      v.set("lambda_local_max", st.lambda_max);
+    }
+    v.set("operator", cfg_.ii_assembled ? "assembled" : "shell");
+    v.set("preconditioner", cfg_.ii_preconditioner);
+    v.set("initial_guess", cfg_.ii_initial_guess);
+    v.set("thermal", cfg_.ii_thermal_particle ? "particle" : "fluid");
+    v.set("solves", st.solves);
+    v.set("krylov_iterations", st.krylov);
+    v.set("newton_iterations", st.newton);
+    v.set("newton_per_solve", st.solves > 0 ? static_cast<double>(st.newton) / st.solves : 0.0);
+    v.set("newton_max", st.newton_max);
+    v.set("krylov_per_solve", st.solves > 0 ? static_cast<double>(st.krylov) / st.solves : 0.0);
+    v.set("failures", st.failures);
+    v.set("residual_relative_max", st.max_rel);
+    v.set("residual_relative_last", st.last_rel);
+    v.set("sigma_V_last", st.last_sigma);
+    v.set("sigma_V_max", st.sigma_max);
+    v.set("seconds", st.seconds);
+    m.set("velocity_separation", "ii");
+  }
+  j.set("errors", errors_);
+  if (cfg_.ambient_pressure > 0) {
+    Json &a = j.child("ambient_pressure"); // P_b itself is method.eos_ambient_pressure
+    a.set("tension_fraction_max", ambient_tension_max_);
+    a.set("tension_first_time", ambient_tension_time_);
+  }
+  Json &c = j.child("conservation");
+  const double e0 = initial_.energy();
+  c.set("energy_initial", e0);
+  c.set("energy_final", fin.energy());
+  c.set("energy_rel_drift", std::fabs(fin.energy() - e0) / std::fabs(e0));
+  c.set("energy_rel_drift_max", max_energy_drift_);
+  double dp = 0, pabs = 0;
+  for (int a = 0; a < 3; ++a) dp += (fin.momentum[a] - initial_.momentum[a]) * (fin.momentum[a] - initial_.momentum[a]);
+  c.set("momentum_abs_drift", std::sqrt(dp));
+  {
+    double dL = 0, L0 = 0;
+    for (int a = 0; a < 3; ++a) {
+      dL += (fin.L[a] - initial_.L[a]) * (fin.L[a] - initial_.L[a]);
+      L0 += initial_.L[a] * initial_.L[a];
+    }
+    c.set("angular_momentum_initial", std::sqrt(L0));
+    c.set("angular_momentum_abs_drift", std::sqrt(dL));
+    c.set("angular_momentum_rel_drift", L0 > 0 ? std::sqrt(dL / L0) : std::sqrt(dL));
+  }
+  for (int a = 0; a < D; ++a) pabs += fin.momentum[a] * fin.momentum[a];
+  c.set("momentum_final", std::sqrt(pabs));
+  c.set("mass", fin.mass);
+  Json &tm = j.child("timing");
+  tm.set("rhs_seconds", time_rhs_);
+  tm.set("rebuild_seconds", time_rebuild_);
+  tm.set("output_seconds", time_output_);
+  tm.set("output_bytes", bytes_output_);
+  tm.set("migrations", migrations_);
+  tm.set("migrate_seconds", time_migrate_);
+  tm.set("rebalances", rebalances_);
+  // Share of the density evaluations whose predicted support radius failed the Newton check (the
+  // robust per-particle path then runs): the cost of the H prediction.
+  tm.set("density_redo_fraction",
+         redo[1] > 0 ? static_cast<double>(redo[0]) / static_cast<double>(redo[1]) : 0.0);
+  j.set("imbalance", imbalance_);
+  j.set("imbalance_max", imbalance_max_);
+  tm.set("halo_bytes_sent_rank0", s.bytes_halo);
+  const std::string path = cfg_.output_dir + "/summary.json";
+  {
+    std::ofstream out(path + ".tmp");
+    out << j.dump();
+    out.close();
+    PetscCheck(out.good() && std::rename((path + ".tmp").c_str(), path.c_str()) == 0, PETSC_COMM_SELF,
+               PETSC_ERR_FILE_WRITE, "cannot write %s", path.c_str());
+  }
+  {
+    // Time per phase (rank 0's clocks; the RHS includes its halo exchanges and reductions).
+    const double other = wall - wall_setup_ - time_rhs_ - time_rebuild_ - time_output_;
+    auto pc = [&](double x) { return wall > 0 ? 100.0 * x / wall : 0.0; };
+    PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                          "time per phase: setup %.3f s (%.1f%%), RHS %.3f s (%.1f%%, %lld evaluations), rebuild "
+                          "%.3f s (%.1f%%, %d migrations %.3f s), output %.3f s (%.1f%%, %.3g MB), integrator and "
+                          "rest %.3f s (%.1f%%); total %.3f s\n",
+                          wall_setup_, pc(wall_setup_), time_rhs_, pc(time_rhs_), rhs_evals_ - rhs0_, time_rebuild_,
+                          pc(time_rebuild_), migrations_, time_migrate_, time_output_, pc(time_output_),
+                          bytes_output_ / 1e6, other, pc(other), wall));
+  }
+  PetscCall(PetscPrintf(PETSC_COMM_SELF, "summary: %s\nsnapshots: %s/snapshot_0000.h5 ... snapshot_%04d.h5\n",
+                        path.c_str(), cfg_.output_dir.c_str(), snapshot_index_ - 1));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template class Simulation<1>;
+template class Simulation<2>;
+template class Simulation<3>;
+
+} // namespace run_detail
+} // namespace sph

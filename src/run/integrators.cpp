@@ -1,0 +1,156 @@
+// The integrators: PETSc TS (kdk and PETSc's types) and SUNDIALS, and their tolerances.
+#include "run/simulation_impl.hpp"
+
+namespace sph {
+namespace run_detail {
+
+template <int D> PetscErrorCode Simulation<D>::create_integrator() {
+  PetscFunctionBeginUser;
+  if (cfg_.integrator == IntegratorKind::TS) {
+    PetscCall(create_ts());
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+  ii_in_rhs_ = true;
+  PetscCheck(!(cfg_.ii && cfg_.ii_level == 1), comm_, PETSC_ERR_USER,
+             "-ii_level 1 (implicit positions in the drift) needs -integrator ts -ts_type kdk");
+  if (!sun_) sun_ = std::make_unique<SundialsStepper>(comm_, cfg_, sundials_callback, this);
+  double h0 = sun_->next_step() > 0 ? sun_->next_step() : dt_;
+  if (!(h0 > 0)) { // first creation: start from the explicit bounds
+    const HydroStats &hs = hydro_.stats();
+    h0 = std::min({hs.dt_cfl, hs.dt_energy, hs.dt_force, dt_body_});
+    if (cfg_.ts_fixed_dt > 0) h0 = cfg_.ts_fixed_dt;
+  }
+  Vec atol; // -arkode_atol / -cvode_atol per state entry, in the run's scales
+  PetscCall(tolerance_vector(cfg_.integrator == IntegratorKind::Arkode ? cfg_.arkode_atol : cfg_.cvode_atol,
+                             &atol));
+  PetscCall(sun_->setup(U_, t_, h0, atol));
+  PetscCall(VecDestroy(&atol));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode Simulation<D>::measure_tolerance_scales() {
+  PetscFunctionBeginUser;
+  double loc[4] = {0, 0, 0, 0}, all[4];
+  PetscCall(with_view([&](const ParticleView &p) {
+    PetscFunctionBeginUser;
+    for (int i = 0; i < p.n; ++i) {
+      double v2 = 0;
+      for (int a = 0; a < D; ++a) v2 += p.v[D * i + a] * p.v[D * i + a];
+      loc[0] += p.H[i], loc[1] += p.m[i] * v2, loc[2] += p.m[i] * p.u[i], loc[3] += p.m[i];
+    }
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }));
+  PetscCallMPI(MPI_Allreduce(loc, all, 4, MPI_DOUBLE, MPI_SUM, comm_));
+  const double g = cfg_.gamma, speed2 = (all[1] + g * (g - 1) * all[2]) / all[3];
+  tol_scale_[0] = all[0] / static_cast<double>(n_total_);
+  tol_scale_[1] = std::sqrt(speed2);
+  tol_scale_[2] = speed2;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// A vector shaped as the state with atol times each block's scale (positions, velocities, energies;
+/// 1 for the switches' dimensionless blocks). A scale that is not positive (a state at rest and without
+/// internal energy, or a restart from an older snapshot) falls back to 1, the unscaled tolerance.
+template <int D> PetscErrorCode Simulation<D>::tolerance_vector(double atol, Vec *out) const {
+  PetscFunctionBeginUser;
+  PetscCall(VecDuplicate(U_, out));
+  PetscCall(VecSet(*out, atol));
+  double *a;
+  PetscCall(VecGetArray(*out, &a));
+  auto scale = [&](int k) { return tol_scale_[k] > 0 && std::isfinite(tol_scale_[k]) ? tol_scale_[k] : 1.0; };
+  for (int i = 0; i < D * n_; ++i) a[i] *= scale(0), a[D * n_ + i] *= scale(1);
+  for (int i = 0; i < n_; ++i) a[2 * D * n_ + i] *= scale(2);
+  PetscCall(VecRestoreArray(*out, &a));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode Simulation<D>::create_ts() {
+  PetscFunctionBeginUser;
+  if (ts_) {
+    PetscInt rej = 0, nl = 0, lin = 0;
+    PetscCall(TSGetStepRejections(ts_, &rej));
+    PetscCall(TSGetSNESIterations(ts_, &nl));
+    PetscCall(TSGetKSPIterations(ts_, &lin));
+    ts_rejected_ += rej, ts_nonlinear_ += nl, ts_linear_ += lin;
+    PetscCall(TSDestroy(&ts_));
+  }
+  PetscCall(TSCreate(comm_, &ts_));
+  PetscCall(TSSetProblemType(ts_, TS_NONLINEAR));
+  PetscCall(TSSetType(ts_, TSKDK));
+  PetscCall(TSSetRHSFunction(ts_, nullptr, rhs_callback, this));
+  PetscCall(TSSetTime(ts_, t_));
+  PetscCall(TSSetStepNumber(ts_, static_cast<PetscInt>(step_)));
+  PetscCall(TSSetTimeStep(ts_, dt_ > 0 ? dt_ : 1e-6));
+  PetscCall(TSSetMaxTime(ts_, t_end_));
+  PetscCall(TSSetMaxSteps(ts_, PETSC_MAX_INT));
+  PetscCall(TSSetExactFinalTime(ts_, TS_EXACTFINALTIME_MATCHSTEP));
+  TSAdapt adapt;
+  PetscCall(TSGetAdapt(ts_, &adapt));
+  PetscCall(TSAdaptSetType(adapt, TSADAPTNONE)); // the CFL sets the step unless -ts_adapt_type asks otherwise
+  PetscCall(TSSetSolution(ts_, U_));
+  PetscCall(TSSetFromOptions(ts_));
+  note_options_read("", {"ts_"});
+  PetscCall(TSSetMaxTime(ts_, t_end_));
+  {
+    // The TS types that integrate dU/dt = F(t, U) here. PETSc's others need what a plain right-hand
+    // side does not give (alpha2: a second-order form; basicsymplectic, mprk: split systems; discgrad: a
+    // gradient; irk: an assembled Jacobian; glle, eimex: fail in their first step in PETSc 3.18;
+    // alpha2 and discgrad crashed) or are not time-accurate (pseudo): refused before anything is written.
+    TSType tt;
+    PetscCall(TSGetType(ts_, &tt));
+    const char *const ok[] = {TSKDK,   TSEULER,   TSRK,   TSSSP,   TSBEULER, TSCN,
+                              TSTHETA, TSARKIMEX, TSROSW, TSALPHA, TSGLEE,   TSBDF};
+    std::string names;
+    bool known = false;
+    for (const char *o : ok) known = known || std::strcmp(tt, o) == 0, names += std::string(" ") + o;
+    PetscCheck(known, comm_, PETSC_ERR_USER, "-ts_type %s: not supported here; one of:%s", tt, names.c_str());
+  }
+  { // the adaptive controllers' absolute tolerance -ts_atol, per block in the run's scales
+    PetscReal atol, rtol;
+    Vec vatol;
+    PetscCall(TSGetTolerances(ts_, &atol, nullptr, &rtol, nullptr));
+    PetscCall(tolerance_vector(atol, &vatol));
+    PetscCall(TSSetTolerances(ts_, atol, vatol, rtol, nullptr));
+    PetscCall(VecDestroy(&vatol));
+  }
+  {
+    // Implicit TS types solve their stages with a matrix-free Newton-Krylov SNES (finite-difference
+    // Jacobian products of the SPH right-hand side; no preconditioner unless -pc_type asks).
+    TSType tt;
+    PetscCall(TSGetType(ts_, &tt));
+    bool implicit = false;
+    for (const char *ti : {TSTHETA, TSBEULER, TSCN, TSARKIMEX, TSBDF, TSALPHA, TSROSW})
+      implicit = implicit || std::strcmp(tt, ti) == 0;
+    if (implicit) {
+      SNES snes;
+      KSP ksp;
+      PC pc;
+      PetscBool user_pc;
+      PetscCall(TSGetSNES(ts_, &snes));
+      PetscCall(SNESSetUseMatrixFree(snes, PETSC_TRUE, PETSC_FALSE)); // after SetFromOptions (DESIGN §12)
+      PetscCall(SNESGetKSP(snes, &ksp));
+      PetscCall(KSPGetPC(ksp, &pc));
+      PetscCall(PetscOptionsHasName(nullptr, nullptr, "-pc_type", &user_pc));
+      if (!user_pc) PetscCall(PCSetType(pc, PCNONE));
+    }
+  }
+  PetscCall(TSKDKSetLayout(ts_, D * n_));
+  {
+    TSType tt;
+    PetscCall(TSGetType(ts_, &tt));
+    kdk_ = std::strcmp(tt, TSKDK) == 0;
+  }
+  ii_in_rhs_ = !kdk_; // kdk drifts with V solved once per step; other methods solve in every stage
+  if (cfg_.ii && !cfg_.ii_mass_matrix && kdk_) PetscCall(TSKDKSetDrift(ts_, drift_callback, this));
+  PetscCheck(!(cfg_.ii && cfg_.ii_level == 1 && (!kdk_ || cfg_.ii_mass_matrix)), comm_, PETSC_ERR_USER,
+             "-ii_level 1 (implicit positions in the drift) needs -ts_type kdk and -ii_form filter");
+  PetscCall(TSSetUp(ts_));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template class Simulation<1>;
+template class Simulation<2>;
+template class Simulation<3>;
+
+} // namespace run_detail
+} // namespace sph

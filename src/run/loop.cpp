@@ -1,0 +1,325 @@
+// The run loop, its banner and progress line, the benchmark mode and the entry point.
+#include "run/simulation_impl.hpp"
+
+namespace sph {
+namespace run_detail {
+
+extern "C" void request_stop(int sig) {
+  g_stop_signal = sig;
+}
+
+template <int D> PetscErrorCode Simulation<D>::banner() {
+  PetscFunctionBeginUser;
+  const HydroStats &s = hydro_.stats();
+  std::string modules = "hydro(" + std::string(formulation_name(cfg_.formulation)) + ")";
+  if (cfg_.av_type != AVType::None)
+    modules += " viscosity(" + std::string(av_type_name(cfg_.av_type)) + ", alpha=" + std::to_string(cfg_.av_alpha).substr(0, 4) +
+               ", switch=" + av_switch_name(cfg_.av_switch) + ")";
+  bool mirror = false;
+  for (int a = 0; a < D; ++a) mirror |= box_.mirror(a);
+  if (mirror) modules += " walls(mirror ghosts)";
+  if (n_fixed_ > 0) modules += " walls(" + std::to_string(n_fixed_) + " fixed particles)";
+  if (body_) {
+    char g[160];
+    if (cfg_.gravity == Gravity::Uniform)
+      std::snprintf(g, sizeof g, " gravity(uniform, g = %g,%g,%g)", cfg_.gravity_g[0], cfg_.gravity_g[1],
+                    cfg_.gravity_g[2]);
+    else
+      std::snprintf(g, sizeof g, " gravity(point, GM = %g at %g,%g,%g, softening %g)", cfg_.gravity_mass,
+                    cfg_.gravity_centre[0], cfg_.gravity_centre[1], cfg_.gravity_centre[2], cfg_.gravity_softening);
+    modules += g;
+  }
+  if (cfg_.isothermal) modules += " eos(isothermal)";
+  if (cfg_.gradient != GradientType::Kernel) {
+    char b[80];
+    std::snprintf(b, sizeof b, " gradient(%s, isotropy %g)", gradient_name(cfg_.gradient), cfg_.gradient_isotropy);
+    modules += b;
+  }
+  if (cfg_.ambient_pressure > 0) {
+    char b[80];
+    std::snprintf(b, sizeof b, " ambient_pressure(%g)", cfg_.ambient_pressure);
+    modules += b;
+  }
+  if (cfg_.ii) {
+    char b[200];
+    std::snprintf(b, sizeof b, " velocity_separation(ii, level %d, %s, lambda %g, %s operator, %s)", cfg_.ii_level,
+                  cfg_.ii_mass_matrix ? "mass_matrix" : "filter", cfg_.ii_lambda,
+                  cfg_.ii_assembled ? "assembled" : "shell",
+                  cfg_.ii_preconditioner == "petsc" ? "PETSc preconditioner" : cfg_.ii_preconditioner.c_str());
+    modules += b;
+  }
+  if (cfg_.ac_type != ACType::None) modules += " conduction(" + std::string(ac_type_name(cfg_.ac_type)) + ")";
+  std::string tstype = "TS kdk";
+  if (ts_) {
+    TSType tt;
+    PetscCall(TSGetType(ts_, &tt));
+    tstype = std::string("TS ") + tt;
+  } else if (sun_) tstype = sun_->describe();
+  PetscCall(PetscPrintf(comm_,
+                        "sph %s (%s): scene %s%s%s, %dD, %lld particles on %d rank%s (grid %dx%dx%d)\n"
+                        "  formulation %s, kernel %s, eta %.4g: neighbours target %.1f, measured %.1f "
+                        "(min %.0f, max %.0f)\n"
+                        "  modules: %s\n  integrator: %s, cfl %.3g, t_end %.4g; output to %s\n"
+                        "  build: -march=%s, pair selection %s\n",
+                        kVersion, kGitHash, cfg_.scene.c_str(), cfg_.scene_variant.empty() ? "" : "/",
+                        cfg_.scene_variant.c_str(), D, static_cast<long long>(n_total_), size_,
+                        size_ > 1 ? "s" : "", dom_.procs[0], dom_.procs[1], dom_.procs[2],
+                        formulation_name(cfg_.formulation), kernel_info(cfg_.kernel).name, cfg_.eta,
+                        cfg_.target_neighbours(), s.neighbours_mean, s.neighbours_min, s.neighbours_max,
+                        modules.c_str(), tstype.c_str(), cfg_.cfl, t_end_, cfg_.output_dir.c_str(), kArch,
+                        simd::path_name(hydro_.simd_path())));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode Simulation<D>::progress(bool force) {
+  PetscFunctionBeginUser;
+  const double now = MPI_Wtime();
+  int due = force || now - last_progress_ >= cfg_.progress_interval;
+  // The line needs a reduction, so all ranks must agree on printing it: rank 0's clock decides (each
+  // rank's own clock let them disagree, and the unmatched MPI_Allreduce hung a 2-rank ring run).
+  if (!force) PetscCallMPI(MPI_Bcast(&due, 1, MPI_INT, 0, comm_));
+  if (!due) PetscFunctionReturn(PETSC_SUCCESS);
+  last_progress_ = now;
+  const double run_wall = now - wall_start_ - wall_setup_;
+  const double rate = run_wall > 0 ? static_cast<double>(n_total_) * (step_ - step0_) / run_wall : 0;
+  const double eta = t_ > t_start_ ? run_wall * (t_end_ - t_) / (t_ - t_start_) : 0;
+  long long redo = hydro_.stats().density_redo, gredo;
+  PetscCallMPI(MPI_Allreduce(&redo, &gredo, 1, MPI_LONG_LONG, MPI_SUM, comm_));
+  char imb[48] = "";
+  if (size_ > 1) std::snprintf(imb, sizeof imb, "  imbalance %.3f", imbalance_);
+  PetscCall(PetscPrintf(comm_, "  t %.5g / %.5g  step %lld  dt %.3e (%s)  %.3e updates/s  h-redo %.1f%%%s  ETA %.0f s\n",
+                        t_, t_end_, step_, dt_, dt_reason_.c_str(), rate, 100.0 * gredo / n_total_, imb, eta));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode Simulation<D>::run() {
+  PetscFunctionBeginUser;
+  PetscCall(create_integrator());
+  if (restarted_ && restart_kdk_valid_ && ts_) PetscCall(install_kdk_cache());
+  PetscCall(check_unused_options(comm_));
+  PetscCall(banner());
+  PetscCall(make_dirs(comm_, cfg_.output_dir));
+  dirs_ready_ = true;
+  PetscCall(check_ii_failure()); // the set-up solves
+  const double eps = 1e-12 * std::max(1.0, t_end_);
+  if (!restarted_) {
+    next_output_ = cfg_.output_interval > 0 ? cfg_.output_interval : t_end_;
+    next_diag_ = cfg_.diagnostics_interval > 0 ? cfg_.diagnostics_interval : t_end_;
+    dt_adapt_ = dt_;
+    PetscCall(write_timeseries()); // before the snapshot, whose state then includes this sample
+    PetscCall(write_output(Output::Initial));
+  } else {
+    // The stored schedule, unless this run asks for another (or a later end time).
+    if (!(cfg_.output_interval > 0)) next_output_ = t_end_;
+    else while (next_output_ <= t_ + eps) next_output_ += cfg_.output_interval;
+    if (!(cfg_.diagnostics_interval > 0)) next_diag_ = t_end_;
+    else while (next_diag_ <= t_ + eps) next_diag_ += cfg_.diagnostics_interval;
+    PetscCall(restart_timeseries());
+  }
+  step0_ = step_, t_start_ = t_, rhs0_ = rhs_evals_;
+  if (ts_) PetscCall(monitor_ts()); // the initial state, as TSSolve does
+  last_progress_ = last_checkpoint_ = MPI_Wtime();
+  const bool sundials = sun_ != nullptr;
+  bool adaptive = false;
+  if (sundials) adaptive = sun_->adaptive() && !(cfg_.ts_fixed_dt > 0);
+  else {
+    TSAdapt adapt;
+    PetscCall(TSGetAdapt(ts_, &adapt));
+    PetscBool none;
+    PetscCall(PetscObjectTypeCompare((PetscObject)adapt, TSADAPTNONE, &none));
+    adaptive = !none;
+  }
+  // Switches updated once per step change the state outside an integrator's knowledge.
+  const bool switch_updates = cfg_.av_switch == AVSwitch::CullenDehnen || cfg_.av_switch == AVSwitch::Sphenix ||
+                              cfg_.av_switch == AVSwitch::Compression || cfg_.ac_type == ACType::Sphenix;
+  double &dt_adapt = dt_adapt_;
+  struct sigaction stop_action = {};
+  stop_action.sa_handler = request_stop;
+  sigemptyset(&stop_action.sa_mask);
+  stop_action.sa_flags = SA_RESTART | SA_RESETHAND; // a second signal ends the process at once (a hung run)
+  sigaction(SIGUSR1, &stop_action, nullptr);
+  sigaction(SIGTERM, &stop_action, nullptr);
+  while (t_ < t_end_ - eps && (cfg_.max_steps < 0 || step_ < cfg_.max_steps)) {
+    const double step_start = MPI_Wtime();
+    // Step size: the explicit bounds (CFL, energy, force incl. gravity), or a fixed step; an adaptive
+    // method may take less. Outputs and diagnostics are landed on exactly.
+    const HydroStats &hs = hydro_.stats();
+    double dt = hs.dt_cfl;
+    dt_reason_ = "cfl";
+    if (hs.dt_energy < dt) dt = hs.dt_energy, dt_reason_ = "energy";
+    if (hs.dt_force < dt) dt = hs.dt_force, dt_reason_ = "force";
+    if (body_ && dt_body_ < dt) dt = dt_body_, dt_reason_ = "gravity";
+    if (cfg_.ts_fixed_dt > 0) dt = cfg_.ts_fixed_dt, dt_reason_ = "fixed";
+    PetscCall(check_dt_min(dt, dt_reason_.c_str()));
+    const double bound = dt;
+    if (!sundials && adaptive && dt_adapt < dt) dt = dt_adapt, dt_reason_ = "adapt";
+    const double target = std::min({next_output_, next_diag_, t_end_});
+    bool landing = false;
+    if (t_ + dt >= target - 1e-3 * dt) dt = target - t_, dt_reason_ = "output", landing = true;
+    const double t_before = t_;
+    PetscCall(PetscLogEventBegin(log_events().integrate, 0, 0, 0, 0));
+    if (sundials) {
+      double tnew;
+      std::string failure;
+      PetscCall(sun_->step(bound, target, !adaptive, &tnew, &failure));
+      if (!failure.empty()) PetscCall(stop_with_snapshot("%s", failure.c_str()));
+      t_ = tnew;
+      dt_ = t_ - t_before;
+      if (adaptive && dt_ < bound * (1 - 1e-9) && !(landing && std::fabs(t_ - target) <= eps)) {
+        dt_reason_ = "adapt";
+        PetscCall(check_dt_min(dt_, "adapt"));
+        PetscCall(check_collapse(dt_, bound));
+      }
+    } else {
+      dt_ = dt;
+      PetscCall(TSSetTimeStep(ts_, dt));
+      PetscCall(TSStep(ts_));
+      TSConvergedReason reason;
+      PetscCall(TSGetConvergedReason(ts_, &reason));
+      if (reason < 0)
+        PetscCall(stop_with_snapshot("the time step failed at t = %g (TS reason %s)", t_,
+                                     TSConvergedReasons[reason]));
+      PetscReal tnow;
+      PetscCall(TSGetTime(ts_, &tnow));
+      dt_ = tnow - t_;
+      t_ = tnow;
+      PetscCall(monitor_ts()); // -ts_monitor and the other TS monitors, as TSSolve calls them
+      if (adaptive) {
+        PetscReal next;
+        PetscCall(TSGetTimeStep(ts_, &next));
+        dt_adapt = next;
+        if (!landing) PetscCall(check_dt_min(dt_, "adapt"));
+        if (!landing) PetscCall(check_collapse(dt_, bound));
+      }
+    }
+    PetscCall(PetscLogEventEnd(log_events().integrate, 0, 0, 0, 0));
+    PetscCall(check_ii_failure());
+    if (std::fabs(t_ - target) < 1e-9 * std::max(1.0, target)) t_ = target;
+    ++step_;
+    bool migrate = false, changed = false;
+    PetscCall(update_switches(dt_));
+    // SUNDIALS keeps its own copy of the state: periodic coordinates are wrapped only when the
+    // particles are reorganised anyway (the RHS wraps them itself).
+    PetscCall(post_step(!sundials, &migrate, &changed));
+    bool rebalance = false;
+    if (size_ > 1 && cfg_.balance_interval > 0 && step_ % cfg_.balance_interval == 0) {
+      PetscCall(Domain::imbalance(comm_, n_, &imbalance_));
+      rebalance = imbalance_ > cfg_.balance_threshold;
+    }
+    if (migrate || rebalance || (cfg_.sort_interval > 0 && step_ % cfg_.sort_interval == 0)) {
+      if (sundials) PetscCall(post_step(true, &migrate, &changed));
+      if (ts_) PetscCall(TSSetTime(ts_, t_));
+      PetscCall(rebuild(migrate, rebalance));
+      if (size_ > 1) {
+        PetscCall(Domain::imbalance(comm_, n_, &imbalance_));
+        imbalance_max_ = std::max(imbalance_max_, imbalance_);
+      }
+    } else if (sundials && (changed || switch_updates)) {
+      PetscCall(sun_->reset(t_));
+    }
+    Totals now;
+    PetscCall(totals(&now));
+    max_energy_drift_ = std::max(max_energy_drift_, std::fabs(now.energy() - initial_.energy()) /
+                                                        std::fabs(initial_.energy()));
+    if (sundials && ((t_ >= next_output_ - eps && t_ < t_end_ - eps) || t_ >= t_end_ - eps)) {
+      PetscCall(post_step(true, &migrate, &changed)); // snapshots hold wrapped coordinates
+      if (changed) PetscCall(sun_->reset(t_));
+    }
+    // The time series first: a snapshot at the same time then holds the sample in its state (the
+    // scene's history, the run's maxima), which a restart from it does not take again.
+    if (t_ >= next_diag_ - eps && t_ < t_end_ - eps) {
+      PetscCall(write_timeseries());
+      while (next_diag_ <= t_ + eps) next_diag_ += cfg_.diagnostics_interval;
+    }
+    if (t_ >= next_output_ - eps && t_ < t_end_ - eps) {
+      next_output_ += cfg_.output_interval; // before the write: the snapshot stores the schedule
+      PetscCall(write_output(Output::Regular));
+    }
+    PetscCall(progress(cfg_.progress_interval <= 0));
+    if (t_ < t_end_ - eps && (cfg_.max_steps < 0 || step_ < cfg_.max_steps)) {
+      PetscCall(checkpoint());
+      std::string why;
+      PetscCall(stop_requested(MPI_Wtime() - step_start, &why));
+      if (!why.empty()) {
+        PetscCall(stop_early(why));
+        PetscFunctionReturn(PETSC_SUCCESS);
+      }
+    }
+  }
+  // Final state: consistent derived fields, snapshot, diagnostics.
+  if (sundials) {
+    bool m = false, c = false;
+    PetscCall(post_step(true, &m, &c));
+  }
+  PetscCall(write_timeseries());
+  PetscCall(write_output(Output::Final));
+  PetscCall(progress(true));
+  if (ts_) PetscCall(TSViewFromOptions(ts_, nullptr, "-ts_view")); // as at the end of TSSolve
+  PetscCall(write_summary());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode Simulation<D>::monitor_ts() {
+  PetscFunctionBeginUser;
+  PetscInt steps;
+  PetscReal t;
+  Vec u;
+  PetscCall(TSGetStepNumber(ts_, &steps));
+  PetscCall(TSGetTime(ts_, &t));
+  PetscCall(TSGetSolution(ts_, &u));
+  PetscCall(TSMonitor(ts_, steps, t, u));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode Simulation<D>::bench() {
+  PetscFunctionBeginUser;
+  // Re-evaluate the RHS on the converged initial state; report density+force throughput.
+  PetscCall(banner());
+  const int reps = cfg_.bench_rhs;
+  const double t0 = MPI_Wtime();
+  for (int r = 0; r < reps; ++r) PetscCall(evaluate(U_, F_, t_));
+  const double wall = MPI_Wtime() - t0;
+  long long pairs = hydro_.stats().pairs, gpairs;
+  PetscCallMPI(MPI_Allreduce(&pairs, &gpairs, 1, MPI_LONG_LONG, MPI_SUM, comm_));
+  const double bytes0 = hydro_.stats().bytes_halo;
+  PetscCall(evaluate(U_, F_, t_));
+  const double bytes_per_eval = hydro_.stats().bytes_halo - bytes0;
+  PetscCall(PetscPrintf(comm_,
+                        "bench: %d RHS evaluations of %lld particles in %.3f s: %.4g particle-updates/s "
+                        "(density+force), %.4g force pairs/s, %.1f neighbours, %lld redone, halo %.4g "
+                        "bytes/evaluation on rank 0\n",
+                        reps, static_cast<long long>(n_total_), wall, reps * static_cast<double>(n_total_) / wall,
+                        reps * static_cast<double>(gpairs) / wall, hydro_.stats().neighbours_mean,
+                        hydro_.stats().density_redo, bytes_per_eval));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode run_dim(MPI_Comm comm, const Config &cfg, const Scene &scene) {
+  PetscFunctionBeginUser;
+  auto sim = std::make_unique<Simulation<D>>(comm, cfg, scene);
+  PetscCall(sim->setup());
+  if (cfg.bench_rhs > 0) PetscCall(sim->bench());
+  else PetscCall(sim->run());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template PetscErrorCode run_dim<1>(MPI_Comm, const Config &, const Scene &);
+template PetscErrorCode run_dim<2>(MPI_Comm, const Config &, const Scene &);
+template PetscErrorCode run_dim<3>(MPI_Comm, const Config &, const Scene &);
+template class Simulation<1>;
+template class Simulation<2>;
+template class Simulation<3>;
+
+} // namespace run_detail
+
+PetscErrorCode run_simulation(MPI_Comm comm, const Config &cfg, const Scene &scene) {
+  PetscFunctionBeginUser;
+  PetscCall(register_kdk());
+  PetscCall(register_log_events());
+  if (cfg.dim == 1) PetscCall(run_detail::run_dim<1>(comm, cfg, scene));
+  else if (cfg.dim == 2) PetscCall(run_detail::run_dim<2>(comm, cfg, scene));
+  else PetscCall(run_detail::run_dim<3>(comm, cfg, scene));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace sph
