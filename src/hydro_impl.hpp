@@ -12,6 +12,11 @@
 
 namespace sph {
 
+/// Compile-time tags of the force loop's viscosity and conduction forms (std::integral_constant of
+/// the enums), so that the dispatch names each form.
+template <PairViscosity V> using av_form = std::integral_constant<PairViscosity, V>;
+template <PairConduction C> using ac_form = std::integral_constant<PairConduction, C>;
+
 namespace {
 constexpr double kListSkin = 1.05; // partner-list radius over the guessed support radius
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -757,11 +762,11 @@ template <int D> PetscErrorCode Hydro<D>::exchange_derived() {
 }
 
 // One particle i against the contiguous range [j0, j1): pressure force of density-energy SPH with
-// grad-h terms (METHODS §3a, f_ij = 1 - ftilde_i/m_j), artificial viscosity (AV = 1: Monaghan 1997
-// signal velocity, METHODS §4.2; AV = 2: Monaghan-Gingold, §4.1, h = H/2), energy equation and
-// signal velocity, applied symmetrically to i and j. Branch-free so the j loop vectorises.
+// grad-h terms (METHODS §3a, f_ij = 1 - ftilde_i/m_j), the artificial viscosity form AV (PairViscosity;
+// Monaghan-Gingold with h = H/2), the conduction form AC, energy equation and signal velocity, applied
+// symmetrically to i and j. Branch-free so the j loop vectorises.
 template <int D>
-template <class K, int AV, int AC, bool DI>
+template <class K, PairViscosity AV, PairConduction AC, bool DI>
 void Hydro<D>::force_pairs(int i, const int *list, int nlist) {
   const double *x0 = fx_[0].data(), *x1 = fx_[D > 1 ? 1 : 0].data(), *x2 = fx_[D > 2 ? 2 : 0].data();
   const double *v0 = fv_[0].data(), *v1 = fv_[D > 1 ? 1 : 0].data(), *v2 = fv_[D > 2 ? 2 : 0].data();
@@ -772,11 +777,11 @@ void Hydro<D>::force_pairs(int i, const int *list, int nlist) {
   // SSPH weights are the masses themselves: read them from the same array (one gather less).
   const double *X = DI ? fX_.data() : fm_.data(), *invX = DI ? finvX_.data() : finvm_.data();
   const double *uu = fu_.data(), *P = fP_.data();
-  const double *aD = AC == 2 ? falphaD_.data() : nullptr;
-  const double *Q = AV == 4 ? fQ_.data() : nullptr; // vnr: viscous pressure over rho^2
-  const double Qi = AV == 4 ? Q[i] : 0.0;
-  constexpr bool directional = AV == 3; // Monaghan-97 form along the compression axes
-  constexpr bool rec = AV == 5 || AV == 6; // -av_reconstruct, either form (Monaghan-97 or mg viscosity)
+  const double *aD = AC == PairConduction::Sphenix ? falphaD_.data() : nullptr;
+  const double *Q = AV == PairViscosity::VNR ? fQ_.data() : nullptr; // viscous pressure over rho^2
+  const double Qi = AV == PairViscosity::VNR ? Q[i] : 0.0;
+  constexpr bool directional = AV == PairViscosity::Directional;
+  constexpr bool rec = AV == PairViscosity::ReconstructedM97 || AV == PairViscosity::ReconstructedMG;
   constexpr int NS = D * (D + 1) / 2;
   const double *G0 = rec ? fGs_[0].data() : nullptr, *G1 = rec ? fGs_[NS > 1 ? 1 : 0].data() : nullptr,
                *G2 = rec ? fGs_[NS > 2 ? 2 : 0].data() : nullptr,
@@ -799,7 +804,7 @@ void Hydro<D>::force_pairs(int i, const int *list, int nlist) {
   const double xi0 = x0[i], xi1 = x1[i], xi2 = x2[i], vi0 = v0[i], vi1 = v1[i], vi2 = v2[i];
   const double Hi2 = H2[i], invHi = invH[i], dWi = dWf[i], Ai = A[i], mi = m[i], invmi = invm[i];
   const double gi = g[i], ci = c[i], rhoi = rho[i], ali = al[i], Bi = B[i], Hi = H[i];
-  const double Xi = X[i], invXi = invX[i], ui = uu[i], Pi_ = P[i], aDi = AC == 2 ? aD[i] : 0.0;
+  const double Xi = X[i], invXi = invX[i], ui = uu[i], Pi_ = P[i], aDi = AC == PairConduction::Sphenix ? aD[i] : 0.0;
   const double ni0 = directional ? n0[i] : 0.0, ni1 = directional && D > 1 ? n1[i] : 0.0,
                ni2 = directional && D > 2 ? n2[i] : 0.0;
   (void)ni0, (void)ni1, (void)ni2;
@@ -837,7 +842,7 @@ void Hydro<D>::force_pairs(int i, const int *list, int nlist) {
     const double cj = c[j];
     const double w = min0(vr); // the approach speed
     const double fij = 1.0 - gi * (DI ? invX[j] : invm[j]), fji = 1.0 - g[j] * invXi;
-    if constexpr (AV == 4) {
+    if constexpr (AV == PairViscosity::VNR) {
       // von Neumann-Richtmyer-Landshoff viscosity: a bulk viscous pressure q_i added like the
       // pressure (central pair force, its work in the energy equation), nonzero only where the
       // matrix-corrected div v < 0 -- zero in a linear shear flow.
@@ -845,7 +850,7 @@ void Hydro<D>::force_pairs(int i, const int *list, int nlist) {
       F += mi * mj * (Qi * wi + Qj * wj);
       dui_p += mj * Qi * wi * vr;
       duj_p += mi * Qj * wj * vr;
-    } else if constexpr (AV != 0) {
+    } else if constexpr (AV != PairViscosity::None) {
       const double gbar = 0.5 * (fij * wi + fji * wj);
       const double sw = 0.5 * (Bi + B[j]);
       const double alj = al[j];
@@ -879,7 +884,8 @@ void Hydro<D>::force_pairs(int i, const int *list, int nlist) {
         wv = pick(receding, vn, pick(vr < 0.0, vm, 0.0));
       }
       double Pi;
-      if constexpr (AV == 1 || AV == 3 || AV == 5) {
+      if constexpr (AV == PairViscosity::Monaghan97 || AV == PairViscosity::Directional ||
+                    AV == PairViscosity::ReconstructedM97) { // the Monaghan-97 signal-velocity form
         Pi = -alpha_ij * (ci + cj - beta * wv) * wv / (rhoi + rho[j]);
       } else {
         const double hbar = 0.25 * (Hi + H[j]);
@@ -914,14 +920,14 @@ void Hydro<D>::force_pairs(int i, const int *list, int nlist) {
       dui_p += 0.5 * mj * q * vr;
       duj_p += 0.5 * mi * q * vr;
     }
-    if constexpr (AC == 1) { // Price (2008) conduction, v_sig^u = sqrt(|P_i - P_j| / rho_bar)
+    if constexpr (AC == PairConduction::Price08) { // Price (2008) conduction, v_sig^u = sqrt(|P_i - P_j| / rho_bar)
       const double rhobar = 0.5 * (rhoi + rho[j]);
       const double k =
           ac_alpha * std::sqrt(std::fabs(Pi_ - P[j]) / rhobar) * (ui - uu[j]) * 0.5 * (wi + wj) / rhobar;
       dui_p += mj * k;
       duj_p -= mi * k;
     }
-    if constexpr (AC == 2) { // SPHENIX conduction (Borrow et al. 2022)
+    if constexpr (AC == PairConduction::Sphenix) { // SPHENIX conduction (Borrow et al. 2022)
       const double Pj_ = P[j], adj = aD[j];
       const double abar = pick(Pi_ + Pj_ > 0, (Pi_ * aDi + Pj_ * adj) / (Pi_ + Pj_), 0.0);
       const double vD =
@@ -1172,28 +1178,27 @@ void Hydro<D>::force_pass() {
     }
   };
   auto run = [&](auto av_tag, auto ac_tag) {
-    constexpr int AV = decltype(av_tag)::value, AC = decltype(ac_tag)::value;
+    constexpr PairViscosity AV = decltype(av_tag)::value;
+    constexpr PairConduction AC = decltype(ac_tag)::value;
     each_list([&](auto di, int i, const int *list, int n) { force_pairs<K, AV, AC, decltype(di)::value>(i, list, n); });
   };
   auto run_ac = [&](auto av_tag) {
-    if (cfg_.ac_type == ACType::None) run(av_tag, std::integral_constant<int, 0>{});
-    else if (cfg_.ac_type == ACType::Price08) run(av_tag, std::integral_constant<int, 1>{});
-    else run(av_tag, std::integral_constant<int, 2>{});
+    if (cfg_.ac_type == ACType::None) run(av_tag, ac_form<PairConduction::None>{});
+    else if (cfg_.ac_type == ACType::Price08) run(av_tag, ac_form<PairConduction::Price08>{});
+    else run(av_tag, ac_form<PairConduction::Sphenix>{});
   };
   const bool directional = cfg_.av_switch == AVSwitch::Compression && cfg_.av_directional;
   if (cfg_.av_reconstruct) { // the midpoint reconstruction's mean spacings
     fspc_.resize(n_raw_);
     for (int k = 0; k < n_raw_; ++k) fspc_[k] = std::pow(fm_[k] / frho_[k], 1.0 / D);
   }
-  if (cfg_.av_type == AVType::None) run_ac(std::integral_constant<int, 0>{});
-  else if (cfg_.av_reconstruct && cfg_.av_type == AVType::Monaghan97)
-    run_ac(std::integral_constant<int, 5>{});
-  else if (cfg_.av_reconstruct)
-    run_ac(std::integral_constant<int, 6>{});
-  else if (cfg_.av_type == AVType::Monaghan97 && directional) run_ac(std::integral_constant<int, 3>{});
-  else if (cfg_.av_type == AVType::Monaghan97) run_ac(std::integral_constant<int, 1>{});
-  else if (cfg_.av_type == AVType::VNR) run_ac(std::integral_constant<int, 4>{});
-  else run_ac(std::integral_constant<int, 2>{});
+  if (cfg_.av_type == AVType::None) run_ac(av_form<PairViscosity::None>{});
+  else if (cfg_.av_reconstruct && cfg_.av_type == AVType::Monaghan97) run_ac(av_form<PairViscosity::ReconstructedM97>{});
+  else if (cfg_.av_reconstruct) run_ac(av_form<PairViscosity::ReconstructedMG>{});
+  else if (cfg_.av_type == AVType::Monaghan97 && directional) run_ac(av_form<PairViscosity::Directional>{});
+  else if (cfg_.av_type == AVType::Monaghan97) run_ac(av_form<PairViscosity::Monaghan97>{});
+  else if (cfg_.av_type == AVType::VNR) run_ac(av_form<PairViscosity::VNR>{});
+  else run_ac(av_form<PairViscosity::MonaghanGingold>{});
   if (extra_pv_ >= 0) // Imaeda-Inutsuka -ii_thermal particle: the pressure work along the particle paths
     each_list([&](auto di, int i, const int *list, int n) { particle_work_pairs<K, decltype(di)::value>(i, list, n); });
   if (cfg_.gradient == GradientType::Corrected)

@@ -61,6 +61,15 @@ struct HydroStats {
   double bytes_halo = 0;
 };
 
+/// The pair-viscosity forms the force loop is compiled for, one instantiation each: none, Monaghan
+/// (1997) with its signal velocity (METHODS §4.2), Monaghan-Gingold (§4.1), Monaghan-97 along the
+/// compression axes (the compression switch's -av_directional), von Neumann-Richtmyer-Landshoff (a bulk
+/// viscous pressure, -av_type vnr), and Monaghan-97 or Monaghan-Gingold on velocities reconstructed to
+/// the pair midpoint (-av_reconstruct).
+enum class PairViscosity { None, Monaghan97, MonaghanGingold, Directional, VNR, ReconstructedM97, ReconstructedMG };
+/// The conduction forms of the force loop: none, Price (2008), SPHENIX (Borrow et al. 2022).
+enum class PairConduction { None, Price08, Sphenix };
+
 template <int D> class Hydro {
 public:
   Hydro(const Config &cfg, const Box &box, Domain &domain);
@@ -127,7 +136,7 @@ private:
   template <class K, bool DI> void density_pairs(int i, const int *list, int n);
   template <class K> void finish_density(int k, double H, bool capped);
   template <class K> void force_pass();
-  template <class K, int AV, int AC, bool DI> void force_pairs(int i, const int *list, int n);
+  template <class K, PairViscosity AV, PairConduction AC, bool DI> void force_pairs(int i, const int *list, int n);
   template <class K, bool DI> void particle_work_pairs(int i, const int *list, int n);
   template <class K, bool DI> void ambient_pairs(int i, const int *list, int n);
   template <class K, bool DI, bool CENTRAL> void corrected_pairs(int i, const int *list, int n);

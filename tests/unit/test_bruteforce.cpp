@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <ostream>
 #include <vector>
 
 #include "sph/domain.hpp"
@@ -553,51 +554,78 @@ template <int D> void run_all(const CaseSetup &s) {
 
 } // namespace
 
-class BruteForce : public ::testing::TestWithParam<std::tuple<int, int, bool, int, int, int, bool, double, int>> {};
+/// The viscosity of a case: a form, and for Monaghan-97 and Monaghan-Gingold optionally on velocities
+/// reconstructed to the pair midpoint (-av_reconstruct linear_approaching or linear).
+enum class Visc { None, Monaghan97, MonaghanGingold, VNR, Monaghan97Approaching, MonaghanGingoldApproaching,
+                  Monaghan97Linear, MonaghanGingoldLinear };
+constexpr bool kPeriodic = true, kWalls = false, kAlphaPass = true, kFixedAlpha = false;
+/// One case of the production loops against the direct sum.
+struct Case {
+  int dim;
+  KernelType kernel;
+  bool periodic;
+  Visc visc;
+  Formulation form;
+  ACType ac;
+  bool alpha; // per-particle alpha and the Cullen-Dehnen gradient pass
+  double ambient;
+  GradientType grad;
+};
+std::ostream &operator<<(std::ostream &o, const Case &c) { // names the failing case in gtest's output
+  return o << "dim " << c.dim << " kernel " << static_cast<int>(c.kernel) << (c.periodic ? " periodic" : " walls")
+           << " visc " << static_cast<int>(c.visc) << " form " << static_cast<int>(c.form) << " ac "
+           << static_cast<int>(c.ac) << (c.alpha ? " alpha" : "") << " ambient " << c.ambient << " grad "
+           << static_cast<int>(c.grad);
+}
+
+class BruteForce : public ::testing::TestWithParam<Case> {};
 
 TEST_P(BruteForce, ProductionLoopsMatchDirectSum) {
-  const auto [dim, kernel, periodic, av, form, ac, alpha, ambient, grad] = GetParam();
-  // av 4 and 5: monaghan97 and mg with -av_reconstruct linear_approaching, 6 and 7 with linear
-  const AVType type = av == 4 || av == 6   ? AVType::Monaghan97
-                      : av == 5 || av == 7 ? AVType::MonaghanGingold
-                                           : static_cast<AVType>(av);
-  CaseSetup s{static_cast<KernelType>(kernel), periodic, type, static_cast<Formulation>(form),
-              static_cast<ACType>(ac), alpha, ambient, static_cast<GradientType>(grad), av >= 4, av >= 6};
-  if (dim == 1) run_all<1>(s);
-  else if (dim == 2) run_all<2>(s);
+  const Case c = GetParam();
+  const bool m97 = c.visc == Visc::Monaghan97Approaching || c.visc == Visc::Monaghan97Linear;
+  const bool mg = c.visc == Visc::MonaghanGingoldApproaching || c.visc == Visc::MonaghanGingoldLinear;
+  const AVType type = m97 ? AVType::Monaghan97
+                      : mg ? AVType::MonaghanGingold
+                      : c.visc == Visc::None ? AVType::None
+                      : c.visc == Visc::Monaghan97 ? AVType::Monaghan97
+                      : c.visc == Visc::MonaghanGingold ? AVType::MonaghanGingold
+                                                         : AVType::VNR;
+  const bool linear = c.visc == Visc::Monaghan97Linear || c.visc == Visc::MonaghanGingoldLinear;
+  CaseSetup s{c.kernel, c.periodic, type, c.form, c.ac, c.alpha, c.ambient, c.grad, m97 || mg, linear};
+  if (c.dim == 1) run_all<1>(s);
+  else if (c.dim == 2) run_all<2>(s);
   else run_all<3>(s);
 }
 
 INSTANTIATE_TEST_SUITE_P(
     AllDims, BruteForce,
-    // (dim, kernel, periodic, av type (0 none, 1 monaghan97, 2 mg, 3 vnr, 4/5 monaghan97/mg reconstructed for approaching pairs, 6/7 for all), formulation, conduction, per-particle alpha + gradient pass,
-    //  ambient pressure, pressure gradient: 0 kernel, 1 corrected, 2 corrected_central)
-    ::testing::Values(std::make_tuple(1, 0, true, 1, 0, 0, false, 0.0, 0), std::make_tuple(1, 3, false, 2, 0, 0, false, 0.0, 0),
-                      std::make_tuple(1, 1, true, 0, 0, 0, false, 0.0, 0), std::make_tuple(2, 0, true, 1, 0, 0, false, 0.0, 0),
-                      std::make_tuple(2, 3, false, 1, 0, 0, false, 0.0, 0), std::make_tuple(2, 4, true, 2, 0, 0, false, 0.0, 0),
-                      std::make_tuple(3, 0, true, 1, 0, 0, false, 0.0, 0), std::make_tuple(3, 2, false, 2, 0, 0, false, 0.0, 0),
-                      std::make_tuple(3, 1, true, 1, 0, 0, false, 0.0, 0), std::make_tuple(3, 0, false, 1, 0, 0, false, 0.0, 0),
+    // Case{dimension, kernel, boundary, viscosity, formulation, conduction, alpha, ambient pressure, gradient}
+    ::testing::Values(Case{1, KernelType::M4, kPeriodic, Visc::Monaghan97, Formulation::SSPH, ACType::None, kFixedAlpha, 0.0, GradientType::Kernel}, Case{1, KernelType::WendlandC4, kWalls, Visc::MonaghanGingold, Formulation::SSPH, ACType::None, kFixedAlpha, 0.0, GradientType::Kernel},
+                      Case{1, KernelType::M6, kPeriodic, Visc::None, Formulation::SSPH, ACType::None, kFixedAlpha, 0.0, GradientType::Kernel}, Case{2, KernelType::M4, kPeriodic, Visc::Monaghan97, Formulation::SSPH, ACType::None, kFixedAlpha, 0.0, GradientType::Kernel},
+                      Case{2, KernelType::WendlandC4, kWalls, Visc::Monaghan97, Formulation::SSPH, ACType::None, kFixedAlpha, 0.0, GradientType::Kernel}, Case{2, KernelType::WendlandC6, kPeriodic, Visc::MonaghanGingold, Formulation::SSPH, ACType::None, kFixedAlpha, 0.0, GradientType::Kernel},
+                      Case{3, KernelType::M4, kPeriodic, Visc::Monaghan97, Formulation::SSPH, ACType::None, kFixedAlpha, 0.0, GradientType::Kernel}, Case{3, KernelType::WendlandC2, kWalls, Visc::MonaghanGingold, Formulation::SSPH, ACType::None, kFixedAlpha, 0.0, GradientType::Kernel},
+                      Case{3, KernelType::M6, kPeriodic, Visc::Monaghan97, Formulation::SSPH, ACType::None, kFixedAlpha, 0.0, GradientType::Kernel}, Case{3, KernelType::M4, kWalls, Visc::Monaghan97, Formulation::SSPH, ACType::None, kFixedAlpha, 0.0, GradientType::Kernel},
                       // DISPH, conduction, per-particle alpha and the Cullen-Dehnen gradient pass
-                      std::make_tuple(1, 0, true, 1, 1, 1, false, 0.0, 0), std::make_tuple(2, 0, true, 1, 1, 2, true, 0.0, 0),
-                      std::make_tuple(2, 3, false, 2, 0, 2, true, 0.0, 0), std::make_tuple(3, 0, true, 1, 1, 0, true, 0.0, 0),
-                      std::make_tuple(3, 3, false, 1, 0, 1, false, 0.0, 0), std::make_tuple(3, 0, true, 1, 0, 2, true, 0.0, 0),
+                      Case{1, KernelType::M4, kPeriodic, Visc::Monaghan97, Formulation::DISPH, ACType::Price08, kFixedAlpha, 0.0, GradientType::Kernel}, Case{2, KernelType::M4, kPeriodic, Visc::Monaghan97, Formulation::DISPH, ACType::Sphenix, kAlphaPass, 0.0, GradientType::Kernel},
+                      Case{2, KernelType::WendlandC4, kWalls, Visc::MonaghanGingold, Formulation::SSPH, ACType::Sphenix, kAlphaPass, 0.0, GradientType::Kernel}, Case{3, KernelType::M4, kPeriodic, Visc::Monaghan97, Formulation::DISPH, ACType::None, kAlphaPass, 0.0, GradientType::Kernel},
+                      Case{3, KernelType::WendlandC4, kWalls, Visc::Monaghan97, Formulation::SSPH, ACType::Price08, kFixedAlpha, 0.0, GradientType::Kernel}, Case{3, KernelType::M4, kPeriodic, Visc::Monaghan97, Formulation::SSPH, ACType::Sphenix, kAlphaPass, 0.0, GradientType::Kernel},
                       // SPHENIX conduction without the Cullen-Dehnen terms (periodic, walls)
-                      std::make_tuple(2, 0, true, 1, 0, 2, false, 0.0, 0), std::make_tuple(3, 3, false, 1, 1, 2, false, 0.0, 0),
+                      Case{2, KernelType::M4, kPeriodic, Visc::Monaghan97, Formulation::SSPH, ACType::Sphenix, kFixedAlpha, 0.0, GradientType::Kernel}, Case{3, KernelType::WendlandC4, kWalls, Visc::Monaghan97, Formulation::DISPH, ACType::Sphenix, kFixedAlpha, 0.0, GradientType::Kernel},
                       // ambient pressure (SSPH and DISPH, periodic and between walls)
-                      std::make_tuple(2, 0, true, 1, 0, 0, false, 0.9, 0), std::make_tuple(2, 3, false, 1, 1, 0, false, 0.5, 0),
-                      std::make_tuple(3, 0, true, 1, 1, 0, true, 0.7, 0), std::make_tuple(1, 0, true, 2, 0, 1, false, 1.3, 0),
+                      Case{2, KernelType::M4, kPeriodic, Visc::Monaghan97, Formulation::SSPH, ACType::None, kFixedAlpha, 0.9, GradientType::Kernel}, Case{2, KernelType::WendlandC4, kWalls, Visc::Monaghan97, Formulation::DISPH, ACType::None, kFixedAlpha, 0.5, GradientType::Kernel},
+                      Case{3, KernelType::M4, kPeriodic, Visc::Monaghan97, Formulation::DISPH, ACType::None, kAlphaPass, 0.7, GradientType::Kernel}, Case{1, KernelType::M4, kPeriodic, Visc::MonaghanGingold, Formulation::SSPH, ACType::Price08, kFixedAlpha, 1.3, GradientType::Kernel},
                       // corrected kernel gradients (periodic and walls, SSPH and DISPH, with the CD gradient pass)
-                      std::make_tuple(1, 0, true, 1, 0, 0, false, 0.0, 1), std::make_tuple(2, 0, true, 1, 0, 0, false, 0.0, 1),
-                      std::make_tuple(2, 3, false, 1, 1, 0, true, 0.0, 1), std::make_tuple(3, 0, true, 1, 0, 1, false, 0.0, 2),
-                      std::make_tuple(3, 3, false, 2, 1, 0, false, 0.0, 1), std::make_tuple(2, 4, false, 1, 0, 0, true, 0.0, 2),
+                      Case{1, KernelType::M4, kPeriodic, Visc::Monaghan97, Formulation::SSPH, ACType::None, kFixedAlpha, 0.0, GradientType::Corrected}, Case{2, KernelType::M4, kPeriodic, Visc::Monaghan97, Formulation::SSPH, ACType::None, kFixedAlpha, 0.0, GradientType::Corrected},
+                      Case{2, KernelType::WendlandC4, kWalls, Visc::Monaghan97, Formulation::DISPH, ACType::None, kAlphaPass, 0.0, GradientType::Corrected}, Case{3, KernelType::M4, kPeriodic, Visc::Monaghan97, Formulation::SSPH, ACType::Price08, kFixedAlpha, 0.0, GradientType::CorrectedCentral},
+                      Case{3, KernelType::WendlandC4, kWalls, Visc::MonaghanGingold, Formulation::DISPH, ACType::None, kFixedAlpha, 0.0, GradientType::Corrected}, Case{2, KernelType::WendlandC6, kWalls, Visc::Monaghan97, Formulation::SSPH, ACType::None, kAlphaPass, 0.0, GradientType::CorrectedCentral},
                       // von Neumann-Richtmyer viscosity (-av_type vnr): Balsara and per-particle alpha, walls,
                       // DISPH, conduction, with the corrected gradient
-                      std::make_tuple(1, 0, true, 3, 0, 1, false, 0.0, 0), std::make_tuple(2, 0, true, 3, 0, 0, false, 0.0, 0),
-                      std::make_tuple(2, 3, false, 3, 1, 0, true, 0.0, 0), std::make_tuple(3, 0, true, 3, 1, 2, true, 0.0, 0),
-                      std::make_tuple(3, 3, false, 3, 0, 0, false, 0.0, 1),
+                      Case{1, KernelType::M4, kPeriodic, Visc::VNR, Formulation::SSPH, ACType::Price08, kFixedAlpha, 0.0, GradientType::Kernel}, Case{2, KernelType::M4, kPeriodic, Visc::VNR, Formulation::SSPH, ACType::None, kFixedAlpha, 0.0, GradientType::Kernel},
+                      Case{2, KernelType::WendlandC4, kWalls, Visc::VNR, Formulation::DISPH, ACType::None, kAlphaPass, 0.0, GradientType::Kernel}, Case{3, KernelType::M4, kPeriodic, Visc::VNR, Formulation::DISPH, ACType::Sphenix, kAlphaPass, 0.0, GradientType::Kernel},
+                      Case{3, KernelType::WendlandC4, kWalls, Visc::VNR, Formulation::SSPH, ACType::None, kFixedAlpha, 0.0, GradientType::Corrected},
                       // -av_reconstruct linear: periodic and walls (mirror gradients), mg, DISPH, the CD
                       // switch's alpha, SPHENIX conduction
-                      std::make_tuple(1, 0, true, 4, 0, 0, false, 0.0, 0), std::make_tuple(2, 0, true, 4, 0, 0, false, 0.0, 0),
-                      std::make_tuple(2, 3, false, 5, 1, 0, true, 0.0, 0), std::make_tuple(3, 0, true, 4, 1, 2, true, 0.0, 0),
-                      std::make_tuple(3, 3, false, 4, 0, 0, false, 0.0, 0), std::make_tuple(2, 4, false, 4, 0, 2, false, 0.0, 0),
-                      std::make_tuple(2, 0, true, 6, 0, 0, false, 0.0, 0), std::make_tuple(3, 3, false, 7, 1, 0, true, 0.0, 0)));
+                      Case{1, KernelType::M4, kPeriodic, Visc::Monaghan97Approaching, Formulation::SSPH, ACType::None, kFixedAlpha, 0.0, GradientType::Kernel}, Case{2, KernelType::M4, kPeriodic, Visc::Monaghan97Approaching, Formulation::SSPH, ACType::None, kFixedAlpha, 0.0, GradientType::Kernel},
+                      Case{2, KernelType::WendlandC4, kWalls, Visc::MonaghanGingoldApproaching, Formulation::DISPH, ACType::None, kAlphaPass, 0.0, GradientType::Kernel}, Case{3, KernelType::M4, kPeriodic, Visc::Monaghan97Approaching, Formulation::DISPH, ACType::Sphenix, kAlphaPass, 0.0, GradientType::Kernel},
+                      Case{3, KernelType::WendlandC4, kWalls, Visc::Monaghan97Approaching, Formulation::SSPH, ACType::None, kFixedAlpha, 0.0, GradientType::Kernel}, Case{2, KernelType::WendlandC6, kWalls, Visc::Monaghan97Approaching, Formulation::SSPH, ACType::Sphenix, kFixedAlpha, 0.0, GradientType::Kernel},
+                      Case{2, KernelType::M4, kPeriodic, Visc::Monaghan97Linear, Formulation::SSPH, ACType::None, kFixedAlpha, 0.0, GradientType::Kernel}, Case{3, KernelType::WendlandC4, kWalls, Visc::MonaghanGingoldLinear, Formulation::DISPH, ACType::None, kAlphaPass, 0.0, GradientType::Kernel}));
