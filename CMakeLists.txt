@@ -12,7 +12,7 @@ endif()
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG -fno-math-errno")
 # One instruction set for every machine: x86-64-v3 (AVX2 and FMA; Intel since 2013, AMD since 2015)
 # unless the build machine lacks it, so a Zen 3 and a Zen 5 run the same code and give the same
-# results. The pair-selection kernels (src/simd.cpp) add AVX-512 at run time where the CPU has it,
+# results. The pair-selection kernels (src/core/simd.cpp) add AVX-512 at run time where the CPU has it,
 # with identical results (-sph_simd). SPH_ARCH=native tunes the whole code for the build machine: a
 # little faster there, but its results then differ from other machines' in round-off, which the
 # noise-driven scenes amplify.
@@ -61,7 +61,7 @@ if(NOT HDF5_IS_PARALLEL)
 endif()
 
 find_package(SUNDIALS 6.4 REQUIRED COMPONENTS arkode cvode nvecpetsc sunnonlinsolpetscsnes)
-pkg_check_modules(HWY REQUIRED IMPORTED_TARGET libhwy>=1.0) # Highway: the SIMD layer (src/simd.cpp)
+pkg_check_modules(HWY REQUIRED IMPORTED_TARGET libhwy>=1.0) # Highway: the SIMD layer (src/core/simd.cpp)
 
 find_package(Git QUIET)
 set(SPH_GIT_HASH "unknown")
@@ -82,25 +82,25 @@ if(GIT_FOUND AND EXISTS ${CMAKE_SOURCE_DIR}/.git)
 endif()
 configure_file(include/sph/version.hpp.in ${CMAKE_BINARY_DIR}/generated/sph/version.hpp @ONLY)
 
-file(GLOB SPH_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp ${CMAKE_SOURCE_DIR}/src/*/*.cpp)
-list(REMOVE_ITEM SPH_LIB_SOURCES ${CMAKE_SOURCE_DIR}/src/main.cpp ${CMAKE_SOURCE_DIR}/src/riemann_main.cpp
-     ${CMAKE_SOURCE_DIR}/src/cpu_check.cpp)
+# The library: every source under src/ (core, physics, integrators, ii, scenes, io, run); the executables
+# are app/.
+file(GLOB SPH_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*/*.cpp)
 add_library(sphcore STATIC ${SPH_LIB_SOURCES})
 target_include_directories(sphcore PUBLIC ${CMAKE_SOURCE_DIR}/include ${CMAKE_BINARY_DIR}/generated
                                           ${HDF5_INCLUDE_DIRS})
-target_include_directories(sphcore PRIVATE ${CMAKE_SOURCE_DIR}/src) # Highway re-includes src/simd.cpp
+target_include_directories(sphcore PRIVATE ${CMAKE_SOURCE_DIR}/src) # Highway re-includes core/simd.cpp
 target_link_libraries(sphcore PUBLIC PkgConfig::PETSC MPI::MPI_CXX MPI::MPI_C ${HDF5_C_LIBRARIES}
   SUNDIALS::arkode SUNDIALS::cvode SUNDIALS::nvecpetsc SUNDIALS::sunnonlinsolpetscsnes PkgConfig::HWY)
 
 # cpu_check.cpp is compiled for the x86-64 baseline: it tells a CPU without the build's instruction
 # set so in one line, before any code of the build's instruction set runs.
-add_executable(sph src/main.cpp src/cpu_check.cpp)
-set_source_files_properties(src/cpu_check.cpp PROPERTIES COMPILE_OPTIONS "-march=x86-64")
+add_executable(sph app/main.cpp app/cpu_check.cpp)
+set_source_files_properties(app/cpu_check.cpp PROPERTIES COMPILE_OPTIONS "-march=x86-64")
 if(SPH_ARCH MATCHES "^x86-64-v[234]$")
-  set_source_files_properties(src/cpu_check.cpp PROPERTIES COMPILE_DEFINITIONS SPH_LEVEL="${SPH_ARCH}")
+  set_source_files_properties(app/cpu_check.cpp PROPERTIES COMPILE_DEFINITIONS SPH_LEVEL="${SPH_ARCH}")
 endif()
 target_link_libraries(sph PRIVATE sphcore)
-add_executable(sph_riemann src/riemann_main.cpp src/riemann.cpp src/cpu_check.cpp)
+add_executable(sph_riemann app/riemann_main.cpp src/scenes/riemann.cpp app/cpu_check.cpp)
 target_include_directories(sph_riemann PRIVATE ${CMAKE_SOURCE_DIR}/include)
 
 include(CTest)

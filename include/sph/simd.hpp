@@ -1,7 +1,7 @@
 #pragma once
 // Pair selection on the CPU's vector unit (-sph_simd): the squared distances from a particle to a
 // run of candidates, compared with support radii, and the indices that pass compacted into a list.
-// One source (Highway, src/simd.cpp) compiled for AVX2 and for AVX-512 and chosen at run time, next to
+// One source (Highway, src/core/simd.cpp) compiled for AVX2 and for AVX-512 and chosen at run time, next to
 // a plain scalar loop. Every path computes r^2 = dx^2 (+ dy^2 (+ dz^2)) with the same fused
 // multiply-adds in the same order and makes the same comparisons, so every path gives the same
 // lists, bit for bit: the choice changes the speed, never a result.

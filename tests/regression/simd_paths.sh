@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Issue 27, acceptance 2: the pair-selection paths (-sph_simd none | avx2 | avx512, src/simd.cpp) give
+# Issue 27, acceptance 2: the pair-selection paths (-sph_simd none | avx2 | avx512, src/core/simd.cpp) give
 # the same neighbour lists and so the same run. 20 steps of Sod 3-D (R = 32) and of the square (128^2)
 # on every path this CPU runs against the scalar one: the neighbour number of every particle identical,
 # positions, velocities, u, density and H within 1e-12 relative (measured: identical bits). A path the

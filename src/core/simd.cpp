@@ -4,7 +4,7 @@
 // on every path (Highway's MulAdd is the fused operation on these targets, std::fma the scalar one),
 // so the comparisons see the same bits everywhere.
 #undef HWY_TARGET_INCLUDE
-#define HWY_TARGET_INCLUDE "simd.cpp"
+#define HWY_TARGET_INCLUDE "core/simd.cpp"
 #include <hwy/foreach_target.h> // IWYU pragma: keep
 
 #include <hwy/highway.h>
