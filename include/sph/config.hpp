@@ -2,6 +2,7 @@
 // Run configuration: every choice of a run, read from the PETSc options database (DESIGN §10).
 // The scene is read first; it supplies the defaults of everything else, which options then override.
 #include "sph/common.hpp"
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -63,6 +64,8 @@ struct SceneDefaults {
   bool isothermal = false;
   double cfl = 0.1;
 };
+
+class Scene;
 
 struct Config {
   // scene
@@ -185,6 +188,14 @@ struct Config {
   double target_neighbours() const { return sph::target_neighbours(kernel, dim, eta); }
   /// Every effective setting as (option name without '-', value), defaults included.
   std::vector<std::pair<std::string, std::string>> as_pairs() const;
+
+private: // from_options, one option group (a section of -help) each, in this order
+  PetscErrorCode read_scene(MPI_Comm comm, std::unique_ptr<Scene> *scene);
+  PetscErrorCode read_geometry(MPI_Comm comm, const Scene &scene);
+  PetscErrorCode read_formulation(MPI_Comm comm);
+  PetscErrorCode read_viscosity(MPI_Comm comm);
+  PetscErrorCode read_integrator(MPI_Comm comm);
+  PetscErrorCode read_stepping(MPI_Comm comm);
 };
 
 const char *formulation_name(Formulation f);

@@ -280,7 +280,8 @@ PetscErrorCode finite_real_array(PetscOptionItems *PetscOptionsObject, MPI_Comm 
 }
 } // namespace
 
-PetscErrorCode Config::from_options(MPI_Comm comm) {
+/// The scene, first: it provides the defaults of everything below (-scene, -scene_variant, the IC file).
+PetscErrorCode Config::read_scene(MPI_Comm comm, std::unique_ptr<Scene> *scene_out) {
   PetscFunctionBeginUser;
   PetscBool flg;
   PetscCall(PetscOptionsHasHelp(nullptr, &flg));
@@ -353,6 +354,14 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
   h_max = sd.h_max;
   cfl = sd.cfl;
 
+  *scene_out = std::move(sc);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// Dimension, resolution, equation of state, gravity, the velocity separation, the scene knobs.
+PetscErrorCode Config::read_geometry(MPI_Comm comm, const Scene &scene) {
+  PetscFunctionBeginUser;
+  const SceneDefaults sd = scene.defaults(scene_variant); // the scene's gravity direction
   PetscOptionsBegin(comm, "", "Scene geometry and equation of state", "sph");
   PetscCall(int_option(PetscOptionsObject, "-dim", "Dimension (1, 2 or 3)", "", &dim));
   PetscCheck(dim >= 1 && dim <= 3, comm, PETSC_ERR_USER, "-dim %d: the dimension must be 1, 2 or 3", dim);
@@ -465,7 +474,12 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
              gravity_mass);
   PetscCheck(gravity_softening >= 0, comm, PETSC_ERR_USER, "-gravity_softening %g: must be >= 0",
              gravity_softening);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
 
+/// The SPH formulation, kernel, smoothing lengths and gradients.
+PetscErrorCode Config::read_formulation(MPI_Comm comm) {
+  PetscFunctionBeginUser;
   PetscOptionsBegin(comm, "", "SPH formulation and kernel", "sph");
   {
     int fi = static_cast<int>(formulation);
@@ -528,7 +542,12 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
              gradient_name(gradient));
   PetscCheck(cell_factor >= 0.25 && cell_factor <= 4, comm, PETSC_ERR_USER,
              "-sph_cell_factor %g: must lie in [0.25, 4]", cell_factor);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
 
+/// Artificial viscosity, its switches, and conduction.
+PetscErrorCode Config::read_viscosity(MPI_Comm comm) {
+  PetscFunctionBeginUser;
   PetscOptionsBegin(comm, "", "Artificial viscosity", "sph");
   PetscCall(finite_real(PetscOptionsObject, comm, "-av_alpha", "Viscosity coefficient alpha", "", av_alpha,
                         &av_alpha));
@@ -633,7 +652,12 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
              av_reconstruct_cap);
   PetscCheck(ac_alpha >= 0 && ac_beta >= 0 && ac_alpha_max >= 0, comm, PETSC_ERR_USER,
              "-ac_alpha/-ac_beta/-ac_alpha_max: must be >= 0");
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
 
+/// The time integrator: PETSc TS or SUNDIALS, their tolerances and step bounds.
+PetscErrorCode Config::read_integrator(MPI_Comm comm) {
+  PetscFunctionBeginUser;
   PetscOptionsBegin(comm, "", "Time integrator", "sph");
   {
     int ii = static_cast<int>(integrator);
@@ -705,7 +729,12 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
   PetscCheck(!(integrator == IntegratorKind::Arkode && arkode_method == "imex" && gravity == Gravity::None), comm,
              PETSC_ERR_USER,
              "-arkode_method imex: the implicit part is the external gravity; use it with -gravity uniform|point");
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
 
+/// Time stepping, output, restarts, progress and the decomposition; the output schedules.
+PetscErrorCode Config::read_stepping(MPI_Comm comm) {
+  PetscFunctionBeginUser;
   PetscOptionsBegin(comm, "", "Time stepping and output", "sph");
   PetscCall(
       finite_real(PetscOptionsObject, comm, "-cfl", "Courant factor C in dt = 2 C H / v_sig", "", cfl, &cfl));
@@ -814,6 +843,19 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
                "with -ts_max_steps)",
                s.name, s.interval, n, s.what, t_end, s.most);
   }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// Every option group in turn; the scene's own checks last.
+PetscErrorCode Config::from_options(MPI_Comm comm) {
+  PetscFunctionBeginUser;
+  std::unique_ptr<Scene> sc;
+  PetscCall(read_scene(comm, &sc));
+  PetscCall(read_geometry(comm, *sc));
+  PetscCall(read_formulation(comm));
+  PetscCall(read_viscosity(comm));
+  PetscCall(read_integrator(comm));
+  PetscCall(read_stepping(comm));
   PetscCall(sc->check(comm, *this));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
