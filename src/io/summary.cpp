@@ -51,6 +51,42 @@ template <int D> PetscErrorCode Simulation<D>::write_summary() {
         run_wall > 0 ? static_cast<double>(n_total_) * (step_ - step0_) / run_wall : 0.0);
   if (restarted_) j.set("restarted_from", cfg_.restart);
   Json &m = j.child("method");
+  summary_method(m, s);
+  // Trade data (DESIGN §7, issue 5): what the integrator cost.
+  PetscCall(summary_integrator(j.child("integrator"), m, wall));
+  if (ii_) summary_velocity_separation(j.child("velocity_separation"), m);
+  j.set("errors", errors_);
+  if (cfg_.ambient_pressure > 0) {
+    Json &a = j.child("ambient_pressure"); // P_b itself is method.eos_ambient_pressure
+    a.set("tension_fraction_max", ambient_tension_max_);
+    a.set("tension_first_time", ambient_tension_time_);
+  }
+  summary_conservation(j.child("conservation"), fin);
+  Json &tm = j.child("timing");
+  tm.set("rhs_seconds", time_rhs_);
+  tm.set("rebuild_seconds", time_rebuild_);
+  tm.set("output_seconds", time_output_);
+  tm.set("output_bytes", bytes_output_);
+  tm.set("migrations", migrations_);
+  tm.set("migrate_seconds", time_migrate_);
+  tm.set("rebalances", rebalances_);
+  // Share of the density evaluations whose predicted support radius failed the Newton check (the
+  // robust per-particle path then runs): the cost of the H prediction.
+  tm.set("density_redo_fraction",
+         redo[1] > 0 ? static_cast<double>(redo[0]) / static_cast<double>(redo[1]) : 0.0);
+  j.set("imbalance", imbalance_);
+  j.set("imbalance_max", imbalance_max_);
+  tm.set("halo_bytes_sent_rank0", s.bytes_halo);
+  const std::string path = cfg_.output_dir + "/summary.json";
+  PetscCall(write_json_file(path, j));
+  PetscCall(print_phase_times(wall));
+  PetscCall(PetscPrintf(PETSC_COMM_SELF, "summary: %s\nsnapshots: %s/snapshot_0000.h5 ... snapshot_%04d.h5\n",
+                        path.c_str(), cfg_.output_dir.c_str(), snapshot_index_ - 1));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// summary.json's "method": the schemes and their settings as this run used them.
+template <int D> void Simulation<D>::summary_method(Json &m, const HydroStats &s) const {
   m.set("formulation", formulation_name(cfg_.formulation));
   m.set("kernel", kernel_info(cfg_.kernel).name);
   m.set("eta", cfg_.eta);
@@ -87,8 +123,12 @@ template <int D> PetscErrorCode Simulation<D>::write_summary() {
       m.set("gravity_softening", cfg_.gravity_softening);
     }
   }
-  // Trade data (DESIGN §7, issue 5): what the integrator cost.
-  Json &it = j.child("integrator");
+}
+
+/// summary.json's "integrator": what the time integration cost (steps, evaluations, rejections,
+/// nonlinear and linear iterations, tolerances); the TS type or SUNDIALS method also into "method".
+template <int D> PetscErrorCode Simulation<D>::summary_integrator(Json &it, Json &m, double wall) const {
+  PetscFunctionBeginUser;
   it.set("name", integrator_name(cfg_.integrator));
   it.set("steps", step_);
   it.set("rhs_evaluations", rhs_evals_);
@@ -143,44 +183,43 @@ template <int D> PetscErrorCode Simulation<D>::write_summary() {
   }
   it.set("wall_seconds", wall);
   it.set("rhs_seconds", time_rhs_);
-  if (ii_) {
-    const IIStats &st = ii_->stats();
-    Json &v = j.child("velocity_separation");
-    v.set("scheme", "ii");
-    v.set("level", cfg_.ii_level);
-    v.set("form", cfg_.ii_mass_matrix ? "mass_matrix" : "filter");
-    v.set("lambda", cfg_.ii_lambda);
-    v.set("lambda_mode", cfg_.ii_lambda_local ? "compression" : "constant");
-    if (cfg_.ii_lambda_local) {
-      v.set("lambda_compression", cfg_.ii_lambda_compression);
-      v.set("lambda_local_mean", st.lambda_sets > 0 ? st.lambda_mean_sum / st.lambda_sets : cfg_.ii_lambda);
-      v.set("lambda_local_max", st.lambda_max);
-    }
-    v.set("operator", cfg_.ii_assembled ? "assembled" : "shell");
-    v.set("preconditioner", cfg_.ii_preconditioner);
-    v.set("initial_guess", cfg_.ii_initial_guess);
-    v.set("thermal", cfg_.ii_thermal_particle ? "particle" : "fluid");
-    v.set("solves", st.solves);
-    v.set("krylov_iterations", st.krylov);
-    v.set("newton_iterations", st.newton);
-    v.set("newton_per_solve", st.solves > 0 ? static_cast<double>(st.newton) / st.solves : 0.0);
-    v.set("newton_max", st.newton_max);
-    v.set("krylov_per_solve", st.solves > 0 ? static_cast<double>(st.krylov) / st.solves : 0.0);
-    v.set("failures", st.failures);
-    v.set("residual_relative_max", st.max_rel);
-    v.set("residual_relative_last", st.last_rel);
-    v.set("sigma_V_last", st.last_sigma);
-    v.set("sigma_V_max", st.sigma_max);
-    v.set("seconds", st.seconds);
-    m.set("velocity_separation", "ii");
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// summary.json's "velocity_separation": the scheme's settings and its solver record.
+template <int D> void Simulation<D>::summary_velocity_separation(Json &v, Json &m) const {
+  const IIStats &st = ii_->stats();
+  v.set("scheme", "ii");
+  v.set("level", cfg_.ii_level);
+  v.set("form", cfg_.ii_mass_matrix ? "mass_matrix" : "filter");
+  v.set("lambda", cfg_.ii_lambda);
+  v.set("lambda_mode", cfg_.ii_lambda_local ? "compression" : "constant");
+  if (cfg_.ii_lambda_local) {
+    v.set("lambda_compression", cfg_.ii_lambda_compression);
+    v.set("lambda_local_mean", st.lambda_sets > 0 ? st.lambda_mean_sum / st.lambda_sets : cfg_.ii_lambda);
+    v.set("lambda_local_max", st.lambda_max);
   }
-  j.set("errors", errors_);
-  if (cfg_.ambient_pressure > 0) {
-    Json &a = j.child("ambient_pressure"); // P_b itself is method.eos_ambient_pressure
-    a.set("tension_fraction_max", ambient_tension_max_);
-    a.set("tension_first_time", ambient_tension_time_);
-  }
-  Json &c = j.child("conservation");
+  v.set("operator", cfg_.ii_assembled ? "assembled" : "shell");
+  v.set("preconditioner", cfg_.ii_preconditioner);
+  v.set("initial_guess", cfg_.ii_initial_guess);
+  v.set("thermal", cfg_.ii_thermal_particle ? "particle" : "fluid");
+  v.set("solves", st.solves);
+  v.set("krylov_iterations", st.krylov);
+  v.set("newton_iterations", st.newton);
+  v.set("newton_per_solve", st.solves > 0 ? static_cast<double>(st.newton) / st.solves : 0.0);
+  v.set("newton_max", st.newton_max);
+  v.set("krylov_per_solve", st.solves > 0 ? static_cast<double>(st.krylov) / st.solves : 0.0);
+  v.set("failures", st.failures);
+  v.set("residual_relative_max", st.max_rel);
+  v.set("residual_relative_last", st.last_rel);
+  v.set("sigma_V_last", st.last_sigma);
+  v.set("sigma_V_max", st.sigma_max);
+  v.set("seconds", st.seconds);
+  m.set("velocity_separation", "ii");
+}
+
+/// summary.json's "conservation": energy, momentum and angular momentum against the initial state.
+template <int D> void Simulation<D>::summary_conservation(Json &c, const Totals &fin) const {
   const double e0 = initial_.energy();
   c.set("energy_initial", e0);
   c.set("energy_final", fin.energy());
@@ -202,43 +241,32 @@ template <int D> PetscErrorCode Simulation<D>::write_summary() {
   for (int a = 0; a < D; ++a) pabs += fin.momentum[a] * fin.momentum[a];
   c.set("momentum_final", std::sqrt(pabs));
   c.set("mass", fin.mass);
-  Json &tm = j.child("timing");
-  tm.set("rhs_seconds", time_rhs_);
-  tm.set("rebuild_seconds", time_rebuild_);
-  tm.set("output_seconds", time_output_);
-  tm.set("output_bytes", bytes_output_);
-  tm.set("migrations", migrations_);
-  tm.set("migrate_seconds", time_migrate_);
-  tm.set("rebalances", rebalances_);
-  // Share of the density evaluations whose predicted support radius failed the Newton check (the
-  // robust per-particle path then runs): the cost of the H prediction.
-  tm.set("density_redo_fraction",
-         redo[1] > 0 ? static_cast<double>(redo[0]) / static_cast<double>(redo[1]) : 0.0);
-  j.set("imbalance", imbalance_);
-  j.set("imbalance_max", imbalance_max_);
-  tm.set("halo_bytes_sent_rank0", s.bytes_halo);
-  const std::string path = cfg_.output_dir + "/summary.json";
-  {
-    std::ofstream out(path + ".tmp");
-    out << j.dump();
-    out.close();
-    PetscCheck(out.good() && std::rename((path + ".tmp").c_str(), path.c_str()) == 0, PETSC_COMM_SELF,
-               PETSC_ERR_FILE_WRITE, "cannot write %s", path.c_str());
-  }
-  {
-    // Time per phase (rank 0's clocks; the RHS includes its halo exchanges and reductions).
-    const double other = wall - wall_setup_ - time_rhs_ - time_rebuild_ - time_output_;
-    auto pc = [&](double x) { return wall > 0 ? 100.0 * x / wall : 0.0; };
-    PetscCall(PetscPrintf(PETSC_COMM_SELF,
-                          "time per phase: setup %.3f s (%.1f%%), RHS %.3f s (%.1f%%, %lld evaluations), rebuild "
-                          "%.3f s (%.1f%%, %d migrations %.3f s), output %.3f s (%.1f%%, %.3g MB), integrator and "
-                          "rest %.3f s (%.1f%%); total %.3f s\n",
-                          wall_setup_, pc(wall_setup_), time_rhs_, pc(time_rhs_), rhs_evals_ - rhs0_, time_rebuild_,
-                          pc(time_rebuild_), migrations_, time_migrate_, time_output_, pc(time_output_),
-                          bytes_output_ / 1e6, other, pc(other), wall));
-  }
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "summary: %s\nsnapshots: %s/snapshot_0000.h5 ... snapshot_%04d.h5\n",
-                        path.c_str(), cfg_.output_dir.c_str(), snapshot_index_ - 1));
+}
+
+/// Writes the summary atomically (a temporary name, then rename), on rank 0.
+template <int D> PetscErrorCode Simulation<D>::write_json_file(const std::string &path, const Json &j) const {
+  PetscFunctionBeginUser;
+  std::ofstream out(path + ".tmp");
+  out << j.dump();
+  out.close();
+  PetscCheck(out.good() && std::rename((path + ".tmp").c_str(), path.c_str()) == 0, PETSC_COMM_SELF,
+             PETSC_ERR_FILE_WRITE, "cannot write %s", path.c_str());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// The run's last line but two: time per phase (rank 0's clocks; the RHS includes its halo exchanges).
+template <int D> PetscErrorCode Simulation<D>::print_phase_times(double wall) const {
+  PetscFunctionBeginUser;
+  // Time per phase (rank 0's clocks; the RHS includes its halo exchanges and reductions).
+  const double other = wall - wall_setup_ - time_rhs_ - time_rebuild_ - time_output_;
+  auto pc = [&](double x) { return wall > 0 ? 100.0 * x / wall : 0.0; };
+  PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                        "time per phase: setup %.3f s (%.1f%%), RHS %.3f s (%.1f%%, %lld evaluations), rebuild "
+                        "%.3f s (%.1f%%, %d migrations %.3f s), output %.3f s (%.1f%%, %.3g MB), integrator and "
+                        "rest %.3f s (%.1f%%); total %.3f s\n",
+                        wall_setup_, pc(wall_setup_), time_rhs_, pc(time_rhs_), rhs_evals_ - rhs0_, time_rebuild_,
+                        pc(time_rebuild_), migrations_, time_migrate_, time_output_, pc(time_output_),
+                        bytes_output_ / 1e6, other, pc(other), wall));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -194,6 +194,12 @@ private:
   PetscErrorCode install_kdk_cache();
   PetscErrorCode checkpoint();
   PetscErrorCode write_summary();
+  void summary_method(Json &m, const HydroStats &s) const;
+  PetscErrorCode summary_integrator(Json &it, Json &m, double wall) const;
+  void summary_velocity_separation(Json &v, Json &m) const;
+  void summary_conservation(Json &c, const Totals &fin) const;
+  PetscErrorCode write_json_file(const std::string &path, const Json &j) const;
+  PetscErrorCode print_phase_times(double wall) const;
   PetscErrorCode banner();
   PetscErrorCode progress(bool force);
   PetscErrorCode monitor_ts(); // TSMonitor at the TS's step number, time and solution
