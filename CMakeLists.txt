@@ -83,8 +83,9 @@ endif()
 configure_file(include/sph/version.hpp.in ${CMAKE_BINARY_DIR}/generated/sph/version.hpp @ONLY)
 
 # The library: every source under src/ (core, physics, integrators, ii, scenes, io, run); the executables
-# are app/.
+# are src/app/.
 file(GLOB SPH_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*/*.cpp)
+list(FILTER SPH_LIB_SOURCES EXCLUDE REGEX "/src/app/")
 add_library(sphcore STATIC ${SPH_LIB_SOURCES})
 target_include_directories(sphcore PUBLIC ${CMAKE_SOURCE_DIR}/include ${CMAKE_BINARY_DIR}/generated
                                           ${HDF5_INCLUDE_DIRS})
@@ -94,13 +95,13 @@ target_link_libraries(sphcore PUBLIC PkgConfig::PETSC MPI::MPI_CXX MPI::MPI_C ${
 
 # cpu_check.cpp is compiled for the x86-64 baseline: it tells a CPU without the build's instruction
 # set so in one line, before any code of the build's instruction set runs.
-add_executable(sph app/main.cpp app/cpu_check.cpp)
-set_source_files_properties(app/cpu_check.cpp PROPERTIES COMPILE_OPTIONS "-march=x86-64")
+add_executable(sph src/app/main.cpp src/app/cpu_check.cpp)
+set_source_files_properties(src/app/cpu_check.cpp PROPERTIES COMPILE_OPTIONS "-march=x86-64")
 if(SPH_ARCH MATCHES "^x86-64-v[234]$")
-  set_source_files_properties(app/cpu_check.cpp PROPERTIES COMPILE_DEFINITIONS SPH_LEVEL="${SPH_ARCH}")
+  set_source_files_properties(src/app/cpu_check.cpp PROPERTIES COMPILE_DEFINITIONS SPH_LEVEL="${SPH_ARCH}")
 endif()
 target_link_libraries(sph PRIVATE sphcore)
-add_executable(sph_riemann app/riemann_main.cpp src/scenes/riemann.cpp app/cpu_check.cpp)
+add_executable(sph_riemann src/app/riemann_main.cpp src/scenes/riemann.cpp src/app/cpu_check.cpp)
 target_include_directories(sph_riemann PRIVATE ${CMAKE_SOURCE_DIR}/include)
 
 include(CTest)
