@@ -92,7 +92,9 @@ template <int D> PetscErrorCode Simulation<D>::progress(bool force) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-template <int D> PetscErrorCode Simulation<D>::run() {
+/// Before the first step: the integrator, the option check, the banner, the output directory, and the
+/// initial outputs (or, after a restart, the stored schedule).
+template <int D> PetscErrorCode Simulation<D>::start_run(double eps) {
   PetscFunctionBeginUser;
   PetscCall(create_integrator());
   if (restarted_ && restart_kdk_valid_ && ts_) PetscCall(install_kdk_cache());
@@ -101,7 +103,6 @@ template <int D> PetscErrorCode Simulation<D>::run() {
   PetscCall(make_dirs(comm_, cfg_.output_dir));
   dirs_ready_ = true;
   PetscCall(check_ii_failure()); // the set-up solves
-  const double eps = 1e-12 * std::max(1.0, t_end_);
   if (!restarted_) {
     next_output_ = cfg_.output_interval > 0 ? cfg_.output_interval : t_end_;
     next_diag_ = cfg_.diagnostics_interval > 0 ? cfg_.diagnostics_interval : t_end_;
@@ -119,132 +120,190 @@ template <int D> PetscErrorCode Simulation<D>::run() {
   step0_ = step_, t_start_ = t_, rhs0_ = rhs_evals_;
   if (ts_) PetscCall(monitor_ts()); // the initial state, as TSSolve does
   last_progress_ = last_checkpoint_ = MPI_Wtime();
-  const bool sundials = sun_ != nullptr;
-  bool adaptive = false;
-  if (sundials) adaptive = sun_->adaptive() && !(cfg_.ts_fixed_dt > 0);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// Whether the integrator chooses its own steps (an adaptive TSAdapt, or adaptive SUNDIALS).
+template <int D> PetscErrorCode Simulation<D>::integrator_adaptive(bool *adaptive) const {
+  PetscFunctionBeginUser;
+  if (sun_) *adaptive = sun_->adaptive() && !(cfg_.ts_fixed_dt > 0);
   else {
     TSAdapt adapt;
     PetscCall(TSGetAdapt(ts_, &adapt));
     PetscBool none;
     PetscCall(PetscObjectTypeCompare((PetscObject)adapt, TSADAPTNONE, &none));
-    adaptive = !none;
+    *adaptive = !none;
   }
-  // Switches updated once per step change the state outside an integrator's knowledge.
-  const bool switch_updates = cfg_.av_switch == AVSwitch::CullenDehnen || cfg_.av_switch == AVSwitch::Sphenix ||
-                              cfg_.av_switch == AVSwitch::Compression || cfg_.ac_type == ACType::Sphenix;
-  double &dt_adapt = dt_adapt_;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// SIGUSR1 / SIGTERM end the run after the current step with a checkpoint.
+template <int D> void Simulation<D>::install_stop_signals() {
   struct sigaction stop_action = {};
   stop_action.sa_handler = request_stop;
   sigemptyset(&stop_action.sa_mask);
   stop_action.sa_flags = SA_RESTART | SA_RESETHAND; // a second signal ends the process at once (a hung run)
   sigaction(SIGUSR1, &stop_action, nullptr);
   sigaction(SIGTERM, &stop_action, nullptr);
+}
+
+/// The step's explicit bound: CFL, energy, force (gravity included), or a fixed step; dt_reason_
+/// names the one that set it.
+template <int D> PetscErrorCode Simulation<D>::explicit_bound(double *bound) {
+  PetscFunctionBeginUser;
+  const HydroStats &hs = hydro_.stats();
+  double dt = hs.dt_cfl;
+  dt_reason_ = "cfl";
+  if (hs.dt_energy < dt) dt = hs.dt_energy, dt_reason_ = "energy";
+  if (hs.dt_force < dt) dt = hs.dt_force, dt_reason_ = "force";
+  if (body_ && dt_body_ < dt) dt = dt_body_, dt_reason_ = "gravity";
+  if (cfg_.ts_fixed_dt > 0) dt = cfg_.ts_fixed_dt, dt_reason_ = "fixed";
+  PetscCall(check_dt_min(dt, dt_reason_.c_str()));
+  *bound = dt;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// One SUNDIALS step of at most `bound` that does not pass `target`.
+template <int D>
+PetscErrorCode Simulation<D>::advance_sundials(double bound, double target, bool adaptive, bool landing, double eps) {
+  PetscFunctionBeginUser;
+  const double t_before = t_;
+  double tnew;
+  std::string failure;
+  PetscCall(sun_->step(bound, target, !adaptive, &tnew, &failure));
+  if (!failure.empty()) PetscCall(stop_with_snapshot("%s", failure.c_str()));
+  t_ = tnew;
+  dt_ = t_ - t_before;
+  if (adaptive && dt_ < bound * (1 - 1e-9) && !(landing && std::fabs(t_ - target) <= eps)) {
+    dt_reason_ = "adapt";
+    PetscCall(check_dt_min(dt_, "adapt"));
+    PetscCall(check_collapse(dt_, bound));
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// One TS step of dt (TSStep, then TSMonitor as TSSolve calls it).
+template <int D> PetscErrorCode Simulation<D>::advance_ts(double dt, double bound, bool adaptive, bool landing) {
+  PetscFunctionBeginUser;
+  dt_ = dt;
+  PetscCall(TSSetTimeStep(ts_, dt));
+  PetscCall(TSStep(ts_));
+  TSConvergedReason reason;
+  PetscCall(TSGetConvergedReason(ts_, &reason));
+  if (reason < 0)
+    PetscCall(stop_with_snapshot("the time step failed at t = %g (TS reason %s)", t_, TSConvergedReasons[reason]));
+  PetscReal tnow;
+  PetscCall(TSGetTime(ts_, &tnow));
+  dt_ = tnow - t_;
+  t_ = tnow;
+  PetscCall(monitor_ts()); // -ts_monitor and the other TS monitors, as TSSolve calls them
+  if (adaptive) {
+    PetscReal next;
+    PetscCall(TSGetTimeStep(ts_, &next));
+    dt_adapt_ = next;
+    if (!landing) PetscCall(check_dt_min(dt_, "adapt"));
+    if (!landing) PetscCall(check_collapse(dt_, bound));
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// After a step: the switches, periodic wrapping, migration, rebalancing and reordering (the
+/// integrator restarted where the state changed outside it), the energy record.
+template <int D> PetscErrorCode Simulation<D>::reorganise_after_step(bool switch_updates, double eps) {
+  PetscFunctionBeginUser;
+  const bool sundials = sun_ != nullptr;
+  bool migrate = false, changed = false;
+  PetscCall(update_switches(dt_));
+  // SUNDIALS keeps its own copy of the state: periodic coordinates are wrapped only when the
+  // particles are reorganised anyway (the RHS wraps them itself).
+  PetscCall(post_step(!sundials, &migrate, &changed));
+  bool rebalance = false;
+  if (size_ > 1 && cfg_.balance_interval > 0 && step_ % cfg_.balance_interval == 0) {
+    PetscCall(Domain::imbalance(comm_, n_, &imbalance_));
+    rebalance = imbalance_ > cfg_.balance_threshold;
+  }
+  if (migrate || rebalance || (cfg_.sort_interval > 0 && step_ % cfg_.sort_interval == 0)) {
+    if (sundials) PetscCall(post_step(true, &migrate, &changed));
+    if (ts_) PetscCall(TSSetTime(ts_, t_));
+    PetscCall(rebuild(migrate, rebalance));
+    if (size_ > 1) {
+      PetscCall(Domain::imbalance(comm_, n_, &imbalance_));
+      imbalance_max_ = std::max(imbalance_max_, imbalance_);
+    }
+  } else if (sundials && (changed || switch_updates)) {
+    PetscCall(sun_->reset(t_));
+  }
+  Totals now;
+  PetscCall(totals(&now));
+  max_energy_drift_ = std::max(max_energy_drift_, std::fabs(now.energy() - initial_.energy()) /
+                                                      std::fabs(initial_.energy()));
+  if (sundials && ((t_ >= next_output_ - eps && t_ < t_end_ - eps) || t_ >= t_end_ - eps)) {
+    PetscCall(post_step(true, &migrate, &changed)); // snapshots hold wrapped coordinates
+    if (changed) PetscCall(sun_->reset(t_));
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// The outputs due at this time (time series first: a snapshot at the same time then holds the sample
+/// in its state -- the scene's history, the run's maxima -- which a restart from it does not take
+/// again), the progress line, and a checkpoint or an early stop (*stopped).
+template <int D> PetscErrorCode Simulation<D>::outputs_after_step(double eps, double step_start, bool *stopped) {
+  PetscFunctionBeginUser;
+  *stopped = false;
+  if (t_ >= next_diag_ - eps && t_ < t_end_ - eps) {
+    PetscCall(write_timeseries());
+    while (next_diag_ <= t_ + eps) next_diag_ += cfg_.diagnostics_interval;
+  }
+  if (t_ >= next_output_ - eps && t_ < t_end_ - eps) {
+    next_output_ += cfg_.output_interval; // before the write: the snapshot stores the schedule
+    PetscCall(write_output(Output::Regular));
+  }
+  PetscCall(progress(cfg_.progress_interval <= 0));
+  if (t_ < t_end_ - eps && (cfg_.max_steps < 0 || step_ < cfg_.max_steps)) {
+    PetscCall(checkpoint());
+    std::string why;
+    PetscCall(stop_requested(MPI_Wtime() - step_start, &why));
+    if (!why.empty()) {
+      PetscCall(stop_early(why));
+      *stopped = true;
+    }
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// The run: steps from the explicit bounds (an adaptive method may take less), landing exactly on
+/// every output and diagnostics time, until -ts_max_time or -ts_max_steps; then the final outputs.
+template <int D> PetscErrorCode Simulation<D>::run() {
+  PetscFunctionBeginUser;
+  const double eps = 1e-12 * std::max(1.0, t_end_);
+  PetscCall(start_run(eps));
+  const bool sundials = sun_ != nullptr;
+  bool adaptive = false;
+  PetscCall(integrator_adaptive(&adaptive));
+  // Switches updated once per step change the state outside an integrator's knowledge.
+  const bool switch_updates = cfg_.av_switch == AVSwitch::CullenDehnen || cfg_.av_switch == AVSwitch::Sphenix ||
+                              cfg_.av_switch == AVSwitch::Compression || cfg_.ac_type == ACType::Sphenix;
+  install_stop_signals();
   while (t_ < t_end_ - eps && (cfg_.max_steps < 0 || step_ < cfg_.max_steps)) {
     const double step_start = MPI_Wtime();
-    // Step size: the explicit bounds (CFL, energy, force incl. gravity), or a fixed step; an adaptive
-    // method may take less. Outputs and diagnostics are landed on exactly.
-    const HydroStats &hs = hydro_.stats();
-    double dt = hs.dt_cfl;
-    dt_reason_ = "cfl";
-    if (hs.dt_energy < dt) dt = hs.dt_energy, dt_reason_ = "energy";
-    if (hs.dt_force < dt) dt = hs.dt_force, dt_reason_ = "force";
-    if (body_ && dt_body_ < dt) dt = dt_body_, dt_reason_ = "gravity";
-    if (cfg_.ts_fixed_dt > 0) dt = cfg_.ts_fixed_dt, dt_reason_ = "fixed";
-    PetscCall(check_dt_min(dt, dt_reason_.c_str()));
-    const double bound = dt;
-    if (!sundials && adaptive && dt_adapt < dt) dt = dt_adapt, dt_reason_ = "adapt";
+    double bound, dt;
+    PetscCall(explicit_bound(&bound));
+    dt = bound;
+    if (!sundials && adaptive && dt_adapt_ < dt) dt = dt_adapt_, dt_reason_ = "adapt";
     const double target = std::min({next_output_, next_diag_, t_end_});
     bool landing = false;
     if (t_ + dt >= target - 1e-3 * dt) dt = target - t_, dt_reason_ = "output", landing = true;
-    const double t_before = t_;
     PetscCall(PetscLogEventBegin(log_events().integrate, 0, 0, 0, 0));
-    if (sundials) {
-      double tnew;
-      std::string failure;
-      PetscCall(sun_->step(bound, target, !adaptive, &tnew, &failure));
-      if (!failure.empty()) PetscCall(stop_with_snapshot("%s", failure.c_str()));
-      t_ = tnew;
-      dt_ = t_ - t_before;
-      if (adaptive && dt_ < bound * (1 - 1e-9) && !(landing && std::fabs(t_ - target) <= eps)) {
-        dt_reason_ = "adapt";
-        PetscCall(check_dt_min(dt_, "adapt"));
-        PetscCall(check_collapse(dt_, bound));
-      }
-    } else {
-      dt_ = dt;
-      PetscCall(TSSetTimeStep(ts_, dt));
-      PetscCall(TSStep(ts_));
-      TSConvergedReason reason;
-      PetscCall(TSGetConvergedReason(ts_, &reason));
-      if (reason < 0)
-        PetscCall(stop_with_snapshot("the time step failed at t = %g (TS reason %s)", t_,
-                                     TSConvergedReasons[reason]));
-      PetscReal tnow;
-      PetscCall(TSGetTime(ts_, &tnow));
-      dt_ = tnow - t_;
-      t_ = tnow;
-      PetscCall(monitor_ts()); // -ts_monitor and the other TS monitors, as TSSolve calls them
-      if (adaptive) {
-        PetscReal next;
-        PetscCall(TSGetTimeStep(ts_, &next));
-        dt_adapt = next;
-        if (!landing) PetscCall(check_dt_min(dt_, "adapt"));
-        if (!landing) PetscCall(check_collapse(dt_, bound));
-      }
-    }
+    if (sundials) PetscCall(advance_sundials(bound, target, adaptive, landing, eps));
+    else PetscCall(advance_ts(dt, bound, adaptive, landing));
     PetscCall(PetscLogEventEnd(log_events().integrate, 0, 0, 0, 0));
     PetscCall(check_ii_failure());
     if (std::fabs(t_ - target) < 1e-9 * std::max(1.0, target)) t_ = target;
     ++step_;
-    bool migrate = false, changed = false;
-    PetscCall(update_switches(dt_));
-    // SUNDIALS keeps its own copy of the state: periodic coordinates are wrapped only when the
-    // particles are reorganised anyway (the RHS wraps them itself).
-    PetscCall(post_step(!sundials, &migrate, &changed));
-    bool rebalance = false;
-    if (size_ > 1 && cfg_.balance_interval > 0 && step_ % cfg_.balance_interval == 0) {
-      PetscCall(Domain::imbalance(comm_, n_, &imbalance_));
-      rebalance = imbalance_ > cfg_.balance_threshold;
-    }
-    if (migrate || rebalance || (cfg_.sort_interval > 0 && step_ % cfg_.sort_interval == 0)) {
-      if (sundials) PetscCall(post_step(true, &migrate, &changed));
-      if (ts_) PetscCall(TSSetTime(ts_, t_));
-      PetscCall(rebuild(migrate, rebalance));
-      if (size_ > 1) {
-        PetscCall(Domain::imbalance(comm_, n_, &imbalance_));
-        imbalance_max_ = std::max(imbalance_max_, imbalance_);
-      }
-    } else if (sundials && (changed || switch_updates)) {
-      PetscCall(sun_->reset(t_));
-    }
-    Totals now;
-    PetscCall(totals(&now));
-    max_energy_drift_ = std::max(max_energy_drift_, std::fabs(now.energy() - initial_.energy()) /
-                                                        std::fabs(initial_.energy()));
-    if (sundials && ((t_ >= next_output_ - eps && t_ < t_end_ - eps) || t_ >= t_end_ - eps)) {
-      PetscCall(post_step(true, &migrate, &changed)); // snapshots hold wrapped coordinates
-      if (changed) PetscCall(sun_->reset(t_));
-    }
-    // The time series first: a snapshot at the same time then holds the sample in its state (the
-    // scene's history, the run's maxima), which a restart from it does not take again.
-    if (t_ >= next_diag_ - eps && t_ < t_end_ - eps) {
-      PetscCall(write_timeseries());
-      while (next_diag_ <= t_ + eps) next_diag_ += cfg_.diagnostics_interval;
-    }
-    if (t_ >= next_output_ - eps && t_ < t_end_ - eps) {
-      next_output_ += cfg_.output_interval; // before the write: the snapshot stores the schedule
-      PetscCall(write_output(Output::Regular));
-    }
-    PetscCall(progress(cfg_.progress_interval <= 0));
-    if (t_ < t_end_ - eps && (cfg_.max_steps < 0 || step_ < cfg_.max_steps)) {
-      PetscCall(checkpoint());
-      std::string why;
-      PetscCall(stop_requested(MPI_Wtime() - step_start, &why));
-      if (!why.empty()) {
-        PetscCall(stop_early(why));
-        PetscFunctionReturn(PETSC_SUCCESS);
-      }
-    }
+    PetscCall(reorganise_after_step(switch_updates, eps));
+    bool stopped;
+    PetscCall(outputs_after_step(eps, step_start, &stopped));
+    if (stopped) PetscFunctionReturn(PETSC_SUCCESS);
   }
   // Final state: consistent derived fields, snapshot, diagnostics.
   if (sundials) {

@@ -203,6 +203,15 @@ private:
   PetscErrorCode banner();
   PetscErrorCode progress(bool force);
   PetscErrorCode monitor_ts(); // TSMonitor at the TS's step number, time and solution
+  // The run loop's parts (loop.cpp), in the order of a step.
+  PetscErrorCode start_run(double eps);
+  PetscErrorCode integrator_adaptive(bool *adaptive) const;
+  void install_stop_signals();
+  PetscErrorCode explicit_bound(double *bound);
+  PetscErrorCode advance_sundials(double bound, double target, bool adaptive, bool landing, double eps);
+  PetscErrorCode advance_ts(double dt, double bound, bool adaptive, bool landing);
+  PetscErrorCode reorganise_after_step(bool switch_updates, double eps);
+  PetscErrorCode outputs_after_step(double eps, double step_start, bool *stopped);
   PetscErrorCode check_particles(const std::vector<ParticleInit> &p);
   PetscErrorCode update_switches(double dt);
   /// Calls fn(view) with a view of the owned particles (swarm fields, state unpacked first).
