@@ -190,8 +190,8 @@ struct Config {
   std::vector<std::pair<std::string, std::string>> as_pairs() const;
 
 private: // from_options, one option group (a section of -help) each, in this order
-  PetscErrorCode read_scene(MPI_Comm comm, std::unique_ptr<Scene> *scene);
-  PetscErrorCode read_geometry(MPI_Comm comm, const Scene &scene);
+  PetscErrorCode read_scene(MPI_Comm comm, std::unique_ptr<Scene> *scene, SceneDefaults *defaults);
+  PetscErrorCode read_geometry(MPI_Comm comm, const SceneDefaults &defaults);
   PetscErrorCode read_formulation(MPI_Comm comm);
   PetscErrorCode read_viscosity(MPI_Comm comm);
   PetscErrorCode read_integrator(MPI_Comm comm);

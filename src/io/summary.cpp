@@ -158,7 +158,9 @@ template <int D> PetscErrorCode Simulation<D>::summary_integrator(Json &it, Json
     const StepperStats &st = sun_->stats();
     it.set("method", sun_->describe());
     m.set("sundials", sun_->describe());
-    it.set("adaptive", sun_->adaptive() && !(cfg_.ts_fixed_dt > 0));
+    bool adaptive;
+    PetscCall(integrator_adaptive(&adaptive));
+    it.set("adaptive", adaptive);
     it.set("internal_steps", st.steps);
     it.set("step_attempts", st.attempts);
     it.set("rejected_steps", st.attempts - st.steps);

@@ -281,7 +281,7 @@ PetscErrorCode finite_real_array(PetscOptionItems *PetscOptionsObject, MPI_Comm 
 } // namespace
 
 /// The scene, first: it provides the defaults of everything below (-scene, -scene_variant, the IC file).
-PetscErrorCode Config::read_scene(MPI_Comm comm, std::unique_ptr<Scene> *scene_out) {
+PetscErrorCode Config::read_scene(MPI_Comm comm, std::unique_ptr<Scene> *scene_out, SceneDefaults *defaults) {
   PetscFunctionBeginUser;
   PetscBool flg;
   PetscCall(PetscOptionsHasHelp(nullptr, &flg));
@@ -333,6 +333,7 @@ PetscErrorCode Config::read_scene(MPI_Comm comm, std::unique_ptr<Scene> *scene_o
   PetscOptionsEnd();
 
   const SceneDefaults sd = sc->defaults(scene_variant);
+  *defaults = sd;
   dim = sd.dim;
   resolution = sd.resolution;
   gamma = sd.gamma;
@@ -359,9 +360,8 @@ PetscErrorCode Config::read_scene(MPI_Comm comm, std::unique_ptr<Scene> *scene_o
 }
 
 /// Dimension, resolution, equation of state, gravity, the velocity separation, the scene knobs.
-PetscErrorCode Config::read_geometry(MPI_Comm comm, const Scene &scene) {
+PetscErrorCode Config::read_geometry(MPI_Comm comm, const SceneDefaults &sd) {
   PetscFunctionBeginUser;
-  const SceneDefaults sd = scene.defaults(scene_variant); // the scene's gravity direction
   PetscOptionsBegin(comm, "", "Scene geometry and equation of state", "sph");
   PetscCall(int_option(PetscOptionsObject, "-dim", "Dimension (1, 2 or 3)", "", &dim));
   PetscCheck(dim >= 1 && dim <= 3, comm, PETSC_ERR_USER, "-dim %d: the dimension must be 1, 2 or 3", dim);
@@ -850,8 +850,9 @@ PetscErrorCode Config::read_stepping(MPI_Comm comm) {
 PetscErrorCode Config::from_options(MPI_Comm comm) {
   PetscFunctionBeginUser;
   std::unique_ptr<Scene> sc;
-  PetscCall(read_scene(comm, &sc));
-  PetscCall(read_geometry(comm, *sc));
+  SceneDefaults sd;
+  PetscCall(read_scene(comm, &sc, &sd));
+  PetscCall(read_geometry(comm, sd)); // the scene's gravity direction
   PetscCall(read_formulation(comm));
   PetscCall(read_viscosity(comm));
   PetscCall(read_integrator(comm));

@@ -15,11 +15,20 @@ std::set<std::pair<std::string, std::string>> &readers() { // (prefix, family)
 
 bool starts_with(const std::string &s, const std::string &p) { return s.rfind(p, 0) == 0; }
 
+/// Whether `word` stands in the option as a whole '_'-separated part (ts_view, ksp_view_mat, but not
+/// a misspelt sph_review).
+bool has_part(const std::string &o, const std::string &word) {
+  for (std::size_t at = o.find(word); at != std::string::npos; at = o.find(word, at + 1)) {
+    const std::size_t end = at + word.size();
+    if ((at == 0 || o[at - 1] == '_') && (end == o.size() || o[end] == '_')) return true;
+  }
+  return false;
+}
+
 /// Options PETSc queries only when a solve or the run ends (viewers, reasons, the options report).
 bool read_late(const std::string &o) {
-  return o.find("view") != std::string::npos || o.find("converged_reason") != std::string::npos ||
-         starts_with(o, "options_") || starts_with(o, "log_") || starts_with(o, "malloc_") ||
-         starts_with(o, "memory_") || o == "objects_dump";
+  return has_part(o, "view") || has_part(o, "converged_reason") || starts_with(o, "options_") ||
+         starts_with(o, "log_") || starts_with(o, "malloc_") || starts_with(o, "memory_") || o == "objects_dump";
 }
 
 /// The PETSc object family of a left-over option under one of the prefixes this code gives its
