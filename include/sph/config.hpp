@@ -84,7 +84,7 @@ struct Config {
   KernelType kernel = KernelType::M4;
   double eta = 1.2348;
   double h_tolerance = 1e-4; // as SWIFT and Phantom; scenes with tiny-amplitude waves ask for less
-  HPredict h_predict = HPredict::Reversed; // -sph_h_predict: reversed | number_density | none
+  HPredict h_predict = HPredict::NumberDensity; // -sph_h_predict: reversed | number_density | none
   double h_max = 0.0;       // 0: unlimited (bounded by the halo depth)
   double cell_factor = 1.0; // cell-list edge relative to the typical support radius
   simd::Path simd = simd::Path::Auto; // -sph_simd: the pair-selection kernels (never changes a result)

@@ -498,8 +498,8 @@ PetscErrorCode Config::read_formulation(MPI_Comm comm) {
     gradient = static_cast<GradientType>(gi);
     int pi = static_cast<int>(h_predict);
     PetscCall(choice_option(PetscOptionsObject, comm, "-sph_h_predict",
-                            "Support-radius prediction before the density pass (reversed: dH/dt = -H div v / d, "
-                            "the historical default; number_density: +H div v / d; none: last H)",
+                            "Support-radius prediction before the density pass (number_density: dH/dt = +H div v / d, "
+                            "as rho ~ H^-d gives; reversed: the opposite sign, the earlier default, for comparison; none: last H)",
                             kHPredictNames, &pi));
     h_predict = static_cast<HPredict>(pi);
     int si = static_cast<int>(simd);

@@ -86,14 +86,11 @@ template <int D> PetscErrorCode Simulation<D>::evaluate(Vec U, Vec F, double t, 
   PetscCall(parts_.get(field::balsara, &bal));
   PetscCall(parts_.get(field::neighbours, &ngb));
   // Predict the support radius from the last evaluation's compression rate (-sph_h_predict). The
-  // number-density relation (rho ~ H^-d, d ln rho/dt = -div v) gives dH/dt = +H div(v) / d; the
-  // default `reversed` keeps the historical dH/dt = -H div(v) / d, with which far more particles fail
-  // the density pass's Newton check (timing.density_redo_fraction: Noh 0.98 vs 0.07, Gresho 0.90 vs
-  // 0.17, Sod 3-D 0.42 vs 0.15; RHS time +10..+50%). Every accepted H meets -sph_h_tolerance either
-  // way, but the noise-dominated square (issue 4: DISPH mean dP/P <= 0.005) and Gresho 128^2 (<= 0.15)
-  // figures land on other realisations (0.0062 / 0.151 with number_density; the square's spread
-  // over both signs and H tolerances 1e-4..1e-8 is 0.0046-0.0067), so the default waits for those
-  // assertions to be made robust to the realisation.
+  // number-density relation (rho ~ H^-d, d ln rho/dt = -div v) gives dH/dt = +H div(v) / d, the
+  // default. `reversed` (dH/dt = -H div(v) / d, the sign this code used first) is kept to measure what a
+  // poor guess costs: far more particles fail the density pass's Newton check and take the robust path
+  // (timing.density_redo_fraction; docs/results.md). The guess only starts the check: every accepted
+  // H meets -sph_h_tolerance either way.
   // The rate is taken at the middle of the interval, extrapolated from the last two evaluations.
   const double dt_pred = t - t_last_eval_;
   if (dt_pred != 0) {

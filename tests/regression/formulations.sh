@@ -5,16 +5,23 @@
 #     amplifies: on the unperturbed lattice they moved with the build (DISPH mean |dP|/P 0.00459,
 #     0.00500, 0.00517 on three builds), while realisations of the lattice displaced by 1e-6 of the
 #     spacing agree closely, so the test runs one realisation (-scene_jitter 1e-6, seed 1).
-#     Realisations, seeds 1-8 (scripts/realisations --n 8; commit 665832b, every CPU and -sph_simd path
-#     alike, the runs are bitwise identical across them):
-#       DISPH mean |dP|/P 0.00453 +- 0.00004 (0.00446-0.00458), heavy inside 0.9963 +- 0.0007 (0.9952-0.9972)
-#       SSPH  mean |dP|/P 0.0139 +- 0.0001 (0.0138-0.0141),     heavy inside 0.977 +- 0.0025 (0.972-0.980)
-#     Bounds between the two distributions: DISPH mean |dP|/P <= 0.005 (12 sigma above its mean) and
-#     heavy inside >= 0.993 (5 sigma below; the peer's single lattice run gave 0.9955, inside our
-#     spread), SSPH heavy inside < 0.99 (5 sigma above its mean) and mean |dP|/P > 2x DISPH's.
+#     Realisations, seeds 1-8 (scripts/realisations --n 8, every CPU and -sph_simd path alike: the
+#     runs are bitwise identical across them), with the number-density H prediction (the default since
+#     it replaced the reversed sign; the earlier ensemble, reversed, in brackets):
+#       DISPH mean |dP|/P 0.00453 +- 0.00005 (0.00444-0.00460)  [0.00453 +- 0.00004]
+#             heavy inside 0.9950 +- 0.0020 (0.9912-0.9975)     [0.9963 +- 0.0007 (0.9952-0.9972)]
+#       SSPH  mean |dP|/P 0.0139 +- 0.0001 (0.0138-0.0141)      [0.0139 +- 0.0001]
+#             heavy inside 0.9756 +- 0.0031 (0.9705-0.9791)     [0.977 +- 0.0025]
+#     The DISPH heavy-inside mean is the peer's 99.55% (one lattice run) and issue 4's 99.5%, but single
+#     realisations fall to 0.991 (the two predictors' ensembles differ by 1.7 sigma of their means: the
+#     same distribution within what 8 samples resolve). Bounds between the two distributions, outside
+#     each one's measured range: DISPH mean |dP|/P <= 0.005 (9 sigma above its mean), heavy inside >=
+#     0.99 (below the lowest realisation, 2.5 sigma below the mean), SSPH heavy inside < 0.99 (above its
+#     highest, 4.6 sigma above its mean) and mean |dP|/P > 2x DISPH's (measured 3.0x).
 #  2. KH sharp interface (options/kh_sharp.opts, one realisation, seed 1): M(t) grows at every quarter
 #     time from M(0) ~ 0.042 and M(1.25) >= 0.09, more than twice M(0). Realisations, seeds 1-8:
-#     M(1.25) = 0.1030 +- 0.0034 (0.0978-0.1091); the bound is 3.9 sigma below the mean. (The unperturbed
+#     M(1.25) = 0.1022 +- 0.0034 (0.0967-0.1078; reversed H prediction 0.1030 +- 0.0034); the bound is
+#     3.6 sigma below the mean and below the lowest realisation. (The unperturbed
 #     lattice's value moved by 4% with round-off alone: 0.101 -> 0.097 when the gradient pass was
 #     vectorised.) The kernel-interpolated density map is a non-trivial PNG.
 #  5. Noh 2-D: plateau within 10% of 16, no particle still falling in behind the shock (deterministic:
@@ -25,7 +32,7 @@ quiet "$SPH" -options_file "$ROOT/options/square.opts" "${J[@]}" -output_dir "$W
 quiet "$SPH" -options_file "$ROOT/options/square.opts" "${J[@]}" -sph_formulation ssph -output_dir "$W/sq_ssph" &
 wait_all
 $CHECK value "$W/sq_disph" errors.mean_dP_over_P '<=' 0.005
-$CHECK value "$W/sq_disph" errors.heavy_inside_fraction '>=' 0.993
+$CHECK value "$W/sq_disph" errors.heavy_inside_fraction '>=' 0.99
 $CHECK vs errors.mean_dP_over_P "$W/sq_ssph" '>' 2 "$W/sq_disph"
 $CHECK value "$W/sq_ssph" errors.heavy_inside_fraction '<' 0.99
 # Reported, not asserted: the mean of |dP|/P over the second half of the run.
@@ -47,7 +54,7 @@ assert 0.035 < M[0][1] < 0.05, "M(0) = %g" % M[0][1]
 quarter = [m for t, m in M if abs(t / 0.25 - round(t / 0.25)) < 1e-6]
 assert all(b > a for a, b in zip(quarter, quarter[1:])), "M(t) does not grow: %s" % quarter
 final = json.load(open(d + "/summary.json"))["errors"]["mode_amplitude"]
-print("KH sharp M(1.25) = %.4f (required >= 0.09; realisations 0.1030 +- 0.0034)" % final)
+print("KH sharp M(1.25) = %.4f (required >= 0.09; realisations 0.1022 +- 0.0034)" % final)
 assert final >= 0.09, "FAIL: M(1.25) = %g < 0.09" % final
 PY
 /usr/bin/python3 "$ROOT/scripts/plot_scene.py" "$W/kh1" > /dev/null

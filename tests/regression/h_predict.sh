@@ -3,8 +3,8 @@
 #  1. it is only the starting point: at -sph_h_tolerance 1e-8 the three predictions give the same
 #     particles after the Sod 3-D run (R = 32, t = 0.2): H and density to 1e-6, velocities to 1e-5
 #     relative (measured 2e-8 / 1.4e-8 / 3e-7);
-#  2. the number-density prediction (dH/dt = +H div v / d) sends far fewer particles down the robust
-#     per-particle path than the historical `reversed` default (timing.density_redo_fraction, default
+#  2. the number-density prediction (dH/dt = +H div v / d, the default) sends far fewer particles down
+#     the robust per-particle path than `reversed`, the opposite sign (this code's first default) (timing.density_redo_fraction, default
 #     tolerance): Gresho 64^2 to t = 0.3 0.11 vs 0.79 (asserted <= 1/4), Sod 3-D R = 32 0.26 vs 0.57
 #     (the shock's onset is not predictable from the last div v; asserted <= 0.6).
 # Spread (scripts/threshold_spread; docs/spread.md): the test's own initial state | the same displaced by
@@ -16,7 +16,7 @@
 #   reversed prediction's 0.026311 in every run (<= 1.01 x: the prediction leaves the answer as it is).
 source "$(dirname "$0")/common.sh"
 S=(-options_file "$ROOT/options/sod3d.opts" -scene_resolution 32 -sph_h_tolerance 1e-8)
-quiet "$SPH" "${S[@]}" -output_dir "$W/t_reversed" &
+quiet "$SPH" "${S[@]}" -sph_h_predict reversed -output_dir "$W/t_reversed" &
 quiet "$SPH" "${S[@]}" -sph_h_predict number_density -output_dir "$W/t_nd" &
 wait_all
 quiet "$SPH" "${S[@]}" -sph_h_predict none -output_dir "$W/t_none"
@@ -38,10 +38,10 @@ for d in ("t_nd", "t_none"):
 PY
 redo() { /usr/bin/python3 -c "import json; print(json.load(open('$1/summary.json'))['timing']['density_redo_fraction'])"; }
 G=(-options_file "$ROOT/options/gresho.opts" -scene_resolution 64 -ts_max_time 0.3)
-quiet "$SPH" -options_file "$ROOT/options/sod3d.opts" -scene_resolution 32 -output_dir "$W/s_rev" &
+quiet "$SPH" -options_file "$ROOT/options/sod3d.opts" -scene_resolution 32 -sph_h_predict reversed -output_dir "$W/s_rev" &
 quiet "$SPH" -options_file "$ROOT/options/sod3d.opts" -scene_resolution 32 -sph_h_predict number_density -output_dir "$W/s_nd" &
 wait_all
-quiet "$SPH" "${G[@]}" -output_dir "$W/g_rev" &
+quiet "$SPH" "${G[@]}" -sph_h_predict reversed -output_dir "$W/g_rev" &
 quiet "$SPH" "${G[@]}" -sph_h_predict number_density -output_dir "$W/g_nd" &
 wait_all
 for sb in s:0.6 g:0.25; do

@@ -2,8 +2,9 @@
 # Issue 4, acceptance 3, 7 and 8.
 #  3. Gresho 128^2 at the peer settings (options/gresho.opts), one realisation (-scene_jitter 1e-6,
 #     seed 1): binned L1(v_phi) <= 0.16, i.e. the peer's 0.152 within 5%. Realisations, seeds 1-8
-#     (scripts/realisations --n 8, commit 665832b): 0.1523 +- 0.0021 (0.1478-0.1551), the peer's value;
-#     the unperturbed lattice gave 0.147 and 0.1505 on two builds. The bound is 3.6 sigma above the mean.
+#     (scripts/realisations --n 8, number-density H prediction): 0.1525 +- 0.0008 (0.1513-0.1535), the
+#     peer's value (reversed prediction, 665832b: 0.1523 +- 0.0021, 0.1478-0.1551); the unperturbed
+#     lattice gave 0.147 and 0.1505 on two builds. The bound is 4% above the highest realisation.
 #  7. With the Cullen-Dehnen, SPHENIX or compression switch: mean alpha < 0.05 in Gresho (Wendland C4,
 #     eta 1.6) and in the sinusoidal shear at t = 1 (for SPHENIX the acting coefficient alpha times
 #     its Balsara factor); alpha reaches >= alpha_max / 2 at the Sod shock.
