@@ -84,7 +84,7 @@ configure_file(include/sph/version.hpp.in ${CMAKE_BINARY_DIR}/generated/sph/vers
 
 # The library: every source under src/ (core, physics, integrators, ii, scenes, io, run); the executables
 # are src/app/.
-file(GLOB SPH_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*/*.cpp)
+file(GLOB SPH_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*/*.cpp ${CMAKE_SOURCE_DIR}/src/*/*/*.cpp)
 list(FILTER SPH_LIB_SOURCES EXCLUDE REGEX "/src/app/")
 add_library(sphcore STATIC ${SPH_LIB_SOURCES})
 target_include_directories(sphcore PUBLIC ${CMAKE_SOURCE_DIR}/include ${CMAKE_BINARY_DIR}/generated

@@ -8,12 +8,12 @@
 
 #include "sph/kernel.hpp"
 #include "sph/simd.hpp"
+#include "sph/switch_module.hpp"
 
 namespace sph {
 
 enum class Formulation { SSPH, DISPH };
 enum class AVType { None, Monaghan97, MonaghanGingold, VNR };
-enum class AVSwitch { None, Balsara, MorrisMonaghan, CullenDehnen, Sphenix, Compression };
 enum class ACType { None, Price08, Sphenix };
 // Kernel gradient of the pressure force: the kernel's own, or linearly corrected by the inverse of the
 // per-particle moment matrix (METHODS §3, -sph_gradient corrected), optionally projected on x_ij.
@@ -210,10 +210,7 @@ const char *integrator_name(IntegratorKind k);
 const std::vector<std::string> &erk_table_names();
 const std::vector<std::string> &dirk_table_names();
 /// Whether alpha is a per-particle state variable (time-dependent switches).
-inline bool alpha_is_state(AVSwitch s) {
-  return s == AVSwitch::MorrisMonaghan || s == AVSwitch::CullenDehnen || s == AVSwitch::Sphenix ||
-         s == AVSwitch::Compression;
-}
+inline bool alpha_is_state(AVSwitch s) { return switch_module(s).alpha_state; }
 
 /// Matches value against choices; on failure raises a PETSc user error naming the option.
 PetscErrorCode choose(MPI_Comm comm, const char *option, const std::string &value,

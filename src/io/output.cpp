@@ -143,10 +143,13 @@ template <int D> PetscErrorCode Simulation<D>::write_output(Output kind) {
       fields.push_back({"ParticleVelocities", D, p, true});
     }
   }
-  for (const auto &nf : {std::make_pair(field::alpha, "ViscosityParameters"),
-                         std::make_pair(field::alpha_diff, "DiffusionParameters"),
-                         std::make_pair(field::energy_density, "EnergyDensity"),
-                         std::make_pair(field::comp_indicator, "CompressionIndicator")})
+  const SwitchModule &sw = switch_module(cfg_.av_switch);
+  std::vector<std::pair<const char *, const char *>> module_out = {{field::alpha, "ViscosityParameters"},
+                                                                   {field::alpha_diff, "DiffusionParameters"},
+                                                                   {field::energy_density, "EnergyDensity"}};
+  for (const SwitchModule::Field &f : sw.fields)
+    if (f.snapshot) module_out.push_back({f.name, f.snapshot});
+  for (const auto &nf : module_out)
     if (parts_.has(nf.first)) {
       double *p;
       PetscCall(parts_.get(nf.first, &p));
@@ -159,8 +162,9 @@ template <int D> PetscErrorCode Simulation<D>::write_output(Output kind) {
   if (n_fixed_ > 0) restart_names.push_back(field::fixed);
   if (cfg_.ii && cfg_.ii_lambda_local) // the first solve's lambda_i after the restart
     for (const char *f : {field::curl_v, field::sound_speed}) restart_names.push_back(f);
-  for (const char *f : {field::accel_prev, field::div_v_step, field::comp_state, field::comp_toff, field::alpha,
-                        field::alpha_diff, field::ii_velocity})
+  for (const SwitchModule::Field &f : sw.fields) // the switch's state, then alpha and the other modules'
+    if (f.restart) restart_names.push_back(f.name);
+  for (const char *f : {field::alpha, field::alpha_diff, field::ii_velocity})
     if (parts_.has(f)) restart_names.push_back(f);
   if (cfg_.output_single)
     for (const char *f : {field::coordinates, field::velocity, field::mass, field::u}) restart_names.push_back(f);
@@ -250,7 +254,7 @@ template <int D> PetscErrorCode Simulation<D>::write_timeseries() {
     if (p.alpha) {
       // alpha, and the coefficient that acts in the viscosity: alpha times the Balsara factor
       // for the switches that apply it (SPHENIX), alpha itself for the others.
-      const bool balsara = cfg_.av_switch == AVSwitch::Sphenix;
+      const bool balsara = switch_module(cfg_.av_switch).balsara;
       double *bal = nullptr;
       if (balsara) PetscCall(parts_.get(field::balsara, &bal));
       double loc[3] = {0, 0, 0}, glob[3], mx = 0, gmx;

@@ -1625,8 +1625,8 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
   PetscFunctionBeginUser;
   PetscCall(load_owned(in));
   const bool vnr = cfg_.av_type == AVType::VNR;
-  need_gradients_ = vnr || cfg_.av_switch == AVSwitch::CullenDehnen || cfg_.av_reconstruct ||
-                    cfg_.av_switch == AVSwitch::Compression || cfg_.ac_type == ACType::Sphenix;
+  need_gradients_ =
+      vnr || switch_module(cfg_.av_switch).gradients || cfg_.av_reconstruct || cfg_.ac_type == ACType::Sphenix;
   const bool corrected = cfg_.gradient != GradientType::Kernel;
   stats_.halo_retries = 0;
   stats_.density_candidates = 0;
@@ -1671,7 +1671,7 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
   // c = sqrt(P / rho), u held fixed).
   const double g = cfg_.gamma, gc = cfg_.isothermal ? 1.0 : cfg_.gamma;
   const bool disph = cfg_.formulation == Formulation::DISPH;
-  const bool balsara = cfg_.av_switch == AVSwitch::Balsara || cfg_.av_switch == AVSwitch::Sphenix;
+  const bool balsara = switch_module(cfg_.av_switch).balsara;
   const double gk = kernel_info(cfg_.kernel).gamma_K[D - 1];
   for (int c = 0; c < static_cast<int>(cell_owned_.size()); ++c)
     for (int k = cell_start_[c]; k < cell_start_[c] + cell_owned_[c]; ++k) {

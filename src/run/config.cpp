@@ -15,10 +15,8 @@ const char *formulation_name(Formulation f) { return f == Formulation::SSPH ? "s
 const char *av_type_name(AVType t) {
   return t == AVType::None ? "none" : t == AVType::Monaghan97 ? "monaghan97" : t == AVType::VNR ? "vnr" : "mg";
 }
-static const std::vector<std::string> kSwitchNames = {"none",         "balsara", "morris_monaghan",
-                                                      "cullen_dehnen", "sphenix", "compression"};
 static const std::vector<std::string> kConductionNames = {"none", "price08", "sphenix"};
-const char *av_switch_name(AVSwitch s) { return kSwitchNames[static_cast<int>(s)].c_str(); }
+const char *av_switch_name(AVSwitch s) { return switch_module(s).name; }
 const char *ac_type_name(ACType t) { return kConductionNames[static_cast<int>(t)].c_str(); }
 const char *gradient_name(GradientType g) {
   return g == GradientType::Kernel ? "kernel" : g == GradientType::Corrected ? "corrected" : "corrected_central";
@@ -558,13 +556,12 @@ PetscErrorCode Config::read_viscosity(MPI_Comm comm) {
     av_type = static_cast<AVType>(ai);
     av_beta = av_type == AVType::MonaghanGingold ? 2.0 * av_alpha : av_type == AVType::VNR ? 2.0 : 3.0;
     int si = static_cast<int>(av_switch);
-    PetscCall(choice_option(PetscOptionsObject, comm, "-av_switch", "Viscosity switch", kSwitchNames, &si));
+    std::string help = "Viscosity switch";
+    for (const SwitchModule *m : switch_registry()) help += std::string("; ") + m->name + ": " + m->help;
+    PetscCall(choice_option(PetscOptionsObject, comm, "-av_switch", help.c_str(), switch_names(), &si));
     av_switch = static_cast<AVSwitch>(si);
-    // Switch-specific defaults (METHODS §4.4-4.6): MM97 alpha in [0.1, 1.5], decay sigma = 0.1;
-    // Cullen-Dehnen and SPHENIX alpha in [0, 2], l = 0.05; compression switch alpha_max = 1.5.
-    if (av_switch == AVSwitch::MorrisMonaghan) av_alpha_min = 0.1, av_alpha_max = 1.5, av_decay = 0.1;
-    if (av_switch == AVSwitch::Compression) av_alpha_max = 1.5, av_alpha_initial = 0.0;
-    if (av_switch == AVSwitch::CullenDehnen) av_alpha_initial = 0.0;
+    // The switch's own defaults (alpha bounds, decay, initial alpha) before those options are read.
+    if (const auto set = switch_module(av_switch).defaults) set(*this);
   }
   PetscCall(finite_real(PetscOptionsObject, comm, "-av_alpha_min",
                         "Lower bound of alpha for time-dependent switches", "", av_alpha_min, &av_alpha_min));

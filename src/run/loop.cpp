@@ -281,8 +281,7 @@ template <int D> PetscErrorCode Simulation<D>::run() {
   bool adaptive = false;
   PetscCall(integrator_adaptive(&adaptive));
   // Switches updated once per step change the state outside an integrator's knowledge.
-  const bool switch_updates = cfg_.av_switch == AVSwitch::CullenDehnen || cfg_.av_switch == AVSwitch::Sphenix ||
-                              cfg_.av_switch == AVSwitch::Compression || cfg_.ac_type == ACType::Sphenix;
+  const bool switch_updates = switch_module(cfg_.av_switch).update || cfg_.ac_type == ACType::Sphenix;
   install_stop_signals();
   while (t_ < t_end_ - eps && (cfg_.max_steps < 0 || step_ < cfg_.max_steps)) {
     const double step_start = MPI_Wtime();

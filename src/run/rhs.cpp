@@ -137,10 +137,8 @@ template <int D> PetscErrorCode Simulation<D>::evaluate(Vec U, Vec F, double t, 
     PetscFunctionReturn(PETSC_SUCCESS);
   };
   double *acc_prev = nullptr;
-  if (cfg_.av_switch == AVSwitch::CullenDehnen) { // the accelerations of the last evaluation
-    PetscCall(module_field(field::accel_prev, &acc_prev));
-    in.accel_prev = acc_prev;
-  }
+  PetscCall(module_field(field::accel_prev, &acc_prev)); // Cullen-Dehnen: the last evaluation's accelerations
+  in.accel_prev = acc_prev;
   PetscCall(module_field(field::alpha_loc, &out.alpha_loc));
   PetscCall(module_field(field::vsig_cd, &out.vsig_cd));
   PetscCall(module_field(field::comp_indicator, &out.comp_indicator));
@@ -173,10 +171,8 @@ template <int D> PetscErrorCode Simulation<D>::evaluate(Vec U, Vec F, double t, 
     // State blocks: Morris-Monaghan alpha is integrated as an ODE; the other switches and the
     // SPHENIX alpha_D are updated once per step (update_switches), so their rates are zero here.
     for (size_t k = 0; k < state_fields_.size(); ++k) std::fill(f + block(static_cast<int>(k)), f + block(static_cast<int>(k)) + n_, 0.0);
-    if (cfg_.av_switch == AVSwitch::MorrisMonaghan)
-      for (int i = 0; i < n_; ++i)
-        f[block(ia) + i] = morris_monaghan_rate(u[block(ia) + i], div[i], c[i], H[i], cfg_.av_alpha_min,
-                                                cfg_.av_alpha_max, cfg_.av_decay);
+    if (const auto rate = switch_module(cfg_.av_switch).rate)
+      for (int i = 0; i < n_; ++i) f[block(ia) + i] = rate(u[block(ia) + i], div[i], c[i], H[i], cfg_);
   }
   if (!ierr && body_) { // external gravity (not in the explicit part of an IMEX split)
     if (part == 0) body_force(u, out.accel, H, &dt_body_);
@@ -226,54 +222,26 @@ template <int D> PetscErrorCode Simulation<D>::evaluate(Vec U, Vec F, double t, 
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-/// Once per step: the switches whose alpha is not an ODE (Cullen-Dehnen, SPHENIX, compression) and
+/// Once per step: the switch's own update (Cullen-Dehnen, SPHENIX, compression: switch_module) and
 /// the SPHENIX conduction coefficient, from the last evaluation's indicators (METHODS §4.5-4.7, §4.9).
 template <int D> PetscErrorCode Simulation<D>::update_switches(double dt) {
   PetscFunctionBeginUser;
-  const AVSwitch sw = cfg_.av_switch;
-  const bool any = sw == AVSwitch::CullenDehnen || sw == AVSwitch::Sphenix || sw == AVSwitch::Compression ||
-                   cfg_.ac_type == ACType::Sphenix;
-  if (!any || dt <= 0) PetscFunctionReturn(PETSC_SUCCESS);
-  double *u, *H, *c, *div, *vsig, *fx;
+  const SwitchModule &sw = switch_module(cfg_.av_switch);
+  if ((!sw.update && cfg_.ac_type != ACType::Sphenix) || dt <= 0) PetscFunctionReturn(PETSC_SUCCESS);
+  double *u, *H, *c, *div, *curl, *vsig, *fx;
   PetscCall(VecGetArray(U_, &u));
   PetscCall(parts_.get(field::H, &H));
   PetscCall(parts_.get(field::sound_speed, &c));
   PetscCall(parts_.get(field::div_v, &div));
+  PetscCall(parts_.get(field::curl_v, &curl));
   PetscCall(parts_.get(field::v_signal, &vsig));
   PetscCall(parts_.get(field::fixed, &fx));
-  double *alpha = alpha_is_state(sw) ? u + block(0) : nullptr;
-  if (sw == AVSwitch::CullenDehnen) {
-    double *aloc, *vcd;
-    PetscCall(parts_.get(field::alpha_loc, &aloc));
-    PetscCall(parts_.get(field::vsig_cd, &vcd));
-    for (int i = 0; i < n_; ++i)
-      alpha[i] = std::fmax(cullen_dehnen_update(alpha[i], aloc[i], dt, H[i], vcd[i], cfg_.av_decay), cfg_.av_alpha_min);
-    PetscCall(parts_.restore(field::vsig_cd, &vcd));
-    PetscCall(parts_.restore(field::alpha_loc, &aloc));
-  } else if (sw == AVSwitch::Sphenix) {
-    double *dprev;
-    PetscCall(parts_.get(field::div_v_step, &dprev));
-    for (int i = 0; i < n_; ++i) {
-      alpha[i] = sphenix_update(alpha[i], div[i], dprev[i], dt, c[i], H[i], cfg_.av_alpha_min, cfg_.av_alpha_max,
-                                cfg_.av_decay);
-      dprev[i] = div[i];
-    }
-    PetscCall(parts_.restore(field::div_v_step, &dprev));
-  } else if (sw == AVSwitch::Compression) {
-    double *I, *M, *on, *toff;
-    PetscCall(parts_.get(field::comp_indicator, &I));
-    PetscCall(parts_.get(field::comp_mach, &M));
-    PetscCall(parts_.get(field::comp_state, &on));
-    PetscCall(parts_.get(field::comp_toff, &toff));
-    for (int i = 0; i < n_; ++i) {
-      CompressionState st{on[i], toff[i]};
-      alpha[i] = std::fmax(compression_update(cfg_, st, I[i], M[i], dt, c[i], H[i]), cfg_.av_alpha_min);
-      on[i] = st.on, toff[i] = st.off_time;
-    }
-    PetscCall(parts_.restore(field::comp_toff, &toff));
-    PetscCall(parts_.restore(field::comp_state, &on));
-    PetscCall(parts_.restore(field::comp_mach, &M));
-    PetscCall(parts_.restore(field::comp_indicator, &I));
+  double *alpha = sw.alpha_state ? u + block(0) : nullptr;
+  if (sw.update) {
+    SwitchStep s;
+    s.n = n_, s.dim = D, s.dt = dt, s.cfg = &cfg_;
+    s.H = H, s.c = c, s.div = div, s.curl = curl, s.vsig = vsig, s.alpha = alpha, s.parts = &parts_;
+    PetscCall(sw.update(s));
   }
   if (cfg_.ac_type == ACType::Sphenix) {
     double *lap, *amax;
@@ -289,6 +257,7 @@ template <int D> PetscErrorCode Simulation<D>::update_switches(double dt) {
     if (fx[i] != 0.0) alpha[i] = cfg_.av_alpha_min;
   PetscCall(parts_.restore(field::fixed, &fx));
   PetscCall(parts_.restore(field::v_signal, &vsig));
+  PetscCall(parts_.restore(field::curl_v, &curl));
   PetscCall(parts_.restore(field::div_v, &div));
   PetscCall(parts_.restore(field::sound_speed, &c));
   PetscCall(parts_.restore(field::H, &H));

@@ -68,19 +68,12 @@ template <int D> PetscErrorCode Simulation<D>::register_fields() {
   PetscFunctionBeginUser;
   state_fields_.clear();
   std::vector<std::pair<std::string, int>> extra;
-  const AVSwitch sw = cfg_.av_switch;
-  if (alpha_is_state(sw)) {
+  const SwitchModule &sw = switch_module(cfg_.av_switch);
+  if (sw.alpha_state) {
     extra.push_back({field::alpha, 1}), extra.push_back({field::alpha_dt, 1});
     state_fields_.push_back(field::alpha);
   }
-  if (sw == AVSwitch::CullenDehnen)
-    for (const auto &f : {std::make_pair(field::accel_prev, D), std::make_pair(field::alpha_loc, 1),
-                          std::make_pair(field::vsig_cd, 1)})
-      extra.push_back(f);
-  if (sw == AVSwitch::Sphenix) extra.push_back({field::div_v_step, 1});
-  if (sw == AVSwitch::Compression)
-    for (const char *f : {field::comp_indicator, field::comp_mach, field::comp_state, field::comp_toff})
-      extra.push_back({f, 1});
+  for (const SwitchModule::Field &f : sw.fields) extra.push_back({f.name, f.components > 0 ? f.components : D});
   if (cfg_.ac_type == ACType::Sphenix) {
     for (const char *f : {field::alpha_diff, field::laplace_u, field::alpha_max_ngb}) extra.push_back({f, 1});
     state_fields_.push_back(field::alpha_diff);

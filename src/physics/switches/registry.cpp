@@ -1,0 +1,21 @@
+// The switch registry, generated from include/sph/switches.def.
+#include "sph/switch_module.hpp"
+
+namespace sph {
+
+const std::vector<const SwitchModule *> &switch_registry() {
+  static const std::vector<const SwitchModule *> r = {
+#define SPH_SWITCH(E, id) &switch_##id,
+#include "sph/switches.def"
+#undef SPH_SWITCH
+  };
+  return r;
+}
+
+std::vector<std::string> switch_names() {
+  std::vector<std::string> n;
+  for (const SwitchModule *m : switch_registry()) n.push_back(m->name);
+  return n;
+}
+
+} // namespace sph
