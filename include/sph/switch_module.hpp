@@ -63,7 +63,9 @@ struct SwitchModule {
 
 /// Every switch in switches.def order (the AVSwitch values index it).
 const std::vector<const SwitchModule *> &switch_registry();
-inline const SwitchModule &switch_module(AVSwitch s) { return *switch_registry()[static_cast<int>(s)]; }
+inline const SwitchModule &switch_module(AVSwitch s) {
+  return *switch_registry()[static_cast<int>(s)];
+}
 /// The -av_switch names, in registry order.
 std::vector<std::string> switch_names();
 

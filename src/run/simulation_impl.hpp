@@ -41,7 +41,6 @@ namespace run_detail {
 inline volatile std::sig_atomic_t g_stop_signal = 0;
 extern "C" void request_stop(int sig);
 
-
 /// Creates a directory and its parents (rank 0); errors name the path.
 inline PetscErrorCode make_dirs(MPI_Comm comm, const std::string &path) {
   PetscFunctionBeginUser;
@@ -142,8 +141,9 @@ private:
   PetscErrorCode ii_drift(Vec U, PetscScalar *vd, double dt = 0);
   /// One regularised solve at positions x (support radii H): out ~ S^-1 rhs (out holds the guess).
   /// div, curl: the fluid velocity's, from the last evaluation (-ii_lambda_mode compression).
-  PetscErrorCode ii_solve(const double *x, const double *rhs, const double *u, const double *m, const double *H,
-                          const double *c, const double *div, const double *curl, double *out);
+  PetscErrorCode ii_solve(const double *x, const double *rhs, const double *u, const double *m,
+                          const double *H, const double *c, const double *div, const double *curl,
+                          double *out);
   PetscErrorCode ii_record();
   PetscErrorCode ii_write_rows();
   /// After the set-up and after every step: a solve that did not converge since the last check stops
@@ -184,6 +184,16 @@ private:
   /// carries the run's own state for -restart.
   enum class Output { Initial, Regular, Final, Failure, Checkpoint };
   PetscErrorCode write_output(Output kind);
+  PetscErrorCode copy_fields(std::vector<std::vector<double>> *saved, bool back);
+  PetscErrorCode kdk_cache(std::vector<double> *kdk_rhs);
+  struct EvalTimes { // the loop's evaluation times and body-force bound, saved around an output
+    double dt_body, t_last, t_prev;
+  };
+  PetscErrorCode snapshot_header(bool regular, const HydroStats &ms, double r_cut, EvalTimes ev,
+                                 long long rhs_evals, bool kdk_valid, SnapshotHeader *h);
+  void restart_fields(const std::vector<std::vector<double>> &saved, const std::vector<double> &kdk_rhs,
+                      std::vector<SnapshotField> *fields);
+  void rotate_checkpoints(const std::string &path);
   PetscErrorCode register_fields();
   PetscErrorCode init_module_state();
   PetscErrorCode restart_setup();
@@ -278,9 +288,7 @@ private:
   Json errors_ = Json::object();
 };
 
-template <int D>
-template <class F>
-PetscErrorCode Simulation<D>::with_view(F &&fn) {
+template <int D> template <class F> PetscErrorCode Simulation<D>::with_view(F &&fn) {
   PetscFunctionBeginUser;
   PetscCall(unpack());
   double *px, *pv, *m, *u, *rho, *P, *H, *fx, *al = nullptr;

@@ -4,8 +4,10 @@
 
 namespace sph {
 
-const SwitchModule switch_balsara = {
-    "balsara", "constant alpha times the Balsara (1995) shear limiter", false, true, false, {},
-    nullptr, nullptr, nullptr};
+const SwitchModule switch_balsara = {"balsara", "constant alpha times the Balsara (1995) shear limiter",
+                                     false,     true,
+                                     false,     {},
+                                     nullptr,   nullptr,
+                                     nullptr};
 
 } // namespace sph

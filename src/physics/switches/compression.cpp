@@ -11,7 +11,9 @@
 namespace sph {
 namespace {
 
-void defaults(Config &c) { c.av_alpha_max = 1.5, c.av_alpha_initial = 0.0; }
+void defaults(Config &c) {
+  c.av_alpha_max = 1.5, c.av_alpha_initial = 0.0;
+}
 
 PetscErrorCode update(const SwitchStep &s) {
   PetscFunctionBeginUser;
@@ -22,7 +24,8 @@ PetscErrorCode update(const SwitchStep &s) {
   PetscCall(s.parts->get(field::comp_toff, &toff));
   for (int i = 0; i < s.n; ++i) {
     CompressionState st{on[i], toff[i]};
-    s.alpha[i] = std::fmax(compression_update(*s.cfg, st, I[i], M[i], s.dt, s.c[i], s.H[i]), s.cfg->av_alpha_min);
+    s.alpha[i] =
+        std::fmax(compression_update(*s.cfg, st, I[i], M[i], s.dt, s.c[i], s.H[i]), s.cfg->av_alpha_min);
     on[i] = st.on, toff[i] = st.off_time;
   }
   PetscCall(s.parts->restore(field::comp_toff, &toff));
@@ -35,12 +38,17 @@ PetscErrorCode update(const SwitchStep &s) {
 } // namespace
 
 const SwitchModule switch_compression = {
-    "compression", "compression-only switch with hysteresis (the seed talk; -av_directional, -av_torque_correction)",
-    true, false, true,
+    "compression",
+    "compression-only switch with hysteresis (the seed talk; -av_directional, -av_torque_correction)",
+    true,
+    false,
+    true,
     {{field::comp_indicator, 1, false, "CompressionIndicator"},
      {field::comp_mach, 1, false, nullptr},
      {field::comp_state, 1, true, nullptr},
      {field::comp_toff, 1, true, nullptr}},
-    defaults, nullptr, update};
+    defaults,
+    nullptr,
+    update};
 
 } // namespace sph

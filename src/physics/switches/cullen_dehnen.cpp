@@ -11,7 +11,9 @@
 namespace sph {
 namespace {
 
-void defaults(Config &c) { c.av_alpha_initial = 0.0; }
+void defaults(Config &c) {
+  c.av_alpha_initial = 0.0;
+}
 
 PetscErrorCode update(const SwitchStep &s) {
   PetscFunctionBeginUser;
@@ -29,9 +31,16 @@ PetscErrorCode update(const SwitchStep &s) {
 } // namespace
 
 const SwitchModule switch_cullen_dehnen = {
-    "cullen_dehnen", "Cullen & Dehnen (2010): alpha from d(div v)/dt with a shear limiter",
-    true, false, true,
-    {{field::accel_prev, 0, true, nullptr}, {field::alpha_loc, 1, false, nullptr}, {field::vsig_cd, 1, false, nullptr}},
-    defaults, nullptr, update};
+    "cullen_dehnen",
+    "Cullen & Dehnen (2010): alpha from d(div v)/dt with a shear limiter",
+    true,
+    false,
+    true,
+    {{field::accel_prev, 0, true, nullptr},
+     {field::alpha_loc, 1, false, nullptr},
+     {field::vsig_cd, 1, false, nullptr}},
+    defaults,
+    nullptr,
+    update};
 
 } // namespace sph

@@ -7,7 +7,9 @@
 namespace sph {
 namespace {
 
-void defaults(Config &c) { c.av_alpha_min = 0.1, c.av_alpha_max = 1.5, c.av_decay = 0.1; }
+void defaults(Config &c) {
+  c.av_alpha_min = 0.1, c.av_alpha_max = 1.5, c.av_decay = 0.1;
+}
 
 double rate(double alpha, double div, double c, double H, const Config &cfg) {
   return morris_monaghan_rate(alpha, div, c, H, cfg.av_alpha_min, cfg.av_alpha_max, cfg.av_decay);
@@ -16,7 +18,14 @@ double rate(double alpha, double div, double c, double H, const Config &cfg) {
 } // namespace
 
 const SwitchModule switch_morris_monaghan = {
-    "morris_monaghan", "Morris & Monaghan (1997): d alpha/dt from -div v, decaying to alpha_min",
-    true, false, false, {}, defaults, rate, nullptr};
+    "morris_monaghan",
+    "Morris & Monaghan (1997): d alpha/dt from -div v, decaying to alpha_min",
+    true,
+    false,
+    false,
+    {},
+    defaults,
+    rate,
+    nullptr};
 
 } // namespace sph

@@ -3,6 +3,7 @@
 
 namespace sph {
 
-const SwitchModule switch_none = {"none", "constant alpha", false, false, false, {}, nullptr, nullptr, nullptr};
+const SwitchModule switch_none = {"none", "constant alpha", false,   false,  false,
+                                  {},     nullptr,          nullptr, nullptr};
 
 } // namespace sph

@@ -26,6 +26,9 @@ PetscErrorCode update(const SwitchStep &s) {
 
 const SwitchModule switch_sphenix = {
     "sphenix", "SPHENIX (Borrow et al. 2022): alpha from d(div v)/dt, times the Balsara factor",
-    true, true, false, {{field::div_v_step, 1, true, nullptr}}, nullptr, nullptr, update};
+    true,      true,
+    false,     {{field::div_v_step, 1, true, nullptr}},
+    nullptr,   nullptr,
+    update};
 
 } // namespace sph
