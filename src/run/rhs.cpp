@@ -13,7 +13,8 @@ void Simulation<D>::body_force(const double *x, double *acc, const double *H, do
     if (cfg_.gravity == Gravity::Uniform) {
       for (int k = 0; k < D; ++k) a[k] += cfg_.gravity_g[k];
     }
-    double len = H[i] / gk; // the force criterion's length: h, and for the point mass also the softened distance
+    double len =
+        H[i] / gk; // the force criterion's length: h, and for the point mass also the softened distance
     if (cfg_.gravity == Gravity::Point) {
       double r2 = cfg_.gravity_softening * cfg_.gravity_softening, d[3] = {0, 0, 0};
       for (int k = 0; k < D; ++k) d[k] = x[D * i + k] - cfg_.gravity_centre[k], r2 += d[k] * d[k];
@@ -40,24 +41,77 @@ template <int D> double Simulation<D>::potential(const double *x) const {
   return -cfg_.gravity_mass / std::sqrt(r2);
 }
 
+/// The implicit part of an IMEX split: the external gravity alone, no hydro evaluation.
+template <int D> PetscErrorCode Simulation<D>::implicit_gravity(Vec U, Vec F) {
+  PetscFunctionBeginUser;
+  const double *u, *H;
+  double *f, *fx, dt;
+  PetscCall(VecGetArrayRead(U, &u));
+  PetscCall(VecGetArray(F, &f));
+  PetscCall(VecSet(F, 0.0));
+  PetscCall(parts_.get(field::H, const_cast<double **>(&H)));
+  PetscCall(parts_.get(field::fixed, &fx));
+  body_force(u, f + D * n_, H, &dt);
+  for (int i = 0; i < n_; ++i)
+    if (fx[i] != 0.0)
+      for (int a = 0; a < D; ++a) f[D * n_ + D * i + a] = 0.0;
+  PetscCall(parts_.restore(field::fixed, &fx));
+  PetscCall(parts_.restore(field::H, const_cast<double **>(&H)));
+  PetscCall(VecRestoreArray(F, &f));
+  PetscCall(VecRestoreArrayRead(U, &u));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// Predicts H from the last evaluation's compression rate before the density pass (-sph_h_predict).
+template <int D> PetscErrorCode Simulation<D>::predict_support_radii(double t, double *H, const double *div) {
+  PetscFunctionBeginUser;
+  // Predict the support radius from the last evaluation's compression rate (-sph_h_predict). The
+  // number-density relation (rho ~ H^-d, d ln rho/dt = -div v) gives dH/dt = +H div(v) / d, the
+  // default. `reversed` (dH/dt = -H div(v) / d, the sign this code used first) is kept to measure what a
+  // poor guess costs: far more particles fail the density pass's Newton check and take the robust path
+  // (timing.density_redo_fraction; docs/results.md). The guess only starts the check: every accepted
+  // H meets -sph_h_tolerance either way.
+  // The rate is taken at the middle of the interval, extrapolated from the last two evaluations.
+  const double dt_pred = t - t_last_eval_;
+  if (dt_pred != 0) {
+    double *divp;
+    PetscCall(parts_.get(field::div_v_prev, &divp));
+    const double span = t_last_eval_ - t_prev_eval_;
+    const double slope = span > 0 ? 0.5 * dt_pred / span : 0.0;
+    const double sign = cfg_.h_predict == HPredict::Reversed        ? -1.0
+                        : cfg_.h_predict == HPredict::NumberDensity ? 1.0
+                                                                    : 0.0;
+    for (int i = 0; i < n_; ++i) {
+      const double rate = div[i] + slope * (div[i] - divp[i]);
+      if (sign != 0) H[i] *= std::exp(std::min(0.2, std::max(-0.2, sign * rate * dt_pred / D)));
+      divp[i] = div[i];
+    }
+    PetscCall(parts_.restore(field::div_v_prev, &divp));
+    t_prev_eval_ = t_last_eval_;
+    t_last_eval_ = t;
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// Boundary (fixed) particles: no motion, no heating, no module rates.
+template <int D> PetscErrorCode Simulation<D>::hold_fixed(double *f, const HydroOutput &out) {
+  PetscFunctionBeginUser;
+  double *fx;
+  PetscCall(parts_.get(field::fixed, &fx));
+  for (int i = 0; i < n_; ++i)
+    if (fx[i] != 0.0) {
+      for (int a = 0; a < D; ++a) f[D * i + a] = 0.0, out.accel[D * i + a] = 0.0;
+      out.dudt[i] = 0.0;
+      for (size_t k = 0; k < state_fields_.size(); ++k) f[block(static_cast<int>(k)) + i] = 0.0;
+    }
+  PetscCall(parts_.restore(field::fixed, &fx));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 template <int D> PetscErrorCode Simulation<D>::evaluate(Vec U, Vec F, double t, int part) {
   PetscFunctionBeginUser;
-  if (part == 2) { // IMEX implicit part: the external gravity alone (no hydro evaluation)
-    const double *u, *H;
-    double *f, *fx, dt;
-    PetscCall(VecGetArrayRead(U, &u));
-    PetscCall(VecGetArray(F, &f));
-    PetscCall(VecSet(F, 0.0));
-    PetscCall(parts_.get(field::H, const_cast<double **>(&H)));
-    PetscCall(parts_.get(field::fixed, &fx));
-    body_force(u, f + D * n_, H, &dt);
-    for (int i = 0; i < n_; ++i)
-      if (fx[i] != 0.0)
-        for (int a = 0; a < D; ++a) f[D * n_ + D * i + a] = 0.0;
-    PetscCall(parts_.restore(field::fixed, &fx));
-    PetscCall(parts_.restore(field::H, const_cast<double **>(&H)));
-    PetscCall(VecRestoreArray(F, &f));
-    PetscCall(VecRestoreArrayRead(U, &u));
+  if (part == 2) { // IMEX implicit part: the external gravity alone
+    PetscCall(implicit_gravity(U, F));
     PetscFunctionReturn(PETSC_SUCCESS);
   }
   const double t0 = MPI_Wtime();
@@ -85,31 +139,7 @@ template <int D> PetscErrorCode Simulation<D>::evaluate(Vec U, Vec F, double t, 
   PetscCall(parts_.get(field::v_signal, &vsig));
   PetscCall(parts_.get(field::balsara, &bal));
   PetscCall(parts_.get(field::neighbours, &ngb));
-  // Predict the support radius from the last evaluation's compression rate (-sph_h_predict). The
-  // number-density relation (rho ~ H^-d, d ln rho/dt = -div v) gives dH/dt = +H div(v) / d, the
-  // default. `reversed` (dH/dt = -H div(v) / d, the sign this code used first) is kept to measure what a
-  // poor guess costs: far more particles fail the density pass's Newton check and take the robust path
-  // (timing.density_redo_fraction; docs/results.md). The guess only starts the check: every accepted
-  // H meets -sph_h_tolerance either way.
-  // The rate is taken at the middle of the interval, extrapolated from the last two evaluations.
-  const double dt_pred = t - t_last_eval_;
-  if (dt_pred != 0) {
-    double *divp;
-    PetscCall(parts_.get(field::div_v_prev, &divp));
-    const double span = t_last_eval_ - t_prev_eval_;
-    const double slope = span > 0 ? 0.5 * dt_pred / span : 0.0;
-    const double sign = cfg_.h_predict == HPredict::Reversed        ? -1.0
-                        : cfg_.h_predict == HPredict::NumberDensity ? 1.0
-                                                                    : 0.0;
-    for (int i = 0; i < n_; ++i) {
-      const double rate = div[i] + slope * (div[i] - divp[i]);
-      if (sign != 0) H[i] *= std::exp(std::min(0.2, std::max(-0.2, sign * rate * dt_pred / D)));
-      divp[i] = div[i];
-    }
-    PetscCall(parts_.restore(field::div_v_prev, &divp));
-    t_prev_eval_ = t_last_eval_;
-    t_last_eval_ = t;
-  }
+  PetscCall(predict_support_radii(t, H, div));
   HydroState in;
   in.n = n_;
   in.x = u;
@@ -170,12 +200,14 @@ template <int D> PetscErrorCode Simulation<D>::evaluate(Vec U, Vec F, double t, 
   if (!ierr) {
     // State blocks: Morris-Monaghan alpha is integrated as an ODE; the other switches and the
     // SPHENIX alpha_D are updated once per step (update_switches), so their rates are zero here.
-    for (size_t k = 0; k < state_fields_.size(); ++k) std::fill(f + block(static_cast<int>(k)), f + block(static_cast<int>(k)) + n_, 0.0);
+    for (size_t k = 0; k < state_fields_.size(); ++k)
+      std::fill(f + block(static_cast<int>(k)), f + block(static_cast<int>(k)) + n_, 0.0);
     if (const auto rate = switch_module(cfg_.av_switch).rate)
       for (int i = 0; i < n_; ++i) f[block(ia) + i] = rate(u[block(ia) + i], div[i], c[i], H[i], cfg_);
   }
   if (!ierr && body_) { // external gravity (not in the explicit part of an IMEX split)
-    if (part == 0) body_force(u, out.accel, H, &dt_body_);
+    if (part == 0)
+      body_force(u, out.accel, H, &dt_body_);
     else {
       std::vector<double> tmp(out.accel, out.accel + D * n_);
       body_force(u, tmp.data(), H, &dt_body_);
@@ -190,17 +222,7 @@ template <int D> PetscErrorCode Simulation<D>::evaluate(Vec U, Vec F, double t, 
   // Cullen-Dehnen's d(div v)/dt uses the divergence of the total acceleration (body forces too).
   if (!ierr && acc_prev && !(body_ && part != 0)) std::copy(out.accel, out.accel + D * n_, acc_prev);
   for (auto it = mods.rbegin(); it != mods.rend(); ++it) PetscCall(parts_.restore(it->first, &it->second));
-  if (!ierr && n_fixed_ > 0) { // boundary particles: no motion, no heating
-    double *fx;
-    PetscCall(parts_.get(field::fixed, &fx));
-    for (int i = 0; i < n_; ++i)
-      if (fx[i] != 0.0) {
-        for (int a = 0; a < D; ++a) f[D * i + a] = 0.0, out.accel[D * i + a] = 0.0;
-        out.dudt[i] = 0.0;
-        for (size_t k = 0; k < state_fields_.size(); ++k) f[block(static_cast<int>(k)) + i] = 0.0;
-      }
-    PetscCall(parts_.restore(field::fixed, &fx));
-  }
+  if (!ierr && n_fixed_ > 0) PetscCall(hold_fixed(f, out)); // boundary particles: no motion, no heating
   PetscCall(parts_.restore(field::neighbours, &ngb));
   PetscCall(parts_.restore(field::balsara, &bal));
   PetscCall(parts_.restore(field::v_signal, &vsig));

@@ -9,15 +9,18 @@ template <int D> PetscErrorCode Simulation<D>::check_particles(const std::vector
   long long bad = -1;
   const char *what = "";
   for (const ParticleInit &q : p) {
-    bool ok = std::isfinite(q.m) && q.m > 0 && std::isfinite(q.u) && q.u >= 0 && std::isfinite(q.H) && q.H > 0;
+    bool ok =
+        std::isfinite(q.m) && q.m > 0 && std::isfinite(q.u) && q.u >= 0 && std::isfinite(q.H) && q.H > 0;
     for (int a = 0; a < D; ++a) ok = ok && std::isfinite(q.x[a]) && std::isfinite(q.v[a]);
     for (int a = 0; a < D; ++a)
-      if ((!box_.periodic(a) || scene_.distributed()) && (q.x[a] < box_.lo[a] || q.x[a] > box_.hi(a))) ok = false;
+      if ((!box_.periodic(a) || scene_.distributed()) && (q.x[a] < box_.lo[a] || q.x[a] > box_.hi(a)))
+        ok = false;
     if (!ok) {
       bad = q.id;
-      what = !(std::isfinite(q.m) && q.m > 0) ? "mass" : !(std::isfinite(q.u) && q.u >= 0) ? "internal energy"
-             : !(std::isfinite(q.H) && q.H > 0)                                           ? "smoothing length"
-                                                                                           : "position (outside the box) or velocity";
+      what = !(std::isfinite(q.m) && q.m > 0)    ? "mass"
+             : !(std::isfinite(q.u) && q.u >= 0) ? "internal energy"
+             : !(std::isfinite(q.H) && q.H > 0)  ? "smoothing length"
+                                                 : "position (outside the box) or velocity";
       break;
     }
   }
@@ -73,7 +76,8 @@ template <int D> PetscErrorCode Simulation<D>::register_fields() {
     extra.push_back({field::alpha, 1}), extra.push_back({field::alpha_dt, 1});
     state_fields_.push_back(field::alpha);
   }
-  for (const SwitchModule::Field &f : sw.fields) extra.push_back({f.name, f.components > 0 ? f.components : D});
+  for (const SwitchModule::Field &f : sw.fields)
+    extra.push_back({f.name, f.components > 0 ? f.components : D});
   if (cfg_.ac_type == ACType::Sphenix) {
     for (const char *f : {field::alpha_diff, field::laplace_u, field::alpha_max_ngb}) extra.push_back({f, 1});
     state_fields_.push_back(field::alpha_diff);
@@ -105,17 +109,10 @@ template <int D> PetscErrorCode Simulation<D>::init_module_state() {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-template <int D> PetscErrorCode Simulation<D>::setup() {
+/// Pass 1 over the scene: the particle count and the largest support-radius guess, which sets the
+/// background cells and the first halo depth.
+template <int D> PetscErrorCode Simulation<D>::count_scene(double *hmax, long long *count) {
   PetscFunctionBeginUser;
-  wall_start_ = MPI_Wtime();
-  if (!cfg_.restart.empty()) {
-    PetscCall(restart_setup());
-    PetscFunctionReturn(PETSC_SUCCESS);
-  }
-  for (int a = 0; a < D; ++a)
-    PetscCheck(box_.length[a] > 0 && std::isfinite(box_.length[a]), comm_, PETSC_ERR_USER,
-               "the scene box has length %g along axis %d", box_.length[a], a);
-  // Pass 1: the largest support-radius guess sets the background cells and the first halo depth.
   // The count stops at what the ranks' memory can hold, so an impossible -scene_resolution is an
   // error here rather than an allocation that takes the machine down (or a count that never ends).
   double budget = rank_memory_budget(comm_), total_budget = budget;
@@ -123,13 +120,11 @@ template <int D> PetscErrorCode Simulation<D>::setup() {
   const double fit = (scene_.distributed() ? budget : total_budget) / kBytesPerParticle[D];
   const long long limit = cfg_.check_memory && fit < 9e18 ? static_cast<long long>(fit) : LLONG_MAX;
   struct TooMany {};
-  double hmax = 0;
-  long long count = 0;
   int over = 0;
   try {
     scene_.generate(cfg_, box_, [&](const ParticleInit &p) {
-      hmax = std::max(hmax, cfg_.h_max > 0 ? std::min(p.H, cfg_.h_max) : p.H); // as pass 2 caps it
-      if (++count > limit) throw TooMany{};
+      *hmax = std::max(*hmax, cfg_.h_max > 0 ? std::min(p.H, cfg_.h_max) : p.H); // as pass 2 caps it
+      if (++*count > limit) throw TooMany{};
     });
   } catch (const TooMany &) {
     over = 1;
@@ -146,21 +141,22 @@ template <int D> PetscErrorCode Simulation<D>::setup() {
       cfg_.resolution, fit * (scene_.distributed() ? size_ : 1), kBytesPerParticle[D] / 1e3, D,
       total_budget / 1e9);
   if (scene_.distributed()) { // each rank holds a share: the totals are global
-    double h = hmax;
-    long long c = count;
-    PetscCallMPI(MPI_Allreduce(&h, &hmax, 1, MPI_DOUBLE, MPI_MAX, comm_));
-    PetscCallMPI(MPI_Allreduce(&c, &count, 1, MPI_LONG_LONG, MPI_SUM, comm_));
+    double h = *hmax;
+    long long c = *count;
+    PetscCallMPI(MPI_Allreduce(&h, hmax, 1, MPI_DOUBLE, MPI_MAX, comm_));
+    PetscCallMPI(MPI_Allreduce(&c, count, 1, MPI_LONG_LONG, MPI_SUM, comm_));
   }
-  PetscCheck(count > 0, comm_, PETSC_ERR_USER, "the scene produced no particles (-scene_resolution %d)",
+  PetscCheck(*count > 0, comm_, PETSC_ERR_USER, "the scene produced no particles (-scene_resolution %d)",
              cfg_.resolution);
-  PetscCheck(hmax > 0 && std::isfinite(hmax), comm_, PETSC_ERR_USER,
-             "the initial support radius %g is not positive (check -sph_eta)", hmax);
-  cell_hint_ = hmax;
-  PetscCall(dom_.create(comm_, box_, D, cell_hint_, 1.1 * hmax * (1.0 + (size_ > 1 ? cfg_.halo_skin : 0.0))));
-  // Pass 2: keep the particles this rank owns.
+  PetscCheck(*hmax > 0 && std::isfinite(*hmax), comm_, PETSC_ERR_USER,
+             "the initial support radius %g is not positive (check -sph_eta)", *hmax);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// Pass 2 over the scene: the particles this rank owns, with -sph_h_max and -scene_jitter applied.
+template <int D> void Simulation<D>::own_particles(std::vector<ParticleInit> *mine) {
   // File input is checked as read (a box that does not contain the particles is an error);
   // generated scenes may place particles on periodic images, which are wrapped.
-  std::vector<ParticleInit> mine;
   // -scene_jitter: every free particle moves by a uniform amount in [-1, 1] x jitter / resolution per
   // axis, a function of the seed, its ID and the axis only (the same on any number of ranks); a
   // displacement across a wall is mirrored back inside.
@@ -191,53 +187,30 @@ template <int D> PetscErrorCode Simulation<D>::setup() {
           if (y < 0) y += box_.length[a];
           q.x[a] = box_.lo[a] + y;
         }
-    if (scene_.distributed() || dom_.owner(q.x) == rank_) mine.push_back(q);
+    if (scene_.distributed() || dom_.owner(q.x) == rank_) mine->push_back(q);
   });
-  PetscCall(check_particles(mine));
-  if (scene_.distributed())
-    for (ParticleInit &q : mine)
-      for (int a = 0; a < D; ++a)
-        if (box_.periodic(a) && q.x[a] >= box_.hi(a)) q.x[a] = box_.lo[a]; // x == L maps to 0
-  long long nf = 0;
-  for (const ParticleInit &p : mine) nf += p.fixed;
-  PetscCallMPI(MPI_Allreduce(&nf, &n_fixed_, 1, MPI_LONG_LONG, MPI_SUM, comm_));
-  PetscCall(register_fields());
-  PetscCall(parts_.append(mine));
-  PetscCall(init_module_state());
-  PetscCall(parts_.global_size(&n_total_));
-  PetscCheck(n_total_ == count, comm_, PETSC_ERR_PLIB, "lost particles while distributing the initial condition");
-  hydro_.set_r_cut(1.1 * hmax);
-  if (scene_.distributed() && size_ > 1) PetscCall(parts_.migrate(dom_));
-  if (size_ > 1) { // start from a balanced decomposition
-    PetscCall(balanced_domain());
-    PetscCall(parts_.migrate(dom_));
-  }
-  PetscCall(parts_.sort_by_cell(dom_));
-  PetscCall(Domain::imbalance(comm_, parts_.local_size(), &imbalance_));
-  imbalance_max_ = imbalance_;
-  t_ = 0;
-  t_end_ = cfg_.t_end;
-  body_ = cfg_.gravity != Gravity::None;
-  PetscCall(create_state());
-  PetscCall(VecDuplicate(U_, &F_));
-  if (cfg_.ii) {
-    ii_ = std::make_unique<IISolver<D>>(comm_, cfg_, hydro_);
-    PetscCall(ii_->create());
-  }
-  PetscCall(evaluate(U_, F_, t_));
-  {
-    // -sph_h_max below what the initial state needs leaves particles short of their neighbours (their
-    // density from fewer, the step set by the capped H): said once, as the bound may be meant for a few
-    // outliers of an IC file.
-    long long capped = hydro_.stats().h_capped, all;
-    PetscCallMPI(MPI_Allreduce(&capped, &all, 1, MPI_LONG_LONG, MPI_SUM, comm_));
-    if (all > 0)
-      PetscCall(
-          PetscPrintf(comm_,
-                      "sph: warning: -sph_h_max %g holds %lld of %lld particles of the initial state below "
-                      "their neighbour target\n",
-                      cfg_.h_max, all, static_cast<long long>(n_total_)));
-  }
+}
+
+/// -sph_h_max below what the initial state needs leaves particles short of their neighbours (their
+/// density from fewer, the step set by the capped H): said once, as the bound may be meant for a few
+/// outliers of an IC file.
+template <int D> PetscErrorCode Simulation<D>::warn_h_capped() {
+  PetscFunctionBeginUser;
+  long long capped = hydro_.stats().h_capped, all;
+  PetscCallMPI(MPI_Allreduce(&capped, &all, 1, MPI_LONG_LONG, MPI_SUM, comm_));
+  if (all > 0)
+    PetscCall(
+        PetscPrintf(comm_,
+                    "sph: warning: -sph_h_max %g holds %lld of %lld particles of the initial state below "
+                    "their neighbour target\n",
+                    cfg_.h_max, all, static_cast<long long>(n_total_)));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// Velocities the initial state derives: the velocity separation's particle velocities, and the
+/// rotation equilibrium of a disc in a point-mass potential.
+template <int D> PetscErrorCode Simulation<D>::initial_velocities() {
+  PetscFunctionBeginUser;
   if (cfg_.ii) {
     // The scene's velocities are the fluid velocity u: the particle velocities V follow from the
     // solve at the converged support radii (filter form: V for the first drift and the snapshot;
@@ -255,7 +228,8 @@ template <int D> PetscErrorCode Simulation<D>::setup() {
     }
     PetscCall(unpack());
   }
-  if (D == 2 && cfg_.gravity == Gravity::Point && scene_.rotation_equilibrium() && cfg_.rotation_equilibrium) {
+  if (D == 2 && cfg_.gravity == Gravity::Point && scene_.rotation_equilibrium() &&
+      cfg_.rotation_equilibrium) {
     // v_phi from the measured radial acceleration (twice: the viscosity sees the new velocities).
     for (int pass = 0; pass < 2; ++pass) {
       double *u;
@@ -276,6 +250,62 @@ template <int D> PetscErrorCode Simulation<D>::setup() {
     }
     PetscCall(unpack());
   }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D> PetscErrorCode Simulation<D>::setup() {
+  PetscFunctionBeginUser;
+  wall_start_ = MPI_Wtime();
+  if (!cfg_.restart.empty()) {
+    PetscCall(restart_setup());
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+  for (int a = 0; a < D; ++a)
+    PetscCheck(box_.length[a] > 0 && std::isfinite(box_.length[a]), comm_, PETSC_ERR_USER,
+               "the scene box has length %g along axis %d", box_.length[a], a);
+  double hmax = 0;
+  long long count = 0;
+  PetscCall(count_scene(&hmax, &count));
+  cell_hint_ = hmax;
+  PetscCall(dom_.create(comm_, box_, D, cell_hint_, 1.1 * hmax * (1.0 + (size_ > 1 ? cfg_.halo_skin : 0.0))));
+  // Pass 2: keep the particles this rank owns.
+  std::vector<ParticleInit> mine;
+  own_particles(&mine);
+  PetscCall(check_particles(mine));
+  if (scene_.distributed())
+    for (ParticleInit &q : mine)
+      for (int a = 0; a < D; ++a)
+        if (box_.periodic(a) && q.x[a] >= box_.hi(a)) q.x[a] = box_.lo[a]; // x == L maps to 0
+  long long nf = 0;
+  for (const ParticleInit &p : mine) nf += p.fixed;
+  PetscCallMPI(MPI_Allreduce(&nf, &n_fixed_, 1, MPI_LONG_LONG, MPI_SUM, comm_));
+  PetscCall(register_fields());
+  PetscCall(parts_.append(mine));
+  PetscCall(init_module_state());
+  PetscCall(parts_.global_size(&n_total_));
+  PetscCheck(n_total_ == count, comm_, PETSC_ERR_PLIB,
+             "lost particles while distributing the initial condition");
+  hydro_.set_r_cut(1.1 * hmax);
+  if (scene_.distributed() && size_ > 1) PetscCall(parts_.migrate(dom_));
+  if (size_ > 1) { // start from a balanced decomposition
+    PetscCall(balanced_domain());
+    PetscCall(parts_.migrate(dom_));
+  }
+  PetscCall(parts_.sort_by_cell(dom_));
+  PetscCall(Domain::imbalance(comm_, parts_.local_size(), &imbalance_));
+  imbalance_max_ = imbalance_;
+  t_ = 0;
+  t_end_ = cfg_.t_end;
+  body_ = cfg_.gravity != Gravity::None;
+  PetscCall(create_state());
+  PetscCall(VecDuplicate(U_, &F_));
+  if (cfg_.ii) {
+    ii_ = std::make_unique<IISolver<D>>(comm_, cfg_, hydro_);
+    PetscCall(ii_->create());
+  }
+  PetscCall(evaluate(U_, F_, t_));
+  PetscCall(warn_h_capped());
+  PetscCall(initial_velocities());
   PetscCall(totals(&initial_));
   PetscCall(measure_tolerance_scales());
   dt_ = hydro_.stats().dt_cfl;
@@ -359,7 +389,8 @@ template <int D> PetscErrorCode Simulation<D>::balanced_domain() {
       local[c] += 1.0;
     }
     hist[a].resize(local.size());
-    PetscCallMPI(MPI_Allreduce(local.data(), hist[a].data(), static_cast<int>(local.size()), MPI_DOUBLE, MPI_SUM, comm_));
+    PetscCallMPI(MPI_Allreduce(local.data(), hist[a].data(), static_cast<int>(local.size()), MPI_DOUBLE,
+                               MPI_SUM, comm_));
   }
   PetscCall(parts_.restore(field::coordinates, &x));
   // Keep a margin over the current halo depth where the grid allows it; otherwise stay put.

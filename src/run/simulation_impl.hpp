@@ -115,6 +115,10 @@ public:
     if (F_) VecDestroy(&F_);
   }
   PetscErrorCode setup();
+  PetscErrorCode count_scene(double *hmax, long long *count);
+  void own_particles(std::vector<ParticleInit> *mine);
+  PetscErrorCode warn_h_capped();
+  PetscErrorCode initial_velocities();
   PetscErrorCode run();
   PetscErrorCode bench();
 
@@ -130,6 +134,9 @@ private:
   }
   /// part: 0 everything, 1 all but the external gravity, 2 the external gravity only (IMEX split).
   PetscErrorCode evaluate(Vec U, Vec F, double t, int part = 0);
+  PetscErrorCode implicit_gravity(Vec U, Vec F);
+  PetscErrorCode predict_support_radii(double t, double *H, const double *div);
+  PetscErrorCode hold_fixed(double *f, const HydroOutput &out);
   /// External gravity: adds its accelerations for positions x (owned particles), returns the
   /// force time-step bound of the total accelerations.
   void body_force(const double *x, double *acc, const double *H, double *dt_bound) const;
