@@ -4,61 +4,13 @@
 namespace sph {
 namespace run_detail {
 
-/// -restart snap.h5: the particles, module state, decomposition and loop scalars of the stored
-/// run. On the rank count it was written with, each rank takes back its own slice in its own
-/// order on the stored decomposition, so the run continues bitwise; on another count the slices
-/// are redistributed (round-off level differences from the changed summation order).
-template <int D> PetscErrorCode Simulation<D>::restart_setup() {
+/// The restart's particles, this rank's rows [start, start + count): the state from /PartType0 (or
+/// its double copy), support radii, module state and kdk's cache from /RestartState/Particles.
+template <int D>
+PetscErrorCode Simulation<D>::read_restart_particles(const SnapshotReader &r, long long start,
+                                                     long long count) {
   PetscFunctionBeginUser;
-  const std::string &path = cfg_.restart;
-  SnapshotReader r;
-  PetscCheck(r.open(path, "-restart"), comm_, PETSC_ERR_FILE_OPEN, "%s", r.problem().c_str());
   const std::string rs = "/RestartState", rp = "/RestartState/Particles/";
-  PetscCheck(r.has_attr(rs, "Ranks") && r.exists(rp + field::H), comm_, PETSC_ERR_FILE_UNEXPECTED,
-             "-restart %s: not a restartable snapshot of this code (no /RestartState)", path.c_str());
-  const int fdim = static_cast<int>(r.attr("/Header", "Dimension", 0));
-  PetscCheck(fdim == D, comm_, PETSC_ERR_USER, "-restart %s: the snapshot holds a %d-D run, this run is %d-D",
-             path.c_str(), fdim, D);
-  const long long ntot = r.rows("/PartType0/Coordinates");
-  PetscCheck(ntot > 0 && r.rows(rp + field::H) == ntot, comm_, PETSC_ERR_FILE_UNEXPECTED,
-             "-restart %s: /PartType0 and /RestartState/Particles disagree on the particle count", path.c_str());
-  {
-    const std::vector<double> fbox = r.attrs("/Header", "BoxSize");
-    for (int a = 0; a < D; ++a)
-      PetscCheck(static_cast<int>(fbox.size()) > a && std::fabs(fbox[a] - box_.length[a]) <= 1e-12 * box_.length[a],
-                 comm_, PETSC_ERR_USER,
-                 "-restart %s: the snapshot's box (%g along axis %d) is not this scene's box (%g): the scene "
-                 "options differ",
-                 path.c_str(), static_cast<int>(fbox.size()) > a ? fbox[a] : 0.0, a, box_.length[a]);
-  }
-  const int ranks = static_cast<int>(r.attr(rs, "Ranks", 0));
-  const std::vector<long long> counts = r.int_attr(rs, "RankCounts");
-  const bool same = ranks == size_ && static_cast<int>(counts.size()) == size_;
-  long long start = ntot * rank_ / size_, count = ntot * (rank_ + 1) / size_ - start;
-  if (same) {
-    start = 0;
-    for (int q = 0; q < rank_; ++q) start += counts[q];
-    count = counts[rank_];
-  }
-  cell_hint_ = r.attr(rs, "CellHint", 0);
-  const double r_cut = r.attr(rs, "RCut", 0);
-  PetscCheck(cell_hint_ > 0 && r_cut > 0, comm_, PETSC_ERR_FILE_UNEXPECTED, "-restart %s: incomplete /RestartState",
-             path.c_str());
-  if (same) {
-    int cells[3], procs[3];
-    const std::vector<long long> c = r.int_attr(rs, "Cells"), p = r.int_attr(rs, "ProcessGrid");
-    std::array<std::vector<PetscInt>, 3> own;
-    for (int a = 0; a < 3; ++a) {
-      cells[a] = static_cast<int>(c.at(a)), procs[a] = static_cast<int>(p.at(a));
-      const std::vector<long long> o = r.int_attr(rs, (std::string("Ownership") + "XYZ"[a]).c_str());
-      own[a].assign(o.begin(), o.end());
-    }
-    PetscCall(dom_.create_fixed(comm_, box_, D, cells, procs, own));
-  } else {
-    PetscCall(dom_.create(comm_, box_, D, cell_hint_, r_cut * (1.0 + (size_ > 1 ? cfg_.halo_skin : 0.0))));
-  }
-  // Particles: state from /PartType0 (or its double copy), support radii and module state from
-  // /RestartState/Particles.
   auto source = [&](const char *restart_name, const char *name) {
     return r.exists(rp + restart_name) ? rp + restart_name : std::string("/PartType0/") + name;
   };
@@ -110,20 +62,13 @@ template <int D> PetscErrorCode Simulation<D>::restart_setup() {
     PetscCall(parts_.restore(field::du_dt, &du));
     PetscCall(parts_.restore(field::accel, &acc));
   }
-  PetscCall(parts_.global_size(&n_total_));
-  PetscCheck(n_total_ == ntot, comm_, PETSC_ERR_PLIB, "lost particles while reading %s", path.c_str());
-  if (!same) {
-    if (size_ > 1) {
-      PetscCall(parts_.migrate(dom_));
-      hydro_.set_r_cut(r_cut);
-      PetscCall(balanced_domain());
-      PetscCall(parts_.migrate(dom_));
-    }
-    PetscCall(parts_.sort_by_cell(dom_));
-  }
-  PetscCall(Domain::imbalance(comm_, parts_.local_size(), &imbalance_));
-  imbalance_max_ = std::max(imbalance_, r.attr(rs, "ImbalanceMax", imbalance_));
-  // Loop scalars and what the last evaluation left for the next step.
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// The restart's loop scalars and what the last evaluation left for the next step.
+template <int D> PetscErrorCode Simulation<D>::read_restart_scalars(const SnapshotReader &r, double r_cut) {
+  PetscFunctionBeginUser;
+  const std::string rs = "/RestartState";
   t_ = r.attr(rs, "Time", 0);
   dt_ = r.attr(rs, "TimeStep", 0);
   step_ = static_cast<long long>(r.attr(rs, "Step", 0));
@@ -170,6 +115,79 @@ template <int D> PetscErrorCode Simulation<D>::restart_setup() {
   ambient_tension_max_ = r.attr(rs, "AmbientTensionMax", 0);
   ambient_tension_time_ = r.attr(rs, "AmbientTensionTime", -1);
   rhs_evals_ = static_cast<long long>(r.attr(rs, "RHSEvaluations", 0));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// -restart snap.h5: the particles, module state, decomposition and loop scalars of the stored
+/// run. On the rank count it was written with, each rank takes back its own slice in its own
+/// order on the stored decomposition, so the run continues bitwise; on another count the slices
+/// are redistributed (round-off level differences from the changed summation order).
+template <int D> PetscErrorCode Simulation<D>::restart_setup() {
+  PetscFunctionBeginUser;
+  const std::string &path = cfg_.restart;
+  SnapshotReader r;
+  PetscCheck(r.open(path, "-restart"), comm_, PETSC_ERR_FILE_OPEN, "%s", r.problem().c_str());
+  const std::string rs = "/RestartState", rp = "/RestartState/Particles/";
+  PetscCheck(r.has_attr(rs, "Ranks") && r.exists(rp + field::H), comm_, PETSC_ERR_FILE_UNEXPECTED,
+             "-restart %s: not a restartable snapshot of this code (no /RestartState)", path.c_str());
+  const int fdim = static_cast<int>(r.attr("/Header", "Dimension", 0));
+  PetscCheck(fdim == D, comm_, PETSC_ERR_USER, "-restart %s: the snapshot holds a %d-D run, this run is %d-D",
+             path.c_str(), fdim, D);
+  const long long ntot = r.rows("/PartType0/Coordinates");
+  PetscCheck(ntot > 0 && r.rows(rp + field::H) == ntot, comm_, PETSC_ERR_FILE_UNEXPECTED,
+             "-restart %s: /PartType0 and /RestartState/Particles disagree on the particle count",
+             path.c_str());
+  {
+    const std::vector<double> fbox = r.attrs("/Header", "BoxSize");
+    for (int a = 0; a < D; ++a)
+      PetscCheck(static_cast<int>(fbox.size()) > a &&
+                     std::fabs(fbox[a] - box_.length[a]) <= 1e-12 * box_.length[a],
+                 comm_, PETSC_ERR_USER,
+                 "-restart %s: the snapshot's box (%g along axis %d) is not this scene's box (%g): the scene "
+                 "options differ",
+                 path.c_str(), static_cast<int>(fbox.size()) > a ? fbox[a] : 0.0, a, box_.length[a]);
+  }
+  const int ranks = static_cast<int>(r.attr(rs, "Ranks", 0));
+  const std::vector<long long> counts = r.int_attr(rs, "RankCounts");
+  const bool same = ranks == size_ && static_cast<int>(counts.size()) == size_;
+  long long start = ntot * rank_ / size_, count = ntot * (rank_ + 1) / size_ - start;
+  if (same) {
+    start = 0;
+    for (int q = 0; q < rank_; ++q) start += counts[q];
+    count = counts[rank_];
+  }
+  cell_hint_ = r.attr(rs, "CellHint", 0);
+  const double r_cut = r.attr(rs, "RCut", 0);
+  PetscCheck(cell_hint_ > 0 && r_cut > 0, comm_, PETSC_ERR_FILE_UNEXPECTED,
+             "-restart %s: incomplete /RestartState", path.c_str());
+  if (same) {
+    int cells[3], procs[3];
+    const std::vector<long long> c = r.int_attr(rs, "Cells"), p = r.int_attr(rs, "ProcessGrid");
+    std::array<std::vector<PetscInt>, 3> own;
+    for (int a = 0; a < 3; ++a) {
+      cells[a] = static_cast<int>(c.at(a)), procs[a] = static_cast<int>(p.at(a));
+      const std::vector<long long> o = r.int_attr(rs, (std::string("Ownership") + "XYZ"[a]).c_str());
+      own[a].assign(o.begin(), o.end());
+    }
+    PetscCall(dom_.create_fixed(comm_, box_, D, cells, procs, own));
+  } else {
+    PetscCall(dom_.create(comm_, box_, D, cell_hint_, r_cut * (1.0 + (size_ > 1 ? cfg_.halo_skin : 0.0))));
+  }
+  PetscCall(read_restart_particles(r, start, count));
+  PetscCall(parts_.global_size(&n_total_));
+  PetscCheck(n_total_ == ntot, comm_, PETSC_ERR_PLIB, "lost particles while reading %s", path.c_str());
+  if (!same) {
+    if (size_ > 1) {
+      PetscCall(parts_.migrate(dom_));
+      hydro_.set_r_cut(r_cut);
+      PetscCall(balanced_domain());
+      PetscCall(parts_.migrate(dom_));
+    }
+    PetscCall(parts_.sort_by_cell(dom_));
+  }
+  PetscCall(Domain::imbalance(comm_, parts_.local_size(), &imbalance_));
+  imbalance_max_ = std::max(imbalance_, r.attr(rs, "ImbalanceMax", imbalance_));
+  PetscCall(read_restart_scalars(r, r_cut));
   PetscCall(create_state());
   PetscCall(VecDuplicate(U_, &F_));
   if (cfg_.ii) {
@@ -180,7 +198,8 @@ template <int D> PetscErrorCode Simulation<D>::restart_setup() {
   restarted_ = true;
   wall_setup_ = MPI_Wtime() - wall_start_;
   PetscCall(PetscPrintf(comm_, "restart: %s at t = %.6g, step %lld (%s)\n", path.c_str(), t_, step_,
-                        same ? "same ranks: stored decomposition and order" : "redistributed over a new rank count"));
+                        same ? "same ranks: stored decomposition and order"
+                             : "redistributed over a new rank count"));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -248,7 +267,8 @@ template <int D> PetscErrorCode Simulation<D>::install_kdk_cache() {
   std::copy(v, v + D * n_, f);
   std::copy(acc, acc + D * n_, f + D * n_);
   std::copy(du, du + n_, f + 2 * D * n_);
-  for (size_t k = 0; k < state_fields_.size(); ++k) std::fill(f + block(static_cast<int>(k)), f + block(static_cast<int>(k)) + n_, 0.0);
+  for (size_t k = 0; k < state_fields_.size(); ++k)
+    std::fill(f + block(static_cast<int>(k)), f + block(static_cast<int>(k)) + n_, 0.0);
   if (parts_.has(field::alpha_dt)) {
     double *ad;
     PetscCall(parts_.get(field::alpha_dt, &ad));

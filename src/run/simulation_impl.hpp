@@ -204,6 +204,8 @@ private:
   PetscErrorCode register_fields();
   PetscErrorCode init_module_state();
   PetscErrorCode restart_setup();
+  PetscErrorCode read_restart_particles(const SnapshotReader &r, long long start, long long count);
+  PetscErrorCode read_restart_scalars(const SnapshotReader &r, double r_cut);
   PetscErrorCode restart_timeseries();
   /// kdk's cached end-of-step derivative: into the swarm (accel, du_dt, alpha_dt) before the
   /// particles are reorganised, and from there into the (new) TS.
