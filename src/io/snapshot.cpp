@@ -69,9 +69,12 @@ SnapshotReader::~SnapshotReader() {
 bool SnapshotReader::open(const std::string &path, const std::string &option) {
   QuietH5 quiet;
   struct stat st;
-  if (path.empty()) problem_ = option + ": needs a file name";
-  else if (stat(path.c_str(), &st) != 0) problem_ = option + " " + path + ": no such file";
-  else if (H5Fis_hdf5(path.c_str()) <= 0) problem_ = option + " " + path + ": not an HDF5 file";
+  if (path.empty())
+    problem_ = option + ": needs a file name";
+  else if (stat(path.c_str(), &st) != 0)
+    problem_ = option + " " + path + ": no such file";
+  else if (H5Fis_hdf5(path.c_str()) <= 0)
+    problem_ = option + " " + path + ": not an HDF5 file";
   else {
     file_ = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
     if (file_ < 0) problem_ = option + " " + path + ": cannot open";
@@ -103,7 +106,8 @@ double SnapshotReader::attr(const std::string &group, const char *name, double f
 namespace {
 
 /// Every value of a numeric attribute, converted to T by HDF5 (empty if absent).
-template <class T> std::vector<T> read_attr(hid_t file, const std::string &group, const char *name, hid_t type) {
+template <class T>
+std::vector<T> read_attr(hid_t file, const std::string &group, const char *name, hid_t type) {
   hid_t a = H5Aopen_by_name(file, group.c_str(), name, H5P_DEFAULT, H5P_DEFAULT);
   hid_t sp = H5Aget_space(a);
   std::vector<T> v(static_cast<size_t>(std::max<hssize_t>(1, H5Sget_simple_extent_npoints(sp))));
@@ -125,7 +129,8 @@ std::vector<long long> SnapshotReader::int_attr(const std::string &group, const 
   return read_attr<long long>(static_cast<hid_t>(file_), group, name, H5T_NATIVE_LLONG);
 }
 
-std::vector<std::pair<std::string, std::string>> SnapshotReader::string_attrs(const std::string &group) const {
+std::vector<std::pair<std::string, std::string>>
+SnapshotReader::string_attrs(const std::string &group) const {
   std::vector<std::pair<std::string, std::string>> out;
   if (!exists(group)) return out;
   hid_t g = H5Gopen2(static_cast<hid_t>(file_), group.c_str(), H5P_DEFAULT);
@@ -181,7 +186,8 @@ void SnapshotReader::read_rows(const std::string &dataset, long long start, long
   H5Dclose(ds);
   out.assign(static_cast<size_t>(count) * ncol_out, 0.0);
   for (long long i = 0; i < count; ++i)
-    for (int c = 0; c < ncol_out && c < static_cast<int>(ncol); ++c) out[i * ncol_out + c] = buf[i * ncol + c];
+    for (int c = 0; c < ncol_out && c < static_cast<int>(ncol); ++c)
+      out[i * ncol_out + c] = buf[i * ncol + c];
 }
 
 void SnapshotReader::read_ints(const std::string &dataset, long long start, long long count,
@@ -208,8 +214,8 @@ PetscErrorCode import_restart_options(MPI_Comm comm) {
   SnapshotReader r;
   PetscCheck(r.open(path, "-restart"), comm, PETSC_ERR_FILE_OPEN, "%s", r.problem().c_str());
   PetscCheck(r.has_attr("/RestartState", "Ranks") && r.exists("/RuntimePars") && r.exists("/PartType0"), comm,
-             PETSC_ERR_FILE_UNEXPECTED, "-restart %s: not a restartable snapshot of this code (no /RestartState)",
-             path);
+             PETSC_ERR_FILE_UNEXPECTED,
+             "-restart %s: not a restartable snapshot of this code (no /RestartState)", path);
   const int dim = static_cast<int>(r.attr("/Header", "Dimension", 0));
   PetscInt want = dim;
   PetscBool given = PETSC_FALSE;
@@ -221,7 +227,8 @@ PetscErrorCode import_restart_options(MPI_Comm comm) {
     const std::string name = "-" + kv.first;
     PetscBool has;
     PetscCall(PetscOptionsHasName(nullptr, nullptr, name.c_str(), &has));
-    if (!has) PetscCall(PetscOptionsSetValue(nullptr, name.c_str(), kv.second.empty() ? nullptr : kv.second.c_str()));
+    if (!has)
+      PetscCall(PetscOptionsSetValue(nullptr, name.c_str(), kv.second.empty() ? nullptr : kv.second.c_str()));
   }
   PetscBool has_dim;
   PetscCall(PetscOptionsHasName(nullptr, nullptr, "-dim", &has_dim));
@@ -249,8 +256,104 @@ std::vector<std::pair<std::string, std::string>> options_as_pairs() {
   return out;
 }
 
-PetscErrorCode write_snapshot(MPI_Comm comm, const std::string &path, const SnapshotHeader &header, int n_local,
-                              const std::vector<SnapshotField> &fields, const std::int64_t *ids,
+namespace {
+
+/// /Header (GADGET/SWIFT attributes), /Code, /Units, /Parameters, /RuntimePars and /RestartState.
+void write_header_groups(hid_t file, const SnapshotHeader &header, long long ntot, bool single) {
+  hid_t g = H5Gcreate2(file, "Header", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  long long this_file[6] = {ntot, 0, 0, 0, 0, 0};
+  unsigned int total[6] = {static_cast<unsigned int>(ntot & 0xffffffffu), 0, 0, 0, 0, 0};
+  unsigned int high[6] = {static_cast<unsigned int>(ntot >> 32), 0, 0, 0, 0, 0};
+  double mass_table[6] = {0, 0, 0, 0, 0, 0};
+  const int one = 1, zero = 0;
+  const double zero_d = 0;
+  write_attr(g, "Time", H5T_NATIVE_DOUBLE, 1, &header.time);
+  write_attr(g, "Redshift", H5T_NATIVE_DOUBLE, 1, &zero_d);
+  write_attr(g, "BoxSize", H5T_NATIVE_DOUBLE, 3, header.box);
+  write_attr(g, "BoxOrigin", H5T_NATIVE_DOUBLE, 3, header.origin);
+  write_attr(g, "Dimension", H5T_NATIVE_INT, 1, &header.dim);
+  write_attr(g, "NumPart_ThisFile", H5T_NATIVE_LLONG, 6, this_file);
+  write_attr(g, "NumPart_Total", H5T_NATIVE_UINT, 6, total);
+  write_attr(g, "NumPart_Total_HighWord", H5T_NATIVE_UINT, 6, high);
+  write_attr(g, "MassTable", H5T_NATIVE_DOUBLE, 6, mass_table);
+  write_attr(g, "NumFilesPerSnapshot", H5T_NATIVE_INT, 1, &one);
+  write_attr(g, "Flag_Entropy_ICs", H5T_NATIVE_INT, 1, &zero);
+  write_attr(g, "Flag_Cooling", H5T_NATIVE_INT, 1, &zero);
+  write_attr(g, "Flag_Sfr", H5T_NATIVE_INT, 1, &zero);
+  write_attr(g, "Flag_Feedback", H5T_NATIVE_INT, 1, &zero);
+  write_attr(g, "Flag_StellarAge", H5T_NATIVE_INT, 1, &zero);
+  write_attr(g, "Flag_Metals", H5T_NATIVE_INT, 1, &zero);
+  write_attr(g, "Flag_DoublePrecision", H5T_NATIVE_INT, 1, single ? &zero : &one);
+  write_string_attr(g, "Scene", header.scene);
+  H5Gclose(g);
+  g = H5Gcreate2(file, "Code", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  write_string_attr(g, "Code", "sph");
+  write_string_attr(g, "Version", kVersion);
+  write_string_attr(g, "Git Revision", kGitHash);
+  for (const auto &lv : library_versions()) write_string_attr(g, (lv.first + " version").c_str(), lv.second);
+  H5Gclose(g);
+  g = H5Gcreate2(file, "Units", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  const double unit = 1.0;
+  for (const char *u : {"Unit length in cgs (U_L)", "Unit mass in cgs (U_M)", "Unit time in cgs (U_t)",
+                        "Unit current in cgs (U_I)", "Unit temperature in cgs (U_T)"})
+    write_attr(g, u, H5T_NATIVE_DOUBLE, 1, &unit);
+  H5Gclose(g);
+  g = H5Gcreate2(file, "Parameters", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  for (const auto &kv : header.parameters) write_string_attr(g, kv.first.c_str(), kv.second);
+  H5Gclose(g);
+  g = H5Gcreate2(file, "RuntimePars", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  for (const auto &kv : header.runtime_pars) write_string_attr(g, kv.first.c_str(), kv.second);
+  H5Gclose(g);
+  g = H5Gcreate2(file, "RestartState", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  write_attr(g, "Time", H5T_NATIVE_DOUBLE, 1, &header.time);
+  write_attr(g, "TimeStep", H5T_NATIVE_DOUBLE, 1, &header.dt);
+  write_attr(g, "Step", H5T_NATIVE_LLONG, 1, &header.step);
+  for (const auto &kv : header.state) write_attr(g, kv.first.c_str(), H5T_NATIVE_DOUBLE, 1, &kv.second);
+  for (const auto &kv : header.int_state)
+    write_attr(g, kv.first.c_str(), H5T_NATIVE_LLONG, std::max<hsize_t>(1, kv.second.size()),
+               kv.second.data());
+  H5Gclose(g);
+}
+
+/// The XDMF sidecar of a snapshot: Polyvertex topology, 3-component geometry, one attribute per dataset.
+PetscErrorCode write_xdmf(const std::string &path, double time, const std::vector<SnapshotField> &fields,
+                          long long ntot, bool single) {
+  PetscFunctionBeginUser;
+  const std::string h5name = path.substr(path.find_last_of('/') + 1);
+  const char *prec = single ? "4" : "8";
+  std::ostringstream x;
+  x.precision(17);
+  x << "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n<Xdmf Version=\"2.0\">\n <Domain>\n"
+    << "  <Grid Name=\"PartType0\" GridType=\"Uniform\">\n   <Time Value=\"" << time << "\"/>\n"
+    << "   <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << ntot << "\"/>\n"
+    << "   <Geometry GeometryType=\"XYZ\">\n    <DataItem Dimensions=\"" << ntot
+    << " 3\" NumberType=\"Float\" Precision=\"" << prec << "\" Format=\"HDF\">" << h5name
+    << ":/PartType0/Coordinates</DataItem>\n   </Geometry>\n";
+  for (const SnapshotField &f : fields) {
+    if (f.name == "Coordinates" || f.restart) continue;
+    const bool vector = f.vector;
+    x << "   <Attribute Name=\"" << f.name << "\" AttributeType=\"" << (vector ? "Vector" : "Scalar")
+      << "\" Center=\"Node\">\n    <DataItem Dimensions=\"" << ntot << (vector ? " 3" : "")
+      << "\" NumberType=\"Float\" Precision=\"" << prec << "\" Format=\"HDF\">" << h5name << ":/PartType0/"
+      << f.name << "</DataItem>\n   </Attribute>\n";
+  }
+  x << "   <Attribute Name=\"ParticleIDs\" AttributeType=\"Scalar\" Center=\"Node\">\n    <DataItem "
+       "Dimensions=\""
+    << ntot << "\" NumberType=\"Int\" Precision=\"8\" Format=\"HDF\">" << h5name
+    << ":/PartType0/ParticleIDs</DataItem>\n   </Attribute>\n  </Grid>\n </Domain>\n</Xdmf>\n";
+  const std::string xmf = path.substr(0, path.size() - 3) + ".xmf";
+  std::ofstream out(xmf + ".tmp");
+  out << x.str();
+  out.close();
+  PetscCheck(out.good() && std::rename((xmf + ".tmp").c_str(), xmf.c_str()) == 0, PETSC_COMM_SELF,
+             PETSC_ERR_FILE_WRITE, "cannot write %s", xmf.c_str());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace
+
+PetscErrorCode write_snapshot(MPI_Comm comm, const std::string &path, const SnapshotHeader &header,
+                              int n_local, const std::vector<SnapshotField> &fields, const std::int64_t *ids,
                               const SnapshotFormat &format, double *bytes_written) {
   PetscFunctionBeginUser;
   const bool single = format.single;
@@ -268,62 +371,7 @@ PetscErrorCode write_snapshot(MPI_Comm comm, const std::string &path, const Snap
   H5Pclose(fapl);
   PetscCall(h5check(comm, file, "create the file", tmp));
 
-  // /Header (GADGET/SWIFT attributes), /Code, /Units, /Parameters, /RestartState
-  {
-    hid_t g = H5Gcreate2(file, "Header", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    long long this_file[6] = {ntot, 0, 0, 0, 0, 0};
-    unsigned int total[6] = {static_cast<unsigned int>(ntot & 0xffffffffu), 0, 0, 0, 0, 0};
-    unsigned int high[6] = {static_cast<unsigned int>(ntot >> 32), 0, 0, 0, 0, 0};
-    double mass_table[6] = {0, 0, 0, 0, 0, 0};
-    const int one = 1, zero = 0;
-    const double zero_d = 0;
-    write_attr(g, "Time", H5T_NATIVE_DOUBLE, 1, &header.time);
-    write_attr(g, "Redshift", H5T_NATIVE_DOUBLE, 1, &zero_d);
-    write_attr(g, "BoxSize", H5T_NATIVE_DOUBLE, 3, header.box);
-    write_attr(g, "BoxOrigin", H5T_NATIVE_DOUBLE, 3, header.origin);
-    write_attr(g, "Dimension", H5T_NATIVE_INT, 1, &header.dim);
-    write_attr(g, "NumPart_ThisFile", H5T_NATIVE_LLONG, 6, this_file);
-    write_attr(g, "NumPart_Total", H5T_NATIVE_UINT, 6, total);
-    write_attr(g, "NumPart_Total_HighWord", H5T_NATIVE_UINT, 6, high);
-    write_attr(g, "MassTable", H5T_NATIVE_DOUBLE, 6, mass_table);
-    write_attr(g, "NumFilesPerSnapshot", H5T_NATIVE_INT, 1, &one);
-    write_attr(g, "Flag_Entropy_ICs", H5T_NATIVE_INT, 1, &zero);
-    write_attr(g, "Flag_Cooling", H5T_NATIVE_INT, 1, &zero);
-    write_attr(g, "Flag_Sfr", H5T_NATIVE_INT, 1, &zero);
-    write_attr(g, "Flag_Feedback", H5T_NATIVE_INT, 1, &zero);
-    write_attr(g, "Flag_StellarAge", H5T_NATIVE_INT, 1, &zero);
-    write_attr(g, "Flag_Metals", H5T_NATIVE_INT, 1, &zero);
-    write_attr(g, "Flag_DoublePrecision", H5T_NATIVE_INT, 1, single ? &zero : &one);
-    write_string_attr(g, "Scene", header.scene);
-    H5Gclose(g);
-    g = H5Gcreate2(file, "Code", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    write_string_attr(g, "Code", "sph");
-    write_string_attr(g, "Version", kVersion);
-    write_string_attr(g, "Git Revision", kGitHash);
-    for (const auto &lv : library_versions())
-      write_string_attr(g, (lv.first + " version").c_str(), lv.second);
-    H5Gclose(g);
-    g = H5Gcreate2(file, "Units", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    const double unit = 1.0;
-    for (const char *u : {"Unit length in cgs (U_L)", "Unit mass in cgs (U_M)", "Unit time in cgs (U_t)",
-                          "Unit current in cgs (U_I)", "Unit temperature in cgs (U_T)"})
-      write_attr(g, u, H5T_NATIVE_DOUBLE, 1, &unit);
-    H5Gclose(g);
-    g = H5Gcreate2(file, "Parameters", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    for (const auto &kv : header.parameters) write_string_attr(g, kv.first.c_str(), kv.second);
-    H5Gclose(g);
-    g = H5Gcreate2(file, "RuntimePars", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    for (const auto &kv : header.runtime_pars) write_string_attr(g, kv.first.c_str(), kv.second);
-    H5Gclose(g);
-    g = H5Gcreate2(file, "RestartState", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    write_attr(g, "Time", H5T_NATIVE_DOUBLE, 1, &header.time);
-    write_attr(g, "TimeStep", H5T_NATIVE_DOUBLE, 1, &header.dt);
-    write_attr(g, "Step", H5T_NATIVE_LLONG, 1, &header.step);
-    for (const auto &kv : header.state) write_attr(g, kv.first.c_str(), H5T_NATIVE_DOUBLE, 1, &kv.second);
-    for (const auto &kv : header.int_state)
-      write_attr(g, kv.first.c_str(), H5T_NATIVE_LLONG, std::max<hsize_t>(1, kv.second.size()), kv.second.data());
-    H5Gclose(g);
-  }
+  write_header_groups(file, header, ntot, single);
 
   hid_t part = H5Gcreate2(file, "PartType0", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
   hid_t rpart = -1; // /RestartState/Particles, created with the first restart field
@@ -360,14 +408,16 @@ PetscErrorCode write_snapshot(MPI_Comm comm, const std::string &path, const Snap
     }
     const bool as_float = single && !f.restart;
     hsize_t gdims[2] = {static_cast<hsize_t>(ntot), static_cast<hsize_t>(nc)};
-    hid_t dset = create(f.restart ? rpart : part, f.name.c_str(), as_float ? H5T_NATIVE_FLOAT : H5T_NATIVE_DOUBLE,
-                        two_d ? 2 : 1, gdims);
+    hid_t dset = create(f.restart ? rpart : part, f.name.c_str(),
+                        as_float ? H5T_NATIVE_FLOAT : H5T_NATIVE_DOUBLE, two_d ? 2 : 1, gdims);
     PetscCall(h5check(comm, dset, "create a dataset", f.name));
     hid_t fspace = H5Dget_space(dset);
     buf.assign(static_cast<size_t>(n_local) * nc, 0.0);
     for (int i = 0; i < n_local; ++i)
-      for (int c = 0; c < f.ncomp; ++c) buf[static_cast<size_t>(nc) * i + c] = f.data[static_cast<size_t>(f.ncomp) * i + c];
-    hsize_t start[2] = {static_cast<hsize_t>(offset), 0}, count[2] = {static_cast<hsize_t>(n_local), static_cast<hsize_t>(nc)};
+      for (int c = 0; c < f.ncomp; ++c)
+        buf[static_cast<size_t>(nc) * i + c] = f.data[static_cast<size_t>(f.ncomp) * i + c];
+    hsize_t start[2] = {static_cast<hsize_t>(offset), 0},
+            count[2] = {static_cast<hsize_t>(n_local), static_cast<hsize_t>(nc)};
     H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start, nullptr, count, nullptr);
     hid_t mspace = H5Screate_simple(two_d ? 2 : 1, count, nullptr);
     // Converted here: HDF5 breaks collective I/O for type conversions, and filters need it.
@@ -409,34 +459,7 @@ PetscErrorCode write_snapshot(MPI_Comm comm, const std::string &path, const Snap
   if (rank == 0) {
     PetscCheck(std::rename(tmp.c_str(), path.c_str()) == 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE,
                "cannot rename %s to %s", tmp.c_str(), path.c_str());
-    // XDMF sidecar: Polyvertex topology, 3-component geometry, one attribute per dataset.
-    const std::string h5name = path.substr(path.find_last_of('/') + 1);
-    const char *prec = single ? "4" : "8";
-    std::ostringstream x;
-    x.precision(17);
-    x << "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n<Xdmf Version=\"2.0\">\n <Domain>\n"
-      << "  <Grid Name=\"PartType0\" GridType=\"Uniform\">\n   <Time Value=\"" << header.time << "\"/>\n"
-      << "   <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << ntot << "\"/>\n"
-      << "   <Geometry GeometryType=\"XYZ\">\n    <DataItem Dimensions=\"" << ntot
-      << " 3\" NumberType=\"Float\" Precision=\"" << prec << "\" Format=\"HDF\">" << h5name
-      << ":/PartType0/Coordinates</DataItem>\n   </Geometry>\n";
-    for (const SnapshotField &f : fields) {
-      if (f.name == "Coordinates" || f.restart) continue;
-      const bool vector = f.vector;
-      x << "   <Attribute Name=\"" << f.name << "\" AttributeType=\"" << (vector ? "Vector" : "Scalar")
-        << "\" Center=\"Node\">\n    <DataItem Dimensions=\"" << ntot << (vector ? " 3" : "")
-        << "\" NumberType=\"Float\" Precision=\"" << prec << "\" Format=\"HDF\">" << h5name << ":/PartType0/"
-        << f.name << "</DataItem>\n   </Attribute>\n";
-    }
-    x << "   <Attribute Name=\"ParticleIDs\" AttributeType=\"Scalar\" Center=\"Node\">\n    <DataItem Dimensions=\""
-      << ntot << "\" NumberType=\"Int\" Precision=\"8\" Format=\"HDF\">" << h5name
-      << ":/PartType0/ParticleIDs</DataItem>\n   </Attribute>\n  </Grid>\n </Domain>\n</Xdmf>\n";
-    const std::string xmf = path.substr(0, path.size() - 3) + ".xmf";
-    std::ofstream out(xmf + ".tmp");
-    out << x.str();
-    out.close();
-    PetscCheck(out.good() && std::rename((xmf + ".tmp").c_str(), xmf.c_str()) == 0, PETSC_COMM_SELF,
-               PETSC_ERR_FILE_WRITE, "cannot write %s", xmf.c_str());
+    PetscCall(write_xdmf(path, header.time, fields, ntot, single));
   }
   PetscCallMPI(MPI_Barrier(comm));
   if (bytes_written) *bytes_written = bytes;
