@@ -37,3 +37,5 @@ set_tests_properties(switches_gresho PROPERTIES COST 140)
 set_tests_properties(switches_sod PROPERTIES COST 110)
 set_tests_properties(sedov PROPERTIES COST 90)
 set_tests_properties(ii PROPERTIES COST 50)
+# Code shape (issue 28): no function over 150 lines outside the SIMD pair kernels.
+add_test(NAME function_lengths COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/scripts/function_lengths)

@@ -127,6 +127,7 @@ private:
   PetscErrorCode load_owned(const HydroState &in);
   PetscErrorCode build_frame(const HydroState &in);
   PetscErrorCode exchange_derived();
+  void equation_of_state();
   template <class K> PetscErrorCode density_pass(double *need);
   /// One-sided Newton for particle k. Candidates come from the partner lists l1 (its own) and l2
   /// (transposed), complete within R_known, or, without lists or beyond R_known, from the cells.

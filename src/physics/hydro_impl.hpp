@@ -1621,6 +1621,27 @@ template <int D> PetscErrorCode Hydro<D>::load_owned(const HydroState &in) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+/// Equation of state and switch factors of the owned particles. SSPH: P = (gamma-1) rho u; DISPH:
+/// P = (gamma-1) q (METHODS §3b). The sound speed is c = sqrt(gamma P / rho) in both (isothermal:
+/// c = sqrt(P / rho), u held fixed).
+template <int D> void Hydro<D>::equation_of_state() {
+  const double g = cfg_.gamma, gc = cfg_.isothermal ? 1.0 : cfg_.gamma;
+  const bool disph = cfg_.formulation == Formulation::DISPH;
+  const bool balsara = switch_module(cfg_.av_switch).balsara;
+  const double gk = kernel_info(cfg_.kernel).gamma_K[D - 1];
+  for (int c = 0; c < static_cast<int>(cell_owned_.size()); ++c)
+    for (int k = cell_start_[c]; k < cell_start_[c] + cell_owned_[c]; ++k) {
+      fP_[k] = disph ? (g - 1.0) * fq_[k] : (g - 1.0) * frho_[k] * fu_[k];
+      fc_[k] = std::sqrt(gc * std::max(fP_[k], 0.0) / frho_[k]);
+      if (balsara) { // Balsara (1995), METHODS §4.3, h = H / gamma_K (Dehnen-Aly)
+        const double h = fH_[k] / gk;
+        const double ad = std::fabs(fdiv_[k]);
+        const double den = ad + fcurl_[k] + cfg_.balsara_epsilon * fc_[k] / h;
+        fbalsara_[k] = den > 0 ? ad / den : 0.0;
+      }
+    }
+}
+
 template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOutput &out) {
   PetscFunctionBeginUser;
   PetscCall(load_owned(in));
@@ -1666,24 +1687,9 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
                "smoothing lengths did not converge within the halo after 20 enlargements");
   }
 
-  // Equation of state and switch factors of owned particles. SSPH: P = (gamma-1) rho u; DISPH:
-  // P = (gamma-1) q (METHODS §3b). The sound speed is c = sqrt(gamma P / rho) in both (isothermal:
-  // c = sqrt(P / rho), u held fixed).
-  const double g = cfg_.gamma, gc = cfg_.isothermal ? 1.0 : cfg_.gamma;
+  equation_of_state();
   const bool disph = cfg_.formulation == Formulation::DISPH;
-  const bool balsara = switch_module(cfg_.av_switch).balsara;
   const double gk = kernel_info(cfg_.kernel).gamma_K[D - 1];
-  for (int c = 0; c < static_cast<int>(cell_owned_.size()); ++c)
-    for (int k = cell_start_[c]; k < cell_start_[c] + cell_owned_[c]; ++k) {
-      fP_[k] = disph ? (g - 1.0) * fq_[k] : (g - 1.0) * frho_[k] * fu_[k];
-      fc_[k] = std::sqrt(gc * std::max(fP_[k], 0.0) / frho_[k]);
-      if (balsara) { // Balsara (1995), METHODS §4.3, h = H / gamma_K (Dehnen-Aly)
-        const double h = fH_[k] / gk;
-        const double ad = std::fabs(fdiv_[k]);
-        const double den = ad + fcurl_[k] + cfg_.balsara_epsilon * fc_[k] / h;
-        fbalsara_[k] = den > 0 ? ad / den : 0.0;
-      }
-    }
   PetscCall(exchange_derived());
   if (need_gradients_ || corrected) {
     dispatch_kernel<D>(cfg_.kernel, [&](auto tag) {
