@@ -181,39 +181,23 @@ PetscErrorCode Simulation<D>::snapshot_header(bool regular, const HydroStats &ms
   h->runtime_pars = options_as_pairs();
   h->state = {{"Ranks", static_cast<double>(size_)},
               {"SnapshotNext", static_cast<double>(snapshot_index_ + (regular ? 1 : 0))},
-              {"NextOutput", next_output_},
-              {"NextDiagnostics", next_diag_},
               {"CellHint", cell_hint_},
               {"LastEvaluation", ev.t_last},
               {"PreviousEvaluation", ev.t_prev},
               {"DtBody", ev.dt_body},
-              {"ToleranceScaleLength", tol_scale_[0]},
-              {"ToleranceScaleSpeed", tol_scale_[1]},
-              {"ToleranceScaleEnergy", tol_scale_[2]},
               {"DtCFL", ms.dt_cfl},
               {"DtEnergy", ms.dt_energy},
               {"DtForce", ms.dt_force},
-              {"DtAdapt", dt_adapt_},
               {"RCut", r_cut},
               {"HMax", ms.H_max},
               {"NeighboursMean", ms.neighbours_mean},
               {"NeighboursMin", ms.neighbours_min},
               {"NeighboursMax", ms.neighbours_max},
               {"KDKCacheValid", kdk_valid ? 1.0 : 0.0},
-              {"InitialKinetic", initial_.kinetic},
-              {"InitialThermal", initial_.thermal},
-              {"InitialPotential", initial_.potential},
-              {"InitialMass", initial_.mass},
-              {"MaxEnergyDrift", max_energy_drift_},
-              {"AmbientTensionMax", ambient_tension_max_},
-              {"AmbientTensionTime", ambient_tension_time_},
               {"RHSEvaluations", static_cast<double>(rhs_evals)},
               {"FixedParticles", static_cast<double>(n_fixed_)},
               {"ImbalanceMax", imbalance_max_}};
-  for (int a = 0; a < 3; ++a) {
-    h->state.push_back({std::string("InitialMomentum") + "XYZ"[a], initial_.momentum[a]});
-    h->state.push_back({std::string("InitialAngularMomentum") + "XYZ"[a], initial_.L[a]});
-  }
+  for (const RestartScalar &v : restart_scalars()) h->state.push_back({v.key, *v.value});
   for (const auto &kv : scene_.history()) h->state.push_back({"Scene" + kv.first, kv.second});
   {
     std::vector<long long> counts(size_);

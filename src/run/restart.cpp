@@ -65,6 +65,27 @@ PetscErrorCode Simulation<D>::read_restart_particles(const SnapshotReader &r, lo
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+template <int D> std::vector<typename Simulation<D>::RestartScalar> Simulation<D>::restart_scalars() {
+  std::vector<RestartScalar> v = {{"NextOutput", &next_output_, t_end_},
+                                  {"NextDiagnostics", &next_diag_, t_end_},
+                                  {"ToleranceScaleLength", &tol_scale_[0], 0},
+                                  {"ToleranceScaleSpeed", &tol_scale_[1], 0},
+                                  {"ToleranceScaleEnergy", &tol_scale_[2], 0},
+                                  {"DtAdapt", &dt_adapt_, dt_},
+                                  {"InitialKinetic", &initial_.kinetic, 0},
+                                  {"InitialThermal", &initial_.thermal, 0},
+                                  {"InitialPotential", &initial_.potential, 0},
+                                  {"InitialMass", &initial_.mass, 0},
+                                  {"MaxEnergyDrift", &max_energy_drift_, 0},
+                                  {"AmbientTensionMax", &ambient_tension_max_, 0},
+                                  {"AmbientTensionTime", &ambient_tension_time_, -1}};
+  for (int a = 0; a < 3; ++a) {
+    v.push_back({std::string("InitialMomentum") + "XYZ"[a], &initial_.momentum[a], 0});
+    v.push_back({std::string("InitialAngularMomentum") + "XYZ"[a], &initial_.L[a], 0});
+  }
+  return v;
+}
+
 /// The restart's loop scalars and what the last evaluation left for the next step.
 template <int D> PetscErrorCode Simulation<D>::read_restart_scalars(const SnapshotReader &r, double r_cut) {
   PetscFunctionBeginUser;
@@ -81,18 +102,13 @@ template <int D> PetscErrorCode Simulation<D>::read_restart_scalars(const Snapsh
   body_ = cfg_.gravity != Gravity::None;
   n_fixed_ = static_cast<long long>(r.attr(rs, "FixedParticles", 0));
   snapshot_index_ = static_cast<int>(r.attr(rs, "SnapshotNext", 0));
-  next_output_ = r.attr(rs, "NextOutput", t_end_);
-  next_diag_ = r.attr(rs, "NextDiagnostics", t_end_);
+  for (const RestartScalar &v : restart_scalars()) *v.value = r.attr(rs, v.key.c_str(), v.fallback);
   scene_.restore_history([&](const std::string &name, double fallback) {
     return r.attr(rs, ("Scene" + name).c_str(), fallback);
   });
   t_last_eval_ = r.attr(rs, "LastEvaluation", t_);
   t_prev_eval_ = r.attr(rs, "PreviousEvaluation", t_);
   dt_body_ = r.attr(rs, "DtBody", std::numeric_limits<double>::infinity());
-  tol_scale_[0] = r.attr(rs, "ToleranceScaleLength", 0);
-  tol_scale_[1] = r.attr(rs, "ToleranceScaleSpeed", 0);
-  tol_scale_[2] = r.attr(rs, "ToleranceScaleEnergy", 0);
-  dt_adapt_ = r.attr(rs, "DtAdapt", dt_);
   typename Hydro<D>::Memo memo = hydro_.memo();
   memo.stats.dt_cfl = r.attr(rs, "DtCFL", 0);
   memo.stats.dt_energy = r.attr(rs, "DtEnergy", 0);
@@ -103,17 +119,6 @@ template <int D> PetscErrorCode Simulation<D>::read_restart_scalars(const Snapsh
   memo.stats.neighbours_max = r.attr(rs, "NeighboursMax", 0);
   memo.r_cut = r_cut;
   hydro_.recall(memo);
-  initial_.kinetic = r.attr(rs, "InitialKinetic", 0);
-  initial_.thermal = r.attr(rs, "InitialThermal", 0);
-  initial_.potential = r.attr(rs, "InitialPotential", 0);
-  initial_.mass = r.attr(rs, "InitialMass", 0);
-  for (int a = 0; a < 3; ++a) {
-    initial_.momentum[a] = r.attr(rs, (std::string("InitialMomentum") + "XYZ"[a]).c_str(), 0);
-    initial_.L[a] = r.attr(rs, (std::string("InitialAngularMomentum") + "XYZ"[a]).c_str(), 0);
-  }
-  max_energy_drift_ = r.attr(rs, "MaxEnergyDrift", 0);
-  ambient_tension_max_ = r.attr(rs, "AmbientTensionMax", 0);
-  ambient_tension_time_ = r.attr(rs, "AmbientTensionTime", -1);
   rhs_evals_ = static_cast<long long>(r.attr(rs, "RHSEvaluations", 0));
   PetscFunctionReturn(PETSC_SUCCESS);
 }

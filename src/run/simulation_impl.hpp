@@ -206,6 +206,14 @@ private:
   PetscErrorCode restart_setup();
   PetscErrorCode read_restart_particles(const SnapshotReader &r, long long start, long long count);
   PetscErrorCode read_restart_scalars(const SnapshotReader &r, double r_cut);
+  /// The run's scalars a restart takes back as they were written (/RestartState attributes), with the
+  /// value a snapshot without the key gives; the one list the writer and the reader both use.
+  struct RestartScalar {
+    std::string key;
+    double *value;
+    double fallback;
+  };
+  std::vector<RestartScalar> restart_scalars();
   PetscErrorCode restart_timeseries();
   /// kdk's cached end-of-step derivative: into the swarm (accel, du_dt, alpha_dt) before the
   /// particles are reorganised, and from there into the (new) TS.
