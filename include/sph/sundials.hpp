@@ -11,6 +11,7 @@
 #include <string>
 
 #include "sph/config.hpp"
+#include "sph/stepper.hpp"
 
 struct _generic_N_Vector;             // SUNDIALS N_Vector
 struct _generic_SUNNonlinearSolver;   // SUNDIALS SUNNonlinearSolver
@@ -23,12 +24,12 @@ struct StepperStats {
   long long nonlinear_iterations = 0, linear_iterations = 0, nonlinear_failures = 0, resets = 0, recreations = 0;
 };
 
-class SundialsStepper {
+class SundialsStepper final : public Stepper {
 public:
   /// part: 0 the whole right-hand side, 1 its explicit part, 2 its implicit part (IMEX).
   using Rhs = PetscErrorCode (*)(void *ctx, double t, Vec U, Vec F, int part);
   SundialsStepper(MPI_Comm comm, const Config &cfg, Rhs rhs, void *ctx) : comm_(comm), cfg_(cfg), rhs_(rhs), ctx_(ctx) {}
-  ~SundialsStepper();
+  ~SundialsStepper() override;
   /// (Re)creates the integrator for the state U (whose size may have changed) at time t.
   /// atol: the absolute tolerance per state entry (shaped as U; the caller keeps it).
   PetscErrorCode setup(Vec U, double t, double h_initial, Vec atol);
@@ -38,12 +39,24 @@ public:
   PetscErrorCode step(double h_max, double t_stop, bool fixed, double *t_new, std::string *failure);
   /// The state vector was changed outside the integrator at time t: restart the method there.
   PetscErrorCode reset(double t);
-  bool adaptive() const { return !(cfg_.integrator == IntegratorKind::Arkode && cfg_.arkode_fixed_step); }
+  /// Whether the method controls its error (all but ARKODE with fixed steps).
+  bool error_controlled() const { return !(cfg_.integrator == IntegratorKind::Arkode && cfg_.arkode_fixed_step); }
   /// Step size the method would try next (adaptive methods).
   double next_step() const { return h_next_; }
   const StepperStats &stats() const { return stats_; }
-  std::string describe() const;
   void destroy();
+
+  // The run loop's Stepper: one step of at most the explicit bound, not passing the target.
+  std::string describe() const override;
+  PetscErrorCode adaptive(bool *adaptive) const override;
+  bool follows_proposal() const override { return false; }
+  PetscErrorCode advance(const StepRequest &req, StepResult *res) override;
+  bool changes_restart() const override { return true; }
+  PetscErrorCode state_changed(double t) override { return reset(t); }
+  PetscErrorCode set_time(double) override { return PETSC_SUCCESS; } // setup() takes the time
+  PetscErrorCode monitor() override { return PETSC_SUCCESS; }
+  PetscErrorCode view() override { return PETSC_SUCCESS; }
+  PetscErrorCode summary(Json &integrator, Json &method) const override;
 
 private:
   static int rhs_full(double t, ::_generic_N_Vector *y, ::_generic_N_Vector *f, void *ctx);

@@ -312,6 +312,54 @@ std::string SundialsStepper::describe() const {
          " / " + (cfg_.arkode_erk_table.empty() ? kImexErk : cfg_.arkode_erk_table) + " + SNES (arkode_)";
 }
 
+PetscErrorCode SundialsStepper::adaptive(bool *adaptive) const {
+  PetscFunctionBeginUser;
+  *adaptive = error_controlled() && !(cfg_.ts_fixed_dt > 0);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// One step of at most the bound that does not pass the target; a step shorter than the bound that is
+/// not the landing on the target was cut by the error control and is checked.
+PetscErrorCode SundialsStepper::advance(const StepRequest &req, StepResult *res) {
+  PetscFunctionBeginUser;
+  double tnew;
+  PetscCall(step(req.bound, req.target, !req.adaptive, &tnew, &res->failure));
+  if (!res->failure.empty()) PetscFunctionReturn(PETSC_SUCCESS);
+  res->t = tnew;
+  const double dt = tnew - req.t;
+  res->shortened = req.adaptive && dt < req.bound * (1 - 1e-9) &&
+                   !(req.landing && std::fabs(tnew - req.target) <= req.eps);
+  res->reason_adapt = true;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// The method, its internal steps and attempts, error-test failures, evaluations of each part,
+/// nonlinear and linear iterations, resets and recreations, and its tolerances.
+PetscErrorCode SundialsStepper::summary(Json &it, Json &m) const {
+  PetscFunctionBeginUser;
+  const StepperStats &st = stats_;
+  it.set("method", describe());
+  m.set("sundials", describe());
+  bool a;
+  PetscCall(adaptive(&a));
+  it.set("adaptive", a);
+  it.set("internal_steps", st.steps);
+  it.set("step_attempts", st.attempts);
+  it.set("rejected_steps", st.attempts - st.steps);
+  it.set("error_test_failures", st.error_failures);
+  it.set("rhs_explicit", st.rhs_explicit);
+  it.set("rhs_implicit", st.rhs_implicit);
+  it.set("nonlinear_iterations", st.nonlinear_iterations);
+  it.set("linear_iterations", st.linear_iterations);
+  it.set("nonlinear_failures", st.nonlinear_failures);
+  it.set("resets", st.resets);
+  it.set("recreations", st.recreations);
+  const bool ark = cfg_.integrator == IntegratorKind::Arkode;
+  it.set("rtol", ark ? cfg_.arkode_rtol : cfg_.cvode_rtol);
+  it.set("atol", ark ? cfg_.arkode_atol : cfg_.cvode_atol);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 void SundialsStepper::destroy() {
   if (mem_) {
     if (kind_ == 0) ERKStepFree(&mem_);

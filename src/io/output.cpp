@@ -148,7 +148,7 @@ template <int D> PetscErrorCode Simulation<D>::kdk_cache(std::vector<double> *kd
   PetscFunctionBeginUser;
   Vec Fc = nullptr;
   PetscBool valid = PETSC_FALSE;
-  if (ts_) PetscCall(TSKDKGetCachedRHS(ts_, &Fc, &valid));
+  if (ts()) PetscCall(TSKDKGetCachedRHS(ts(), &Fc, &valid));
   if (valid) {
     const int ns = static_cast<int>(state_fields_.size());
     const double *f;

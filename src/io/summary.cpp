@@ -133,49 +133,7 @@ template <int D> PetscErrorCode Simulation<D>::summary_integrator(Json &it, Json
   it.set("steps", step_);
   it.set("rhs_evaluations", rhs_evals_);
   it.set("rhs_per_step", step_ > 0 ? static_cast<double>(rhs_evals_) / step_ : 0.0);
-  if (ts_) {
-    TSType tt;
-    PetscCall(TSGetType(ts_, &tt));
-    m.set("ts_type", tt);
-    it.set("ts_type", tt);
-    PetscInt rej = 0, nl = 0, lin = 0;
-    PetscCall(TSGetStepRejections(ts_, &rej));
-    PetscCall(TSGetSNESIterations(ts_, &nl));
-    PetscCall(TSGetKSPIterations(ts_, &lin));
-    it.set("rejected_steps", static_cast<long long>(rej + ts_rejected_));
-    it.set("nonlinear_iterations", static_cast<long long>(nl + ts_nonlinear_));
-    it.set("linear_iterations", static_cast<long long>(lin + ts_linear_));
-    TSAdapt adapt;
-    PetscCall(TSGetAdapt(ts_, &adapt));
-    TSAdaptType at;
-    PetscCall(TSAdaptGetType(adapt, &at));
-    it.set("adapt", at);
-    PetscReal rt, at_;
-    PetscCall(TSGetTolerances(ts_, &at_, nullptr, &rt, nullptr));
-    it.set("rtol", rt);
-    it.set("atol", at_);
-  } else {
-    const StepperStats &st = sun_->stats();
-    it.set("method", sun_->describe());
-    m.set("sundials", sun_->describe());
-    bool adaptive;
-    PetscCall(integrator_adaptive(&adaptive));
-    it.set("adaptive", adaptive);
-    it.set("internal_steps", st.steps);
-    it.set("step_attempts", st.attempts);
-    it.set("rejected_steps", st.attempts - st.steps);
-    it.set("error_test_failures", st.error_failures);
-    it.set("rhs_explicit", st.rhs_explicit);
-    it.set("rhs_implicit", st.rhs_implicit);
-    it.set("nonlinear_iterations", st.nonlinear_iterations);
-    it.set("linear_iterations", st.linear_iterations);
-    it.set("nonlinear_failures", st.nonlinear_failures);
-    it.set("resets", st.resets);
-    it.set("recreations", st.recreations);
-    const bool ark = cfg_.integrator == IntegratorKind::Arkode;
-    it.set("rtol", ark ? cfg_.arkode_rtol : cfg_.cvode_rtol);
-    it.set("atol", ark ? cfg_.arkode_atol : cfg_.cvode_atol);
-  }
+  PetscCall(stepper_->summary(it, m)); // the method, its counters and tolerances
   {
     Json sc = Json::object();
     sc.set("length", tol_scale_[0]);

@@ -7,13 +7,22 @@ namespace run_detail {
 template <int D> PetscErrorCode Simulation<D>::create_integrator() {
   PetscFunctionBeginUser;
   if (cfg_.integrator == IntegratorKind::TS) {
+    if (!tss_) {
+      auto s = std::make_unique<TsStepper>();
+      tss_ = s.get();
+      stepper_ = std::move(s);
+    }
     PetscCall(create_ts());
     PetscFunctionReturn(PETSC_SUCCESS);
   }
   ii_in_rhs_ = true;
   PetscCheck(!(cfg_.ii && cfg_.ii_level == 1), comm_, PETSC_ERR_USER,
              "-ii_level 1 (implicit positions in the drift) needs -integrator ts -ts_type kdk");
-  if (!sun_) sun_ = std::make_unique<SundialsStepper>(comm_, cfg_, sundials_callback, this);
+  if (!sun_) {
+    auto s = std::make_unique<SundialsStepper>(comm_, cfg_, sundials_callback, this);
+    sun_ = s.get();
+    stepper_ = std::move(s);
+  }
   double h0 = sun_->next_step() > 0 ? sun_->next_step() : dt_;
   if (!(h0 > 0)) { // first creation: start from the explicit bounds
     const HydroStats &hs = hydro_.stats();
@@ -66,15 +75,9 @@ template <int D> PetscErrorCode Simulation<D>::tolerance_vector(double atol, Vec
 
 template <int D> PetscErrorCode Simulation<D>::create_ts() {
   PetscFunctionBeginUser;
-  if (ts_) {
-    PetscInt rej = 0, nl = 0, lin = 0;
-    PetscCall(TSGetStepRejections(ts_, &rej));
-    PetscCall(TSGetSNESIterations(ts_, &nl));
-    PetscCall(TSGetKSPIterations(ts_, &lin));
-    ts_rejected_ += rej, ts_nonlinear_ += nl, ts_linear_ += lin;
-    PetscCall(TSDestroy(&ts_));
-  }
+  TS ts_;
   PetscCall(TSCreate(comm_, &ts_));
+  PetscCall(tss_->adopt(ts_)); // retires the TS of the previous layout, keeping its counters
   PetscCall(TSSetProblemType(ts_, TS_NONLINEAR));
   PetscCall(TSSetType(ts_, TSKDK));
   PetscCall(TSSetRHSFunction(ts_, nullptr, rhs_callback, this));

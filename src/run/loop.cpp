@@ -49,12 +49,7 @@ template <int D> PetscErrorCode Simulation<D>::banner() {
     modules += b;
   }
   if (cfg_.ac_type != ACType::None) modules += " conduction(" + std::string(ac_type_name(cfg_.ac_type)) + ")";
-  std::string tstype = "TS kdk";
-  if (ts_) {
-    TSType tt;
-    PetscCall(TSGetType(ts_, &tt));
-    tstype = std::string("TS ") + tt;
-  } else if (sun_) tstype = sun_->describe();
+  const std::string tstype = stepper_ ? stepper_->describe() : "TS kdk";
   PetscCall(PetscPrintf(comm_,
                         "sph %s (%s): scene %s%s%s, %dD, %lld particles on %d rank%s (grid %dx%dx%d)\n"
                         "  formulation %s, kernel %s, eta %.4g: neighbours target %.1f, measured %.1f "
@@ -97,7 +92,7 @@ template <int D> PetscErrorCode Simulation<D>::progress(bool force) {
 template <int D> PetscErrorCode Simulation<D>::start_run(double eps) {
   PetscFunctionBeginUser;
   PetscCall(create_integrator());
-  if (restarted_ && restart_kdk_valid_ && ts_) PetscCall(install_kdk_cache());
+  if (restarted_ && restart_kdk_valid_ && ts()) PetscCall(install_kdk_cache());
   PetscCall(check_unused_options(comm_));
   PetscCall(banner());
   PetscCall(make_dirs(comm_, cfg_.output_dir));
@@ -118,22 +113,8 @@ template <int D> PetscErrorCode Simulation<D>::start_run(double eps) {
     PetscCall(restart_timeseries());
   }
   step0_ = step_, t_start_ = t_, rhs0_ = rhs_evals_;
-  if (ts_) PetscCall(monitor_ts()); // the initial state, as TSSolve does
+  PetscCall(stepper_->monitor()); // the initial state, as TSSolve does
   last_progress_ = last_checkpoint_ = MPI_Wtime();
-  PetscFunctionReturn(PETSC_SUCCESS);
-}
-
-/// Whether the integrator chooses its own steps (an adaptive TSAdapt, or adaptive SUNDIALS).
-template <int D> PetscErrorCode Simulation<D>::integrator_adaptive(bool *adaptive) const {
-  PetscFunctionBeginUser;
-  if (sun_) *adaptive = sun_->adaptive() && !(cfg_.ts_fixed_dt > 0);
-  else {
-    TSAdapt adapt;
-    PetscCall(TSGetAdapt(ts_, &adapt));
-    PetscBool none;
-    PetscCall(PetscObjectTypeCompare((PetscObject)adapt, TSADAPTNONE, &none));
-    *adaptive = !none;
-  }
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -163,46 +144,19 @@ template <int D> PetscErrorCode Simulation<D>::explicit_bound(double *bound) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-/// One SUNDIALS step of at most `bound` that does not pass `target`.
-template <int D>
-PetscErrorCode Simulation<D>::advance_sundials(double bound, double target, bool adaptive, bool landing, double eps) {
+/// What the step did: a failure stops the run with a snapshot; the time, the step taken, an adaptive
+/// TS's next proposal; a step the method's error control cut is checked against -ts_dt_min and the
+/// collapse test.
+template <int D> PetscErrorCode Simulation<D>::finish_step(const StepRequest &req, const StepResult &res) {
   PetscFunctionBeginUser;
-  const double t_before = t_;
-  double tnew;
-  std::string failure;
-  PetscCall(sun_->step(bound, target, !adaptive, &tnew, &failure));
-  if (!failure.empty()) PetscCall(stop_with_snapshot("%s", failure.c_str()));
-  t_ = tnew;
-  dt_ = t_ - t_before;
-  if (adaptive && dt_ < bound * (1 - 1e-9) && !(landing && std::fabs(t_ - target) <= eps)) {
-    dt_reason_ = "adapt";
+  if (!res.failure.empty()) PetscCall(stop_with_snapshot("%s", res.failure.c_str()));
+  t_ = res.t;
+  dt_ = t_ - req.t;
+  if (res.next_dt > 0) dt_adapt_ = res.next_dt;
+  if (res.shortened) {
+    if (res.reason_adapt) dt_reason_ = "adapt";
     PetscCall(check_dt_min(dt_, "adapt"));
-    PetscCall(check_collapse(dt_, bound));
-  }
-  PetscFunctionReturn(PETSC_SUCCESS);
-}
-
-/// One TS step of dt (TSStep, then TSMonitor as TSSolve calls it).
-template <int D> PetscErrorCode Simulation<D>::advance_ts(double dt, double bound, bool adaptive, bool landing) {
-  PetscFunctionBeginUser;
-  dt_ = dt;
-  PetscCall(TSSetTimeStep(ts_, dt));
-  PetscCall(TSStep(ts_));
-  TSConvergedReason reason;
-  PetscCall(TSGetConvergedReason(ts_, &reason));
-  if (reason < 0)
-    PetscCall(stop_with_snapshot("the time step failed at t = %g (TS reason %s)", t_, TSConvergedReasons[reason]));
-  PetscReal tnow;
-  PetscCall(TSGetTime(ts_, &tnow));
-  dt_ = tnow - t_;
-  t_ = tnow;
-  PetscCall(monitor_ts()); // -ts_monitor and the other TS monitors, as TSSolve calls them
-  if (adaptive) {
-    PetscReal next;
-    PetscCall(TSGetTimeStep(ts_, &next));
-    dt_adapt_ = next;
-    if (!landing) PetscCall(check_dt_min(dt_, "adapt"));
-    if (!landing) PetscCall(check_collapse(dt_, bound));
+    PetscCall(check_collapse(dt_, req.bound));
   }
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -211,35 +165,35 @@ template <int D> PetscErrorCode Simulation<D>::advance_ts(double dt, double boun
 /// integrator restarted where the state changed outside it), the energy record.
 template <int D> PetscErrorCode Simulation<D>::reorganise_after_step(bool switch_updates, double eps) {
   PetscFunctionBeginUser;
-  const bool sundials = sun_ != nullptr;
+  // A method for which a changed state costs a restart (SUNDIALS) has periodic coordinates wrapped
+  // only when the particles are reorganised or written anyway (the RHS wraps them itself).
+  const bool lazy = stepper_->changes_restart();
   bool migrate = false, changed = false;
   PetscCall(update_switches(dt_));
-  // SUNDIALS keeps its own copy of the state: periodic coordinates are wrapped only when the
-  // particles are reorganised anyway (the RHS wraps them itself).
-  PetscCall(post_step(!sundials, &migrate, &changed));
+  PetscCall(post_step(!lazy, &migrate, &changed));
   bool rebalance = false;
   if (size_ > 1 && cfg_.balance_interval > 0 && step_ % cfg_.balance_interval == 0) {
     PetscCall(Domain::imbalance(comm_, n_, &imbalance_));
     rebalance = imbalance_ > cfg_.balance_threshold;
   }
   if (migrate || rebalance || (cfg_.sort_interval > 0 && step_ % cfg_.sort_interval == 0)) {
-    if (sundials) PetscCall(post_step(true, &migrate, &changed));
-    if (ts_) PetscCall(TSSetTime(ts_, t_));
+    if (lazy) PetscCall(post_step(true, &migrate, &changed));
+    PetscCall(stepper_->set_time(t_));
     PetscCall(rebuild(migrate, rebalance));
     if (size_ > 1) {
       PetscCall(Domain::imbalance(comm_, n_, &imbalance_));
       imbalance_max_ = std::max(imbalance_max_, imbalance_);
     }
-  } else if (sundials && (changed || switch_updates)) {
-    PetscCall(sun_->reset(t_));
+  } else if (changed || switch_updates) {
+    PetscCall(stepper_->state_changed(t_));
   }
   Totals now;
   PetscCall(totals(&now));
   max_energy_drift_ = std::max(max_energy_drift_, std::fabs(now.energy() - initial_.energy()) /
                                                       std::fabs(initial_.energy()));
-  if (sundials && ((t_ >= next_output_ - eps && t_ < t_end_ - eps) || t_ >= t_end_ - eps)) {
+  if (lazy && ((t_ >= next_output_ - eps && t_ < t_end_ - eps) || t_ >= t_end_ - eps)) {
     PetscCall(post_step(true, &migrate, &changed)); // snapshots hold wrapped coordinates
-    if (changed) PetscCall(sun_->reset(t_));
+    if (changed) PetscCall(stepper_->state_changed(t_));
   }
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -277,25 +231,27 @@ template <int D> PetscErrorCode Simulation<D>::run() {
   PetscFunctionBeginUser;
   const double eps = 1e-12 * std::max(1.0, t_end_);
   PetscCall(start_run(eps));
-  const bool sundials = sun_ != nullptr;
   bool adaptive = false;
-  PetscCall(integrator_adaptive(&adaptive));
+  PetscCall(stepper_->adaptive(&adaptive));
   // Switches updated once per step change the state outside an integrator's knowledge.
   const bool switch_updates = switch_module(cfg_.av_switch).update || cfg_.ac_type == ACType::Sphenix;
   install_stop_signals();
   while (t_ < t_end_ - eps && (cfg_.max_steps < 0 || step_ < cfg_.max_steps)) {
     const double step_start = MPI_Wtime();
-    double bound, dt;
-    PetscCall(explicit_bound(&bound));
-    dt = bound;
-    if (!sundials && adaptive && dt_adapt_ < dt) dt = dt_adapt_, dt_reason_ = "adapt";
-    const double target = std::min({next_output_, next_diag_, t_end_});
-    bool landing = false;
-    if (t_ + dt >= target - 1e-3 * dt) dt = target - t_, dt_reason_ = "output", landing = true;
+    StepRequest req;
+    req.t = t_, req.eps = eps, req.adaptive = adaptive;
+    PetscCall(explicit_bound(&req.bound));
+    req.dt = req.bound;
+    if (adaptive && stepper_->follows_proposal() && dt_adapt_ < req.dt) req.dt = dt_adapt_, dt_reason_ = "adapt";
+    req.target = std::min({next_output_, next_diag_, t_end_});
+    if (t_ + req.dt >= req.target - 1e-3 * req.dt) req.dt = req.target - t_, dt_reason_ = "output", req.landing = true;
+    dt_ = req.dt;
+    StepResult res;
     PetscCall(PetscLogEventBegin(log_events().integrate, 0, 0, 0, 0));
-    if (sundials) PetscCall(advance_sundials(bound, target, adaptive, landing, eps));
-    else PetscCall(advance_ts(dt, bound, adaptive, landing));
+    PetscCall(stepper_->advance(req, &res));
     PetscCall(PetscLogEventEnd(log_events().integrate, 0, 0, 0, 0));
+    PetscCall(finish_step(req, res));
+    const double target = req.target;
     PetscCall(check_ii_failure());
     if (std::fabs(t_ - target) < 1e-9 * std::max(1.0, target)) t_ = target;
     ++step_;
@@ -305,27 +261,15 @@ template <int D> PetscErrorCode Simulation<D>::run() {
     if (stopped) PetscFunctionReturn(PETSC_SUCCESS);
   }
   // Final state: consistent derived fields, snapshot, diagnostics.
-  if (sundials) {
+  if (stepper_->changes_restart()) { // the state the lazy method left unwrapped
     bool m = false, c = false;
     PetscCall(post_step(true, &m, &c));
   }
   PetscCall(write_timeseries());
   PetscCall(write_output(Output::Final));
   PetscCall(progress(true));
-  if (ts_) PetscCall(TSViewFromOptions(ts_, nullptr, "-ts_view")); // as at the end of TSSolve
+  PetscCall(stepper_->view()); // -ts_view, as at the end of TSSolve
   PetscCall(write_summary());
-  PetscFunctionReturn(PETSC_SUCCESS);
-}
-
-template <int D> PetscErrorCode Simulation<D>::monitor_ts() {
-  PetscFunctionBeginUser;
-  PetscInt steps;
-  PetscReal t;
-  Vec u;
-  PetscCall(TSGetStepNumber(ts_, &steps));
-  PetscCall(TSGetTime(ts_, &t));
-  PetscCall(TSGetSolution(ts_, &u));
-  PetscCall(TSMonitor(ts_, steps, t, u));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -240,7 +240,7 @@ template <int D> PetscErrorCode Simulation<D>::stash_kdk_cache(bool *valid) {
   PetscFunctionBeginUser;
   Vec Fc = nullptr;
   PetscBool ok = PETSC_FALSE;
-  if (ts_) PetscCall(TSKDKGetCachedRHS(ts_, &Fc, &ok));
+  if (ts()) PetscCall(TSKDKGetCachedRHS(ts(), &Fc, &ok));
   *valid = ok;
   if (!ok) PetscFunctionReturn(PETSC_SUCCESS);
   const double *f;
@@ -284,7 +284,7 @@ template <int D> PetscErrorCode Simulation<D>::install_kdk_cache() {
   PetscCall(parts_.restore(field::accel, &acc));
   PetscCall(parts_.restore(field::velocity, &v));
   PetscCall(VecRestoreArray(F_, &f));
-  PetscCall(TSKDKSetCachedRHS(ts_, F_));
+  PetscCall(TSKDKSetCachedRHS(ts(), F_));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

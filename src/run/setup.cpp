@@ -429,7 +429,7 @@ template <int D> PetscErrorCode Simulation<D>::rebuild(bool migrate, bool rebala
   if (F_) PetscCall(VecDestroy(&F_));
   PetscCall(VecDuplicate(U_, &F_));
   PetscCall(create_integrator());
-  if (valid && ts_) PetscCall(install_kdk_cache());
+  if (valid && ts()) PetscCall(install_kdk_cache());
   time_rebuild_ += MPI_Wtime() - t0;
   PetscFunctionReturn(PETSC_SUCCESS);
 }

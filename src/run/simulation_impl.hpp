@@ -29,6 +29,7 @@
 #include "sph/options_check.hpp"
 #include "sph/particles.hpp"
 #include "sph/snapshot.hpp"
+#include "sph/stepper.hpp"
 #include "sph/sundials.hpp"
 #include "sph/version.hpp"
 #include "sph/viscosity.hpp"
@@ -109,8 +110,7 @@ public:
     MPI_Comm_size(comm_, &size_);
   }
   ~Simulation() {
-    sun_.reset();
-    if (ts_) TSDestroy(&ts_);
+    stepper_.reset();
     if (U_) VecDestroy(&U_);
     if (F_) VecDestroy(&F_);
   }
@@ -229,14 +229,11 @@ private:
   PetscErrorCode print_phase_times(double wall) const;
   PetscErrorCode banner();
   PetscErrorCode progress(bool force);
-  PetscErrorCode monitor_ts(); // TSMonitor at the TS's step number, time and solution
   // The run loop's parts (loop.cpp), in the order of a step.
   PetscErrorCode start_run(double eps);
-  PetscErrorCode integrator_adaptive(bool *adaptive) const;
   void install_stop_signals();
   PetscErrorCode explicit_bound(double *bound);
-  PetscErrorCode advance_sundials(double bound, double target, bool adaptive, bool landing, double eps);
-  PetscErrorCode advance_ts(double dt, double bound, bool adaptive, bool landing);
+  PetscErrorCode finish_step(const StepRequest &req, const StepResult &res);
   PetscErrorCode reorganise_after_step(bool switch_updates, double eps);
   PetscErrorCode outputs_after_step(double eps, double step_start, bool *stopped);
   PetscErrorCode check_particles(const std::vector<ParticleInit> &p);
@@ -253,8 +250,10 @@ private:
   Domain dom_;
   Particles parts_;
   Hydro<D> hydro_;
-  TS ts_ = nullptr;
-  std::unique_ptr<SundialsStepper> sun_; // -integrator arkode|cvode
+  std::unique_ptr<Stepper> stepper_; // the integrator, behind the run loop's one interface
+  TsStepper *tss_ = nullptr;         // the stepper, when it is a PETSc TS (-integrator ts)
+  SundialsStepper *sun_ = nullptr;   // ... when it is SUNDIALS (-integrator arkode|cvode)
+  TS ts() const { return stepper_ ? stepper_->ts() : nullptr; }
   std::unique_ptr<IISolver<D>> ii_;      // -velocity_separation ii
   bool kdk_ = false, ii_header_ = false, ii_in_rhs_ = false, dirs_ready_ = false;
   bool ii_noise_warned_ = false; // sigma_V > 1 reported once
@@ -270,7 +269,6 @@ private:
   double tol_scale_[3] = {0, 0, 0};
   PetscErrorCode measure_tolerance_scales();
   PetscErrorCode tolerance_vector(double atol, Vec *out) const;
-  long long ts_rejected_ = 0, ts_nonlinear_ = 0, ts_linear_ = 0; // counters of destroyed TS objects
   bool body_ = false;
   int n_ = 0;
   PetscInt n_total_ = 0;

@@ -1,0 +1,108 @@
+// The run loop's stepper for a PETSc TS: one TSStep per loop step, then TSMonitor, as TSSolve does.
+#include "sph/stepper.hpp"
+
+#include <cstdio>
+
+namespace sph {
+
+TsStepper::~TsStepper() {
+  if (ts_) TSDestroy(&ts_);
+}
+
+PetscErrorCode TsStepper::adopt(TS ts) {
+  PetscFunctionBeginUser;
+  if (ts_) {
+    PetscInt rej = 0, nl = 0, lin = 0;
+    PetscCall(TSGetStepRejections(ts_, &rej));
+    PetscCall(TSGetSNESIterations(ts_, &nl));
+    PetscCall(TSGetKSPIterations(ts_, &lin));
+    rejected_ += rej, nonlinear_ += nl, linear_ += lin;
+    PetscCall(TSDestroy(&ts_));
+  }
+  ts_ = ts;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+std::string TsStepper::describe() const {
+  TSType tt = nullptr;
+  if (TSGetType(ts_, &tt) != PETSC_SUCCESS || !tt) return "TS";
+  return std::string("TS ") + tt;
+}
+
+PetscErrorCode TsStepper::adaptive(bool *adaptive) const {
+  PetscFunctionBeginUser;
+  TSAdapt adapt;
+  PetscCall(TSGetAdapt(ts_, &adapt));
+  PetscBool none;
+  PetscCall(PetscObjectTypeCompare((PetscObject)adapt, TSADAPTNONE, &none));
+  *adaptive = !none;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// One TSStep of req.dt; an adaptive TS's next proposal comes back, and its step is checked unless
+/// it was cut to land on an output time.
+PetscErrorCode TsStepper::advance(const StepRequest &req, StepResult *res) {
+  PetscFunctionBeginUser;
+  PetscCall(TSSetTimeStep(ts_, req.dt));
+  PetscCall(TSStep(ts_));
+  TSConvergedReason reason;
+  PetscCall(TSGetConvergedReason(ts_, &reason));
+  if (reason < 0) {
+    char why[160];
+    std::snprintf(why, sizeof why, "the time step failed at t = %g (TS reason %s)", req.t, TSConvergedReasons[reason]);
+    res->failure = why;
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+  PetscReal tnow;
+  PetscCall(TSGetTime(ts_, &tnow));
+  res->t = tnow;
+  PetscCall(monitor()); // -ts_monitor and the other TS monitors, as TSSolve calls them
+  if (req.adaptive) {
+    PetscReal next;
+    PetscCall(TSGetTimeStep(ts_, &next));
+    res->next_dt = next;
+    res->shortened = !req.landing;
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode TsStepper::monitor() {
+  PetscFunctionBeginUser;
+  PetscInt steps;
+  PetscReal t;
+  Vec u;
+  PetscCall(TSGetStepNumber(ts_, &steps));
+  PetscCall(TSGetTime(ts_, &t));
+  PetscCall(TSGetSolution(ts_, &u));
+  PetscCall(TSMonitor(ts_, steps, t, u));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// The TS type, its rejections and nonlinear and linear iterations (over every TS of the run), its
+/// adaptor and tolerances.
+PetscErrorCode TsStepper::summary(Json &it, Json &m) const {
+  PetscFunctionBeginUser;
+  TSType tt;
+  PetscCall(TSGetType(ts_, &tt));
+  m.set("ts_type", tt);
+  it.set("ts_type", tt);
+  PetscInt rej = 0, nl = 0, lin = 0;
+  PetscCall(TSGetStepRejections(ts_, &rej));
+  PetscCall(TSGetSNESIterations(ts_, &nl));
+  PetscCall(TSGetKSPIterations(ts_, &lin));
+  it.set("rejected_steps", static_cast<long long>(rej + rejected_));
+  it.set("nonlinear_iterations", static_cast<long long>(nl + nonlinear_));
+  it.set("linear_iterations", static_cast<long long>(lin + linear_));
+  TSAdapt adapt;
+  PetscCall(TSGetAdapt(ts_, &adapt));
+  TSAdaptType at;
+  PetscCall(TSAdaptGetType(adapt, &at));
+  it.set("adapt", at);
+  PetscReal rt, atol;
+  PetscCall(TSGetTolerances(ts_, &atol, nullptr, &rt, nullptr));
+  it.set("rtol", rt);
+  it.set("atol", atol);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace sph
