@@ -25,10 +25,10 @@ struct StepRequest {
 
 /// What the step did.
 struct StepResult {
-  double t = 0;          // the time reached
-  std::string failure;   // non-empty: the method could not take the step, and why
-  double next_dt = 0;    // > 0: the step the method proposes next (an adaptive TS)
-  bool shortened = false; // the method's own error control may have cut the step: check it
+  double t = 0;              // the time reached
+  std::string failure;       // non-empty: the method could not take the step, and why
+  double next_dt = 0;        // > 0: the step the method proposes next (an adaptive TS)
+  bool shortened = false;    // the method's own error control may have cut the step: check it
   bool reason_adapt = false; // ... and the step is then named "adapt" in the progress line
 };
 

@@ -49,7 +49,8 @@ PetscErrorCode TsStepper::advance(const StepRequest &req, StepResult *res) {
   PetscCall(TSGetConvergedReason(ts_, &reason));
   if (reason < 0) {
     char why[160];
-    std::snprintf(why, sizeof why, "the time step failed at t = %g (TS reason %s)", req.t, TSConvergedReasons[reason]);
+    std::snprintf(why, sizeof why, "the time step failed at t = %g (TS reason %s)", req.t,
+                  TSConvergedReasons[reason]);
     res->failure = why;
     PetscFunctionReturn(PETSC_SUCCESS);
   }
