@@ -63,10 +63,10 @@ inline PetscErrorCode make_dirs(MPI_Comm comm, const std::string &path) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-/// Peak memory per particle of a whole run, in bytes, by dimension: a lower bound from the slope of
-/// the peak resident size against N (all fields, neighbour frames and integrator stages; measured
-/// 1.1 kB in 1-D Sod, 1.4 kB in 2-D shear, 2.6 kB in 3-D blob with DISPH and Cullen-Dehnen), so that
-/// the memory check refuses only runs that cannot fit.
+/// Peak memory per particle of a whole run, in bytes, by dimension: a lower bound of the slope of
+/// the peak resident size against N (all fields, neighbour frames and integrator stages; the measured
+/// slopes are in docs/results.md, "Memory per particle"), so that the memory check refuses only runs
+/// that cannot fit.
 constexpr double kBytesPerParticle[4] = {0.0, 800.0, 1000.0, 2000.0};
 
 /// Bytes of memory this rank may use: its node's available memory (MemAvailable, else the physical
