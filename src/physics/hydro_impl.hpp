@@ -7,6 +7,7 @@
 #include <limits>
 #include <type_traits>
 
+#include "physics/formulation.hpp"
 #include "sph/log.hpp"
 #include "sph/viscosity.hpp"
 
@@ -388,7 +389,7 @@ template <int D> template <class K, bool DI> void Hydro<D>::density_pairs(int i,
   const double Hi2 = H2[i], invHi = invH[i], mi = m[i];
   const double *uu = fu_.data();
   double *SU = DI ? sU_.data() : nullptr, *SdU = DI ? sdU_.data() : nullptr;
-  const double Ui = DI ? mi * uu[i] : 0.0;
+  const double Ui = DI ? FormulationEq<true>::weight(mi, uu[i]) : 0.0;
   // partner columns: S, Sq, Sr, Sdr, Sdv, N [, C2 [, C0, C1]] [, SU, SdU]
   constexpr int NCURL = D == 3 ? 3 : D == 2 ? 1 : 0, NC = 6 + NCURL + (DI ? 2 : 0);
   const PartnerTerms pt(pair_buf_, NC, nlist);
@@ -433,7 +434,7 @@ template <int D> template <class K, bool DI> void Hydro<D>::density_pairs(int i,
     if constexpr (D > 1) bC2[l] = fj * cr2;
     bN[l] = in_j;
     if constexpr (DI) {
-      const double Uj = mj * uu[j];
+      const double Uj = FormulationEq<true>::weight(mj, uu[j]);
       su += Uj * wi;
       sdu += Uj * (D * wi + qi * dwi);
       bSU[l] = Ui * wj;
@@ -468,9 +469,9 @@ void Hydro<D>::finish_density(int k, double H, bool capped) {
   if (cfg_.formulation == Formulation::DISPH) {
     // Energy density q = sum U_j W(H_i) and its grad-h factor with weights U (f_ij = 1 - ftilde_i / U_j).
     fq_[k] = CH * sU_[k];
-    fgradh_[k] = no_gradh ? 0.0 : -sdU_[k] / denom;
+    fgradh_[k] = no_gradh ? 0.0 : FormulationEq<true>::gradh(Sdrho, sdU_[k], denom);
   } else {
-    fgradh_[k] = no_gradh ? 0.0 : -Sdrho / denom;
+    fgradh_[k] = no_gradh ? 0.0 : FormulationEq<false>::gradh(Sdrho, 0.0, denom);
   }
   const double dWfac = CH / H; // C / H^(d+1)
   fdiv_[k] = -dWfac * sDiv_[k] / rho;
@@ -597,8 +598,8 @@ void Hydro<D>::density_particle(int k, double *need, const int *l1, int n1, cons
     Sq += q * dw;
     Srho += mj * w;
     Sdrho += mj * (D * w + q * dw);
-    SU += mj * uu[j] * w;
-    SdU += mj * uu[j] * (D * w + q * dw);
+    SU += FormulationEq<true>::weight(mj, uu[j]) * w;
+    SdU += FormulationEq<true>::weight(mj, uu[j]) * (D * w + q * dw);
     count += q < 1.0 ? 1.0 : 0.0;
     const double f = r > 0 ? mj * dw / r : 0.0;
     const double dx0 = xk[0] - x0[j], dv0 = vk0 - v0[j];
@@ -666,8 +667,8 @@ PetscErrorCode Hydro<D>::density_pass(double *need) {
       sDrho_[k] += fm_[k] * D * K::w0;
       sCount_[k] += 1;
       if (disph) {
-        sU_[k] += fm_[k] * fu_[k] * K::w0;
-        sdU_[k] += fm_[k] * fu_[k] * D * K::w0;
+        sU_[k] += FormulationEq<true>::weight(fm_[k], fu_[k]) * K::w0;
+        sdU_[k] += FormulationEq<true>::weight(fm_[k], fu_[k]) * D * K::w0;
       }
       const double G = S - target, dGdH = -Sq / H;
       const double Hn = dGdH > 0 ? H - G / dGdH : -1.0;
@@ -1151,20 +1152,21 @@ void Hydro<D>::force_pass() {
     finvH_[k] = 1.0 / fH_[k];
     fdWf_[k] = K::C / (ipow<D>(fH_[k]) * fH_[k]);
     finvm_[k] = 1.0 / fm_[k];
-    if (disph) { // X = U = m u, A = (gamma-1) u / q with q = P / (gamma-1)
-      fX_[k] = fm_[k] * fu_[k];
-      fA_[k] = fP_[k] > 0 ? gm1 * gm1 * fu_[k] / fP_[k] : 0.0;
+    if (disph) { // the formulation's weight X and force factor A (formulation.hpp)
+      fX_[k] = FormulationEq<true>::weight(fm_[k], fu_[k]);
+      fA_[k] = FormulationEq<true>::force_factor(gm1, fP_[k], frho_[k], fu_[k]);
     } else {
-      fX_[k] = fm_[k];
-      fA_[k] = fP_[k] / (frho_[k] * frho_[k]);
+      fX_[k] = FormulationEq<false>::weight(fm_[k], fu_[k]);
+      fA_[k] = FormulationEq<false>::force_factor(gm1, fP_[k], frho_[k], fu_[k]);
     }
     finvX_[k] = fX_[k] > 0 ? 1.0 / fX_[k] : 0.0;
   }
   const double Pb = cfg_.ambient_pressure;
-  if (Pb > 0) { // SSPH: P_b / rho^2; DISPH: A P_b / P = (gamma-1)^2 u P_b / P^2
+  if (Pb > 0) { // the ambient pressure's part of A (formulation.hpp)
     fB_.resize(n_raw_);
     for (int k = 0; k < n_raw_; ++k)
-      fB_[k] = disph ? (fP_[k] > 0 ? fA_[k] * Pb / fP_[k] : 0.0) : Pb / (frho_[k] * frho_[k]);
+      fB_[k] = disph ? FormulationEq<true>::ambient_factor(Pb, fA_[k], fP_[k], frho_[k])
+                     : FormulationEq<false>::ambient_factor(Pb, fA_[k], fP_[k], frho_[k]);
   }
   stats_.pairs = 0;
   ensure_lists();
@@ -1422,7 +1424,8 @@ void Hydro<D>::gradient_pass() {
     const bool disph = cfg_.formulation == Formulation::DISPH;
     fvol_.resize(n_raw_);
     for (int k = 0; k < n_raw_; ++k)
-      fvol_[k] = disph && fP_[k] > 0 ? (cfg_.gamma - 1.0) * fm_[k] * fu_[k] / fP_[k] : fm_[k] / frho_[k];
+      fvol_[k] = disph ? FormulationEq<true>::volume(cfg_.gamma, fm_[k], fu_[k], frho_[k], fP_[k])
+                       : FormulationEq<false>::volume(cfg_.gamma, fm_[k], fu_[k], frho_[k], fP_[k]);
     for (int e = 0; e < D * D; ++e) gM_[e].assign(n_raw_, 0.0);
     for (int i = 0; i < n_raw_; ++i) {
       const int n = nbr_start_[i + 1] - nbr_start_[i];
@@ -1631,7 +1634,8 @@ template <int D> void Hydro<D>::equation_of_state() {
   const double gk = kernel_info(cfg_.kernel).gamma_K[D - 1];
   for (int c = 0; c < static_cast<int>(cell_owned_.size()); ++c)
     for (int k = cell_start_[c]; k < cell_start_[c] + cell_owned_[c]; ++k) {
-      fP_[k] = disph ? (g - 1.0) * fq_[k] : (g - 1.0) * frho_[k] * fu_[k];
+      fP_[k] = disph ? FormulationEq<true>::pressure(g, frho_[k], fq_[k], fu_[k])
+                     : FormulationEq<false>::pressure(g, frho_[k], fq_[k], fu_[k]);
       fc_[k] = std::sqrt(gc * std::max(fP_[k], 0.0) / frho_[k]);
       if (balsara) { // Balsara (1995), METHODS §4.3, h = H / gamma_K (Dehnen-Aly)
         const double h = fH_[k] / gk;
