@@ -186,8 +186,11 @@ struct Config {
   PetscErrorCode from_options(MPI_Comm comm);
 
   double target_neighbours() const { return sph::target_neighbours(kernel, dim, eta); }
-  /// Every effective setting as (option name without '-', value), defaults included.
+  /// Every effective setting as (option name without '-', value), defaults included: what
+  /// from_options read, recorded by the option readers themselves (no second list to keep in step).
   std::vector<std::pair<std::string, std::string>> as_pairs() const;
+  /// What from_options read: (option name without '-', value), in the order read.
+  std::vector<std::pair<std::string, std::string>> settings_;
 
 private: // from_options, one option group (a section of -help) each, in this order
   PetscErrorCode read_scene(MPI_Comm comm, std::unique_ptr<Scene> *scene, SceneDefaults *defaults);

@@ -55,104 +55,30 @@ static std::string join(const std::vector<std::string> &v) {
   return s;
 }
 
-std::vector<std::pair<std::string, std::string>> Config::as_pairs() const {
-  auto num = [](double v) {
-    char b[40];
-    std::snprintf(b, sizeof b, "%.17g", v);
-    return std::string(b);
-  };
-  std::vector<std::pair<std::string, std::string>> p = {
-      {"scene", scene},
-      {"scene_variant", scene_variant},
-      {"dim", std::to_string(dim)},
-      {"scene_resolution", std::to_string(resolution)},
-      {"scene_jitter", num(scene_jitter)},
-      {"scene_seed", std::to_string(scene_seed)},
-      {"eos_gamma", num(gamma)},
-      {"eos_ambient_pressure", num(ambient_pressure)},
-      {"scene_velocity",
-       num(scene_velocity[0]) + "," + num(scene_velocity[1]) + "," + num(scene_velocity[2])},
-      {"sph_formulation", formulation_name(formulation)},
-      {"sph_kernel", kernel_info(kernel).name},
-      {"sph_eta", num(eta)},
-      {"sph_h_tolerance", num(h_tolerance)},
-      {"sph_h_predict", h_predict_name(h_predict)},
-      {"sph_h_max", num(h_max)},
-      {"sph_cell_factor", num(cell_factor)},
-      {"sph_simd", simd::path_name(simd)},
-      {"sph_gradient", gradient_name(gradient)},
-      {"sph_gradient_isotropy", num(gradient_isotropy)},
-      {"av_type", av_type_name(av_type)},
-      {"av_alpha", num(av_alpha)},
-      {"av_beta", num(av_beta)},
-      {"av_switch", av_switch_name(av_switch)},
-      {"av_balsara_epsilon", num(balsara_epsilon)},
-      {"av_alpha_min", num(av_alpha_min)},
-      {"av_alpha_max", num(av_alpha_max)},
-      {"av_decay", num(av_decay)},
-      {"av_alpha_initial", num(av_alpha_initial)},
-      {"av_directional", av_directional ? "true" : "false"},
-      {"av_torque_correction", av_torque_correction ? "true" : "false"},
-      {"av_reconstruct", !av_reconstruct           ? "none"
-                         : av_reconstruct_receding ? "linear"
-                                                   : "linear_approaching"},
-      {"av_reconstruct_cap", num(av_reconstruct_cap)},
-      {"ac_type", ac_type_name(ac_type)},
-      {"ac_alpha", num(ac_alpha)},
-      {"ac_beta", num(ac_beta)},
-      {"ac_alpha_max", num(ac_alpha_max)},
-      {"eos_type", isothermal ? "isothermal" : "ideal"},
-      {"gravity", gravity_name(gravity)},
-      {"velocity_separation", ii ? "ii" : "none"},
-      {"ii_level", std::to_string(ii_level)},
-      {"ii_form", ii_mass_matrix ? "mass_matrix" : "filter"},
-      {"ii_lambda", num(ii_lambda)},
-      {"ii_lambda_mode", ii_lambda_local ? "compression" : "constant"},
-      {"ii_lambda_compression", num(ii_lambda_compression)},
-      {"ii_operator", ii_assembled ? "assembled" : "shell"},
-      {"ii_preconditioner", ii_preconditioner},
-      {"ii_poly_degree", std::to_string(ii_poly_degree)},
-      {"ii_initial_guess", ii_initial_guess},
-      {"ii_thermal", ii_thermal_particle ? "particle" : "fluid"},
-      {"gravity_g", num(gravity_g[0]) + "," + num(gravity_g[1]) + "," + num(gravity_g[2])},
-      {"gravity_mass", num(gravity_mass)},
-      {"gravity_centre",
-       num(gravity_centre[0]) + "," + num(gravity_centre[1]) + "," + num(gravity_centre[2])},
-      {"gravity_softening", num(gravity_softening)},
-      {"gravity_rotation_equilibrium", rotation_equilibrium ? "true" : "false"},
-      {"integrator", integrator_name(integrator)},
-      {"arkode_method", arkode_method},
-      {"arkode_erk_table", arkode_erk_table},
-      {"arkode_dirk_table", arkode_dirk_table},
-      {"arkode_rtol", num(arkode_rtol)},
-      {"arkode_atol", num(arkode_atol)},
-      {"arkode_fixed_step", arkode_fixed_step ? "true" : "false"},
-      {"cvode_method", cvode_method},
-      {"cvode_rtol", num(cvode_rtol)},
-      {"cvode_atol", num(cvode_atol)},
-      {"cvode_max_order", std::to_string(cvode_max_order)},
-      {"ts_dt_min", num(ts_dt_min)},
-      {"ts_fixed_dt", num(ts_fixed_dt)},
-      {"cfl", num(cfl)},
-      {"cfl_energy", num(cfl_energy)},
-      {"cfl_force", num(cfl_force)},
-      {"ts_max_time", num(t_end)},
-      {"ts_max_steps", std::to_string(max_steps)},
-      {"output_dir", output_dir},
-      {"output_interval", num(output_interval)},
-      {"diagnostics_interval", num(diagnostics_interval)},
-      {"output_precision", output_single ? "single" : "double"},
-      {"output_compression", std::to_string(output_compression)},
-      {"checkpoint_interval", num(checkpoint_interval)},
-      {"wall_time_limit", num(wall_time_limit)},
-      {"restart", restart},
-      {"halo_skin", num(halo_skin)},
-      {"balance_interval", std::to_string(balance_interval)},
-      {"balance_threshold", num(balance_threshold)},
-      {"sort_interval", std::to_string(sort_interval)},
-  };
-  return p;
+std::vector<std::pair<std::string, std::string>> Config::as_pairs() const { return settings_; }
+
+
+namespace {
+/// The settings read so far by from_options, in the order read (each option once, its last value):
+/// every option helper below records what it read, so summary and snapshot list every setting
+/// without a second list of the options to keep in step with the reads.
+std::vector<std::pair<std::string, std::string>> *g_read = nullptr;
+std::string number(double v) {
+  char b[40];
+  std::snprintf(b, sizeof b, "%.17g", v);
+  return b;
 }
+void record(const char *opt, const std::string &value) {
+  if (!g_read) return;
+  const std::string name = opt[0] == '-' ? opt + 1 : opt;
+  for (auto &kv : *g_read)
+    if (kv.first == name) {
+      kv.second = value;
+      return;
+    }
+  g_read->emplace_back(name, value);
+}
+} // namespace
 
 PetscErrorCode choose(MPI_Comm comm, const char *option, const std::string &value,
                       const std::vector<std::string> &choices, int *index) {
@@ -176,6 +102,7 @@ PetscErrorCode choice_option(PetscOptionItems *PetscOptionsObject, MPI_Comm comm
   PetscCall(PetscStrncpy(buf, choices[*index].c_str(), sizeof buf));
   PetscCall(PetscOptionsString(opt, full.c_str(), "", buf, buf, sizeof buf, &set));
   PetscCall(choose(comm, opt, buf, choices, index));
+  record(opt, choices[*index]);
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 /// A two-valued choice {off, on} read into a bool (true for the second name).
@@ -233,6 +160,7 @@ PetscErrorCode int_option(PetscOptionItems *PetscOptionsObject, const char *opt,
   PetscFunctionBeginUser;
   PetscCall(check_value(PetscOptionsObject, opt, ValueKind::Int));
   PetscCall(PetscOptionsInt(opt, help, man, *value, value, nullptr));
+  record(opt, std::to_string(*value));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 /// Reads a boolean option into a bool.
@@ -242,6 +170,7 @@ PetscErrorCode bool_option(PetscOptionItems *PetscOptionsObject, const char *opt
   PetscBool b = *value ? PETSC_TRUE : PETSC_FALSE;
   PetscCall(PetscOptionsBool(opt, help, "", b, &b, nullptr));
   *value = b == PETSC_TRUE;
+  record(opt, *value ? "true" : "false");
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 /// Reads a real option (or an array of n reals) and rejects a value that is not a finite number
@@ -254,6 +183,7 @@ PetscErrorCode finite_real(PetscOptionItems *PetscOptionsObject, MPI_Comm comm, 
   PetscCall(PetscOptionsReal(opt, help, man, cur, value, &set));
   PetscCheck(!set || std::isfinite(*value), comm, PETSC_ERR_USER, "%s %g: must be a finite number", opt,
              static_cast<double>(*value));
+  record(opt, number(*value));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 /// A vector option of a dim-dimensional run: dim components, or three with the ones beyond dim zero.
@@ -274,6 +204,7 @@ PetscErrorCode finite_real_array(PetscOptionItems *PetscOptionsObject, MPI_Comm 
   for (PetscInt k = 0; set && k < *n; ++k)
     PetscCheck(std::isfinite(value[k]), comm, PETSC_ERR_USER, "%s: component %d is %g, not a finite number",
                opt, static_cast<int>(k), static_cast<double>(value[k]));
+  record(opt, number(value[0]) + "," + number(value[1]) + "," + number(value[2]));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 } // namespace
@@ -329,6 +260,7 @@ PetscErrorCode Config::read_scene(MPI_Comm comm, std::unique_ptr<Scene> *scene_o
     }
   }
   PetscOptionsEnd();
+  record("-scene_variant", scene_variant); // also when the scene has no variants (then empty)
 
   const SceneDefaults sd = sc->defaults(scene_variant);
   *defaults = sd;
@@ -687,6 +619,7 @@ PetscErrorCode Config::read_integrator(MPI_Comm comm) {
         PetscCall(choose(comm, opt, v, upper, &k));
         *value = names[k];
       }
+      record(opt, *value);
       PetscFunctionReturn(PETSC_SUCCESS);
     };
     PetscCall(table("-arkode_erk_table", "ARKODE explicit Butcher table (e.g. dormand_prince_7_4_5)",
@@ -750,6 +683,7 @@ PetscErrorCode Config::read_stepping(MPI_Comm comm) {
     PetscCall(PetscOptionsString("-output_dir", "Directory for snapshots and summary.json", "", buf, buf,
                                  sizeof buf, nullptr));
     output_dir = buf;
+    record("-output_dir", output_dir);
     PetscCall(choice_flag(PetscOptionsObject, comm, "-output_precision", "Snapshot floating-point precision",
                           {"double", "single"}, &output_single));
     PetscCall(int_option(PetscOptionsObject, "-output_compression",
@@ -765,6 +699,7 @@ PetscErrorCode Config::read_stepping(MPI_Comm comm) {
     PetscCall(PetscOptionsString("-restart", "Resume the run stored in this snapshot", "", buf, buf, sizeof buf,
                                  nullptr));
     restart = buf;
+    record("-restart", restart);
   }
   PetscCall(finite_real(PetscOptionsObject, comm, "-output_interval",
                         "Simulation time between snapshots (0: first and last only)", "", output_interval,
@@ -848,12 +783,15 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
   PetscFunctionBeginUser;
   std::unique_ptr<Scene> sc;
   SceneDefaults sd;
+  settings_.clear();
+  g_read = &settings_;
   PetscCall(read_scene(comm, &sc, &sd));
   PetscCall(read_geometry(comm, sd)); // the scene's gravity direction
   PetscCall(read_formulation(comm));
   PetscCall(read_viscosity(comm));
   PetscCall(read_integrator(comm));
   PetscCall(read_stepping(comm));
+  g_read = nullptr;
   PetscCall(sc->check(comm, *this));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
