@@ -8,6 +8,7 @@
 #include <type_traits>
 
 #include "physics/formulation.hpp"
+#include "physics/pair_dissipation.hpp"
 #include "sph/log.hpp"
 #include "sph/viscosity.hpp"
 
@@ -887,11 +888,9 @@ void Hydro<D>::force_pairs(int i, const int *list, int nlist) {
       double Pi;
       if constexpr (AV == PairViscosity::Monaghan97 || AV == PairViscosity::Directional ||
                     AV == PairViscosity::ReconstructedM97) { // the Monaghan-97 signal-velocity form
-        Pi = -alpha_ij * (ci + cj - beta * wv) * wv / (rhoi + rho[j]);
+        Pi = pi_monaghan97(alpha_ij, ci, cj, beta, wv, rhoi + rho[j]);
       } else {
-        const double hbar = 0.25 * (Hi + H[j]);
-        const double mu = hbar * wv * r / (r2s + 0.01 * hbar * hbar);
-        Pi = 2.0 * (-alpha_ij * 0.5 * (ci + cj) * mu + beta * sw * mu * mu) / (rhoi + rho[j]);
+        Pi = pi_monaghan_gingold(alpha_ij, sw, ci, cj, beta, Hi, H[j], wv, r, r2s, rhoi + rho[j]);
       }
       double q = Pi * gbar;
       if constexpr (directional) {
@@ -921,19 +920,13 @@ void Hydro<D>::force_pairs(int i, const int *list, int nlist) {
       dui_p += 0.5 * mj * q * vr;
       duj_p += 0.5 * mi * q * vr;
     }
-    if constexpr (AC == PairConduction::Price08) { // Price (2008) conduction, v_sig^u = sqrt(|P_i - P_j| / rho_bar)
-      const double rhobar = 0.5 * (rhoi + rho[j]);
-      const double k =
-          ac_alpha * std::sqrt(std::fabs(Pi_ - P[j]) / rhobar) * (ui - uu[j]) * 0.5 * (wi + wj) / rhobar;
+    if constexpr (AC == PairConduction::Price08) { // pair_dissipation.hpp
+      const double k = k_price08(ac_alpha, Pi_, P[j], rhoi + rho[j], ui - uu[j], wi, wj);
       dui_p += mj * k;
       duj_p -= mi * k;
     }
-    if constexpr (AC == PairConduction::Sphenix) { // SPHENIX conduction (Borrow et al. 2022)
-      const double Pj_ = P[j], adj = aD[j];
-      const double abar = pick(Pi_ + Pj_ > 0, (Pi_ * aDi + Pj_ * adj) / (Pi_ + Pj_), 0.0);
-      const double vD =
-          abar * 0.5 * (std::sqrt(2.0 * std::fabs(Pi_ - Pj_) / (rhoi + rho[j])) + std::fabs(vr));
-      const double k = vD * (ui - uu[j]) * (fij * wi / rhoi + fji * wj / rho[j]);
+    if constexpr (AC == PairConduction::Sphenix) {
+      const double k = k_sphenix(aDi, aD[j], Pi_, P[j], rhoi, rho[j], vr, ui - uu[j], fij * wi, fji * wj);
       dui_p += mj * k;
       duj_p -= mi * k;
     }
