@@ -3,7 +3,8 @@
 # and no output directory.
 # Spread: no physics figure is checked here, only messages, exit codes and files. The one case whose
 # outcome hung on the first steps' round-off (CVODE collapsing or giving up) is replaced by a deterministic
-# one below; the CVODE case kept gave up at t = 0 in every realisation (scripts/threshold_spread).
+# one below; the CVODE case kept gave up at t = 0 in every realisation, and the
+# velocity-separation failure count is 3 in every one (scripts/threshold_spread).
 source "$(dirname "$0")/common.sh"
 expect_error "-sph_kernel" -sph_kernel gauss
 expect_error "-scene" -scene nowhere

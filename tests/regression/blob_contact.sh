@@ -6,13 +6,13 @@
 #    (At R = 4 DISPH with a constant alpha = 1 drives a cold cloud particle to u <= 0 near 0.4 tau_KH
 #    and the run stops with failure.h5; at R = 3 it finishes.)
 #  - contact (rho 4 | 1 at P = 2.5, 5 sound crossings, M4, eta 1.2348): the largest |dP|/P sits on
-#    the interface particles; DISPH keeps it at 0.14 (0.11 at t = 0), density-energy SPH at 0.47
+#    the interface particles; DISPH keeps it at 0.14 (0.11 at t = 0), density-energy SPH at 0.48
 #    (0.51 at t = 0) with a pressure-gap (METHODS §6.8a). Bounds: DISPH <= 0.2, SSPH >= 0.3.
 # Spread (scripts/threshold_spread; docs/spread.md): the test's own initial state | the same displaced by
 # up to 1e-6 of the spacing, seeds 1, 2, 3. Every run is the same bits on every CPU and -sph_simd path
 # (simd_paths.sh), so these realisations (and 1 vs 2 ranks where compared) are the whole spread.
-#   contact DISPH max |dP|/P 0.148 | 0.143 0.145 0.185 (<= 0.2; the largest of all particles, so the widest
-#   spread), SSPH 0.468 | 0.458 0.476 0.431 (>= 0.3), DISPH mean 0.0096 | 0.0095 to 0.0098 (<= 0.015).
+#   contact DISPH max |dP|/P 0.143 | 0.142 0.150 0.183 (<= 0.2; the largest of all particles, so the widest
+#   spread), SSPH 0.480 | 0.463 0.460 0.447 (>= 0.3), DISPH mean 0.0094 | 0.0094 to 0.0096 (<= 0.015).
 #   The blob's cloud fraction is checked for its trend only (starts > 0.5, falls).
 source "$(dirname "$0")/common.sh"
 quiet "$SPH" -scene blob -scene_resolution 2 -sph_formulation disph -av_switch cullen_dehnen -ts_max_time 1.45 -diagnostics_interval 0.145 \

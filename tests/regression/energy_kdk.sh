@@ -6,9 +6,10 @@
 # Spread (scripts/threshold_spread; docs/spread.md): the test's own initial state | the same displaced by
 # up to 1e-6 of the spacing, seeds 1, 2, 3. Every run is the same bits on every CPU and -sph_simd path
 # (simd_paths.sh), so these realisations (and 1 vs 2 ranks where compared) are the whole spread.
-#   uniform 9.3e-7 (<= 1e-5), sound 9.5e-10. A claim for the lattice: jittered, the uniform lattice is not an
-#   equilibrium and the motion its relaxation drives gives 1.49e-5 1.57e-5 1.51e-5, above the bound (bounded,
-#   not secular -- the error follows dt^2 -- but not the lattice's figure); glass ICs are issue 35's.
+#   uniform 1.2e-7 | 3.6e-7 3.0e-7 3.0e-7 (<= 1e-5), sound 9.5e-10 | 1.0e-9 in every seed. Jittered, the
+#   uniform lattice is not an equilibrium and relaxes, which raises the error 3x (it was 1.5e-5, above the
+#   bound, with the reversed H prediction, whose wrong guesses sent most particles down the robust path
+#   each step); 2000 steps in every run.
 source "$(dirname "$0")/common.sh"
 quiet "$SPH" -scene uniform -dim 3 -scene_resolution 12 -sph_kernel wendland_c4 -sph_eta 1.6 -scene_velocity 0.645,0,0 -ts_max_steps 2000 \
   -ts_max_time 1e9 -diagnostics_interval 0.5 -output_dir "$W/uniform"

@@ -18,10 +18,11 @@
 #     each one's measured range: DISPH mean |dP|/P <= 0.005 (9 sigma above its mean), heavy inside >=
 #     0.99 (below the lowest realisation, 2.5 sigma below the mean), SSPH heavy inside < 0.99 (above its
 #     highest, 4.6 sigma above its mean) and mean |dP|/P > 2x DISPH's (measured 3.0x).
+#     The realisation the test runs (seed 1): DISPH 0.00460 and 0.9940, SSPH 0.0138 and 0.9705.
 #  2. KH sharp interface (options/kh_sharp.opts, one realisation, seed 1): M(t) grows at every quarter
 #     time from M(0) ~ 0.042 and M(1.25) >= 0.09, more than twice M(0). Realisations, seeds 1-8:
 #     M(1.25) = 0.1022 +- 0.0034 (0.0967-0.1078; reversed H prediction 0.1030 +- 0.0034); the bound is
-#     3.6 sigma below the mean and below the lowest realisation. (The unperturbed
+#     3.6 sigma below the mean and below the lowest realisation (the test's, seed 1: 0.1036). (The unperturbed
 #     lattice's value moved by 4% with round-off alone: 0.101 -> 0.097 when the gradient pass was
 #     vectorised.) The kernel-interpolated density map is a non-trivial PNG.
 #  5. Noh 2-D: plateau within 10% of 16, no particle still falling in behind the shock (deterministic:

@@ -13,9 +13,9 @@
 # Spread (scripts/threshold_spread; docs/spread.md): the test's own initial state | the same displaced by
 # up to 1e-6 of the spacing, seeds 1, 2, 3. Every run is the same bits on every CPU and -sph_simd path
 # (simd_paths.sh), so these realisations (and 1 vs 2 ranks where compared) are the whole spread.
-#   L1 ratio corr/kernel 0.147 | 0.131 0.135 0.111 (bound 0.25); energy 3.98e-4 | 3.76e-4 to 3.78e-4 (1e-3);
-#   momentum 2.1e-16 | 1.1e-16 to 2.3e-16 (1e-13); corrected_central L 9.0e-15 | 1.0e-15 to 2.4e-15 (1e-12;
-#   the full correction 1.5e-6 in every run); 1 vs 2 ranks, velocity 2.4e-14 | 2.0e-14 to 3.4e-14 (1e-10).
+#   L1 ratio corr/kernel 0.122 | 0.124 0.102 0.128 (bound 0.25); energy 3.79e-4 | 3.70e-4 to 3.71e-4 (1e-3);
+#   momentum 3.4e-16 | 1.8e-16 to 3.7e-16 (1e-13); corrected_central L 9.5e-15 | 5.9e-16 to 3.0e-15 (1e-12;
+#   the full correction 1.5e-6 in every run); 1 vs 2 ranks, velocity 2.4e-14 | 2.2e-14 to 2.3e-14 (1e-10).
 source "$(dirname "$0")/common.sh"
 G=(-options_file "$ROOT/options/gresho.opts" -scene_resolution 64)
 quiet "$SPH" "${G[@]}" -output_dir "$W/kernel" &

@@ -12,12 +12,12 @@
 # up to 1e-6 of the spacing, seeds 1, 2, 3. Every run is the same bits on every CPU and -sph_simd path
 # (simd_paths.sh), so these realisations (and 1 vs 2 ranks where compared) are the whole spread.
 #   ring_cd survival 4.5 orbits in every run, i.e. to the end of the run (>= 4.49; it breaks at 6.8),
-#   displaced 0.025 | 0.022 to 0.025 (< 0.1), L drift 2.9e-15 | 1.0e-15 to 1.3e-15 per orbit (< 1e-8);
-#   ring alpha = 1 (1 and 2 ranks): L 9.5e-15 | 1.7e-15 to 5.3e-15 (< 1e-8), displaced 0.0118 | 0.0116 to
-#   0.0131 (< 0.1), rms v_phi 0.0172 | 0.0172 (< 0.1), survival 2.1 | 2.0 2.1 2.0 (reported);
-#   totals 1 vs 2 ranks 1.5e-12 at most (1e-9).
-#   The atmosphere's "static" claim is one for the lattice: max |v|/c 3.1e-4 and 2.5e-4 (< 1e-3) on it,
-#   3.2e-3 to 4.5e-3 on the jittered states (a 1e-6 displacement is not a hydrostatic state and the column
+#   displaced 0.021 | 0.021 to 0.025 (< 0.1), L drift 2.6e-15 | 1.2e-15 to 1.6e-15 per orbit (< 1e-8);
+#   ring alpha = 1 (1 and 2 ranks): L 1.0e-14 | 1.3e-15 to 4.5e-15 (< 1e-8), displaced 0.0121 | 0.0112 to
+#   0.0138 (< 0.1), rms v_phi 0.0172 | 0.0172 (< 0.1), survival 2.00 in every run (reported);
+#   totals 1 vs 2 ranks 9.8e-13 at most (1e-9).
+#   The atmosphere's "static" claim is one for the lattice: max |v|/c 2.9e-4 and 2.0e-4 (< 1e-3) on it,
+#   2.8e-3 to 3.2e-3 on the jittered states (a 1e-6 displacement is not a hydrostatic state and the column
 #   rings); RT grows in every run (DISPH).
 source "$(dirname "$0")/common.sh"
 ring=(-options_file "$ROOT/options/ring.opts" -ts_max_time 12.566370614359172 -output_interval 0)

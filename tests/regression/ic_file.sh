@@ -10,8 +10,8 @@
 # up to 1e-6 of the spacing, seeds 1, 2, 3. Every run is the same bits on every CPU and -sph_simd path
 # (simd_paths.sh), so these realisations (and 1 vs 2 ranks where compared) are the whole spread.
 #   every comparison here is between two runs of one state (a built-in scene and its own IC file,
-#   code vs cgs units, 2 ranks written and 1 or 3 read): 0 on every CPU and path; unit-system runs 1.0e-14
-#   (<= 1e-10) and 5.3e-12 (<= 1e-4). (Jittering only the built-in run of course breaks item 1.)
+#   code vs cgs units, 2 ranks written and 1 or 3 read): 0 on every CPU and path; unit-system runs 1.3e-14
+#   (<= 1e-10) and 7.8e-6 (<= 1e-4). (Jittering only the built-in run of course breaks item 1.)
 source "$(dirname "$0")/common.sh"
 /usr/bin/python3 "$ROOT/scripts/make_ic_sod.py" "$W/ic.h5" --resolution 32 > /dev/null
 quiet "$SPH" -scene file -ic "$W/ic.h5" -ts_max_time 0.2 -output_dir "$W/fromfile"

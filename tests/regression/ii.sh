@@ -14,14 +14,17 @@
 # Spread (scripts/threshold_spread; docs/spread.md): the test's own initial state | the same displaced by
 # up to 1e-6 of the spacing, seeds 1, 2, 3. Every run is the same bits on every CPU and -sph_simd path
 # (simd_paths.sh), so these realisations (and 1 vs 2 ranks where compared) are the whole spread.
-#   solver table (128^2): chebyshev 1.6 | 8.2 iterations, icc 2.4 | 2.5, gamg 11.3 | 13.7 (<= 100), residuals
-#   1.5e-9 to 9.5e-9 (<= 1e-8 by construction); uniqueness 3.8e-10 in every run (C4, <= 1e-9; M4, reported: 4.7e-10 to 4.9e-10);
-#   1 vs 2 ranks 5.6e-14 | 2.0e-13 to 2.4e-13 (1e-8); level 1: 2 Newton iterations in every run (<= 10),
-#   residual 4.9e-13 | 5.2e-9 to 5.3e-9 (<= 1e-8); thermal: fluid energy 9.9e-16 | 1.3e-14 to 1.5e-14 (<= 1e-12),
-#   particle entropy 7.1e-13 | 5.4e-13 to 5.7e-13 (<= 1e-10); sigma_V 1.66 | 1.61 to 1.67 (>= 1) and 0.037 (<= 0.1); Sod energy 6.6e-5 (1e-3);
+#   solver table (128^2): chebyshev 1.6 | 7.8 iterations, icc 2.4 | 2.5, gamg 11.3 | 13.7 (<= 100); the
+#   best preconditioner reaching the tolerance is icc in every run (residual 1.5e-9 to 1.8e-9, <= 1e-8); on
+#   the jittered states the unassembled solves stop at a true residual of 1.17e-8 to 1.21e-8 (their Krylov
+#   test is on another norm) and are printed as not reaching it; uniqueness 3.8e-10 in every run (C4,
+#   <= 1e-9; M4, reported: 4.7e-10 to 4.9e-10); 1 vs 2 ranks 6.5e-14 | 2.1e-13 to 2.3e-13 (1e-8); level 1:
+#   2 Newton iterations in every run (<= 10), residual 4.9e-13 | 5.2e-9 to 5.3e-9 (<= 1e-8); thermal: fluid
+#   energy 9.9e-16 | 1.3e-14 to 1.5e-14 (<= 1e-12), particle entropy 6.0e-13 | 5.4e-13 to 5.5e-13
+#   (<= 1e-10); sigma_V 1.63 | 1.59 to 1.63 (>= 1) and 0.037 (<= 0.1); Sod energy 6.6e-5 (1e-3);
 #   Sod L1 ratio comp/none 1.022 in every run (<= 1.1). The sound-wave ratio, 1.037 on the lattice
 #   (<= 1.1), is a lattice claim: at 1e-6 jitter the particle noise is 2.5x the wave's own error and the
-#   scheme acts on it (1.026 1.106 1.112).
+#   scheme acts on it (1.026 1.106 1.113).
 source "$(dirname "$0")/common.sh"
 SH="-options_file $ROOT/options/shear.opts -velocity_separation ii -ii_lambda 1e-2"
 # The longest run (Sod 3-D with the scheme, checked below) goes beside the others from the start.

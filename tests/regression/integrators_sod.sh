@@ -13,8 +13,10 @@
 # up to 1e-6 of the spacing, seeds 1, 2, 3. Every run is the same bits on every CPU and -sph_simd path
 # (simd_paths.sh), so these realisations (and 1 vs 2 ranks where compared) are the whole spread.
 #   L1 ratios to kdk identical to four digits in every run (rk4 0.984, ssp 0.989, ERK 0.984, DIRK 0.983,
-#   CVODE 0.983; bound 0.9-1.1), 1 and 2 ranks alike; CVODE/kdk on the sound wave 0.933 | 0.970 1.043 0.917
-#   (0.9-1.1; with jitter the error is the particle noise's, 5x the lattice's).
+#   CVODE 0.983; bound 0.9-1.1), 1 and 2 ranks alike. CVODE/kdk on the sound wave, 0.930 on the lattice
+#   (0.9-1.1), is a lattice claim: jittered, the error is the particle noise's (4-5x the lattice's), which
+#   CVODE's steps damp more than kdk's: 0.860 0.739 0.739 (it was 0.970 1.043 0.917 with the reversed
+#   H prediction), so the jittered runs fail its lower bound.
 source "$(dirname "$0")/common.sh"
 ranks=${1:?usage: integrators_sod.sh 1|2}
 base=(-options_file "$ROOT/options/sod3d.opts" -scene_resolution 16)

@@ -5,8 +5,8 @@
 # Spread (scripts/threshold_spread; docs/spread.md): the test's own initial state | the same displaced by
 # up to 1e-6 of the spacing, seeds 1, 2, 3. Every run is the same bits on every CPU and -sph_simd path
 # (simd_paths.sh), so these realisations (and 1 vs 2 ranks where compared) are the whole spread.
-#   1 vs 2, 3, 4, 2x2 ranks: velocity 1.6e-12 | 1.2e-12 to 2.7e-12, position 2.2e-14 | 1.6e-14 to 3.3e-14
-#   (1e-10); totals 1.4e-14 | 1.4e-16 to 3.1e-15 (1e-12).
+#   1 vs 2, 3, 4, 2x2 ranks: velocity 1.5e-12 | 1.1e-12 to 2.2e-12, position 1.9e-14 | 1.5e-14 to 2.7e-14
+#   (1e-10); totals 2.6e-14 | 4.0e-16 to 5.0e-15 (1e-12).
 source "$(dirname "$0")/common.sh"
 quiet "$SPH" -options_file "$ROOT/options/sod3d.opts" -scene_resolution 32 -output_dir "$W/p1" -check_counts
 for n in 2 3 4; do

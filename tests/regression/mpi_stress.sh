@@ -11,9 +11,9 @@
 # Spread (scripts/threshold_spread; docs/spread.md): the test's own initial state | the same displaced by
 # up to 1e-6 of the spacing, seeds 1, 2, 3. Every run is the same bits on every CPU and -sph_simd path
 # (simd_paths.sh), so these realisations (and 1 vs 2 ranks where compared) are the whole spread.
-#   (a) 1 vs 2, 3, 4, 2x2 ranks: velocity 3.4e-15 | 2.0e-15 to 4.6e-15 (1e-10); totals 3.6e-15 | 0 to 3.4e-15
-#   (1e-12). (b) is a claim for the lattice by construction (uniform density 1.1e-14, < 1e-10); jittered
-#   states are not uniform (2.1e-7 to 2.2e-7).
+#   (a) 1 vs 2, 3, 4, 2x2 ranks: velocity 2.5e-15 | 1.7e-15 to 5.5e-15 (1e-10); totals 5.0e-15 | 0 to 2.9e-15
+#   (1e-12). (b) is a claim for the lattice by construction (uniform density 2.5e-14, < 1e-10); jittered
+#   states are not uniform (5.0e-7 to 5.3e-7).
 source "$(dirname "$0")/common.sh"
 R="-scene random -dim 3 -scene_resolution 20 -ts_max_steps 20 -check_counts -progress_interval 100"
 quiet "$SPH" $R -output_dir "$W/r1"

@@ -9,7 +9,9 @@
 # up to 1e-6 of the spacing, seeds 1, 2, 3. Every run is the same bits on every CPU and -sph_simd path
 # (simd_paths.sh), so these realisations (and 1 vs 2 ranks where compared) are the whole spread.
 #   the statistics of the displacements (mean |d| R / J 0.515, uniform 0.5 within 10%) are the generator's,
-#   the same on every CPU; the ensemble check compares three seeds with the lattice to 1e-3.
+#   the same on every CPU; the ensemble check compares three seeds with the lattice to 1e-3. (Under
+#   scripts/threshold_spread's jitter the reference run j0 is itself displaced by 1e-6, so the displacement
+#   check can fail there by construction: it did for seed 2.)
 source "$(dirname "$0")/common.sh"
 G=(-options_file "$ROOT/options/gresho.opts" -scene_resolution 32)
 quiet "$SPH" "${G[@]}" -ts_max_time 0.01 -output_dir "$W/j0" &

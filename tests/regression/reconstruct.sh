@@ -22,11 +22,11 @@
 # Spread (scripts/threshold_spread; docs/spread.md): the test's own initial state | the same displaced by
 # up to 1e-6 of the spacing, seeds 1, 2, 3. Every run is the same bits on every CPU and -sph_simd path
 # (simd_paths.sh), so these realisations (and 1 vs 2 ranks where compared) are the whole spread.
-#   nu_eff ratios -0.025 and -0.024 in every run (bound 0.05); Sod L1 0.003823 and 0.003850 in every run
-#   (<= 4e-3), energy 8.0e-6 (1e-4); Gresho ratios linear 0.807 | 0.806 0.831 0.804, linear_approaching
-#   0.874 | 0.865 0.849 0.860 (<= 0.9: the claim "below the plain form" holds in every run, by 3% at the
-#   least); Noh plateau 15.05 | 15.03 to 15.04 (>= 13.6), L1 1.515 | 1.518 to 1.523 (<= 1.6), energy 8.2e-5 |
-#   8.1e-5 (2e-4); 1 vs 2 ranks 5.6e-14 | 4.3e-14 to 5.3e-14 (1e-10).
+#   nu_eff ratios -0.025 and -0.024 in every run (bound 0.05); Sod L1 0.003826 and 0.003852 in every run
+#   (<= 4e-3), energy 8.0e-6 (1e-4); Gresho ratios linear 0.759 | 0.813 0.800 0.821, linear_approaching
+#   0.860 | 0.849 0.841 0.861 (<= 0.9: the claim "below the plain form" holds in every run, by 4% at the
+#   least); Noh plateau 15.006 | 15.003 to 15.011 (>= 13.6), L1 1.464 | 1.473 to 1.487 (<= 1.6), energy
+#   8.4e-5 | 8.2e-5 to 8.4e-5 (2e-4); 1 vs 2 ranks 4.3e-14 | 4.1e-14 to 4.7e-14 (1e-10).
 source "$(dirname "$0")/common.sh"
 # Runs a scene plain (${1}m), with linear (${1}l) and with linear_approaching (${1}a); the arguments after
 # the prefix are sph's.

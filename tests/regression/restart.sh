@@ -13,9 +13,9 @@
 # Spread (scripts/threshold_spread; docs/spread.md): the test's own initial state | the same displaced by
 # up to 1e-6 of the spacing, seeds 1, 2, 3. Every run is the same bits on every CPU and -sph_simd path
 # (simd_paths.sh), so these realisations (and 1 vs 2 ranks where compared) are the whole spread.
-#   restarts on the same rank count: 0 in every run (bitwise); across rank counts velocity 5.2e-13 |
-#   2.6e-13 to 7.1e-13 (1e-12; the closest bound in the suite, the halo's summation order over 10 steps);
-#   single precision 4.8e-8 | 5.9e-8 (< 1e-6).
+#   restarts on the same rank count: 0 in every run (bitwise); across rank counts velocity 4.3e-13 |
+#   2.9e-13 to 5.9e-13 (1e-12; the closest bound in the suite, the halo's summation order over 10 steps);
+#   single precision 2.8e-8 | 5.9e-8 (< 1e-6).
 source "$(dirname "$0")/common.sh"
 K=30
 SOD="-scene sod -dim 3 -scene_resolution 32 -ts_max_time 0.5"

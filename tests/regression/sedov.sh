@@ -8,7 +8,7 @@
 # Spread (scripts/threshold_spread; docs/spread.md): the test's own initial state | the same displaced by
 # up to 1e-6 of the spacing, seeds 1, 2, 3. Every run is the same bits on every CPU and -sph_simd path
 # (simd_paths.sh), so these realisations (and 1 vs 2 ranks where compared) are the whole spread.
-#   56^3: R_s error 1.43%, peak 2.8295, energy 1.31e-3 in every run (bounds 2%, 2.6, 1e-2): the shock
+#   56^3: R_s error 1.43%, peak 2.8294, energy 1.31e-3 in every run (bounds 2%, 2.6, 1e-2): the shock
 #   position is binned (0.005), so a realisation moves it by a bin or not at all.
 source "$(dirname "$0")/common.sh"
 quiet "$SPH" -options_file "$ROOT/options/sedov.opts" -scene_resolution 56 -output_dir "$W/sedov"

@@ -22,16 +22,17 @@
 # up to 1e-6 of the spacing, seeds 1, 2, 3. Every run is the same bits on every CPU and -sph_simd path
 # (simd_paths.sh), so these realisations (and 1 vs 2 ranks where compared) are the whole spread.
 #   Gresho L1 (one realisation): see item 3. Sod L1 (item 8), the lattice | seeds 1-3 (<= 0.028, the
-#   peers' upper edge): DISPH 0.02785 | 0.02762 to 0.02764, DISPH + CD 0.02774 | 0.02733 to 0.02735,
-#   MM 0.02674 | 0.02592 to 0.02596, CD 0.02552 | 0.02507 to 0.02509, SPHENIX 0.02566 | 0.02522 to 0.02524,
-#   compression 0.02610 | 0.02564 to 0.02565. DISPH sits 0.5% below the bound on the lattice the test runs:
+#   peers' upper edge): DISPH 0.02785 | 0.02762 to 0.02764, DISPH + CD 0.02775 | 0.02734 to 0.02735,
+#   MM 0.02675 | 0.02592 to 0.02596, CD 0.02552 | 0.02508 to 0.02510, SPHENIX 0.02566 | 0.02522 to 0.02524,
+#   compression 0.02610 | 0.02564 to 0.02566. DISPH sits 0.5% below the bound on the lattice the test runs:
 #   the claim is that of issue 4 (inside the peers' range), not a margin chosen for it; a change that
 #   moves DISPH's Sod by 0.5% has changed the scheme and should be looked at. alpha at the shock: 1.32,
 #   1.33, 1.60 in every run (>= alpha_max / 2 = 1). Item 7's mean alpha at t = 1 (< 0.05), Gresho | shear:
-#   CD 0.0359 | 0.0353 to 0.0366, 0.0068 | 0.0411 to 0.0426; SPHENIX 0.0256 | 0.0251 to 0.0264, 0.0024 |
-#   0.0172 to 0.0180; compression 0.0175 | 0.0152 to 0.0162, 0 | 0 (the jittered shear's particle noise
-#   wakes the CD switch: 6x its lattice value, still 15% below the bound).
-#   The torque item is a claim for the lattice: 1.2e-14 on it (< 1e-10); on the jittered states the
+#   CD 0.0346 | 0.0349 to 0.0357, 0.0074 | 0.0409 to 0.0423; SPHENIX 0.0243 | 0.0232 to 0.0244, 0.0025 |
+#   0.0164 to 0.0178; compression 0.0151 | 0.0134 to 0.0148, 0 | 0 (the jittered shear's particle noise
+#   wakes the CD switch: 6x its lattice value, still 15% below the bound; the jittered figures from the same
+#   runs by hand, as the jittered test stops at the torque item first).
+#   The torque item is a claim for the lattice: 2.4e-13 on it (< 1e-10); on the jittered states the
 #   correction leaves 1.1e-6 to 3.5e-6 (uncorrected 2.2e-3 in every run), because the jittered exterior is
 #   no longer at rest and pairs across the periodic boundary carry torque (L is not an invariant of a
 #   periodic box); the pair force itself is central with the correction (Torque unit tests).

@@ -6,7 +6,7 @@
 # up to 1e-6 of the spacing, seeds 1, 2, 3. Every run is the same bits on every CPU and -sph_simd path
 # (simd_paths.sh), so these realisations (and 1 vs 2 ranks where compared) are the whole spread.
 #   max |v|/c 0 to 2.5e-12 in every dimension and boundary (< 1e-10). A lattice at rest is the claim; a
-#   jittered one moves (1.4e-6 to 2.3e-6).
+#   jittered one moves (1.4e-6 to 2.0e-6).
 source "$(dirname "$0")/common.sh"
 for d in 1 2 3; do
   R=$([ $d = 1 ] && echo 128 || ([ $d = 2 ] && echo 48 || echo 24))

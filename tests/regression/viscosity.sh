@@ -16,9 +16,9 @@
 # Spread (scripts/threshold_spread; docs/spread.md): the test's own initial state | the same displaced by
 # up to 1e-6 of the spacing, seeds 1, 2, 3. Every run is the same bits on every CPU and -sph_simd path
 # (simd_paths.sh), so these realisations (and 1 vs 2 ranks where compared) are the whole spread.
-#   nu_eff ratio -0.034 in every run (0.05), 1.5e-8 | 1.0e-8 to 1.1e-8 from the inviscid floor (2e-6); Sod L1 0.004620,
-#   energy 8.7e-6 in every run (6e-3, 1e-4); Gresho ratio 0.458 | 0.484 0.458 0.477 (<= 0.6); Sedov 32^3
-#   5.75% in every run (8%); 1 vs 2 ranks 4.5e-14 | 6.1e-14 to 6.4e-14 (1e-10).
+#   nu_eff ratio -0.034 in every run (0.05), 4.4e-9 from the inviscid floor in every run (2e-6); Sod L1
+#   0.004621, energy 8.7e-6 in every run (6e-3, 1e-4); Gresho ratio 0.466 | 0.486 0.464 0.470 (<= 0.6);
+#   Sedov 32^3 5.75% in every run (8%); 1 vs 2 ranks 6.8e-14 | 4.5e-14 to 5.7e-14 (1e-10).
 source "$(dirname "$0")/common.sh"
 S=(-options_file "$ROOT/options/shear.opts" -av_switch none -av_alpha 1)
 G=(-options_file "$ROOT/options/gresho.opts" -scene_resolution 64 -av_switch none -av_alpha 1)
