@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <fstream>
+#include <cmath>
 #include <cstring>
 #include <sstream>
 
@@ -43,6 +44,68 @@ herr_t write_string_attr(hid_t loc, const char *name, const std::string &value) 
   H5Sclose(space);
   H5Tclose(type);
   return st;
+}
+
+/// A one-element array attribute (SWIFT writes its unit attributes so; readers take element 0).
+herr_t write_array1_attr(hid_t loc, const char *name, double value) {
+  const hsize_t one = 1;
+  hid_t space = H5Screate_simple(1, &one, nullptr);
+  hid_t attr = H5Acreate2(loc, name, H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT);
+  herr_t st = attr >= 0 ? H5Awrite(attr, H5T_NATIVE_DOUBLE, &value) : -1;
+  if (attr >= 0) H5Aclose(attr);
+  H5Sclose(space);
+  return st;
+}
+
+/// The physical dimension of each particle dataset, as powers of length, mass and time, and what it
+/// holds: the SWIFT unit attributes of every dataset come from this one table.
+struct DatasetUnits {
+  const char *name;
+  double L, M, t;
+  const char *description;
+};
+const DatasetUnits kDatasetUnits[] = {
+    {"Coordinates", 1, 0, 0, "Positions of the particles"},
+    {"Velocities", 1, 0, -1, "Velocities of the particles (the fluid velocity u with the velocity separation)"},
+    {"ParticleVelocities", 1, 0, -1, "Particle velocities V of the Imaeda-Inutsuka velocity separation"},
+    {"Masses", 0, 1, 0, "Masses of the particles"},
+    {"InternalEnergy", 2, 0, -2, "Specific internal energies u of the particles"},
+    {"Density", -3, 1, 0, "SPH densities of the particles"},
+    {"SmoothingLength", 1, 0, 0, "Smoothing lengths h = H / gamma_K (Dehnen & Aly 2012)"},
+    {"KernelSupportRadius", 1, 0, 0, "Kernel support radii H of the particles"},
+    {"Pressure", -1, 1, -2, "Pressures of the particles"},
+    {"SoundSpeed", 1, 0, -1, "Sound speeds of the particles"},
+    {"Accelerations", 1, 0, -2, "Accelerations of the particles (hydrodynamics and body forces)"},
+    {"NumberOfNeighbours", 0, 0, 0, "Neighbours inside the support radius, self included"},
+    {"ParticleIDs", 0, 0, 0, "Unique identifiers of the particles"},
+    {"ViscosityParameters", 0, 0, 0, "Artificial viscosity coefficients alpha of the particles"},
+    {"DiffusionParameters", 0, 0, 0, "Artificial conduction coefficients alpha_D of the particles"},
+    {"EnergyDensity", -1, 1, -2, "DISPH energy densities q = sum_j m_j u_j W_ij"},
+    {"CompressionIndicator", 0, 0, 0, "The compression switch's indicator xi of the particles"},
+};
+
+/// The run's unit system in cgs: code units are cgs (there is no unit system yet).
+constexpr double kUnitLength = 1.0, kUnitMass = 1.0, kUnitTime = 1.0;
+
+/// SWIFT's unit attributes on a particle dataset (exponents of U_I, U_L, U_M, U_T, U_t, the
+/// expansion-factor and h exponents, the conversion factor to cgs and a description); a dataset the
+/// table does not know gets none, which the snapshot_units test reports.
+void write_dataset_units(hid_t dset, const char *name) {
+  for (const DatasetUnits &u : kDatasetUnits) {
+    if (std::strcmp(u.name, name) != 0) continue;
+    write_array1_attr(dset, "U_I exponent", 0.0);
+    write_array1_attr(dset, "U_L exponent", u.L);
+    write_array1_attr(dset, "U_M exponent", u.M);
+    write_array1_attr(dset, "U_T exponent", 0.0);
+    write_array1_attr(dset, "U_t exponent", u.t);
+    write_array1_attr(dset, "a-scale exponent", 0.0);
+    write_array1_attr(dset, "h-scale exponent", 0.0);
+    const double cgs = std::pow(kUnitLength, u.L) * std::pow(kUnitMass, u.M) * std::pow(kUnitTime, u.t);
+    write_array1_attr(dset, "Conversion factor to CGS (not including cosmological corrections)", cgs);
+    write_array1_attr(dset, "Conversion factor to physical CGS (including cosmological corrections)", cgs);
+    write_string_attr(dset, "Description", u.description);
+    return;
+  }
 }
 
 } // namespace
@@ -292,12 +355,15 @@ void write_header_groups(hid_t file, const SnapshotHeader &header, long long nto
   write_string_attr(g, "Git Revision", kGitHash);
   for (const auto &lv : library_versions()) write_string_attr(g, (lv.first + " version").c_str(), lv.second);
   H5Gclose(g);
-  g = H5Gcreate2(file, "Units", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-  const double unit = 1.0;
-  for (const char *u : {"Unit length in cgs (U_L)", "Unit mass in cgs (U_M)", "Unit time in cgs (U_t)",
-                        "Unit current in cgs (U_I)", "Unit temperature in cgs (U_T)"})
-    write_attr(g, u, H5T_NATIVE_DOUBLE, 1, &unit);
-  H5Gclose(g);
+  for (const char *group : {"Units", "InternalCodeUnits"}) { // one-element arrays, as SWIFT writes them
+    g = H5Gcreate2(file, group, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    write_array1_attr(g, "Unit length in cgs (U_L)", kUnitLength);
+    write_array1_attr(g, "Unit mass in cgs (U_M)", kUnitMass);
+    write_array1_attr(g, "Unit time in cgs (U_t)", kUnitTime);
+    write_array1_attr(g, "Unit current in cgs (U_I)", 1.0);
+    write_array1_attr(g, "Unit temperature in cgs (U_T)", 1.0);
+    H5Gclose(g);
+  }
   g = H5Gcreate2(file, "Parameters", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
   for (const auto &kv : header.parameters) write_string_attr(g, kv.first.c_str(), kv.second);
   H5Gclose(g);
@@ -429,6 +495,7 @@ PetscErrorCode write_snapshot(MPI_Comm comm, const std::string &path, const Snap
       st = H5Dwrite(dset, H5T_NATIVE_DOUBLE, mspace, fspace, dxpl, buf.data());
     }
     PetscCall(h5check(comm, st, "write a dataset", f.name));
+    if (!f.restart) write_dataset_units(dset, f.name.c_str());
     bytes += static_cast<double>(ntot) * nc * (as_float ? 4 : 8);
     H5Sclose(mspace);
     H5Sclose(fspace);
@@ -446,6 +513,7 @@ PetscErrorCode write_snapshot(MPI_Comm comm, const std::string &path, const Snap
     std::vector<long long> idb(ids, ids + n_local);
     herr_t st = H5Dwrite(dset, H5T_NATIVE_LLONG, mspace, fspace, dxpl, idb.data());
     PetscCall(h5check(comm, st, "write a dataset", "ParticleIDs"));
+    write_dataset_units(dset, "ParticleIDs");
     bytes += 8.0 * ntot;
     H5Sclose(mspace);
     H5Sclose(fspace);
