@@ -24,6 +24,7 @@ struct SnapshotHeader {
   int dim = 3;
   double box[3] = {1, 1, 1};
   double origin[3] = {0, 0, 0}; // lower box corner (Header/BoxOrigin; 0 for the usual [0, L) boxes)
+  bool periodic = true;          // every axis periodic (SWIFT's RuntimePars/PeriodicBoundariesOn)
   std::string scene;
   std::vector<std::pair<std::string, std::string>> parameters;  // effective settings, defaults included
   std::vector<std::pair<std::string, std::string>> runtime_pars; // the options database as given

@@ -176,6 +176,8 @@ PetscErrorCode Simulation<D>::snapshot_header(bool regular, const HydroStats &ms
   h->step = step_;
   h->dim = D;
   for (int a = 0; a < 3; ++a) h->box[a] = box_.length[a], h->origin[a] = box_.lo[a];
+  h->periodic = true;
+  for (int a = 0; a < D; ++a) h->periodic = h->periodic && box_.periodic(a);
   h->scene = cfg_.scene;
   h->parameters = cfg_.as_pairs();
   h->runtime_pars = options_as_pairs();

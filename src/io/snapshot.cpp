@@ -46,6 +46,9 @@ herr_t write_string_attr(hid_t loc, const char *name, const std::string &value) 
   return st;
 }
 
+/// SWIFT's periodicity flag, written into /RuntimePars beside the options (and not read back as one).
+constexpr const char *kPeriodicKey = "PeriodicBoundariesOn";
+
 /// A one-element array attribute (SWIFT writes its unit attributes so; readers take element 0).
 herr_t write_array1_attr(hid_t loc, const char *name, double value) {
   const hsize_t one = 1;
@@ -286,7 +289,9 @@ PetscErrorCode import_restart_options(MPI_Comm comm) {
   PetscCheck(!given || want == dim, comm, PETSC_ERR_USER,
              "-restart %s: the snapshot holds a %d-D run, but -dim is %d", path, dim, static_cast<int>(want));
   for (const auto &kv : r.string_attrs("/RuntimePars")) {
-    if (kv.first == "restart" || kv.first == "options_file" || kv.first == "options_left") continue;
+    if (kv.first == "restart" || kv.first == "options_file" || kv.first == "options_left" ||
+        kv.first == kPeriodicKey)
+      continue;
     const std::string name = "-" + kv.first;
     PetscBool has;
     PetscCall(PetscOptionsHasName(nullptr, nullptr, name.c_str(), &has));
@@ -321,6 +326,38 @@ std::vector<std::pair<std::string, std::string>> options_as_pairs() {
 
 namespace {
 
+/// The value of a setting in the header's parameters ("" if absent).
+std::string setting(const SnapshotHeader &header, const char *key) {
+  for (const auto &kv : header.parameters)
+    if (kv.first == key) return kv.second;
+  return "";
+}
+
+/// SWIFT's groups that readers expect beside the header: /Cosmology (not a cosmological run), /Policy,
+/// /HydroScheme (the formulation, kernel, eta, viscosity, switch and conduction), /SubgridScheme (empty).
+void write_swift_groups(hid_t file, const SnapshotHeader &header) {
+  hid_t g = H5Gcreate2(file, "Cosmology", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  write_array1_attr(g, "Cosmological run", 0.0);
+  H5Gclose(g);
+  g = H5Gcreate2(file, "Policy", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  const int zero = 0, one = 1;
+  write_attr(g, "cosmological integration", H5T_NATIVE_INT, 1, &zero);
+  write_attr(g, "hydro", H5T_NATIVE_INT, 1, &one);
+  write_attr(g, "external gravity", H5T_NATIVE_INT, 1, setting(header, "gravity") == "none" ? &zero : &one);
+  H5Gclose(g);
+  g = H5Gcreate2(file, "HydroScheme", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  write_string_attr(g, "Scheme", setting(header, "sph_formulation"));
+  write_string_attr(g, "Kernel function", setting(header, "sph_kernel"));
+  write_string_attr(g, "Kernel eta", setting(header, "sph_eta"));
+  write_string_attr(g, "Viscosity Model", setting(header, "av_type"));
+  write_string_attr(g, "Viscosity switch", setting(header, "av_switch"));
+  write_string_attr(g, "Conduction Model", setting(header, "ac_type"));
+  write_string_attr(g, "Adiabatic index", setting(header, "eos_gamma"));
+  H5Gclose(g);
+  g = H5Gcreate2(file, "SubgridScheme", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  H5Gclose(g);
+}
+
 /// /Header (GADGET/SWIFT attributes), /Code, /Units, /Parameters, /RuntimePars and /RestartState.
 void write_header_groups(hid_t file, const SnapshotHeader &header, long long ntot, bool single) {
   hid_t g = H5Gcreate2(file, "Header", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
@@ -348,7 +385,11 @@ void write_header_groups(hid_t file, const SnapshotHeader &header, long long nto
   write_attr(g, "Flag_Metals", H5T_NATIVE_INT, 1, &zero);
   write_attr(g, "Flag_DoublePrecision", H5T_NATIVE_INT, 1, single ? &zero : &one);
   write_string_attr(g, "Scene", header.scene);
+  // The format's tag: readers (yt's SWIFT frontend) recognise the layout by it; /Code names the program.
+  write_string_attr(g, "Code", "SWIFT");
+  write_array1_attr(g, "Scale-factor", 1.0);
   H5Gclose(g);
+  write_swift_groups(file, header);
   g = H5Gcreate2(file, "Code", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
   write_string_attr(g, "Code", "sph");
   write_string_attr(g, "Version", kVersion);
@@ -369,6 +410,8 @@ void write_header_groups(hid_t file, const SnapshotHeader &header, long long nto
   H5Gclose(g);
   g = H5Gcreate2(file, "RuntimePars", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
   for (const auto &kv : header.runtime_pars) write_string_attr(g, kv.first.c_str(), kv.second);
+  const int periodic = header.periodic ? 1 : 0; // SWIFT's key (not an option: the restart skips it)
+  write_attr(g, kPeriodicKey, H5T_NATIVE_INT, 1, &periodic);
   H5Gclose(g);
   g = H5Gcreate2(file, "RestartState", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
   write_attr(g, "Time", H5T_NATIVE_DOUBLE, 1, &header.time);
