@@ -63,6 +63,8 @@ struct SceneDefaults {
   double gravity_down = 0;
   bool isothermal = false;
   double cfl = 0.1;
+  // the unit system the scene's numbers are in: cm, g and s per code unit (an IC file's /Units)
+  double units_cgs[3] = {1, 1, 1};
 };
 
 class Scene;
@@ -167,6 +169,9 @@ struct Config {
   double diagnostics_interval = 0.0;
   bool output_single = false;
   int output_compression = 0;       // gzip level of the snapshot datasets (0: none)
+  // The unit system the snapshots declare (/Units): cm, g and s per code unit. The code computes in
+  // code units whatever these are; an IC file's /Units are the default, -units_*_cgs override them.
+  double units_cgs[3] = {1, 1, 1};
   std::string restart;              // -restart snap.h5: resume the run stored in that snapshot
   double checkpoint_interval = 0.0; // wall-clock seconds between checkpoints (0: none); the last two are kept
   double wall_time_limit = 0.0;     // stop with a checkpoint before this many wall-clock seconds (0: none)

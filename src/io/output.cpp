@@ -176,6 +176,7 @@ PetscErrorCode Simulation<D>::snapshot_header(bool regular, const HydroStats &ms
   h->step = step_;
   h->dim = D;
   for (int a = 0; a < 3; ++a) h->box[a] = box_.length[a], h->origin[a] = box_.lo[a];
+  for (int k = 0; k < 3; ++k) h->units_cgs[k] = cfg_.units_cgs[k];
   h->periodic = true;
   for (int a = 0; a < D; ++a) h->periodic = h->periodic && box_.periodic(a);
   h->scene = cfg_.scene;

@@ -87,13 +87,10 @@ const DatasetUnits kDatasetUnits[] = {
     {"CompressionIndicator", 0, 0, 0, "The compression switch's indicator xi of the particles"},
 };
 
-/// The run's unit system in cgs: code units are cgs (there is no unit system yet).
-constexpr double kUnitLength = 1.0, kUnitMass = 1.0, kUnitTime = 1.0;
-
 /// SWIFT's unit attributes on a particle dataset (exponents of U_I, U_L, U_M, U_T, U_t, the
 /// expansion-factor and h exponents, the conversion factor to cgs and a description); a dataset the
 /// table does not know gets none, which the snapshot_units test reports.
-void write_dataset_units(hid_t dset, const char *name) {
+void write_dataset_units(hid_t dset, const char *name, const double units_cgs[3]) {
   for (const DatasetUnits &u : kDatasetUnits) {
     if (std::strcmp(u.name, name) != 0) continue;
     write_array1_attr(dset, "U_I exponent", 0.0);
@@ -103,7 +100,7 @@ void write_dataset_units(hid_t dset, const char *name) {
     write_array1_attr(dset, "U_t exponent", u.t);
     write_array1_attr(dset, "a-scale exponent", 0.0);
     write_array1_attr(dset, "h-scale exponent", 0.0);
-    const double cgs = std::pow(kUnitLength, u.L) * std::pow(kUnitMass, u.M) * std::pow(kUnitTime, u.t);
+    const double cgs = std::pow(units_cgs[0], u.L) * std::pow(units_cgs[1], u.M) * std::pow(units_cgs[2], u.t);
     write_array1_attr(dset, "Conversion factor to CGS (not including cosmological corrections)", cgs);
     write_array1_attr(dset, "Conversion factor to physical CGS (including cosmological corrections)", cgs);
     write_string_attr(dset, "Description", u.description);
@@ -398,9 +395,9 @@ void write_header_groups(hid_t file, const SnapshotHeader &header, long long nto
   H5Gclose(g);
   for (const char *group : {"Units", "InternalCodeUnits"}) { // one-element arrays, as SWIFT writes them
     g = H5Gcreate2(file, group, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    write_array1_attr(g, "Unit length in cgs (U_L)", kUnitLength);
-    write_array1_attr(g, "Unit mass in cgs (U_M)", kUnitMass);
-    write_array1_attr(g, "Unit time in cgs (U_t)", kUnitTime);
+    write_array1_attr(g, "Unit length in cgs (U_L)", header.units_cgs[0]);
+    write_array1_attr(g, "Unit mass in cgs (U_M)", header.units_cgs[1]);
+    write_array1_attr(g, "Unit time in cgs (U_t)", header.units_cgs[2]);
     write_array1_attr(g, "Unit current in cgs (U_I)", 1.0);
     write_array1_attr(g, "Unit temperature in cgs (U_T)", 1.0);
     H5Gclose(g);
@@ -538,7 +535,7 @@ PetscErrorCode write_snapshot(MPI_Comm comm, const std::string &path, const Snap
       st = H5Dwrite(dset, H5T_NATIVE_DOUBLE, mspace, fspace, dxpl, buf.data());
     }
     PetscCall(h5check(comm, st, "write a dataset", f.name));
-    if (!f.restart) write_dataset_units(dset, f.name.c_str());
+    if (!f.restart) write_dataset_units(dset, f.name.c_str(), header.units_cgs);
     bytes += static_cast<double>(ntot) * nc * (as_float ? 4 : 8);
     H5Sclose(mspace);
     H5Sclose(fspace);
@@ -556,7 +553,7 @@ PetscErrorCode write_snapshot(MPI_Comm comm, const std::string &path, const Snap
     std::vector<long long> idb(ids, ids + n_local);
     herr_t st = H5Dwrite(dset, H5T_NATIVE_LLONG, mspace, fspace, dxpl, idb.data());
     PetscCall(h5check(comm, st, "write a dataset", "ParticleIDs"));
-    write_dataset_units(dset, "ParticleIDs");
+    write_dataset_units(dset, "ParticleIDs", header.units_cgs);
     bytes += 8.0 * ntot;
     H5Sclose(mspace);
     H5Sclose(fspace);

@@ -281,6 +281,7 @@ PetscErrorCode Config::read_scene(MPI_Comm comm, std::unique_ptr<Scene> *scene_o
   gravity = sd.gravity;
   for (int a = 0; a < 3; ++a) gravity_g[a] = sd.gravity_g[a], gravity_centre[a] = sd.gravity_centre[a];
   gravity_mass = sd.gravity_mass, gravity_softening = sd.gravity_softening;
+  for (int k = 0; k < 3; ++k) units_cgs[k] = sd.units_cgs[k];
   isothermal = sd.isothermal;
   h_max = sd.h_max;
   cfl = sd.cfl;
@@ -688,6 +689,14 @@ PetscErrorCode Config::read_stepping(MPI_Comm comm) {
                           {"double", "single"}, &output_single));
     PetscCall(int_option(PetscOptionsObject, "-output_compression",
                          "gzip level of the snapshot datasets (0: none, 1-9)", "", &output_compression));
+    const char *unit_opts[3] = {"-units_length_cgs", "-units_mass_cgs", "-units_time_cgs"};
+    const char *unit_help[3] = {"Centimetres per code length unit, declared in the snapshots (default: the IC file's, else 1)",
+                                "Grams per code mass unit, declared in the snapshots (default: the IC file's, else 1)",
+                                "Seconds per code time unit, declared in the snapshots (default: the IC file's, else 1)"};
+    for (int k = 0; k < 3; ++k) {
+      PetscCall(finite_real(PetscOptionsObject, comm, unit_opts[k], unit_help[k], "", units_cgs[k], &units_cgs[k]));
+      PetscCheck(units_cgs[k] > 0, comm, PETSC_ERR_USER, "%s %g: must be positive", unit_opts[k], units_cgs[k]);
+    }
     PetscCall(finite_real(PetscOptionsObject, comm, "-checkpoint_interval",
                           "Wall-clock seconds between checkpoints (restartable snapshots; the last two kept)",
                           "", checkpoint_interval, &checkpoint_interval));
@@ -766,9 +775,9 @@ PetscErrorCode Config::read_stepping(MPI_Comm comm) {
                    {"-diagnostics_interval", "time-series rows", diagnostics_interval, 1e7}};
   for (const auto &s : schedules) {
     if (!(s.interval > 0)) continue;
-    PetscCheck(s.interval >= 1e-11 * std::max(1.0, t_end), comm, PETSC_ERR_USER,
+    PetscCheck(s.interval >= 1e-11 * t_end, comm, PETSC_ERR_USER,
                "%s %g: below the time resolution of a run to -ts_max_time %g (at least %g)", s.name,
-               s.interval, t_end, 1e-11 * std::max(1.0, t_end));
+               s.interval, t_end, 1e-11 * t_end);
     const double n = t_end / s.interval;
     PetscCheck(n <= s.most || (max_steps >= 0 && max_steps <= s.most), comm, PETSC_ERR_USER,
                "%s %g: %.3g %s up to -ts_max_time %g (at most %.0e; raise the interval, or bound the run "

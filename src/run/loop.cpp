@@ -49,6 +49,12 @@ template <int D> PetscErrorCode Simulation<D>::banner() {
     modules += b;
   }
   if (cfg_.ac_type != ACType::None) modules += " conduction(" + std::string(ac_type_name(cfg_.ac_type)) + ")";
+  if (cfg_.units_cgs[0] != 1 || cfg_.units_cgs[1] != 1 || cfg_.units_cgs[2] != 1) {
+    char b[120];
+    std::snprintf(b, sizeof b, " units(%g cm, %g g, %g s per code unit)", cfg_.units_cgs[0], cfg_.units_cgs[1],
+                  cfg_.units_cgs[2]);
+    modules += b;
+  }
   const std::string tstype = stepper_ ? stepper_->describe() : "TS kdk";
   PetscCall(PetscPrintf(comm_,
                         "sph %s (%s): scene %s%s%s, %dD, %lld particles on %d rank%s (grid %dx%dx%d)\n"
@@ -229,7 +235,9 @@ template <int D> PetscErrorCode Simulation<D>::outputs_after_step(double eps, do
 /// every output and diagnostics time, until -ts_max_time or -ts_max_steps; then the final outputs.
 template <int D> PetscErrorCode Simulation<D>::run() {
   PetscFunctionBeginUser;
-  const double eps = 1e-12 * std::max(1.0, t_end_);
+  // Time comparisons relative to the run's length, whatever the time unit (an absolute floor of 1e-12
+  // stopped a run to 3e-17 Gyr before its first step).
+  const double eps = 1e-12 * (t_end_ > 0 ? t_end_ : 1.0);
   PetscCall(start_run(eps));
   bool adaptive = false;
   PetscCall(stepper_->adaptive(&adaptive));
@@ -253,7 +261,7 @@ template <int D> PetscErrorCode Simulation<D>::run() {
     PetscCall(finish_step(req, res));
     const double target = req.target;
     PetscCall(check_ii_failure());
-    if (std::fabs(t_ - target) < 1e-9 * std::max(1.0, target)) t_ = target;
+    if (std::fabs(t_ - target) < 1e-9 * std::fabs(target)) t_ = target;
     ++step_;
     PetscCall(reorganise_after_step(switch_updates, eps));
     bool stopped;

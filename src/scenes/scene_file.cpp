@@ -30,6 +30,7 @@ struct ICHeader {
   double origin[3] = {0, 0, 0}; // Header/BoxOrigin when present (our snapshots of boxes not at 0)
   long long n = 0;
   double mass_table = 0;
+  double units_cgs[3] = {1, 1, 1}; // /Units (SWIFT's names) when present
   bool has_h = false, has_ids = false, has_v = false, has_masses = false;
 };
 
@@ -60,6 +61,13 @@ ICHeader read_header(const std::string &path) {
       const std::vector<double> o = r.attrs("/Header", "BoxOrigin");
       if (o.size() == 3) std::copy(o.begin(), o.end(), h.origin);
       h.mass_table = r.attr("/Header", "MassTable", 0.0); // the first entry: gas
+      const char *unit_keys[3] = {"Unit length in cgs (U_L)", "Unit mass in cgs (U_M)", "Unit time in cgs (U_t)"};
+      for (int k = 0; k < 3; ++k) {
+        const std::vector<double> u = r.attrs("/Units", unit_keys[k]);
+        if (!u.empty()) h.units_cgs[k] = u[0];
+        if (!(h.units_cgs[k] > 0) || !std::isfinite(h.units_cgs[k]))
+          h.problem = "-ic " + path + ": /Units/" + unit_keys[k] + " is not a positive number";
+      }
     } else {
       h.problem = "-ic " + path + ": missing group /Header";
     }
@@ -101,6 +109,8 @@ public:
     SceneDefaults d;
     const ICHeader h = read_header(ic_path());
     d.dim = h.ok ? h.dim : 3;
+    if (h.ok)
+      for (int k = 0; k < 3; ++k) d.units_cgs[k] = h.units_cgs[k];
     d.resolution = 1; // not used: the file fixes the particles
     d.t_end = 1.0;
     return d;
