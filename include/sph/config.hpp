@@ -194,10 +194,11 @@ struct Config {
   /// Every effective setting as (option name without '-', value), defaults included: what
   /// from_options read, recorded by the option readers themselves (no second list to keep in step).
   std::vector<std::pair<std::string, std::string>> as_pairs() const;
+
+private:
   /// What from_options read: (option name without '-', value), in the order read.
   std::vector<std::pair<std::string, std::string>> settings_;
-
-private: // from_options, one option group (a section of -help) each, in this order
+  // from_options, one option group (a section of -help) each, in this order
   PetscErrorCode read_scene(MPI_Comm comm, std::unique_ptr<Scene> *scene, SceneDefaults *defaults);
   PetscErrorCode read_geometry(MPI_Comm comm, const SceneDefaults &defaults);
   PetscErrorCode read_formulation(MPI_Comm comm);

@@ -24,8 +24,8 @@ struct SnapshotHeader {
   int dim = 3;
   double box[3] = {1, 1, 1};
   double origin[3] = {0, 0, 0}; // lower box corner (Header/BoxOrigin; 0 for the usual [0, L) boxes)
-  bool periodic = true;
-  double units_cgs[3] = {1, 1, 1}; // cm, g, s per code unit (/Units, the datasets' conversion factors)          // every axis periodic (SWIFT's RuntimePars/PeriodicBoundariesOn)
+  bool periodic = true;            // every axis periodic (SWIFT's RuntimePars/PeriodicBoundariesOn)
+  double units_cgs[3] = {1, 1, 1}; // cm, g, s per code unit (/Units, the datasets' conversion factors)
   std::string scene;
   std::vector<std::pair<std::string, std::string>> parameters;  // effective settings, defaults included
   std::vector<std::pair<std::string, std::string>> runtime_pars; // the options database as given

@@ -5,6 +5,19 @@
 
 namespace sph {
 
+namespace {
+/// The step rejections, nonlinear and linear iterations of a TS so far.
+PetscErrorCode ts_counters(TS ts, long long *rejected, long long *nonlinear, long long *linear) {
+  PetscFunctionBeginUser;
+  PetscInt rej = 0, nl = 0, lin = 0;
+  PetscCall(TSGetStepRejections(ts, &rej));
+  PetscCall(TSGetSNESIterations(ts, &nl));
+  PetscCall(TSGetKSPIterations(ts, &lin));
+  *rejected = rej, *nonlinear = nl, *linear = lin;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+} // namespace
+
 TsStepper::~TsStepper() {
   if (ts_) TSDestroy(&ts_);
 }
@@ -12,10 +25,8 @@ TsStepper::~TsStepper() {
 PetscErrorCode TsStepper::adopt(TS ts) {
   PetscFunctionBeginUser;
   if (ts_) {
-    PetscInt rej = 0, nl = 0, lin = 0;
-    PetscCall(TSGetStepRejections(ts_, &rej));
-    PetscCall(TSGetSNESIterations(ts_, &nl));
-    PetscCall(TSGetKSPIterations(ts_, &lin));
+    long long rej = 0, nl = 0, lin = 0;
+    PetscCall(ts_counters(ts_, &rej, &nl, &lin));
     rejected_ += rej, nonlinear_ += nl, linear_ += lin;
     PetscCall(TSDestroy(&ts_));
   }
@@ -87,13 +98,11 @@ PetscErrorCode TsStepper::summary(Json &it, Json &m) const {
   PetscCall(TSGetType(ts_, &tt));
   m.set("ts_type", tt);
   it.set("ts_type", tt);
-  PetscInt rej = 0, nl = 0, lin = 0;
-  PetscCall(TSGetStepRejections(ts_, &rej));
-  PetscCall(TSGetSNESIterations(ts_, &nl));
-  PetscCall(TSGetKSPIterations(ts_, &lin));
-  it.set("rejected_steps", static_cast<long long>(rej + rejected_));
-  it.set("nonlinear_iterations", static_cast<long long>(nl + nonlinear_));
-  it.set("linear_iterations", static_cast<long long>(lin + linear_));
+  long long rej = 0, nl = 0, lin = 0;
+  PetscCall(ts_counters(ts_, &rej, &nl, &lin));
+  it.set("rejected_steps", rej + rejected_);
+  it.set("nonlinear_iterations", nl + nonlinear_);
+  it.set("linear_iterations", lin + linear_);
   TSAdapt adapt;
   PetscCall(TSGetAdapt(ts_, &adapt));
   TSAdaptType at;

@@ -6,10 +6,10 @@
 #include <sys/stat.h>
 
 #include <algorithm>
-#include <cstdio>
-#include <fstream>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
+#include <fstream>
 #include <sstream>
 
 #include "sph/version.hpp"
@@ -24,8 +24,9 @@ PetscErrorCode h5check(MPI_Comm comm, herr_t status, const char *what, const std
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-herr_t write_attr(hid_t loc, const char *name, hid_t type, hsize_t n, const void *data) {
-  hid_t space = n == 1 ? H5Screate(H5S_SCALAR) : H5Screate_simple(1, &n, nullptr);
+/// An attribute of n values: a scalar for n = 1 unless as_array (SWIFT's one-element arrays).
+herr_t write_attr(hid_t loc, const char *name, hid_t type, hsize_t n, const void *data, bool as_array = false) {
+  hid_t space = n == 1 && !as_array ? H5Screate(H5S_SCALAR) : H5Screate_simple(1, &n, nullptr);
   hid_t attr = H5Acreate2(loc, name, type, space, H5P_DEFAULT, H5P_DEFAULT);
   herr_t st = attr >= 0 ? H5Awrite(attr, type, data) : -1;
   if (attr >= 0) H5Aclose(attr);
@@ -51,13 +52,7 @@ constexpr const char *kPeriodicKey = "PeriodicBoundariesOn";
 
 /// A one-element array attribute (SWIFT writes its unit attributes so; readers take element 0).
 herr_t write_array1_attr(hid_t loc, const char *name, double value) {
-  const hsize_t one = 1;
-  hid_t space = H5Screate_simple(1, &one, nullptr);
-  hid_t attr = H5Acreate2(loc, name, H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT);
-  herr_t st = attr >= 0 ? H5Awrite(attr, H5T_NATIVE_DOUBLE, &value) : -1;
-  if (attr >= 0) H5Aclose(attr);
-  H5Sclose(space);
-  return st;
+  return write_attr(loc, name, H5T_NATIVE_DOUBLE, 1, &value, true);
 }
 
 /// The physical dimension of each particle dataset, as powers of length, mass and time, and what it

@@ -17,7 +17,6 @@ template <bool DI> struct FormulationEq;
 
 /// SSPH.
 template <> struct FormulationEq<false> {
-  static constexpr const char *name = "ssph";
   /// The weight X_j of the pair sums.
   static double weight(double m, double /*u*/) { return m; }
   /// ftilde_i of the grad-h factor, from the H derivative of Y (Sdrho: of sum m W; SdU: of sum U W)
@@ -34,7 +33,6 @@ template <> struct FormulationEq<false> {
 
 /// DISPH.
 template <> struct FormulationEq<true> {
-  static constexpr const char *name = "disph";
   static double weight(double m, double u) { return m * u; }
   static double gradh(double /*Sdrho*/, double SdU, double denom) { return -SdU / denom; }
   static double pressure(double g, double /*rho*/, double q, double /*u*/) { return (g - 1.0) * q; }

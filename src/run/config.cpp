@@ -57,7 +57,6 @@ static std::string join(const std::vector<std::string> &v) {
 
 std::vector<std::pair<std::string, std::string>> Config::as_pairs() const { return settings_; }
 
-
 namespace {
 /// The settings read so far by from_options, in the order read (each option once, its last value):
 /// every option helper below records what it read, so summary and snapshot list every setting

@@ -75,32 +75,32 @@ template <int D> PetscErrorCode Simulation<D>::tolerance_vector(double atol, Vec
 
 template <int D> PetscErrorCode Simulation<D>::create_ts() {
   PetscFunctionBeginUser;
-  TS ts_;
-  PetscCall(TSCreate(comm_, &ts_));
-  PetscCall(tss_->adopt(ts_)); // retires the TS of the previous layout, keeping its counters
-  PetscCall(TSSetProblemType(ts_, TS_NONLINEAR));
-  PetscCall(TSSetType(ts_, TSKDK));
-  PetscCall(TSSetRHSFunction(ts_, nullptr, rhs_callback, this));
-  PetscCall(TSSetTime(ts_, t_));
-  PetscCall(TSSetStepNumber(ts_, static_cast<PetscInt>(step_)));
-  PetscCall(TSSetTimeStep(ts_, dt_ > 0 ? dt_ : 1e-6));
-  PetscCall(TSSetMaxTime(ts_, t_end_));
-  PetscCall(TSSetMaxSteps(ts_, PETSC_MAX_INT));
-  PetscCall(TSSetExactFinalTime(ts_, TS_EXACTFINALTIME_MATCHSTEP));
+  TS ts;
+  PetscCall(TSCreate(comm_, &ts));
+  PetscCall(tss_->adopt(ts)); // retires the TS of the previous layout, keeping its counters
+  PetscCall(TSSetProblemType(ts, TS_NONLINEAR));
+  PetscCall(TSSetType(ts, TSKDK));
+  PetscCall(TSSetRHSFunction(ts, nullptr, rhs_callback, this));
+  PetscCall(TSSetTime(ts, t_));
+  PetscCall(TSSetStepNumber(ts, static_cast<PetscInt>(step_)));
+  PetscCall(TSSetTimeStep(ts, dt_ > 0 ? dt_ : 1e-6));
+  PetscCall(TSSetMaxTime(ts, t_end_));
+  PetscCall(TSSetMaxSteps(ts, PETSC_MAX_INT));
+  PetscCall(TSSetExactFinalTime(ts, TS_EXACTFINALTIME_MATCHSTEP));
   TSAdapt adapt;
-  PetscCall(TSGetAdapt(ts_, &adapt));
+  PetscCall(TSGetAdapt(ts, &adapt));
   PetscCall(TSAdaptSetType(adapt, TSADAPTNONE)); // the CFL sets the step unless -ts_adapt_type asks otherwise
-  PetscCall(TSSetSolution(ts_, U_));
-  PetscCall(TSSetFromOptions(ts_));
-  note_options_read("", {"ts_"});
-  PetscCall(TSSetMaxTime(ts_, t_end_));
+  PetscCall(TSSetSolution(ts, U_));
+  PetscCall(TSSetFromOptions(ts));
+  note_options_read("", {"ts"});
+  PetscCall(TSSetMaxTime(ts, t_end_));
   {
     // The TS types that integrate dU/dt = F(t, U) here. PETSc's others need what a plain right-hand
     // side does not give (alpha2: a second-order form; basicsymplectic, mprk: split systems; discgrad: a
     // gradient; irk: an assembled Jacobian; glle, eimex: fail in their first step in PETSc 3.18;
     // alpha2 and discgrad crashed) or are not time-accurate (pseudo): refused before anything is written.
     TSType tt;
-    PetscCall(TSGetType(ts_, &tt));
+    PetscCall(TSGetType(ts, &tt));
     const char *const ok[] = {TSKDK,   TSEULER,   TSRK,   TSSSP,   TSBEULER, TSCN,
                               TSTHETA, TSARKIMEX, TSROSW, TSALPHA, TSGLEE,   TSBDF};
     std::string names;
@@ -111,16 +111,16 @@ template <int D> PetscErrorCode Simulation<D>::create_ts() {
   { // the adaptive controllers' absolute tolerance -ts_atol, per block in the run's scales
     PetscReal atol, rtol;
     Vec vatol;
-    PetscCall(TSGetTolerances(ts_, &atol, nullptr, &rtol, nullptr));
+    PetscCall(TSGetTolerances(ts, &atol, nullptr, &rtol, nullptr));
     PetscCall(tolerance_vector(atol, &vatol));
-    PetscCall(TSSetTolerances(ts_, atol, vatol, rtol, nullptr));
+    PetscCall(TSSetTolerances(ts, atol, vatol, rtol, nullptr));
     PetscCall(VecDestroy(&vatol));
   }
   {
     // Implicit TS types solve their stages with a matrix-free Newton-Krylov SNES (finite-difference
     // Jacobian products of the SPH right-hand side; no preconditioner unless -pc_type asks).
     TSType tt;
-    PetscCall(TSGetType(ts_, &tt));
+    PetscCall(TSGetType(ts, &tt));
     bool implicit = false;
     for (const char *ti : {TSTHETA, TSBEULER, TSCN, TSARKIMEX, TSBDF, TSALPHA, TSROSW})
       implicit = implicit || std::strcmp(tt, ti) == 0;
@@ -129,7 +129,7 @@ template <int D> PetscErrorCode Simulation<D>::create_ts() {
       KSP ksp;
       PC pc;
       PetscBool user_pc;
-      PetscCall(TSGetSNES(ts_, &snes));
+      PetscCall(TSGetSNES(ts, &snes));
       PetscCall(SNESSetUseMatrixFree(snes, PETSC_TRUE, PETSC_FALSE)); // after SetFromOptions (DESIGN §12)
       PetscCall(SNESGetKSP(snes, &ksp));
       PetscCall(KSPGetPC(ksp, &pc));
@@ -137,17 +137,17 @@ template <int D> PetscErrorCode Simulation<D>::create_ts() {
       if (!user_pc) PetscCall(PCSetType(pc, PCNONE));
     }
   }
-  PetscCall(TSKDKSetLayout(ts_, D * n_));
+  PetscCall(TSKDKSetLayout(ts, D * n_));
   {
     TSType tt;
-    PetscCall(TSGetType(ts_, &tt));
+    PetscCall(TSGetType(ts, &tt));
     kdk_ = std::strcmp(tt, TSKDK) == 0;
   }
   ii_in_rhs_ = !kdk_; // kdk drifts with V solved once per step; other methods solve in every stage
-  if (cfg_.ii && !cfg_.ii_mass_matrix && kdk_) PetscCall(TSKDKSetDrift(ts_, drift_callback, this));
+  if (cfg_.ii && !cfg_.ii_mass_matrix && kdk_) PetscCall(TSKDKSetDrift(ts, drift_callback, this));
   PetscCheck(!(cfg_.ii && cfg_.ii_level == 1 && (!kdk_ || cfg_.ii_mass_matrix)), comm_, PETSC_ERR_USER,
              "-ii_level 1 (implicit positions in the drift) needs -ts_type kdk and -ii_form filter");
-  PetscCall(TSSetUp(ts_));
+  PetscCall(TSSetUp(ts));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
