@@ -92,7 +92,7 @@ template <int D> PetscErrorCode Simulation<D>::create_ts() {
   PetscCall(TSAdaptSetType(adapt, TSADAPTNONE)); // the CFL sets the step unless -ts_adapt_type asks otherwise
   PetscCall(TSSetSolution(ts, U_));
   PetscCall(TSSetFromOptions(ts));
-  note_options_read("", {"ts"});
+  note_options_read("", {"ts_"});
   PetscCall(TSSetMaxTime(ts, t_end_));
   {
     // The TS types that integrate dU/dt = F(t, U) here. PETSc's others need what a plain right-hand
