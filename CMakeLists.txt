@@ -41,6 +41,9 @@ if(SPH_ARCH)
     add_compile_options(-mprefer-vector-width=256)
   endif()
 endif()
+# An installed sph finds the libraries it was linked against outside the system's default paths
+# (PETSc's, Open MPI's and HDF5's directories on Debian) through its RUNPATH, as the build tree's does.
+set(CMAKE_INSTALL_RPATH_USE_LINK_PATH TRUE)
 add_compile_options(-Wall -Wextra -Wno-unused-parameter -fopenmp-simd)
 
 # MPI must be found before SUNDIALS: its imported targets reference MPI::MPI_C (DESIGN §12).
@@ -103,6 +106,26 @@ endif()
 target_link_libraries(sph PRIVATE sphcore)
 add_executable(sph_riemann src/app/riemann_main.cpp src/scenes/riemann.cpp src/app/cpu_check.cpp)
 target_include_directories(sph_riemann PRIVATE ${CMAKE_SOURCE_DIR}/include)
+
+# Install (cmake --install build [--prefix DIR]): the executables, the Python reader, the options files,
+# the documentation and the man page in the GNU layout. The Python package goes where the prefix's
+# python3 finds it (Debian: PREFIX/lib/python3.X/dist-packages, on sys.path for /usr/local).
+# libsphcore is the executables' internal library, not an interface with a stable API: it is not
+# installed, so there is no package config for it.
+include(GNUInstallDirs)
+install(TARGETS sph sph_riemann RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_FOUND)
+  set(sph_python_default ${CMAKE_INSTALL_LIBDIR}/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/dist-packages)
+else()
+  set(sph_python_default ${CMAKE_INSTALL_LIBDIR}/python3/dist-packages)
+endif()
+set(SPH_PYTHON_INSTALL_DIR ${sph_python_default} CACHE STRING "where cmake --install puts the sphio package")
+install(DIRECTORY python/sphio DESTINATION ${SPH_PYTHON_INSTALL_DIR} PATTERN __pycache__ EXCLUDE)
+install(DIRECTORY options/ DESTINATION ${CMAKE_INSTALL_DATADIR}/sph/options FILES_MATCHING PATTERN "*.opts")
+install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR} FILES_MATCHING PATTERN "*.md")
+install(FILES README.md LICENSE DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(FILES docs/sph.1 DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
 
 include(CTest)
 if(BUILD_TESTING)

@@ -20,8 +20,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import sphio  # noqa: E402
+try:
+    import sphio
+except ImportError:  # run from a checkout where the package is not installed: the checkout's python/
+    sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "python"))
+    import sphio
 
 
 def ring_table(first, chosen):

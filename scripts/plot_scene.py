@@ -17,8 +17,11 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, HERE)
-import sphio  # noqa: E402
+try:
+    import sphio
+except ImportError:  # run from a checkout where the package is not installed: the checkout's python/
+    sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "python"))
+    import sphio
 
 
 def plot_map(snap, field, npix, out):

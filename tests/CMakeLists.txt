@@ -22,6 +22,8 @@ foreach(t sod3d_peer sod1d_convergence sound1d_order uniform_rest bad_input mpi_
           readme_tutorial snapshot_units snapshot_yt units)
   sph_regression(${t} ${t})
 endforeach()
+# The reader's install and cmake --install of this build tree.
+sph_regression(sphio_package sphio_package ${CMAKE_BINARY_DIR})
 # switches in two parts (the Gresho and shear runs; the Sod runs), so that two lanes share them.
 sph_regression(switches_gresho switches gresho)
 sph_regression(switches_sod switches sod)

@@ -113,6 +113,29 @@ PetscErrorCode choice_flag(PetscOptionItems *PetscOptionsObject, MPI_Comm comm, 
   *value = index == 1;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
+/// The named unit systems of -units: cm, g and s per code unit. astro is SWIFT's and GADGET's usual one:
+/// kpc (IAU 2015: 1 pc = 648000/pi au, 1 au = 1.495978707e13 cm), 1e10 solar masses (1.98841e33 g, the
+/// IAU 2015 nominal GM_sun over CODATA 2018's G) and km/s, so the time unit is kpc / (km/s) = 0.978 Gyr.
+struct UnitSystem {
+  const char *name;
+  double cgs[3];
+};
+constexpr double kKpcCm = 3.0856775814913673e21;
+const UnitSystem kUnitSystems[] = {
+    {"cgs", {1.0, 1.0, 1.0}}, {"si", {1e2, 1e3, 1.0}}, {"astro", {kKpcCm, 1.98841e43, kKpcCm / 1e5}}};
+/// -units NAME sets all three factors at once (default "file": the IC file's /Units, else 1); the
+/// -units_*_cgs options read after it change single factors.
+PetscErrorCode read_unit_system(PetscOptionItems *PetscOptionsObject, MPI_Comm comm, double units_cgs[3]) {
+  PetscFunctionBeginUser;
+  std::vector<std::string> names = {"file"};
+  for (const auto &u : kUnitSystems) names.push_back(u.name);
+  int index = 0;
+  PetscCall(choice_option(PetscOptionsObject, comm, "-units",
+                          "Unit system the snapshots declare (file: the IC file's, else cgs)", names, &index));
+  if (index > 0)
+    for (int k = 0; k < 3; ++k) units_cgs[k] = kUnitSystems[index - 1].cgs[k];
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
 enum class ValueKind { Real, Int, Bool };
 /// Rejects an option given without its value (a flag may stand alone: true) or with a value PETSc cannot
 /// parse, naming the option: PETSc ignores a missing value and its own message ("Input string abc has no
@@ -688,6 +711,7 @@ PetscErrorCode Config::read_stepping(MPI_Comm comm) {
                           {"double", "single"}, &output_single));
     PetscCall(int_option(PetscOptionsObject, "-output_compression",
                          "gzip level of the snapshot datasets (0: none, 1-9)", "", &output_compression));
+    PetscCall(read_unit_system(PetscOptionsObject, comm, units_cgs));
     const char *unit_opts[3] = {"-units_length_cgs", "-units_mass_cgs", "-units_time_cgs"};
     const char *unit_help[3] = {"Centimetres per code length unit, declared in the snapshots (default: the IC file's, else 1)",
                                 "Grams per code mass unit, declared in the snapshots (default: the IC file's, else 1)",

@@ -6,6 +6,8 @@ ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
 W=$(mktemp -d "${TMPDIR:-/tmp}/sphtest.XXXXXX")
 trap 'rm -rf "$W"' EXIT
 CHECK="/usr/bin/python3 $ROOT/tests/regression/check.py"
+# The checkout's Python reader (python/sphio), ahead of any installed one.
+export PYTHONPATH="$ROOT/python${PYTHONPATH:+:$PYTHONPATH}"
 # One node: Open MPI's shared-memory transport directly. Its default start probes the UCX and OFI
 # network layers first, 0.2 s of every sph start (0.39 -> 0.18 s for a one-line input error), and the
 # suite starts sph several hundred times. The results do not depend on the transport; a caller's own

@@ -127,9 +127,8 @@ for th in fluid particle; do
   quiet "$SPH" -scene sound -dim 1 -scene_resolution 128 -scene_amplitude 1e-2 -av_type none -ts_max_time 0.5 \
     -ts_type rk -ts_rk_type 4 -velocity_separation ii -ii_thermal $th -ii_ksp_rtol 1e-12 -output_dir "$W/th_$th"
 done
-/usr/bin/python3 - "$W" "$ROOT/scripts" <<'PY'
+/usr/bin/python3 - "$W" <<'PY'
 import sys
-sys.path.insert(0, sys.argv[2])
 import sphio
 def energy(d):
     return sphio.summary(d)["conservation"]["energy_rel_drift_max"]

@@ -127,12 +127,11 @@ one_line_error "-ts_max_time 0.1: the restart snapshot .* is at t = 0.1"
 
 # Pictures: the kernel-interpolated map reproduces the two Sod states of the initial snapshot
 # (not a scatter plot: a smooth field on the grid), and scripts/movie makes one frame per snapshot.
-/usr/bin/python3 - "$ROOT/scripts" "$W/cd/snapshot_0000.h5" <<'PY'
+/usr/bin/python3 - "$W/cd/snapshot_0000.h5" <<'PY'
 import sys
-sys.path.insert(0, sys.argv[1])
 import numpy as np
 import sphio
-s = sphio.load(sys.argv[2])
+s = sphio.load(sys.argv[1])
 img, ext = sphio.interpolate_map(s, "Density", 200)
 x = ext[0] + (np.arange(img.shape[1]) + 0.5) / img.shape[1] * (ext[1] - ext[0])
 left, right = img[:, (x > 0.1) & (x < 0.4)], img[:, (x > 1.1) & (x < 1.4)]

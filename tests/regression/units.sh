@@ -5,6 +5,8 @@
 # positions, velocities, internal energies, densities and pressures converted to cgs with each file's
 # own conversion factors agree to 1e-10 relative, and the second run's /Units carry the IC's units.
 # -units_length_cgs etc. override the IC's (checked on the declared factor; the numbers stay the code's).
+# The named systems: -units astro declares kpc, 1e10 Msun and kpc/(km/s), -units si m, kg and s, and a
+# -units_*_cgs given with it changes that factor alone (read with the sphio package).
 # Spread: measured agreement 1.8e-14 at most (velocities; round-off of the rescaled numbers), the same on
 # every CPU and path; the bound is the issue's 1e-10.
 source "$(dirname "$0")/common.sh"
@@ -32,7 +34,20 @@ quiet "$SPH" -scene file -ic "$W/code.h5" -ts_max_steps 20 -ts_max_time 1 -outpu
 quiet "$SPH" -scene file -ic "$W/astro.h5" -ts_max_steps 20 -ts_max_time $(/usr/bin/python3 -c "print(1 / $T)") \
   -output_dir "$W/ra" &
 quiet "$SPH" -scene file -ic "$W/astro.h5" -ts_max_steps 1 -units_length_cgs 2 -output_dir "$W/ro" &
+quiet "$SPH" -scene sod -dim 1 -scene_resolution 16 -ts_max_steps 1 -units astro -output_dir "$W/pa" &
+quiet "$SPH" -scene sod -dim 1 -scene_resolution 16 -ts_max_steps 1 -units si -units_time_cgs 2 -output_dir "$W/ps" &
 wait_all
+/usr/bin/python3 - "$W" <<'PY'
+import sys, numpy as np, sphio
+w = sys.argv[1]
+kpc = 3.0856775814913673e21
+for d, want in (("pa", (kpc, 1.98841e43, kpc / 1e5)), ("ps", (100.0, 1000.0, 2.0))):
+    s = sphio.Run(w + "/" + d)[-1]
+    got = (s.units.length, s.units.mass, s.units.time)
+    print("%s: Units %s cm, g, s; Velocities' factor %.6g" % (d, got, s.factor("Velocities")))
+    assert np.allclose(got, want, rtol=1e-15, atol=0), (got, want)
+    assert abs(s.factor("Velocities") / (want[0] / want[2]) - 1) < 1e-15
+PY
 /usr/bin/python3 - "$W" <<'PY'
 import sys, h5py, numpy as np
 w = sys.argv[1]
