@@ -54,7 +54,7 @@ template <int D> PetscErrorCode Simulation<D>::write_summary() {
   summary_method(m, s);
   // Trade data (DESIGN §7, issue 5): what the integrator cost.
   PetscCall(summary_integrator(j.child("integrator"), m, wall));
-  if (ii_) summary_velocity_separation(j.child("velocity_separation"), m);
+  if (ii_) ii_->summary(j.child("velocity_separation"), m);
   j.set("errors", errors_);
   if (cfg_.ambient_pressure > 0) {
     Json &a = j.child("ambient_pressure"); // P_b itself is method.eos_ambient_pressure
@@ -144,38 +144,6 @@ template <int D> PetscErrorCode Simulation<D>::summary_integrator(Json &it, Json
   it.set("wall_seconds", wall);
   it.set("rhs_seconds", time_rhs_);
   PetscFunctionReturn(PETSC_SUCCESS);
-}
-
-/// summary.json's "velocity_separation": the scheme's settings and its solver record.
-template <int D> void Simulation<D>::summary_velocity_separation(Json &v, Json &m) const {
-  const IIStats &st = ii_->stats();
-  v.set("scheme", "ii");
-  v.set("level", cfg_.ii_level);
-  v.set("form", cfg_.ii_mass_matrix ? "mass_matrix" : "filter");
-  v.set("lambda", cfg_.ii_lambda);
-  v.set("lambda_mode", cfg_.ii_lambda_local ? "compression" : "constant");
-  if (cfg_.ii_lambda_local) {
-    v.set("lambda_compression", cfg_.ii_lambda_compression);
-    v.set("lambda_local_mean", st.lambda_sets > 0 ? st.lambda_mean_sum / st.lambda_sets : cfg_.ii_lambda);
-    v.set("lambda_local_max", st.lambda_max);
-  }
-  v.set("operator", cfg_.ii_assembled ? "assembled" : "shell");
-  v.set("preconditioner", cfg_.ii_preconditioner);
-  v.set("initial_guess", cfg_.ii_initial_guess);
-  v.set("thermal", cfg_.ii_thermal_particle ? "particle" : "fluid");
-  v.set("solves", st.solves);
-  v.set("krylov_iterations", st.krylov);
-  v.set("newton_iterations", st.newton);
-  v.set("newton_per_solve", st.solves > 0 ? static_cast<double>(st.newton) / st.solves : 0.0);
-  v.set("newton_max", st.newton_max);
-  v.set("krylov_per_solve", st.solves > 0 ? static_cast<double>(st.krylov) / st.solves : 0.0);
-  v.set("failures", st.failures);
-  v.set("residual_relative_max", st.max_rel);
-  v.set("residual_relative_last", st.last_rel);
-  v.set("sigma_V_last", st.last_sigma);
-  v.set("sigma_V_max", st.sigma_max);
-  v.set("seconds", st.seconds);
-  m.set("velocity_separation", "ii");
 }
 
 /// summary.json's "conservation": energy, momentum and angular momentum against the initial state.

@@ -102,7 +102,7 @@ template <int D> PetscErrorCode Simulation<D>::start_run(double eps) {
   PetscCall(check_unused_options(comm_));
   PetscCall(banner());
   PetscCall(make_dirs(comm_, cfg_.output_dir));
-  dirs_ready_ = true;
+  if (ii_) PetscCall(ii_->set_output_dir(cfg_.output_dir));
   PetscCall(check_ii_failure()); // the set-up solves
   if (!restarted_) {
     next_output_ = cfg_.output_interval > 0 ? cfg_.output_interval : t_end_;

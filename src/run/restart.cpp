@@ -196,9 +196,8 @@ template <int D> PetscErrorCode Simulation<D>::restart_setup() {
   PetscCall(create_state());
   PetscCall(VecDuplicate(U_, &F_));
   if (cfg_.ii) {
-    ii_ = std::make_unique<IISolver<D>>(comm_, cfg_, hydro_);
-    PetscCall(ii_->create());
-    ii_header_ = true; // appends to the run's ii_solver.csv
+    ii_ = std::make_unique<IIRun<D>>(comm_, cfg_, hydro_, parts_);
+    PetscCall(ii_->create(true)); // appends to the run's ii_solver.csv
   }
   restarted_ = true;
   wall_setup_ = MPI_Wtime() - wall_start_;

@@ -183,14 +183,14 @@ template <int D> PetscErrorCode Simulation<D>::evaluate(Vec U, Vec F, double t, 
   double *ii_field = nullptr;
   if (ii_here) PetscCall(module_field(field::ii_velocity, &ii_field));
   if (ii_here && !cfg_.ii_mass_matrix && ii_in_rhs_) {
-    PetscCall(ii_solve(u, u + D * n_, u + 2 * D * n_, m, H, c, div, curl, ii_field));
+    PetscCall(ii_->solve({step_, t_}, n_, u, u + D * n_, u + 2 * D * n_, m, H, c, div, curl, ii_field));
     std::copy(ii_field, ii_field + D * n_, f);
   }
   if (ii_here && cfg_.ii_mass_matrix) {
     HydroState s;
     s.n = n_, s.x = u, s.v = u + D * n_, s.u = u + 2 * D * n_, s.m = m, s.H = H;
-    PetscCall(ii_->setup_smoothing(s)); // u = S V at the step's old radii; the solve below sets up at the new
-    PetscCall(ii_->smooth(u + D * n_, ii_field));
+    PetscCall(ii_->solver().setup_smoothing(s)); // u = S V at the step's old radii; the solve below sets up at the new
+    PetscCall(ii_->solver().smooth(u + D * n_, ii_field));
     in.v = ii_field;
   }
   // -ii_thermal particle: the energy equation's compression work along the particle paths V (the
@@ -217,7 +217,7 @@ template <int D> PetscErrorCode Simulation<D>::evaluate(Vec U, Vec F, double t, 
   }
   if (!ierr && ii_here && cfg_.ii_mass_matrix) { // dV/dt = A with S A ~ a (the previous A as guess)
     std::vector<double> a(out.accel, out.accel + D * n_);
-    PetscCall(ii_solve(u, a.data(), u + 2 * D * n_, m, H, c, div, curl, out.accel));
+    PetscCall(ii_->solve({step_, t_}, n_, u, a.data(), u + 2 * D * n_, m, H, c, div, curl, out.accel));
   }
   // Cullen-Dehnen's d(div v)/dt uses the divergence of the total acceleration (body forces too).
   if (!ierr && acc_prev && !(body_ && part != 0)) std::copy(out.accel, out.accel + D * n_, acc_prev);

@@ -215,7 +215,7 @@ template <int D> PetscErrorCode Simulation<D>::initial_velocities() {
     // The scene's velocities are the fluid velocity u: the particle velocities V follow from the
     // solve at the converged support radii (filter form: V for the first drift and the snapshot;
     // mass-matrix form: V becomes the state, whose smoothing S V is then close to u).
-    PetscCall(ii_drift(U_, nullptr));
+    PetscCall(ii_->drift({step_, t_}, n_, U_, nullptr, 0));
     if (cfg_.ii_thermal_particle && !cfg_.ii_mass_matrix) PetscCall(evaluate(U_, F_, t_)); // du/dt with V
     if (cfg_.ii_mass_matrix) {
       double *u, *V;
@@ -300,8 +300,8 @@ template <int D> PetscErrorCode Simulation<D>::setup() {
   PetscCall(create_state());
   PetscCall(VecDuplicate(U_, &F_));
   if (cfg_.ii) {
-    ii_ = std::make_unique<IISolver<D>>(comm_, cfg_, hydro_);
-    PetscCall(ii_->create());
+    ii_ = std::make_unique<IIRun<D>>(comm_, cfg_, hydro_, parts_);
+    PetscCall(ii_->create(false));
   }
   PetscCall(evaluate(U_, F_, t_));
   PetscCall(warn_h_capped());

@@ -23,6 +23,7 @@
 #include "sph/domain.hpp"
 #include "sph/hydro.hpp"
 #include "sph/ii.hpp"
+#include "sph/ii_run.hpp"
 #include "sph/integrator.hpp"
 #include "sph/json.hpp"
 #include "sph/log.hpp"
@@ -127,7 +128,8 @@ private:
     return static_cast<Simulation *>(ctx)->evaluate(U, F, t);
   }
   static PetscErrorCode drift_callback(void *ctx, Vec U, PetscReal dt, PetscScalar *vd) {
-    return static_cast<Simulation *>(ctx)->ii_drift(U, vd, dt);
+    auto *s = static_cast<Simulation *>(ctx);
+    return s->ii_->drift({s->step_, s->t_}, s->n_, U, vd, dt);
   }
   static PetscErrorCode sundials_callback(void *ctx, double t, Vec U, Vec F, int part) {
     return static_cast<Simulation *>(ctx)->evaluate(U, F, t, part);
@@ -142,17 +144,6 @@ private:
   void body_force(const double *x, double *acc, const double *H, double *dt_bound) const;
   double potential(const double *x) const;
   PetscErrorCode create_integrator();
-  /// Imaeda-Inutsuka (filter form): the particle velocities V for the state U (positions frozen),
-  /// into vd (may be null) and the ii_velocity field; one solver record per call.
-  /// dt > 0 with -ii_level 1: V is solved with the positions x + dt V implicit.
-  PetscErrorCode ii_drift(Vec U, PetscScalar *vd, double dt = 0);
-  /// One regularised solve at positions x (support radii H): out ~ S^-1 rhs (out holds the guess).
-  /// div, curl: the fluid velocity's, from the last evaluation (-ii_lambda_mode compression).
-  PetscErrorCode ii_solve(const double *x, const double *rhs, const double *u, const double *m,
-                          const double *H, const double *c, const double *div, const double *curl,
-                          double *out);
-  PetscErrorCode ii_record();
-  PetscErrorCode ii_write_rows();
   /// After the set-up and after every step: a solve that did not converge since the last check stops
   /// the run with a diagnostic snapshot, or with -ii_on_divergence continue is reported once.
   PetscErrorCode check_ii_failure();
@@ -223,7 +214,6 @@ private:
   PetscErrorCode write_summary();
   void summary_method(Json &m, const HydroStats &s) const;
   PetscErrorCode summary_integrator(Json &it, Json &m, double wall) const;
-  void summary_velocity_separation(Json &v, Json &m) const;
   void summary_conservation(Json &c, const Totals &fin) const;
   PetscErrorCode write_json_file(const std::string &path, const Json &j) const;
   PetscErrorCode print_phase_times(double wall) const;
@@ -254,12 +244,9 @@ private:
   TsStepper *tss_ = nullptr;         // the stepper, when it is a PETSc TS (-integrator ts)
   SundialsStepper *sun_ = nullptr;   // ... when it is SUNDIALS (-integrator arkode|cvode)
   TS ts() const { return stepper_ ? stepper_->ts() : nullptr; }
-  std::unique_ptr<IISolver<D>> ii_;      // -velocity_separation ii
-  bool kdk_ = false, ii_header_ = false, ii_in_rhs_ = false, dirs_ready_ = false;
-  bool ii_noise_warned_ = false; // sigma_V > 1 reported once
-  std::string ii_failure_;       // the first solve that did not converge since the last check
-  bool ii_failure_warned_ = false;
-  std::string ii_rows_; // solver records not yet written
+  std::unique_ptr<IIRun<D>> ii_; // -velocity_separation ii
+  bool kdk_ = false, ii_in_rhs_ = false;
+  bool ii_failure_warned_ = false; // -ii_on_divergence continue: said once
   Vec U_ = nullptr, F_ = nullptr;
   double dt_body_ = std::numeric_limits<double>::infinity(); // force bound including gravity
   // Scales of the adaptive integrators' absolute tolerances (-ts_atol, -arkode_atol, -cvode_atol):

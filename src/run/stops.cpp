@@ -168,6 +168,26 @@ template <int D> PetscErrorCode Simulation<D>::stop_early(const std::string &why
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+/// A velocity-separation solve that did not converge since the last check stops the run with a
+/// diagnostic snapshot, or with -ii_on_divergence continue is reported once.
+template <int D> PetscErrorCode Simulation<D>::check_ii_failure() {
+  PetscFunctionBeginUser;
+  std::string why;
+  if (ii_) PetscCall(ii_->take_failure(&why));
+  if (why.empty()) PetscFunctionReturn(PETSC_SUCCESS);
+  if (!cfg_.ii_continue_on_divergence)
+    PetscCall(stop_with_snapshot("%s (a larger -ii_lambda, -ii_ksp_max_it / -ii_snes_max_it, or "
+                                 "-ii_on_divergence continue)",
+                                 why.c_str()));
+  if (!ii_failure_warned_)
+    PetscCall(PetscPrintf(comm_,
+                          "sph: warning: %s; going on (-ii_on_divergence continue): failed solves are "
+                          "counted in summary.json, velocity_separation.failures\n",
+                          why.c_str()));
+  ii_failure_warned_ = true;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 template class Simulation<1>;
 template class Simulation<2>;
 template class Simulation<3>;
