@@ -8,6 +8,7 @@
 
 #include "sph/kernel.hpp"
 #include "sph/simd.hpp"
+#include "sph/gravity_module.hpp"
 #include "sph/switch_module.hpp"
 
 namespace sph {
@@ -20,7 +21,6 @@ enum class ACType { None, Price08, Sphenix };
 enum class GradientType { Kernel, Corrected, CorrectedCentral };
 /// How each evaluation predicts H before the density pass's Newton check (-sph_h_predict).
 enum class HPredict { Reversed, NumberDensity, None };
-enum class Gravity { None, Uniform, Point };
 enum class IntegratorKind { TS, Arkode, Cvode };
 
 /// Geometry of the global box: per axis its lower corner, length and boundary kind.
@@ -213,7 +213,6 @@ const char *av_switch_name(AVSwitch s);
 const char *ac_type_name(ACType t);
 const char *gradient_name(GradientType g);
 const char *h_predict_name(HPredict p);
-const char *gravity_name(Gravity g);
 const char *integrator_name(IntegratorKind k);
 /// Valid SUNDIALS Butcher-table names (ERK or DIRK), with the ARKODE_ prefix.
 const std::vector<std::string> &erk_table_names();

@@ -117,11 +117,8 @@ template <int D> void Simulation<D>::summary_method(Json &m, const HydroStats &s
     m.set("sph_gradient_isotropy", cfg_.gradient_isotropy);
   }
   if (body_) {
-    m.set("gravity", gravity_name(cfg_.gravity));
-    if (cfg_.gravity == Gravity::Point) {
-      m.set("gravity_mass", cfg_.gravity_mass);
-      m.set("gravity_softening", cfg_.gravity_softening);
-    }
+    m.set("gravity", gravity_module(cfg_.gravity).name);
+    gravity_module(cfg_.gravity).summary(cfg_, m);
   }
 }
 

@@ -24,7 +24,6 @@ const char *gradient_name(GradientType g) {
 static const std::vector<std::string> kHPredictNames = {"reversed", "number_density", "none"};
 const char *h_predict_name(HPredict p) { return kHPredictNames[static_cast<int>(p)].c_str(); }
 
-const char *gravity_name(Gravity g) { return g == Gravity::None ? "none" : g == Gravity::Uniform ? "uniform" : "point"; }
 const char *integrator_name(IntegratorKind k) {
   return k == IntegratorKind::TS ? "ts" : k == IntegratorKind::Arkode ? "arkode" : "cvode";
 }
@@ -334,8 +333,7 @@ PetscErrorCode Config::read_geometry(MPI_Comm comm, const SceneDefaults &sd) {
                           "Equation of state: ideal gas, or isothermal (u fixed, c^2 = (gamma-1) u)",
                           {"ideal", "isothermal"}, &isothermal));
     int gi = static_cast<int>(gravity);
-    PetscCall(choice_option(PetscOptionsObject, comm, "-gravity", "External gravity", {"none", "uniform", "point"},
-                            &gi));
+    PetscCall(choice_option(PetscOptionsObject, comm, "-gravity", "External gravity", gravity_names(), &gi));
     gravity = static_cast<Gravity>(gi);
     PetscCall(choice_flag(PetscOptionsObject, comm, "-velocity_separation",
                           "Imaeda-Inutsuka velocity separation (fluid velocity = smoothed particle velocity)",

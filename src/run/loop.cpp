@@ -19,16 +19,7 @@ template <int D> PetscErrorCode Simulation<D>::banner() {
   for (int a = 0; a < D; ++a) mirror |= box_.mirror(a);
   if (mirror) modules += " walls(mirror ghosts)";
   if (n_fixed_ > 0) modules += " walls(" + std::to_string(n_fixed_) + " fixed particles)";
-  if (body_) {
-    char g[160];
-    if (cfg_.gravity == Gravity::Uniform)
-      std::snprintf(g, sizeof g, " gravity(uniform, g = %g,%g,%g)", cfg_.gravity_g[0], cfg_.gravity_g[1],
-                    cfg_.gravity_g[2]);
-    else
-      std::snprintf(g, sizeof g, " gravity(point, GM = %g at %g,%g,%g, softening %g)", cfg_.gravity_mass,
-                    cfg_.gravity_centre[0], cfg_.gravity_centre[1], cfg_.gravity_centre[2], cfg_.gravity_softening);
-    modules += g;
-  }
+  if (body_) modules += gravity_module(cfg_.gravity).banner(cfg_);
   if (cfg_.isothermal) modules += " eos(isothermal)";
   if (cfg_.gradient != GradientType::Kernel) {
     char b[80];

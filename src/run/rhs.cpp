@@ -8,22 +8,10 @@ template <int D>
 void Simulation<D>::body_force(const double *x, double *acc, const double *H, double *dt_bound) const {
   const double gk = kernel_info(cfg_.kernel).gamma_K[D - 1];
   double dt = std::numeric_limits<double>::infinity();
+  const GravityModule &g = gravity_module(cfg_.gravity);
   for (int i = 0; i < n_; ++i) {
     double *a = acc + D * i, a2 = 0;
-    if (cfg_.gravity == Gravity::Uniform) {
-      for (int k = 0; k < D; ++k) a[k] += cfg_.gravity_g[k];
-    }
-    double len =
-        H[i] / gk; // the force criterion's length: h, and for the point mass also the softened distance
-    if (cfg_.gravity == Gravity::Point) {
-      double r2 = cfg_.gravity_softening * cfg_.gravity_softening, d[3] = {0, 0, 0};
-      for (int k = 0; k < D; ++k) d[k] = x[D * i + k] - cfg_.gravity_centre[k], r2 += d[k] * d[k];
-      const double f = -cfg_.gravity_mass / (r2 * std::sqrt(r2));
-      for (int k = 0; k < D; ++k) a[k] += f * d[k];
-      // C sqrt(r / |a|) = C sqrt(r^3 / GM) near the mass: a particle falling towards it must not
-      // cross the distance to the singularity in one step (with h alone it did, and was flung out)
-      len = std::min(len, std::sqrt(r2));
-    }
+    const double len = g.accelerate(cfg_, D, x + D * i, a, H[i] / gk); // the force criterion's length
     for (int k = 0; k < D; ++k) a2 += a[k] * a[k];
     if (cfg_.cfl_force > 0 && a2 > 0) dt = std::min(dt, cfg_.cfl_force * std::sqrt(len / std::sqrt(a2)));
   }
@@ -31,14 +19,7 @@ void Simulation<D>::body_force(const double *x, double *acc, const double *H, do
 }
 
 template <int D> double Simulation<D>::potential(const double *x) const {
-  if (cfg_.gravity == Gravity::Uniform) {
-    double phi = 0;
-    for (int k = 0; k < D; ++k) phi -= cfg_.gravity_g[k] * x[k];
-    return phi;
-  }
-  double r2 = cfg_.gravity_softening * cfg_.gravity_softening;
-  for (int k = 0; k < D; ++k) r2 += (x[k] - cfg_.gravity_centre[k]) * (x[k] - cfg_.gravity_centre[k]);
-  return -cfg_.gravity_mass / std::sqrt(r2);
+  return gravity_module(cfg_.gravity).potential(cfg_, D, x);
 }
 
 /// The implicit part of an IMEX split: the external gravity alone, no hydro evaluation.
