@@ -4,17 +4,17 @@
 namespace sph {
 namespace run_detail {
 
-template <int D> PetscErrorCode Simulation<D>::write_summary() {
+template <int D> PetscErrorCode RunSummary<D>::write_summary() {
   PetscFunctionBeginUser;
-  const double wall = MPI_Wtime() - wall_start_;
+  const double wall = MPI_Wtime() - r_.wall_start;
   Totals fin;
-  PetscCall(totals(&fin));
+  PetscCall(r_.rhs->totals(&fin));
   // Scene diagnostics on the final state.
-  PetscCall(with_view([&](const ParticleView &p) { return scene_.diagnostics(comm_, cfg_, box_, p, t_, errors_); }));
-  long long redo[2] = {redo_total_, density_total_};
+  PetscCall(r_.with_view([&](const ParticleView &p) { return scene_.diagnostics(comm_, cfg_, r_.box, p, r_.t, r_.errors); }));
+  long long redo[2] = {r_.redo_total, r_.density_total};
   PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, redo, 2, MPI_LONG_LONG, MPI_SUM, comm_));
   if (rank_ != 0) PetscFunctionReturn(PETSC_SUCCESS);
-  const HydroStats &s = hydro_.stats();
+  const HydroStats &s = r_.hydro.stats();
   Json j = Json::object();
   j.set("code", "sph");
   j.set("version", kVersion);
@@ -25,11 +25,11 @@ template <int D> PetscErrorCode Simulation<D>::write_summary() {
     j.set("libraries", libs);
     Json build = Json::object();
     build.set("arch", kArch);
-    build.set("simd", simd::path_name(hydro_.simd_path()));
+    build.set("simd", simd::path_name(r_.hydro.simd_path()));
     j.set("build", build);
   }
   j.set("scene", cfg_.scene);
-  if (stopped_early_) j.set("stopped", stopped_); // stopped early, restartable (-wall_time_limit, signals)
+  if (r_.stopped_early) j.set("stopped", r_.stopped); // stopped early, restartable (-wall_time_limit, signals)
   if (!cfg_.scene_variant.empty()) j.set("scene_variant", cfg_.scene_variant);
   if (cfg_.scene_jitter > 0) {
     j.set("scene_jitter", cfg_.scene_jitter);
@@ -37,56 +37,56 @@ template <int D> PetscErrorCode Simulation<D>::write_summary() {
   }
   j.set("dim", D);
   j.set("resolution", cfg_.resolution);
-  j.set("n_particles", static_cast<long long>(n_total_));
+  j.set("n_particles", static_cast<long long>(r_.n_total));
   j.set("ranks", size_);
-  j.set("process_grid", std::to_string(dom_.procs[0]) + "x" + std::to_string(dom_.procs[1]) + "x" +
-                            std::to_string(dom_.procs[2]));
-  j.set("time", t_);
-  j.set("steps", step_);
-  j.set("rhs_evaluations", rhs_evals_);
+  j.set("process_grid", std::to_string(r_.dom.procs[0]) + "x" + std::to_string(r_.dom.procs[1]) + "x" +
+                            std::to_string(r_.dom.procs[2]));
+  j.set("time", r_.t);
+  j.set("steps", r_.step);
+  j.set("rhs_evaluations", r_.rhs_evals);
   j.set("wall_seconds", wall);
-  const double run_wall = wall - wall_setup_;
-  j.set("setup_seconds", wall_setup_);
+  const double run_wall = wall - r_.wall_setup;
+  j.set("setup_seconds", r_.wall_setup);
   j.set("particle_updates_per_second",
-        run_wall > 0 ? static_cast<double>(n_total_) * (step_ - step0_) / run_wall : 0.0);
-  if (restarted_) j.set("restarted_from", cfg_.restart);
+        run_wall > 0 ? static_cast<double>(r_.n_total) * (r_.step - r_.step0) / run_wall : 0.0);
+  if (r_.restarted) j.set("restarted_from", cfg_.restart);
   Json &m = j.child("method");
   summary_method(m, s);
   // Trade data (DESIGN §7, issue 5): what the integrator cost.
   PetscCall(summary_integrator(j.child("integrator"), m, wall));
-  if (ii_) ii_->summary(j.child("velocity_separation"), m);
-  j.set("errors", errors_);
+  if (r_.ii) r_.ii->summary(j.child("velocity_separation"), m);
+  j.set("errors", r_.errors);
   if (cfg_.ambient_pressure > 0) {
     Json &a = j.child("ambient_pressure"); // P_b itself is method.eos_ambient_pressure
-    a.set("tension_fraction_max", ambient_tension_max_);
-    a.set("tension_first_time", ambient_tension_time_);
+    a.set("tension_fraction_max", r_.ambient_tension_max);
+    a.set("tension_first_time", r_.ambient_tension_time);
   }
   summary_conservation(j.child("conservation"), fin);
   Json &tm = j.child("timing");
-  tm.set("rhs_seconds", time_rhs_);
-  tm.set("rebuild_seconds", time_rebuild_);
-  tm.set("output_seconds", time_output_);
-  tm.set("output_bytes", bytes_output_);
-  tm.set("migrations", migrations_);
-  tm.set("migrate_seconds", time_migrate_);
-  tm.set("rebalances", rebalances_);
+  tm.set("rhs_seconds", r_.time_rhs);
+  tm.set("rebuild_seconds", r_.time_rebuild);
+  tm.set("output_seconds", r_.time_output);
+  tm.set("output_bytes", r_.bytes_output);
+  tm.set("migrations", r_.migrations);
+  tm.set("migrate_seconds", r_.time_migrate);
+  tm.set("rebalances", r_.rebalances);
   // Share of the density evaluations whose predicted support radius failed the Newton check (the
   // robust per-particle path then runs): the cost of the H prediction.
   tm.set("density_redo_fraction",
          redo[1] > 0 ? static_cast<double>(redo[0]) / static_cast<double>(redo[1]) : 0.0);
-  j.set("imbalance", imbalance_);
-  j.set("imbalance_max", imbalance_max_);
+  j.set("imbalance", r_.imbalance);
+  j.set("imbalance_max", r_.imbalance_max);
   tm.set("halo_bytes_sent_rank0", s.bytes_halo);
   const std::string path = cfg_.output_dir + "/summary.json";
   PetscCall(write_json_file(path, j));
   PetscCall(print_phase_times(wall));
   PetscCall(PetscPrintf(PETSC_COMM_SELF, "summary: %s\nsnapshots: %s/snapshot_0000.h5 ... snapshot_%04d.h5\n",
-                        path.c_str(), cfg_.output_dir.c_str(), snapshot_index_ - 1));
+                        path.c_str(), cfg_.output_dir.c_str(), r_.snapshot_index - 1));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 /// summary.json's "method": the schemes and their settings as this run used them.
-template <int D> void Simulation<D>::summary_method(Json &m, const HydroStats &s) const {
+template <int D> void RunSummary<D>::summary_method(Json &m, const HydroStats &s) const {
   m.set("formulation", formulation_name(cfg_.formulation));
   m.set("kernel", kernel_info(cfg_.kernel).name);
   m.set("eta", cfg_.eta);
@@ -116,7 +116,7 @@ template <int D> void Simulation<D>::summary_method(Json &m, const HydroStats &s
     m.set("sph_gradient", gradient_name(cfg_.gradient));
     m.set("sph_gradient_isotropy", cfg_.gradient_isotropy);
   }
-  if (body_) {
+  if (r_.body) {
     m.set("gravity", gravity_module(cfg_.gravity).name);
     gravity_module(cfg_.gravity).summary(cfg_, m);
   }
@@ -124,40 +124,40 @@ template <int D> void Simulation<D>::summary_method(Json &m, const HydroStats &s
 
 /// summary.json's "integrator": what the time integration cost (steps, evaluations, rejections,
 /// nonlinear and linear iterations, tolerances); the TS type or SUNDIALS method also into "method".
-template <int D> PetscErrorCode Simulation<D>::summary_integrator(Json &it, Json &m, double wall) const {
+template <int D> PetscErrorCode RunSummary<D>::summary_integrator(Json &it, Json &m, double wall) const {
   PetscFunctionBeginUser;
   it.set("name", integrator_name(cfg_.integrator));
-  it.set("steps", step_);
-  it.set("rhs_evaluations", rhs_evals_);
-  it.set("rhs_per_step", step_ > 0 ? static_cast<double>(rhs_evals_) / step_ : 0.0);
-  PetscCall(stepper_->summary(it, m)); // the method, its counters and tolerances
+  it.set("steps", r_.step);
+  it.set("rhs_evaluations", r_.rhs_evals);
+  it.set("rhs_per_step", r_.step > 0 ? static_cast<double>(r_.rhs_evals) / r_.step : 0.0);
+  PetscCall(r_.stepper->summary(it, m)); // the method, its counters and tolerances
   {
     Json sc = Json::object();
-    sc.set("length", tol_scale_[0]);
-    sc.set("speed", tol_scale_[1]);
-    sc.set("energy", tol_scale_[2]);
+    sc.set("length", r_.tol_scale[0]);
+    sc.set("speed", r_.tol_scale[1]);
+    sc.set("energy", r_.tol_scale[2]);
     it.set("atol_scales", sc);
   }
   it.set("wall_seconds", wall);
-  it.set("rhs_seconds", time_rhs_);
+  it.set("rhs_seconds", r_.time_rhs);
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 /// summary.json's "conservation": energy, momentum and angular momentum against the initial state.
-template <int D> void Simulation<D>::summary_conservation(Json &c, const Totals &fin) const {
-  const double e0 = initial_.energy();
+template <int D> void RunSummary<D>::summary_conservation(Json &c, const Totals &fin) const {
+  const double e0 = r_.initial.energy();
   c.set("energy_initial", e0);
   c.set("energy_final", fin.energy());
   c.set("energy_rel_drift", std::fabs(fin.energy() - e0) / std::fabs(e0));
-  c.set("energy_rel_drift_max", max_energy_drift_);
+  c.set("energy_rel_drift_max", r_.max_energy_drift);
   double dp = 0, pabs = 0;
-  for (int a = 0; a < 3; ++a) dp += (fin.momentum[a] - initial_.momentum[a]) * (fin.momentum[a] - initial_.momentum[a]);
+  for (int a = 0; a < 3; ++a) dp += (fin.momentum[a] - r_.initial.momentum[a]) * (fin.momentum[a] - r_.initial.momentum[a]);
   c.set("momentum_abs_drift", std::sqrt(dp));
   {
     double dL = 0, L0 = 0;
     for (int a = 0; a < 3; ++a) {
-      dL += (fin.L[a] - initial_.L[a]) * (fin.L[a] - initial_.L[a]);
-      L0 += initial_.L[a] * initial_.L[a];
+      dL += (fin.L[a] - r_.initial.L[a]) * (fin.L[a] - r_.initial.L[a]);
+      L0 += r_.initial.L[a] * r_.initial.L[a];
     }
     c.set("angular_momentum_initial", std::sqrt(L0));
     c.set("angular_momentum_abs_drift", std::sqrt(dL));
@@ -169,7 +169,7 @@ template <int D> void Simulation<D>::summary_conservation(Json &c, const Totals 
 }
 
 /// Writes the summary atomically (a temporary name, then rename), on rank 0.
-template <int D> PetscErrorCode Simulation<D>::write_json_file(const std::string &path, const Json &j) const {
+template <int D> PetscErrorCode RunSummary<D>::write_json_file(const std::string &path, const Json &j) const {
   PetscFunctionBeginUser;
   std::ofstream out(path + ".tmp");
   out << j.dump();
@@ -180,24 +180,24 @@ template <int D> PetscErrorCode Simulation<D>::write_json_file(const std::string
 }
 
 /// The run's last line but two: time per phase (rank 0's clocks; the RHS includes its halo exchanges).
-template <int D> PetscErrorCode Simulation<D>::print_phase_times(double wall) const {
+template <int D> PetscErrorCode RunSummary<D>::print_phase_times(double wall) const {
   PetscFunctionBeginUser;
   // Time per phase (rank 0's clocks; the RHS includes its halo exchanges and reductions).
-  const double other = wall - wall_setup_ - time_rhs_ - time_rebuild_ - time_output_;
+  const double other = wall - r_.wall_setup - r_.time_rhs - r_.time_rebuild - r_.time_output;
   auto pc = [&](double x) { return wall > 0 ? 100.0 * x / wall : 0.0; };
   PetscCall(PetscPrintf(PETSC_COMM_SELF,
                         "time per phase: setup %.3f s (%.1f%%), RHS %.3f s (%.1f%%, %lld evaluations), rebuild "
                         "%.3f s (%.1f%%, %d migrations %.3f s), output %.3f s (%.1f%%, %.3g MB), integrator and "
                         "rest %.3f s (%.1f%%); total %.3f s\n",
-                        wall_setup_, pc(wall_setup_), time_rhs_, pc(time_rhs_), rhs_evals_ - rhs0_, time_rebuild_,
-                        pc(time_rebuild_), migrations_, time_migrate_, time_output_, pc(time_output_),
-                        bytes_output_ / 1e6, other, pc(other), wall));
+                        r_.wall_setup, pc(r_.wall_setup), r_.time_rhs, pc(r_.time_rhs), r_.rhs_evals - r_.rhs0, r_.time_rebuild,
+                        pc(r_.time_rebuild), r_.migrations, r_.time_migrate, r_.time_output, pc(r_.time_output),
+                        r_.bytes_output / 1e6, other, pc(other), wall));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-template class Simulation<1>;
-template class Simulation<2>;
-template class Simulation<3>;
+template class RunSummary<1>;
+template class RunSummary<2>;
+template class RunSummary<3>;
 
 } // namespace run_detail
 } // namespace sph

@@ -7,32 +7,32 @@ namespace run_detail {
 template <int D> PetscErrorCode Simulation<D>::create_integrator() {
   PetscFunctionBeginUser;
   if (cfg_.integrator == IntegratorKind::TS) {
-    if (!tss_) {
+    if (!r_.tss) {
       auto s = std::make_unique<TsStepper>();
-      tss_ = s.get();
-      stepper_ = std::move(s);
+      r_.tss = s.get();
+      r_.stepper = std::move(s);
     }
     PetscCall(create_ts());
     PetscFunctionReturn(PETSC_SUCCESS);
   }
-  ii_in_rhs_ = true;
+  r_.ii_in_rhs = true;
   PetscCheck(!(cfg_.ii && cfg_.ii_level == 1), comm_, PETSC_ERR_USER,
              "-ii_level 1 (implicit positions in the drift) needs -integrator ts -ts_type kdk");
-  if (!sun_) {
+  if (!r_.sun) {
     auto s = std::make_unique<SundialsStepper>(comm_, cfg_, sundials_callback, this);
-    sun_ = s.get();
-    stepper_ = std::move(s);
+    r_.sun = s.get();
+    r_.stepper = std::move(s);
   }
-  double h0 = sun_->next_step() > 0 ? sun_->next_step() : dt_;
+  double h0 = r_.sun->next_step() > 0 ? r_.sun->next_step() : r_.dt;
   if (!(h0 > 0)) { // first creation: start from the explicit bounds
-    const HydroStats &hs = hydro_.stats();
-    h0 = std::min({hs.dt_cfl, hs.dt_energy, hs.dt_force, dt_body_});
+    const HydroStats &hs = r_.hydro.stats();
+    h0 = std::min({hs.dt_cfl, hs.dt_energy, hs.dt_force, r_.dt_body});
     if (cfg_.ts_fixed_dt > 0) h0 = cfg_.ts_fixed_dt;
   }
   Vec atol; // -arkode_atol / -cvode_atol per state entry, in the run's scales
   PetscCall(tolerance_vector(cfg_.integrator == IntegratorKind::Arkode ? cfg_.arkode_atol : cfg_.cvode_atol,
                              &atol));
-  PetscCall(sun_->setup(U_, t_, h0, atol));
+  PetscCall(r_.sun->setup(r_.U, r_.t, h0, atol));
   PetscCall(VecDestroy(&atol));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -40,7 +40,7 @@ template <int D> PetscErrorCode Simulation<D>::create_integrator() {
 template <int D> PetscErrorCode Simulation<D>::measure_tolerance_scales() {
   PetscFunctionBeginUser;
   double loc[4] = {0, 0, 0, 0}, all[4];
-  PetscCall(with_view([&](const ParticleView &p) {
+  PetscCall(r_.with_view([&](const ParticleView &p) {
     PetscFunctionBeginUser;
     for (int i = 0; i < p.n; ++i) {
       double v2 = 0;
@@ -51,9 +51,9 @@ template <int D> PetscErrorCode Simulation<D>::measure_tolerance_scales() {
   }));
   PetscCallMPI(MPI_Allreduce(loc, all, 4, MPI_DOUBLE, MPI_SUM, comm_));
   const double g = cfg_.gamma, speed2 = (all[1] + g * (g - 1) * all[2]) / all[3];
-  tol_scale_[0] = all[0] / static_cast<double>(n_total_);
-  tol_scale_[1] = std::sqrt(speed2);
-  tol_scale_[2] = speed2;
+  r_.tol_scale[0] = all[0] / static_cast<double>(r_.n_total);
+  r_.tol_scale[1] = std::sqrt(speed2);
+  r_.tol_scale[2] = speed2;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -62,13 +62,13 @@ template <int D> PetscErrorCode Simulation<D>::measure_tolerance_scales() {
 /// internal energy, or a restart from an older snapshot) falls back to 1, the unscaled tolerance.
 template <int D> PetscErrorCode Simulation<D>::tolerance_vector(double atol, Vec *out) const {
   PetscFunctionBeginUser;
-  PetscCall(VecDuplicate(U_, out));
+  PetscCall(VecDuplicate(r_.U, out));
   PetscCall(VecSet(*out, atol));
   double *a;
   PetscCall(VecGetArray(*out, &a));
-  auto scale = [&](int k) { return tol_scale_[k] > 0 && std::isfinite(tol_scale_[k]) ? tol_scale_[k] : 1.0; };
-  for (int i = 0; i < D * n_; ++i) a[i] *= scale(0), a[D * n_ + i] *= scale(1);
-  for (int i = 0; i < n_; ++i) a[2 * D * n_ + i] *= scale(2);
+  auto scale = [&](int k) { return r_.tol_scale[k] > 0 && std::isfinite(r_.tol_scale[k]) ? r_.tol_scale[k] : 1.0; };
+  for (int i = 0; i < D * r_.n; ++i) a[i] *= scale(0), a[D * r_.n + i] *= scale(1);
+  for (int i = 0; i < r_.n; ++i) a[2 * D * r_.n + i] *= scale(2);
   PetscCall(VecRestoreArray(*out, &a));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -77,23 +77,23 @@ template <int D> PetscErrorCode Simulation<D>::create_ts() {
   PetscFunctionBeginUser;
   TS ts;
   PetscCall(TSCreate(comm_, &ts));
-  PetscCall(tss_->adopt(ts)); // retires the TS of the previous layout, keeping its counters
+  PetscCall(r_.tss->adopt(ts)); // retires the TS of the previous layout, keeping its counters
   PetscCall(TSSetProblemType(ts, TS_NONLINEAR));
   PetscCall(TSSetType(ts, TSKDK));
   PetscCall(TSSetRHSFunction(ts, nullptr, rhs_callback, this));
-  PetscCall(TSSetTime(ts, t_));
-  PetscCall(TSSetStepNumber(ts, static_cast<PetscInt>(step_)));
-  PetscCall(TSSetTimeStep(ts, dt_ > 0 ? dt_ : 1e-6));
-  PetscCall(TSSetMaxTime(ts, t_end_));
+  PetscCall(TSSetTime(ts, r_.t));
+  PetscCall(TSSetStepNumber(ts, static_cast<PetscInt>(r_.step)));
+  PetscCall(TSSetTimeStep(ts, r_.dt > 0 ? r_.dt : 1e-6));
+  PetscCall(TSSetMaxTime(ts, r_.t_end));
   PetscCall(TSSetMaxSteps(ts, PETSC_MAX_INT));
   PetscCall(TSSetExactFinalTime(ts, TS_EXACTFINALTIME_MATCHSTEP));
   TSAdapt adapt;
   PetscCall(TSGetAdapt(ts, &adapt));
   PetscCall(TSAdaptSetType(adapt, TSADAPTNONE)); // the CFL sets the step unless -ts_adapt_type asks otherwise
-  PetscCall(TSSetSolution(ts, U_));
+  PetscCall(TSSetSolution(ts, r_.U));
   PetscCall(TSSetFromOptions(ts));
   note_options_read("", {"ts_"});
-  PetscCall(TSSetMaxTime(ts, t_end_));
+  PetscCall(TSSetMaxTime(ts, r_.t_end));
   {
     // The TS types that integrate dU/dt = F(t, U) here. PETSc's others need what a plain right-hand
     // side does not give (alpha2: a second-order form; basicsymplectic, mprk: split systems; discgrad: a
@@ -137,15 +137,15 @@ template <int D> PetscErrorCode Simulation<D>::create_ts() {
       if (!user_pc) PetscCall(PCSetType(pc, PCNONE));
     }
   }
-  PetscCall(TSKDKSetLayout(ts, D * n_));
+  PetscCall(TSKDKSetLayout(ts, D * r_.n));
   {
     TSType tt;
     PetscCall(TSGetType(ts, &tt));
-    kdk_ = std::strcmp(tt, TSKDK) == 0;
+    r_.kdk = std::strcmp(tt, TSKDK) == 0;
   }
-  ii_in_rhs_ = !kdk_; // kdk drifts with V solved once per step; other methods solve in every stage
-  if (cfg_.ii && !cfg_.ii_mass_matrix && kdk_) PetscCall(TSKDKSetDrift(ts, drift_callback, this));
-  PetscCheck(!(cfg_.ii && cfg_.ii_level == 1 && (!kdk_ || cfg_.ii_mass_matrix)), comm_, PETSC_ERR_USER,
+  r_.ii_in_rhs = !r_.kdk; // kdk drifts with V solved once per step; other methods solve in every stage
+  if (cfg_.ii && !cfg_.ii_mass_matrix && r_.kdk) PetscCall(TSKDKSetDrift(ts, drift_callback, this));
+  PetscCheck(!(cfg_.ii && cfg_.ii_level == 1 && (!r_.kdk || cfg_.ii_mass_matrix)), comm_, PETSC_ERR_USER,
              "-ii_level 1 (implicit positions in the drift) needs -ts_type kdk and -ii_form filter");
   PetscCall(TSSetUp(ts));
   PetscFunctionReturn(PETSC_SUCCESS);

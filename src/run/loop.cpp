@@ -10,16 +10,16 @@ extern "C" void request_stop(int sig) {
 
 template <int D> PetscErrorCode Simulation<D>::banner() {
   PetscFunctionBeginUser;
-  const HydroStats &s = hydro_.stats();
+  const HydroStats &s = r_.hydro.stats();
   std::string modules = "hydro(" + std::string(formulation_name(cfg_.formulation)) + ")";
   if (cfg_.av_type != AVType::None)
     modules += " viscosity(" + std::string(av_type_name(cfg_.av_type)) + ", alpha=" + std::to_string(cfg_.av_alpha).substr(0, 4) +
                ", switch=" + av_switch_name(cfg_.av_switch) + ")";
   bool mirror = false;
-  for (int a = 0; a < D; ++a) mirror |= box_.mirror(a);
+  for (int a = 0; a < D; ++a) mirror |= r_.box.mirror(a);
   if (mirror) modules += " walls(mirror ghosts)";
-  if (n_fixed_ > 0) modules += " walls(" + std::to_string(n_fixed_) + " fixed particles)";
-  if (body_) modules += gravity_module(cfg_.gravity).banner(cfg_);
+  if (r_.n_fixed > 0) modules += " walls(" + std::to_string(r_.n_fixed) + " fixed particles)";
+  if (r_.body) modules += gravity_module(cfg_.gravity).banner(cfg_);
   if (cfg_.isothermal) modules += " eos(isothermal)";
   if (cfg_.gradient != GradientType::Kernel) {
     char b[80];
@@ -46,7 +46,7 @@ template <int D> PetscErrorCode Simulation<D>::banner() {
                   cfg_.units_cgs[2]);
     modules += b;
   }
-  const std::string tstype = stepper_ ? stepper_->describe() : "TS kdk";
+  const std::string tstype = r_.stepper ? r_.stepper->describe() : "TS kdk";
   PetscCall(PetscPrintf(comm_,
                         "sph %s (%s): scene %s%s%s, %dD, %lld particles on %d rank%s (grid %dx%dx%d)\n"
                         "  formulation %s, kernel %s, eta %.4g: neighbours target %.1f, measured %.1f "
@@ -54,33 +54,33 @@ template <int D> PetscErrorCode Simulation<D>::banner() {
                         "  modules: %s\n  integrator: %s, cfl %.3g, t_end %.4g; output to %s\n"
                         "  build: -march=%s, pair selection %s\n",
                         kVersion, kGitHash, cfg_.scene.c_str(), cfg_.scene_variant.empty() ? "" : "/",
-                        cfg_.scene_variant.c_str(), D, static_cast<long long>(n_total_), size_,
-                        size_ > 1 ? "s" : "", dom_.procs[0], dom_.procs[1], dom_.procs[2],
+                        cfg_.scene_variant.c_str(), D, static_cast<long long>(r_.n_total), size_,
+                        size_ > 1 ? "s" : "", r_.dom.procs[0], r_.dom.procs[1], r_.dom.procs[2],
                         formulation_name(cfg_.formulation), kernel_info(cfg_.kernel).name, cfg_.eta,
                         cfg_.target_neighbours(), s.neighbours_mean, s.neighbours_min, s.neighbours_max,
-                        modules.c_str(), tstype.c_str(), cfg_.cfl, t_end_, cfg_.output_dir.c_str(), kArch,
-                        simd::path_name(hydro_.simd_path())));
+                        modules.c_str(), tstype.c_str(), cfg_.cfl, r_.t_end, cfg_.output_dir.c_str(), kArch,
+                        simd::path_name(r_.hydro.simd_path())));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 template <int D> PetscErrorCode Simulation<D>::progress(bool force) {
   PetscFunctionBeginUser;
   const double now = MPI_Wtime();
-  int due = force || now - last_progress_ >= cfg_.progress_interval;
+  int due = force || now - r_.last_progress >= cfg_.progress_interval;
   // The line needs a reduction, so all ranks must agree on printing it: rank 0's clock decides (each
   // rank's own clock let them disagree, and the unmatched MPI_Allreduce hung a 2-rank ring run).
   if (!force) PetscCallMPI(MPI_Bcast(&due, 1, MPI_INT, 0, comm_));
   if (!due) PetscFunctionReturn(PETSC_SUCCESS);
-  last_progress_ = now;
-  const double run_wall = now - wall_start_ - wall_setup_;
-  const double rate = run_wall > 0 ? static_cast<double>(n_total_) * (step_ - step0_) / run_wall : 0;
-  const double eta = t_ > t_start_ ? run_wall * (t_end_ - t_) / (t_ - t_start_) : 0;
-  long long redo = hydro_.stats().density_redo, gredo;
+  r_.last_progress = now;
+  const double run_wall = now - r_.wall_start - r_.wall_setup;
+  const double rate = run_wall > 0 ? static_cast<double>(r_.n_total) * (r_.step - r_.step0) / run_wall : 0;
+  const double eta = r_.t > r_.t_start ? run_wall * (r_.t_end - r_.t) / (r_.t - r_.t_start) : 0;
+  long long redo = r_.hydro.stats().density_redo, gredo;
   PetscCallMPI(MPI_Allreduce(&redo, &gredo, 1, MPI_LONG_LONG, MPI_SUM, comm_));
   char imb[48] = "";
-  if (size_ > 1) std::snprintf(imb, sizeof imb, "  imbalance %.3f", imbalance_);
+  if (size_ > 1) std::snprintf(imb, sizeof imb, "  imbalance %.3f", r_.imbalance);
   PetscCall(PetscPrintf(comm_, "  t %.5g / %.5g  step %lld  dt %.3e (%s)  %.3e updates/s  h-redo %.1f%%%s  ETA %.0f s\n",
-                        t_, t_end_, step_, dt_, dt_reason_.c_str(), rate, 100.0 * gredo / n_total_, imb, eta));
+                        r_.t, r_.t_end, r_.step, r_.dt, r_.dt_reason.c_str(), rate, 100.0 * gredo / r_.n_total, imb, eta));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -89,29 +89,29 @@ template <int D> PetscErrorCode Simulation<D>::progress(bool force) {
 template <int D> PetscErrorCode Simulation<D>::start_run(double eps) {
   PetscFunctionBeginUser;
   PetscCall(create_integrator());
-  if (restarted_ && restart_kdk_valid_ && ts()) PetscCall(install_kdk_cache());
+  if (r_.restarted && r_.restart_kdk_valid && r_.ts()) PetscCall(r_.restart->install_kdk_cache());
   PetscCall(check_unused_options(comm_));
   PetscCall(banner());
   PetscCall(make_dirs(comm_, cfg_.output_dir));
-  if (ii_) PetscCall(ii_->set_output_dir(cfg_.output_dir));
-  PetscCall(check_ii_failure()); // the set-up solves
-  if (!restarted_) {
-    next_output_ = cfg_.output_interval > 0 ? cfg_.output_interval : t_end_;
-    next_diag_ = cfg_.diagnostics_interval > 0 ? cfg_.diagnostics_interval : t_end_;
-    dt_adapt_ = dt_;
-    PetscCall(write_timeseries()); // before the snapshot, whose state then includes this sample
-    PetscCall(write_output(Output::Initial));
+  if (r_.ii) PetscCall(r_.ii->set_output_dir(cfg_.output_dir));
+  PetscCall(r_.stops->check_ii_failure()); // the set-up solves
+  if (!r_.restarted) {
+    r_.next_output = cfg_.output_interval > 0 ? cfg_.output_interval : r_.t_end;
+    r_.next_diag = cfg_.diagnostics_interval > 0 ? cfg_.diagnostics_interval : r_.t_end;
+    r_.dt_adapt = r_.dt;
+    PetscCall(r_.out->write_timeseries()); // before the snapshot, whose state then includes this sample
+    PetscCall(r_.out->write_output(Output::Initial));
   } else {
     // The stored schedule, unless this run asks for another (or a later end time).
-    if (!(cfg_.output_interval > 0)) next_output_ = t_end_;
-    else while (next_output_ <= t_ + eps) next_output_ += cfg_.output_interval;
-    if (!(cfg_.diagnostics_interval > 0)) next_diag_ = t_end_;
-    else while (next_diag_ <= t_ + eps) next_diag_ += cfg_.diagnostics_interval;
-    PetscCall(restart_timeseries());
+    if (!(cfg_.output_interval > 0)) r_.next_output = r_.t_end;
+    else while (r_.next_output <= r_.t + eps) r_.next_output += cfg_.output_interval;
+    if (!(cfg_.diagnostics_interval > 0)) r_.next_diag = r_.t_end;
+    else while (r_.next_diag <= r_.t + eps) r_.next_diag += cfg_.diagnostics_interval;
+    PetscCall(r_.restart->restart_timeseries());
   }
-  step0_ = step_, t_start_ = t_, rhs0_ = rhs_evals_;
-  PetscCall(stepper_->monitor()); // the initial state, as TSSolve does
-  last_progress_ = last_checkpoint_ = MPI_Wtime();
+  r_.step0 = r_.step, r_.t_start = r_.t, r_.rhs0 = r_.rhs_evals;
+  PetscCall(r_.stepper->monitor()); // the initial state, as TSSolve does
+  r_.last_progress = r_.last_checkpoint = MPI_Wtime();
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -129,14 +129,14 @@ template <int D> void Simulation<D>::install_stop_signals() {
 /// names the one that set it.
 template <int D> PetscErrorCode Simulation<D>::explicit_bound(double *bound) {
   PetscFunctionBeginUser;
-  const HydroStats &hs = hydro_.stats();
+  const HydroStats &hs = r_.hydro.stats();
   double dt = hs.dt_cfl;
-  dt_reason_ = "cfl";
-  if (hs.dt_energy < dt) dt = hs.dt_energy, dt_reason_ = "energy";
-  if (hs.dt_force < dt) dt = hs.dt_force, dt_reason_ = "force";
-  if (body_ && dt_body_ < dt) dt = dt_body_, dt_reason_ = "gravity";
-  if (cfg_.ts_fixed_dt > 0) dt = cfg_.ts_fixed_dt, dt_reason_ = "fixed";
-  PetscCall(check_dt_min(dt, dt_reason_.c_str()));
+  r_.dt_reason = "cfl";
+  if (hs.dt_energy < dt) dt = hs.dt_energy, r_.dt_reason = "energy";
+  if (hs.dt_force < dt) dt = hs.dt_force, r_.dt_reason = "force";
+  if (r_.body && r_.dt_body < dt) dt = r_.dt_body, r_.dt_reason = "gravity";
+  if (cfg_.ts_fixed_dt > 0) dt = cfg_.ts_fixed_dt, r_.dt_reason = "fixed";
+  PetscCall(r_.stops->check_dt_min(dt, r_.dt_reason.c_str()));
   *bound = dt;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -146,14 +146,14 @@ template <int D> PetscErrorCode Simulation<D>::explicit_bound(double *bound) {
 /// collapse test.
 template <int D> PetscErrorCode Simulation<D>::finish_step(const StepRequest &req, const StepResult &res) {
   PetscFunctionBeginUser;
-  if (!res.failure.empty()) PetscCall(stop_with_snapshot("%s", res.failure.c_str()));
-  t_ = res.t;
-  dt_ = t_ - req.t;
-  if (res.next_dt > 0) dt_adapt_ = res.next_dt;
+  if (!res.failure.empty()) PetscCall(r_.stops->stop_with_snapshot("%s", res.failure.c_str()));
+  r_.t = res.t;
+  r_.dt = r_.t - req.t;
+  if (res.next_dt > 0) r_.dt_adapt = res.next_dt;
   if (res.shortened) {
-    if (res.reason_adapt) dt_reason_ = "adapt";
-    PetscCall(check_dt_min(dt_, "adapt"));
-    PetscCall(check_collapse(dt_, req.bound));
+    if (res.reason_adapt) r_.dt_reason = "adapt";
+    PetscCall(r_.stops->check_dt_min(r_.dt, "adapt"));
+    PetscCall(r_.stops->check_collapse(r_.dt, req.bound));
   }
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -164,33 +164,33 @@ template <int D> PetscErrorCode Simulation<D>::reorganise_after_step(bool switch
   PetscFunctionBeginUser;
   // A method for which a changed state costs a restart (SUNDIALS) has periodic coordinates wrapped
   // only when the particles are reorganised or written anyway (the RHS wraps them itself).
-  const bool lazy = stepper_->changes_restart();
+  const bool lazy = r_.stepper->changes_restart();
   bool migrate = false, changed = false;
-  PetscCall(update_switches(dt_));
-  PetscCall(post_step(!lazy, &migrate, &changed));
+  PetscCall(r_.rhs->update_switches(r_.dt));
+  PetscCall(r_.rhs->post_step(!lazy, &migrate, &changed));
   bool rebalance = false;
-  if (size_ > 1 && cfg_.balance_interval > 0 && step_ % cfg_.balance_interval == 0) {
-    PetscCall(Domain::imbalance(comm_, n_, &imbalance_));
-    rebalance = imbalance_ > cfg_.balance_threshold;
+  if (size_ > 1 && cfg_.balance_interval > 0 && r_.step % cfg_.balance_interval == 0) {
+    PetscCall(Domain::imbalance(comm_, r_.n, &r_.imbalance));
+    rebalance = r_.imbalance > cfg_.balance_threshold;
   }
-  if (migrate || rebalance || (cfg_.sort_interval > 0 && step_ % cfg_.sort_interval == 0)) {
-    if (lazy) PetscCall(post_step(true, &migrate, &changed));
-    PetscCall(stepper_->set_time(t_));
-    PetscCall(rebuild(migrate, rebalance));
+  if (migrate || rebalance || (cfg_.sort_interval > 0 && r_.step % cfg_.sort_interval == 0)) {
+    if (lazy) PetscCall(r_.rhs->post_step(true, &migrate, &changed));
+    PetscCall(r_.stepper->set_time(r_.t));
+    PetscCall(r_.setup->rebuild(migrate, rebalance));
     if (size_ > 1) {
-      PetscCall(Domain::imbalance(comm_, n_, &imbalance_));
-      imbalance_max_ = std::max(imbalance_max_, imbalance_);
+      PetscCall(Domain::imbalance(comm_, r_.n, &r_.imbalance));
+      r_.imbalance_max = std::max(r_.imbalance_max, r_.imbalance);
     }
   } else if (changed || switch_updates) {
-    PetscCall(stepper_->state_changed(t_));
+    PetscCall(r_.stepper->state_changed(r_.t));
   }
   Totals now;
-  PetscCall(totals(&now));
-  max_energy_drift_ = std::max(max_energy_drift_, std::fabs(now.energy() - initial_.energy()) /
-                                                      std::fabs(initial_.energy()));
-  if (lazy && ((t_ >= next_output_ - eps && t_ < t_end_ - eps) || t_ >= t_end_ - eps)) {
-    PetscCall(post_step(true, &migrate, &changed)); // snapshots hold wrapped coordinates
-    if (changed) PetscCall(stepper_->state_changed(t_));
+  PetscCall(r_.rhs->totals(&now));
+  r_.max_energy_drift = std::max(r_.max_energy_drift, std::fabs(now.energy() - r_.initial.energy()) /
+                                                      std::fabs(r_.initial.energy()));
+  if (lazy && ((r_.t >= r_.next_output - eps && r_.t < r_.t_end - eps) || r_.t >= r_.t_end - eps)) {
+    PetscCall(r_.rhs->post_step(true, &migrate, &changed)); // snapshots hold wrapped coordinates
+    if (changed) PetscCall(r_.stepper->state_changed(r_.t));
   }
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -201,21 +201,21 @@ template <int D> PetscErrorCode Simulation<D>::reorganise_after_step(bool switch
 template <int D> PetscErrorCode Simulation<D>::outputs_after_step(double eps, double step_start, bool *stopped) {
   PetscFunctionBeginUser;
   *stopped = false;
-  if (t_ >= next_diag_ - eps && t_ < t_end_ - eps) {
-    PetscCall(write_timeseries());
-    while (next_diag_ <= t_ + eps) next_diag_ += cfg_.diagnostics_interval;
+  if (r_.t >= r_.next_diag - eps && r_.t < r_.t_end - eps) {
+    PetscCall(r_.out->write_timeseries());
+    while (r_.next_diag <= r_.t + eps) r_.next_diag += cfg_.diagnostics_interval;
   }
-  if (t_ >= next_output_ - eps && t_ < t_end_ - eps) {
-    next_output_ += cfg_.output_interval; // before the write: the snapshot stores the schedule
-    PetscCall(write_output(Output::Regular));
+  if (r_.t >= r_.next_output - eps && r_.t < r_.t_end - eps) {
+    r_.next_output += cfg_.output_interval; // before the write: the snapshot stores the schedule
+    PetscCall(r_.out->write_output(Output::Regular));
   }
   PetscCall(progress(cfg_.progress_interval <= 0));
-  if (t_ < t_end_ - eps && (cfg_.max_steps < 0 || step_ < cfg_.max_steps)) {
-    PetscCall(checkpoint());
+  if (r_.t < r_.t_end - eps && (cfg_.max_steps < 0 || r_.step < cfg_.max_steps)) {
+    PetscCall(r_.restart->checkpoint());
     std::string why;
-    PetscCall(stop_requested(MPI_Wtime() - step_start, &why));
+    PetscCall(r_.stops->stop_requested(MPI_Wtime() - step_start, &why));
     if (!why.empty()) {
-      PetscCall(stop_early(why));
+      PetscCall(r_.stops->stop_early(why));
       *stopped = true;
     }
   }
@@ -228,47 +228,47 @@ template <int D> PetscErrorCode Simulation<D>::run() {
   PetscFunctionBeginUser;
   // Time comparisons relative to the run's length, whatever the time unit (an absolute floor of 1e-12
   // stopped a run to 3e-17 Gyr before its first step).
-  const double eps = 1e-12 * (t_end_ > 0 ? t_end_ : 1.0);
+  const double eps = 1e-12 * (r_.t_end > 0 ? r_.t_end : 1.0);
   PetscCall(start_run(eps));
   bool adaptive = false;
-  PetscCall(stepper_->adaptive(&adaptive));
+  PetscCall(r_.stepper->adaptive(&adaptive));
   // Switches updated once per step change the state outside an integrator's knowledge.
   const bool switch_updates = switch_module(cfg_.av_switch).update || cfg_.ac_type == ACType::Sphenix;
   install_stop_signals();
-  while (t_ < t_end_ - eps && (cfg_.max_steps < 0 || step_ < cfg_.max_steps)) {
+  while (r_.t < r_.t_end - eps && (cfg_.max_steps < 0 || r_.step < cfg_.max_steps)) {
     const double step_start = MPI_Wtime();
     StepRequest req;
-    req.t = t_, req.eps = eps, req.adaptive = adaptive;
+    req.t = r_.t, req.eps = eps, req.adaptive = adaptive;
     PetscCall(explicit_bound(&req.bound));
     req.dt = req.bound;
-    if (adaptive && stepper_->follows_proposal() && dt_adapt_ < req.dt) req.dt = dt_adapt_, dt_reason_ = "adapt";
-    req.target = std::min({next_output_, next_diag_, t_end_});
-    if (t_ + req.dt >= req.target - 1e-3 * req.dt) req.dt = req.target - t_, dt_reason_ = "output", req.landing = true;
-    dt_ = req.dt;
+    if (adaptive && r_.stepper->follows_proposal() && r_.dt_adapt < req.dt) req.dt = r_.dt_adapt, r_.dt_reason = "adapt";
+    req.target = std::min({r_.next_output, r_.next_diag, r_.t_end});
+    if (r_.t + req.dt >= req.target - 1e-3 * req.dt) req.dt = req.target - r_.t, r_.dt_reason = "output", req.landing = true;
+    r_.dt = req.dt;
     StepResult res;
     PetscCall(PetscLogEventBegin(log_events().integrate, 0, 0, 0, 0));
-    PetscCall(stepper_->advance(req, &res));
+    PetscCall(r_.stepper->advance(req, &res));
     PetscCall(PetscLogEventEnd(log_events().integrate, 0, 0, 0, 0));
     PetscCall(finish_step(req, res));
     const double target = req.target;
-    PetscCall(check_ii_failure());
-    if (std::fabs(t_ - target) < 1e-9 * std::fabs(target)) t_ = target;
-    ++step_;
+    PetscCall(r_.stops->check_ii_failure());
+    if (std::fabs(r_.t - target) < 1e-9 * std::fabs(target)) r_.t = target;
+    ++r_.step;
     PetscCall(reorganise_after_step(switch_updates, eps));
     bool stopped;
     PetscCall(outputs_after_step(eps, step_start, &stopped));
     if (stopped) PetscFunctionReturn(PETSC_SUCCESS);
   }
   // Final state: consistent derived fields, snapshot, diagnostics.
-  if (stepper_->changes_restart()) { // the state the lazy method left unwrapped
+  if (r_.stepper->changes_restart()) { // the state the lazy method left unwrapped
     bool m = false, c = false;
-    PetscCall(post_step(true, &m, &c));
+    PetscCall(r_.rhs->post_step(true, &m, &c));
   }
-  PetscCall(write_timeseries());
-  PetscCall(write_output(Output::Final));
+  PetscCall(r_.out->write_timeseries());
+  PetscCall(r_.out->write_output(Output::Final));
   PetscCall(progress(true));
-  PetscCall(stepper_->view()); // -ts_view, as at the end of TSSolve
-  PetscCall(write_summary());
+  PetscCall(r_.stepper->view()); // -ts_view, as at the end of TSSolve
+  PetscCall(r_.summary->write_summary());
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -278,20 +278,20 @@ template <int D> PetscErrorCode Simulation<D>::bench() {
   PetscCall(banner());
   const int reps = cfg_.bench_rhs;
   const double t0 = MPI_Wtime();
-  for (int r = 0; r < reps; ++r) PetscCall(evaluate(U_, F_, t_));
+  for (int r = 0; r < reps; ++r) PetscCall(r_.rhs->evaluate(r_.U, r_.F, r_.t));
   const double wall = MPI_Wtime() - t0;
-  long long pairs = hydro_.stats().pairs, gpairs;
+  long long pairs = r_.hydro.stats().pairs, gpairs;
   PetscCallMPI(MPI_Allreduce(&pairs, &gpairs, 1, MPI_LONG_LONG, MPI_SUM, comm_));
-  const double bytes0 = hydro_.stats().bytes_halo;
-  PetscCall(evaluate(U_, F_, t_));
-  const double bytes_per_eval = hydro_.stats().bytes_halo - bytes0;
+  const double bytes0 = r_.hydro.stats().bytes_halo;
+  PetscCall(r_.rhs->evaluate(r_.U, r_.F, r_.t));
+  const double bytes_per_eval = r_.hydro.stats().bytes_halo - bytes0;
   PetscCall(PetscPrintf(comm_,
                         "bench: %d RHS evaluations of %lld particles in %.3f s: %.4g particle-updates/s "
                         "(density+force), %.4g force pairs/s, %.1f neighbours, %lld redone, halo %.4g "
                         "bytes/evaluation on rank 0\n",
-                        reps, static_cast<long long>(n_total_), wall, reps * static_cast<double>(n_total_) / wall,
-                        reps * static_cast<double>(gpairs) / wall, hydro_.stats().neighbours_mean,
-                        hydro_.stats().density_redo, bytes_per_eval));
+                        reps, static_cast<long long>(r_.n_total), wall, reps * static_cast<double>(r_.n_total) / wall,
+                        reps * static_cast<double>(gpairs) / wall, r_.hydro.stats().neighbours_mean,
+                        r_.hydro.stats().density_redo, bytes_per_eval));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -1,0 +1,29 @@
+#pragma once
+// A run's summary.json and its closing lines (summary.cpp): the scene's errors, conservation, the
+// method, the integrator's cost, the time per phase.
+#include "run/run_state.hpp"
+
+namespace sph {
+namespace run_detail {
+
+template <int D> class RunSummary : public RunPart<D> {
+public:
+  using RunPart<D>::RunPart;
+  PetscErrorCode write_summary();
+
+private:
+  void summary_method(Json &m, const HydroStats &s) const;
+  PetscErrorCode summary_integrator(Json &it, Json &m, double wall) const;
+  void summary_conservation(Json &c, const Totals &fin) const;
+  PetscErrorCode write_json_file(const std::string &path, const Json &j) const;
+  PetscErrorCode print_phase_times(double wall) const;
+  using RunPart<D>::r_;
+  using RunPart<D>::comm_;
+  using RunPart<D>::cfg_;
+  using RunPart<D>::scene_;
+  using RunPart<D>::rank_;
+  using RunPart<D>::size_;
+};
+
+} // namespace run_detail
+} // namespace sph

@@ -1,0 +1,36 @@
+#pragma once
+// The right-hand side dU/dt = F(t, U) as the integrators call it (rhs.cpp): the hydrodynamics, the
+// external gravity, the velocity separation's solves, fixed particles, the switches' updates after a
+// step, and the run's totals.
+#include "run/run_state.hpp"
+
+namespace sph {
+namespace run_detail {
+
+template <int D> class RhsDriver : public RunPart<D> {
+public:
+  using RunPart<D>::RunPart;
+  /// part: 0 everything, 1 all but the external gravity, 2 the external gravity only (IMEX split).
+  PetscErrorCode evaluate(Vec U, Vec F, double t, int part = 0);
+  /// External gravity: adds its accelerations for positions x (owned particles), returns the
+  /// force time-step bound of the total accelerations.
+  void body_force(const double *x, double *acc, const double *H, double *dt_bound) const;
+  double potential(const double *x) const;
+  PetscErrorCode post_step(bool wrap_periodic, bool *need_migrate, bool *changed);
+  PetscErrorCode totals(Totals *t);
+  PetscErrorCode update_switches(double dt);
+
+private:
+  PetscErrorCode implicit_gravity(Vec U, Vec F);
+  PetscErrorCode predict_support_radii(double t, double *H, const double *div);
+  PetscErrorCode hold_fixed(double *f, const HydroOutput &out);
+  using RunPart<D>::r_;
+  using RunPart<D>::comm_;
+  using RunPart<D>::cfg_;
+  using RunPart<D>::scene_;
+  using RunPart<D>::rank_;
+  using RunPart<D>::size_;
+};
+
+} // namespace run_detail
+} // namespace sph
