@@ -198,13 +198,6 @@ struct Config {
 private:
   /// What from_options read: (option name without '-', value), in the order read.
   std::vector<std::pair<std::string, std::string>> settings_;
-  // from_options, one option group (a section of -help) each, in this order
-  PetscErrorCode read_scene(MPI_Comm comm, std::unique_ptr<Scene> *scene, SceneDefaults *defaults);
-  PetscErrorCode read_geometry(MPI_Comm comm, const SceneDefaults &defaults);
-  PetscErrorCode read_formulation(MPI_Comm comm);
-  PetscErrorCode read_viscosity(MPI_Comm comm);
-  PetscErrorCode read_integrator(MPI_Comm comm);
-  PetscErrorCode read_stepping(MPI_Comm comm);
 };
 
 const char *formulation_name(Formulation f);

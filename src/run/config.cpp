@@ -228,32 +228,31 @@ PetscErrorCode finite_real_array(PetscOptionItems *PetscOptionsObject, MPI_Comm 
   record(opt, number(value[0]) + "," + number(value[1]) + "," + number(value[2]));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
-} // namespace
 
 /// The scene, first: it provides the defaults of everything below (-scene, -scene_variant, the IC file).
-PetscErrorCode Config::read_scene(MPI_Comm comm, std::unique_ptr<Scene> *scene_out, SceneDefaults *defaults) {
+PetscErrorCode read_scene(Config &c, MPI_Comm comm, std::unique_ptr<Scene> *scene_out, SceneDefaults *defaults) {
   PetscFunctionBeginUser;
   PetscBool flg;
   PetscCall(PetscOptionsHasHelp(nullptr, &flg));
-  help = flg;
+  c.help = flg;
 
   // The scene first: it provides the defaults of everything below.
   const std::vector<std::string> scenes = scene_names();
   int scene_index = 0;
   for (size_t i = 0; i < scenes.size(); ++i)
-    if (scenes[i] == scene) scene_index = static_cast<int>(i);
+    if (scenes[i] == c.scene) scene_index = static_cast<int>(i);
   std::unique_ptr<Scene> sc;
   PetscOptionsBegin(comm, "", "Scene", "sph");
   PetscCall(choice_option(PetscOptionsObject, comm, "-scene", "Scene", scenes, &scene_index));
-  scene = scenes[scene_index];
-  sc = make_scene(scene);
+  c.scene = scenes[scene_index];
+  sc = make_scene(c.scene);
   const std::vector<std::string> variants = sc->variants();
   if (!variants.empty()) {
     int vi = 0;
     PetscCall(choice_option(PetscOptionsObject, comm, "-scene_variant", "Scene variant", variants, &vi));
-    scene_variant = variants[vi];
+    c.scene_variant = variants[vi];
   }
-  if (scene == "file") {
+  if (c.scene == "file") {
     char buf[PETSC_MAX_PATH_LEN] = "";
     PetscCall(PetscOptionsString("-ic", "Initial-condition file (GADGET/SWIFT HDF5 layout)", "", buf, buf, sizeof buf,
                                  nullptr));
@@ -281,347 +280,347 @@ PetscErrorCode Config::read_scene(MPI_Comm comm, std::unique_ptr<Scene> *scene_o
     }
   }
   PetscOptionsEnd();
-  record("-scene_variant", scene_variant); // also when the scene has no variants (then empty)
+  record("-scene_variant", c.scene_variant); // also when the scene has no variants (then empty)
 
-  const SceneDefaults sd = sc->defaults(scene_variant);
+  const SceneDefaults sd = sc->defaults(c.scene_variant);
   *defaults = sd;
-  dim = sd.dim;
-  resolution = sd.resolution;
-  gamma = sd.gamma;
-  t_end = sd.t_end;
-  output_interval = sd.output_interval;
-  diagnostics_interval = sd.diagnostics_interval;
-  av_type = sd.av_type;
-  av_alpha = sd.av_alpha;
-  av_switch = sd.av_switch;
-  h_tolerance = sd.h_tolerance;
-  formulation = sd.formulation;
-  ac_type = sd.ac_type;
-  kernel = sd.kernel;
-  eta = sd.eta;
-  gravity = sd.gravity;
-  for (int a = 0; a < 3; ++a) gravity_g[a] = sd.gravity_g[a], gravity_centre[a] = sd.gravity_centre[a];
-  gravity_mass = sd.gravity_mass, gravity_softening = sd.gravity_softening;
-  for (int k = 0; k < 3; ++k) units_cgs[k] = sd.units_cgs[k];
-  isothermal = sd.isothermal;
-  h_max = sd.h_max;
-  cfl = sd.cfl;
+  c.dim = sd.dim;
+  c.resolution = sd.resolution;
+  c.gamma = sd.gamma;
+  c.t_end = sd.t_end;
+  c.output_interval = sd.output_interval;
+  c.diagnostics_interval = sd.diagnostics_interval;
+  c.av_type = sd.av_type;
+  c.av_alpha = sd.av_alpha;
+  c.av_switch = sd.av_switch;
+  c.h_tolerance = sd.h_tolerance;
+  c.formulation = sd.formulation;
+  c.ac_type = sd.ac_type;
+  c.kernel = sd.kernel;
+  c.eta = sd.eta;
+  c.gravity = sd.gravity;
+  for (int a = 0; a < 3; ++a) c.gravity_g[a] = sd.gravity_g[a], c.gravity_centre[a] = sd.gravity_centre[a];
+  c.gravity_mass = sd.gravity_mass, c.gravity_softening = sd.gravity_softening;
+  for (int k = 0; k < 3; ++k) c.units_cgs[k] = sd.units_cgs[k];
+  c.isothermal = sd.isothermal;
+  c.h_max = sd.h_max;
+  c.cfl = sd.cfl;
 
   *scene_out = std::move(sc);
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 /// Dimension, resolution, equation of state, gravity, the velocity separation, the scene knobs.
-PetscErrorCode Config::read_geometry(MPI_Comm comm, const SceneDefaults &sd) {
+PetscErrorCode read_geometry(Config &c, MPI_Comm comm, const SceneDefaults &sd) {
   PetscFunctionBeginUser;
   PetscOptionsBegin(comm, "", "Scene geometry and equation of state", "sph");
-  PetscCall(int_option(PetscOptionsObject, "-dim", "Dimension (1, 2 or 3)", "", &dim));
-  PetscCheck(dim >= 1 && dim <= 3, comm, PETSC_ERR_USER, "-dim %d: the dimension must be 1, 2 or 3", dim);
+  PetscCall(int_option(PetscOptionsObject, "-dim", "Dimension (1, 2 or 3)", "", &c.dim));
+  PetscCheck(c.dim >= 1 && c.dim <= 3, comm, PETSC_ERR_USER, "-dim %d: the dimension must be 1, 2 or 3", c.dim);
   if (sd.gravity_down > 0) { // the scene's gravity points down the last axis of the chosen dimension
-    for (int a = 0; a < 3; ++a) gravity_g[a] = 0.0;
-    gravity_g[dim - 1] = -sd.gravity_down;
+    for (int a = 0; a < 3; ++a) c.gravity_g[a] = 0.0;
+    c.gravity_g[c.dim - 1] = -sd.gravity_down;
   }
   PetscCall(int_option(PetscOptionsObject, "-scene_resolution",
-                       "Particles per unit length of the scene's reference region", "", &resolution));
-  PetscCall(finite_real(PetscOptionsObject, comm, "-eos_gamma", "Adiabatic index of the ideal gas", "", gamma,
-                        &gamma));
+                       "Particles per unit length of the scene's reference region", "", &c.resolution));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-eos_gamma", "Adiabatic index of the ideal gas", "", c.gamma,
+                        &c.gamma));
   PetscCall(finite_real(PetscOptionsObject, comm, "-eos_ambient_pressure",
                         "Ambient pressure P_b: the momentum equation uses P - P_b (0: off)", "",
-                        ambient_pressure, &ambient_pressure));
+                        c.ambient_pressure, &c.ambient_pressure));
   {
     PetscCall(choice_flag(PetscOptionsObject, comm, "-eos_type",
                           "Equation of state: ideal gas, or isothermal (u fixed, c^2 = (gamma-1) u)",
-                          {"ideal", "isothermal"}, &isothermal));
-    int gi = static_cast<int>(gravity);
+                          {"ideal", "isothermal"}, &c.isothermal));
+    int gi = static_cast<int>(c.gravity);
     PetscCall(choice_option(PetscOptionsObject, comm, "-gravity", "External gravity", gravity_names(), &gi));
-    gravity = static_cast<Gravity>(gi);
+    c.gravity = static_cast<Gravity>(gi);
     PetscCall(choice_flag(PetscOptionsObject, comm, "-velocity_separation",
                           "Imaeda-Inutsuka velocity separation (fluid velocity = smoothed particle velocity)",
-                          {"none", "ii"}, &ii));
+                          {"none", "ii"}, &c.ii));
     { // read (and checked) with the scheme off too, so that a misspelt -ii_ option is an error either way
       PetscCall(
           int_option(PetscOptionsObject, "-ii_level",
                      "0: positions frozen at the predictor (linear solve); 1: positions x + dt V implicit "
                      "(Newton-Krylov, kdk)",
-                     "", &ii_level));
-      PetscCheck(ii_level == 0 || ii_level == 1, comm, PETSC_ERR_USER, "-ii_level %d: must be 0 or 1", ii_level);
+                     "", &c.ii_level));
+      PetscCheck(c.ii_level == 0 || c.ii_level == 1, comm, PETSC_ERR_USER, "-ii_level %d: must be 0 or 1", c.ii_level);
       PetscCall(choice_flag(PetscOptionsObject, comm, "-ii_form",
                             "filter: V from S V = u; mass_matrix: dV/dt from S A = a", {"filter", "mass_matrix"},
-                            &ii_mass_matrix));
+                            &c.ii_mass_matrix));
       PetscCall(finite_real(PetscOptionsObject, comm, "-ii_lambda",
-                            "Tikhonov weight lambda of the least-squares solve", "", ii_lambda, &ii_lambda));
-      PetscCheck(ii_lambda > 0 && std::isfinite(ii_lambda), comm, PETSC_ERR_USER, "-ii_lambda %g: must be > 0",
-                 ii_lambda);
+                            "Tikhonov weight lambda of the least-squares solve", "", c.ii_lambda, &c.ii_lambda));
+      PetscCheck(c.ii_lambda > 0 && std::isfinite(c.ii_lambda), comm, PETSC_ERR_USER, "-ii_lambda %g: must be > 0",
+                 c.ii_lambda);
       PetscCall(choice_flag(PetscOptionsObject, comm, "-ii_lambda_mode",
                             "constant: lambda everywhere; compression: raised towards -ii_lambda_compression "
                             "where the flow compresses or expands rather than shears (V -> u at shocks)",
-                            {"constant", "compression"}, &ii_lambda_local));
+                            {"constant", "compression"}, &c.ii_lambda_local));
       PetscCall(finite_real(PetscOptionsObject, comm, "-ii_lambda_compression",
                             "lambda where the flow is pure compression (-ii_lambda_mode compression)", "",
-                            ii_lambda_compression, &ii_lambda_compression));
-      PetscCheck(ii_lambda_compression >= ii_lambda, comm, PETSC_ERR_USER,
-                 "-ii_lambda_compression %g: must be >= -ii_lambda %g", ii_lambda_compression, ii_lambda);
+                            c.ii_lambda_compression, &c.ii_lambda_compression));
+      PetscCheck(c.ii_lambda_compression >= c.ii_lambda, comm, PETSC_ERR_USER,
+                 "-ii_lambda_compression %g: must be >= -ii_lambda %g", c.ii_lambda_compression, c.ii_lambda);
       PetscCall(choice_flag(PetscOptionsObject, comm, "-ii_operator", "Normal-equation operator",
-                            {"shell", "assembled"}, &ii_assembled));
+                            {"shell", "assembled"}, &c.ii_assembled));
       const std::vector<std::string> pcs = {"petsc", "neumann", "chebyshev"};
-      int pc = static_cast<int>(std::find(pcs.begin(), pcs.end(), ii_preconditioner) - pcs.begin());
+      int pc = static_cast<int>(std::find(pcs.begin(), pcs.end(), c.ii_preconditioner) - pcs.begin());
       PetscCall(choice_option(PetscOptionsObject, comm, "-ii_preconditioner",
                               "petsc (-ii_pc_type), or our Jacobi-scaled Neumann / Chebyshev polynomial", pcs, &pc));
-      ii_preconditioner = pcs[pc];
+      c.ii_preconditioner = pcs[pc];
       PetscCall(int_option(PetscOptionsObject, "-ii_poly_degree", "Degree of the polynomial preconditioner",
-                           "", &ii_poly_degree));
-      PetscCheck(ii_poly_degree >= 1 && ii_poly_degree <= 50, comm, PETSC_ERR_USER,
-                 "-ii_poly_degree %d: must lie in 1..50", ii_poly_degree);
+                           "", &c.ii_poly_degree));
+      PetscCheck(c.ii_poly_degree >= 1 && c.ii_poly_degree <= 50, comm, PETSC_ERR_USER,
+                 "-ii_poly_degree %d: must lie in 1..50", c.ii_poly_degree);
       const std::vector<std::string> guesses = {"u", "previous", "zero", "perturbed"};
-      int g = static_cast<int>(std::find(guesses.begin(), guesses.end(), ii_initial_guess) - guesses.begin());
+      int g = static_cast<int>(std::find(guesses.begin(), guesses.end(), c.ii_initial_guess) - guesses.begin());
       PetscCall(choice_option(PetscOptionsObject, comm, "-ii_initial_guess", "Initial guess of the solve", guesses, &g));
-      ii_initial_guess = guesses[g];
+      c.ii_initial_guess = guesses[g];
       PetscCall(choice_flag(PetscOptionsObject, comm, "-ii_thermal",
                             "Compression work in the energy equation from the fluid velocity u (energy "
                             "conserving) or the particle velocity V (the SPH density's own rate)",
-                            {"fluid", "particle"}, &ii_thermal_particle));
+                            {"fluid", "particle"}, &c.ii_thermal_particle));
       PetscCall(choice_flag(PetscOptionsObject, comm, "-ii_on_divergence",
                             "A solve that does not converge stops the run with a diagnostic snapshot, or is "
                             "counted (summary.json) and the run goes on",
-                            {"stop", "continue"}, &ii_continue_on_divergence));
+                            {"stop", "continue"}, &c.ii_continue_on_divergence));
     }
     PetscCall(finite_real_array(PetscOptionsObject, comm, "-gravity_g",
-                                "Uniform gravity: acceleration gx,gy,gz", dim, gravity_g));
+                                "Uniform gravity: acceleration gx,gy,gz", c.dim, c.gravity_g));
     PetscCall(finite_real_array(PetscOptionsObject, comm, "-gravity_centre", "Point mass: position x,y,z",
-                                dim, gravity_centre));
-    PetscCall(finite_real(PetscOptionsObject, comm, "-gravity_mass", "Point mass: G M", "", gravity_mass,
-                          &gravity_mass));
+                                c.dim, c.gravity_centre));
+    PetscCall(finite_real(PetscOptionsObject, comm, "-gravity_mass", "Point mass: G M", "", c.gravity_mass,
+                          &c.gravity_mass));
     PetscCall(bool_option(PetscOptionsObject, "-gravity_rotation_equilibrium",
-                          "Discs: set v_phi from the measured radial acceleration at t = 0", &rotation_equilibrium));
+                          "Discs: set v_phi from the measured radial acceleration at t = 0", &c.rotation_equilibrium));
     PetscCall(finite_real(PetscOptionsObject, comm, "-gravity_softening",
-                          "Point mass: Plummer softening length", "", gravity_softening, &gravity_softening));
+                          "Point mass: Plummer softening length", "", c.gravity_softening, &c.gravity_softening));
   }
   {
     PetscCall(finite_real_array(PetscOptionsObject, comm, "-scene_velocity",
-                                "Bulk velocity vx,vy,vz added to every particle", dim, scene_velocity));
+                                "Bulk velocity vx,vy,vz added to every particle", c.dim, c.scene_velocity));
     PetscCall(finite_real(PetscOptionsObject, comm, "-scene_amplitude",
-                          "Scene amplitude (shear: velocity amplitude A; <0: default)", "", scene_amplitude,
-                          &scene_amplitude));
+                          "Scene amplitude (shear: velocity amplitude A; <0: default)", "", c.scene_amplitude,
+                          &c.scene_amplitude));
     PetscCall(finite_real(PetscOptionsObject, comm, "-scene_width",
                           "Scene width (ring: Gaussian width w; annulus: edge taper; <0: default)", "",
-                          scene_width, &scene_width));
+                          c.scene_width, &c.scene_width));
     PetscCall(finite_real(PetscOptionsObject, comm, "-scene_jitter",
                           "Displace every free particle of the initial condition by up to this times 1/resolution "
                           "per axis (uniform, from -scene_seed and the particle ID; 0: off): one realisation of an "
                           "ensemble",
-                          "", scene_jitter, &scene_jitter));
-    PetscCall(int_option(PetscOptionsObject, "-scene_seed", "Seed of -scene_jitter", "", &scene_seed));
+                          "", c.scene_jitter, &c.scene_jitter));
+    PetscCall(int_option(PetscOptionsObject, "-scene_seed", "Seed of -scene_jitter", "", &c.scene_seed));
   }
   PetscOptionsEnd();
-  PetscCheck(scene_jitter >= 0 && scene_jitter <= 0.25, comm, PETSC_ERR_USER,
-             "-scene_jitter %g: must lie in [0, 0.25] (units of the spacing 1/resolution)", scene_jitter);
-  PetscCheck(scene_seed >= 0, comm, PETSC_ERR_USER, "-scene_seed %d: must be >= 0", scene_seed);
-  PetscCheck(resolution > 0, comm, PETSC_ERR_USER, "-scene_resolution %d: must be a positive integer",
-             resolution);
-  PetscCheck(gamma > 1.0, comm, PETSC_ERR_USER, "-eos_gamma %g: must be > 1", gamma);
-  PetscCheck(std::isfinite(ambient_pressure) && ambient_pressure >= 0.0, comm, PETSC_ERR_USER,
-             "-eos_ambient_pressure %g: must be >= 0", ambient_pressure);
-  PetscCheck(gravity_mass > 0 && std::isfinite(gravity_mass), comm, PETSC_ERR_USER, "-gravity_mass %g: must be > 0",
-             gravity_mass);
-  PetscCheck(gravity_softening >= 0, comm, PETSC_ERR_USER, "-gravity_softening %g: must be >= 0",
-             gravity_softening);
+  PetscCheck(c.scene_jitter >= 0 && c.scene_jitter <= 0.25, comm, PETSC_ERR_USER,
+             "-scene_jitter %g: must lie in [0, 0.25] (units of the spacing 1/resolution)", c.scene_jitter);
+  PetscCheck(c.scene_seed >= 0, comm, PETSC_ERR_USER, "-scene_seed %d: must be >= 0", c.scene_seed);
+  PetscCheck(c.resolution > 0, comm, PETSC_ERR_USER, "-scene_resolution %d: must be a positive integer",
+             c.resolution);
+  PetscCheck(c.gamma > 1.0, comm, PETSC_ERR_USER, "-eos_gamma %g: must be > 1", c.gamma);
+  PetscCheck(std::isfinite(c.ambient_pressure) && c.ambient_pressure >= 0.0, comm, PETSC_ERR_USER,
+             "-eos_ambient_pressure %g: must be >= 0", c.ambient_pressure);
+  PetscCheck(c.gravity_mass > 0 && std::isfinite(c.gravity_mass), comm, PETSC_ERR_USER, "-gravity_mass %g: must be > 0",
+             c.gravity_mass);
+  PetscCheck(c.gravity_softening >= 0, comm, PETSC_ERR_USER, "-gravity_softening %g: must be >= 0",
+             c.gravity_softening);
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 /// The SPH formulation, kernel, smoothing lengths and gradients.
-PetscErrorCode Config::read_formulation(MPI_Comm comm) {
+PetscErrorCode read_formulation(Config &c, MPI_Comm comm) {
   PetscFunctionBeginUser;
   PetscOptionsBegin(comm, "", "SPH formulation and kernel", "sph");
   {
-    int fi = static_cast<int>(formulation);
+    int fi = static_cast<int>(c.formulation);
     PetscCall(choice_option(PetscOptionsObject, comm, "-sph_formulation", "Formulation", {"ssph", "disph"}, &fi));
-    formulation = static_cast<Formulation>(fi);
+    c.formulation = static_cast<Formulation>(fi);
     int nk;
     const KernelInfo *tab = kernel_table(&nk);
     std::vector<std::string> kn;
     for (int i = 0; i < nk; ++i) kn.emplace_back(tab[i].name);
-    int ki = static_cast<int>(kernel);
+    int ki = static_cast<int>(c.kernel);
     PetscCall(choice_option(PetscOptionsObject, comm, "-sph_kernel", "Kernel", kn, &ki));
-    kernel = static_cast<KernelType>(ki);
-    int gi = static_cast<int>(gradient);
+    c.kernel = static_cast<KernelType>(ki);
+    int gi = static_cast<int>(c.gradient);
     PetscCall(choice_option(PetscOptionsObject, comm, "-sph_gradient", "Kernel gradient of the pressure force",
                             {"kernel", "corrected", "corrected_central"}, &gi));
-    gradient = static_cast<GradientType>(gi);
-    int pi = static_cast<int>(h_predict);
+    c.gradient = static_cast<GradientType>(gi);
+    int pi = static_cast<int>(c.h_predict);
     PetscCall(choice_option(PetscOptionsObject, comm, "-sph_h_predict",
                             "Support-radius prediction before the density pass (number_density: dH/dt = +H div v / d, "
                             "as rho ~ H^-d gives; reversed: the opposite sign, the earlier default, for comparison; none: last H)",
                             kHPredictNames, &pi));
-    h_predict = static_cast<HPredict>(pi);
-    int si = static_cast<int>(simd);
+    c.h_predict = static_cast<HPredict>(pi);
+    int si = static_cast<int>(c.simd);
     PetscCall(
         choice_option(PetscOptionsObject, comm, "-sph_simd",
                       "Pair-selection kernels (auto: the best this CPU runs; every choice gives the same "
                       "results)",
                       simd::path_names(), &si));
-    simd = static_cast<simd::Path>(si);
+    c.simd = static_cast<simd::Path>(si);
   }
-  PetscCheck(simd::runs_here(simd), comm, PETSC_ERR_USER,
-             "-sph_simd %s: this CPU does not run it (it runs: %s)", simd::path_name(simd),
+  PetscCheck(simd::runs_here(c.simd), comm, PETSC_ERR_USER,
+             "-sph_simd %s: this CPU does not run it (it runs: %s)", simd::path_name(c.simd),
              simd::paths_here().c_str());
   PetscCall(finite_real(PetscOptionsObject, comm, "-sph_eta",
-                        "Resolution eta = h/dx (Dehnen-Aly h = H/gamma_K)", "", eta, &eta));
+                        "Resolution eta = h/dx (Dehnen-Aly h = H/gamma_K)", "", c.eta, &c.eta));
   PetscCall(finite_real(PetscOptionsObject, comm, "-sph_h_tolerance",
-                        "Relative tolerance of the smoothing-length Newton iteration", "", h_tolerance,
-                        &h_tolerance));
+                        "Relative tolerance of the smoothing-length Newton iteration", "", c.h_tolerance,
+                        &c.h_tolerance));
   PetscCall(finite_real(PetscOptionsObject, comm, "-sph_h_max",
-                        "Upper bound of the support radius H (0: bounded by the halo only)", "", h_max,
-                        &h_max));
+                        "Upper bound of the support radius H (0: bounded by the halo only)", "", c.h_max,
+                        &c.h_max));
   PetscCall(finite_real(PetscOptionsObject, comm, "-sph_cell_factor",
-                        "Cell-list edge relative to the typical support radius", "", cell_factor,
-                        &cell_factor));
+                        "Cell-list edge relative to the typical support radius", "", c.cell_factor,
+                        &c.cell_factor));
   PetscCall(
       finite_real(PetscOptionsObject, comm, "-sph_gradient_isotropy",
                   "Corrected gradient: full correction where lambda_min(M)/mean(lambda) >= this, none below "
                   "half of it",
-                  "", gradient_isotropy, &gradient_isotropy));
+                  "", c.gradient_isotropy, &c.gradient_isotropy));
   PetscOptionsEnd();
-  PetscCheck(std::isfinite(eta) && eta > 0, comm, PETSC_ERR_USER, "-sph_eta %g: must be positive", eta);
-  PetscCheck(h_tolerance > 0 && h_tolerance < 0.1, comm, PETSC_ERR_USER,
-             "-sph_h_tolerance %g: must lie in (0, 0.1)", h_tolerance);
-  PetscCheck(h_max >= 0, comm, PETSC_ERR_USER, "-sph_h_max %g: must be >= 0", h_max);
-  PetscCheck(std::isfinite(gradient_isotropy) && gradient_isotropy > 0.0 && gradient_isotropy <= 1.0, comm,
-             PETSC_ERR_USER, "-sph_gradient_isotropy %g: must lie in (0, 1]", gradient_isotropy);
-  PetscCheck(gradient == GradientType::Kernel || ambient_pressure == 0.0, comm, PETSC_ERR_USER,
+  PetscCheck(std::isfinite(c.eta) && c.eta > 0, comm, PETSC_ERR_USER, "-sph_eta %g: must be positive", c.eta);
+  PetscCheck(c.h_tolerance > 0 && c.h_tolerance < 0.1, comm, PETSC_ERR_USER,
+             "-sph_h_tolerance %g: must lie in (0, 0.1)", c.h_tolerance);
+  PetscCheck(c.h_max >= 0, comm, PETSC_ERR_USER, "-sph_h_max %g: must be >= 0", c.h_max);
+  PetscCheck(std::isfinite(c.gradient_isotropy) && c.gradient_isotropy > 0.0 && c.gradient_isotropy <= 1.0, comm,
+             PETSC_ERR_USER, "-sph_gradient_isotropy %g: must lie in (0, 1]", c.gradient_isotropy);
+  PetscCheck(c.gradient == GradientType::Kernel || c.ambient_pressure == 0.0, comm, PETSC_ERR_USER,
              "-sph_gradient %s with -eos_ambient_pressure: not supported (the ambient term's energy budget uses "
              "the kernel gradient)",
-             gradient_name(gradient));
-  PetscCheck(cell_factor >= 0.25 && cell_factor <= 4, comm, PETSC_ERR_USER,
-             "-sph_cell_factor %g: must lie in [0.25, 4]", cell_factor);
+             gradient_name(c.gradient));
+  PetscCheck(c.cell_factor >= 0.25 && c.cell_factor <= 4, comm, PETSC_ERR_USER,
+             "-sph_cell_factor %g: must lie in [0.25, 4]", c.cell_factor);
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 /// Artificial viscosity, its switches, and conduction.
-PetscErrorCode Config::read_viscosity(MPI_Comm comm) {
+PetscErrorCode read_viscosity(Config &c, MPI_Comm comm) {
   PetscFunctionBeginUser;
   PetscOptionsBegin(comm, "", "Artificial viscosity", "sph");
-  PetscCall(finite_real(PetscOptionsObject, comm, "-av_alpha", "Viscosity coefficient alpha", "", av_alpha,
-                        &av_alpha));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-av_alpha", "Viscosity coefficient alpha", "", c.av_alpha,
+                        &c.av_alpha));
   {
-    int ai = static_cast<int>(av_type);
+    int ai = static_cast<int>(c.av_type);
     PetscCall(choice_option(PetscOptionsObject, comm, "-av_type", "Artificial viscosity form",
                             {"none", "monaghan97", "mg", "vnr"}, &ai));
-    av_type = static_cast<AVType>(ai);
-    av_beta = av_type == AVType::MonaghanGingold ? 2.0 * av_alpha : av_type == AVType::VNR ? 2.0 : 3.0;
-    int si = static_cast<int>(av_switch);
+    c.av_type = static_cast<AVType>(ai);
+    c.av_beta = c.av_type == AVType::MonaghanGingold ? 2.0 * c.av_alpha : c.av_type == AVType::VNR ? 2.0 : 3.0;
+    int si = static_cast<int>(c.av_switch);
     std::string help = "Viscosity switch";
     for (const SwitchModule *m : switch_registry()) help += std::string("; ") + m->name + ": " + m->help;
     PetscCall(choice_option(PetscOptionsObject, comm, "-av_switch", help.c_str(), switch_names(), &si));
-    av_switch = static_cast<AVSwitch>(si);
+    c.av_switch = static_cast<AVSwitch>(si);
     // The switch's own defaults (alpha bounds, decay, initial alpha) before those options are read.
-    if (const auto set = switch_module(av_switch).defaults) set(*this);
+    if (const auto set = switch_module(c.av_switch).defaults) set(c);
   }
   PetscCall(finite_real(PetscOptionsObject, comm, "-av_alpha_min",
-                        "Lower bound of alpha for time-dependent switches", "", av_alpha_min, &av_alpha_min));
+                        "Lower bound of alpha for time-dependent switches", "", c.av_alpha_min, &c.av_alpha_min));
   PetscCall(finite_real(PetscOptionsObject, comm, "-av_alpha_max",
-                        "Upper bound of alpha for time-dependent switches", "", av_alpha_max, &av_alpha_max));
+                        "Upper bound of alpha for time-dependent switches", "", c.av_alpha_max, &c.av_alpha_max));
   PetscCall(finite_real(PetscOptionsObject, comm, "-av_decay",
                         "Decay constant: l of Cullen-Dehnen/SPHENIX/compression, sigma of "
                         "Morris-Monaghan",
-                        "", av_decay, &av_decay));
+                        "", c.av_decay, &c.av_decay));
   PetscCall(finite_real(PetscOptionsObject, comm, "-av_alpha_initial",
-                        "Initial alpha of time-dependent switches", "", av_alpha_initial, &av_alpha_initial));
+                        "Initial alpha of time-dependent switches", "", c.av_alpha_initial, &c.av_alpha_initial));
   PetscCall(bool_option(PetscOptionsObject, "-av_directional",
                         "Compression switch: viscosity acts along the compression axes (tensor form)",
-                        &av_directional));
+                        &c.av_directional));
   {
     static const std::vector<std::string> kReconstructNames = {"none", "linear", "linear_approaching"};
-    int ri = !av_reconstruct ? 0 : av_reconstruct_receding ? 1 : 2;
+    int ri = !c.av_reconstruct ? 0 : c.av_reconstruct_receding ? 1 : 2;
     PetscCall(
         choice_option(PetscOptionsObject, comm, "-av_reconstruct",
                       "Pair viscosity on velocities reconstructed to the pair midpoint (slope-limited): "
                       "every pair they close (linear) or only approaching pairs (linear_approaching)",
                       kReconstructNames, &ri));
-    av_reconstruct = ri > 0, av_reconstruct_receding = ri == 1;
+    c.av_reconstruct = ri > 0, c.av_reconstruct_receding = ri == 1;
   }
   PetscCall(
       finite_real(PetscOptionsObject, comm, "-av_reconstruct_cap",
                   "linear_approaching: reconstructed approach speed at most this times the actual one (>= 1)",
-                  "", av_reconstruct_cap, &av_reconstruct_cap));
+                  "", c.av_reconstruct_cap, &c.av_reconstruct_cap));
   PetscCall(finite_real(PetscOptionsObject, comm, "-av_compression_epsilon",
-                        "Compression switch: eps of the eps c/H floor", "", compression_epsilon,
-                        &compression_epsilon));
+                        "Compression switch: eps of the eps c/H floor", "", c.compression_epsilon,
+                        &c.compression_epsilon));
   PetscCall(bool_option(PetscOptionsObject, "-av_torque_correction",
                         "Compression switch: project its directional pair force onto x_ij (central forces)",
-                        &av_torque_correction));
+                        &c.av_torque_correction));
   PetscCall(finite_real(PetscOptionsObject, comm, "-av_compression_on",
-                        "Compression switch: indicator threshold to turn on", "", compression_on,
-                        &compression_on));
+                        "Compression switch: indicator threshold to turn on", "", c.compression_on,
+                        &c.compression_on));
   PetscCall(finite_real(PetscOptionsObject, comm, "-av_compression_off",
-                        "Compression switch: indicator threshold to turn off", "", compression_off,
-                        &compression_off));
+                        "Compression switch: indicator threshold to turn off", "", c.compression_off,
+                        &c.compression_off));
   PetscCall(finite_real(PetscOptionsObject, comm, "-av_mach_on",
-                        "Compression switch: compression Mach number to turn on", "", mach_on, &mach_on));
+                        "Compression switch: compression Mach number to turn on", "", c.mach_on, &c.mach_on));
   PetscCall(finite_real(PetscOptionsObject, comm, "-av_mach_off",
-                        "Compression switch: compression Mach number to turn off", "", mach_off, &mach_off));
+                        "Compression switch: compression Mach number to turn off", "", c.mach_off, &c.mach_off));
   {
-    int ci = static_cast<int>(ac_type);
+    int ci = static_cast<int>(c.ac_type);
     PetscCall(choice_option(PetscOptionsObject, comm, "-ac_type", "Artificial conduction", kConductionNames, &ci));
-    ac_type = static_cast<ACType>(ci);
-    if (ac_type == ACType::Sphenix) ac_alpha = 0.0;
+    c.ac_type = static_cast<ACType>(ci);
+    if (c.ac_type == ACType::Sphenix) c.ac_alpha = 0.0;
   }
   PetscCall(finite_real(PetscOptionsObject, comm, "-ac_alpha",
-                        "Conduction alpha_u (price08) or initial alpha_D (sphenix)", "", ac_alpha,
-                        &ac_alpha));
+                        "Conduction alpha_u (price08) or initial alpha_D (sphenix)", "", c.ac_alpha,
+                        &c.ac_alpha));
   PetscCall(
-      finite_real(PetscOptionsObject, comm, "-ac_beta", "SPHENIX conduction beta_D", "", ac_beta, &ac_beta));
+      finite_real(PetscOptionsObject, comm, "-ac_beta", "SPHENIX conduction beta_D", "", c.ac_beta, &c.ac_beta));
   PetscCall(finite_real(PetscOptionsObject, comm, "-ac_alpha_max", "SPHENIX conduction alpha_D,max", "",
-                        ac_alpha_max, &ac_alpha_max));
+                        c.ac_alpha_max, &c.ac_alpha_max));
   PetscCall(finite_real(
       PetscOptionsObject, comm, "-av_beta",
       "beta: signal-velocity factor (monaghan97, default 3), quadratic term (mg, 2 alpha; vnr, 2)", "",
-      av_beta, &av_beta));
+      c.av_beta, &c.av_beta));
   PetscCall(finite_real(PetscOptionsObject, comm, "-av_balsara_epsilon", "Balsara switch epsilon (in c/h)",
-                        "", balsara_epsilon, &balsara_epsilon));
+                        "", c.balsara_epsilon, &c.balsara_epsilon));
   PetscOptionsEnd();
-  PetscCheck(av_alpha >= 0 && std::isfinite(av_alpha), comm, PETSC_ERR_USER, "-av_alpha %g: must be >= 0",
-             av_alpha);
-  PetscCheck(av_beta >= 0 && std::isfinite(av_beta), comm, PETSC_ERR_USER, "-av_beta %g: must be >= 0", av_beta);
-  PetscCheck(av_alpha_min >= 0 && av_alpha_max >= av_alpha_min, comm, PETSC_ERR_USER,
-             "-av_alpha_min %g / -av_alpha_max %g: need 0 <= min <= max", av_alpha_min, av_alpha_max);
-  PetscCheck(av_decay > 0, comm, PETSC_ERR_USER, "-av_decay %g: must be positive", av_decay);
-  PetscCheck(av_alpha_initial >= 0 && av_alpha_initial <= av_alpha_max, comm, PETSC_ERR_USER,
-             "-av_alpha_initial %g: must lie in [0, -av_alpha_max %g]", av_alpha_initial, av_alpha_max);
-  PetscCheck(balsara_epsilon >= 0, comm, PETSC_ERR_USER, "-av_balsara_epsilon %g: must be >= 0", balsara_epsilon);
-  PetscCheck(compression_epsilon >= 0 && compression_on >= 0 && compression_off >= 0 && mach_on >= 0 &&
-                 mach_off >= 0,
+  PetscCheck(c.av_alpha >= 0 && std::isfinite(c.av_alpha), comm, PETSC_ERR_USER, "-av_alpha %g: must be >= 0",
+             c.av_alpha);
+  PetscCheck(c.av_beta >= 0 && std::isfinite(c.av_beta), comm, PETSC_ERR_USER, "-av_beta %g: must be >= 0", c.av_beta);
+  PetscCheck(c.av_alpha_min >= 0 && c.av_alpha_max >= c.av_alpha_min, comm, PETSC_ERR_USER,
+             "-av_alpha_min %g / -av_alpha_max %g: need 0 <= min <= max", c.av_alpha_min, c.av_alpha_max);
+  PetscCheck(c.av_decay > 0, comm, PETSC_ERR_USER, "-av_decay %g: must be positive", c.av_decay);
+  PetscCheck(c.av_alpha_initial >= 0 && c.av_alpha_initial <= c.av_alpha_max, comm, PETSC_ERR_USER,
+             "-av_alpha_initial %g: must lie in [0, -av_alpha_max %g]", c.av_alpha_initial, c.av_alpha_max);
+  PetscCheck(c.balsara_epsilon >= 0, comm, PETSC_ERR_USER, "-av_balsara_epsilon %g: must be >= 0", c.balsara_epsilon);
+  PetscCheck(c.compression_epsilon >= 0 && c.compression_on >= 0 && c.compression_off >= 0 && c.mach_on >= 0 &&
+                 c.mach_off >= 0,
              comm, PETSC_ERR_USER,
              "-av_compression_epsilon/-av_compression_on/-av_compression_off/-av_mach_on/-av_mach_off: must be >= 0");
-  PetscCheck(!av_directional || (av_switch == AVSwitch::Compression && av_type == AVType::Monaghan97), comm,
+  PetscCheck(!c.av_directional || (c.av_switch == AVSwitch::Compression && c.av_type == AVType::Monaghan97), comm,
              PETSC_ERR_USER, "-av_directional needs -av_switch compression with -av_type monaghan97");
-  PetscCheck(!av_reconstruct ||
-                 ((av_type == AVType::Monaghan97 || av_type == AVType::MonaghanGingold) && !av_directional),
+  PetscCheck(!c.av_reconstruct ||
+                 ((c.av_type == AVType::Monaghan97 || c.av_type == AVType::MonaghanGingold) && !c.av_directional),
              comm, PETSC_ERR_USER,
              "-av_reconstruct needs a pair viscosity: -av_type monaghan97 or mg, without -av_directional");
-  PetscCheck(av_reconstruct_cap >= 1.0, comm, PETSC_ERR_USER, "-av_reconstruct_cap %g: must be >= 1",
-             av_reconstruct_cap);
-  PetscCheck(ac_alpha >= 0 && ac_beta >= 0 && ac_alpha_max >= 0, comm, PETSC_ERR_USER,
+  PetscCheck(c.av_reconstruct_cap >= 1.0, comm, PETSC_ERR_USER, "-av_reconstruct_cap %g: must be >= 1",
+             c.av_reconstruct_cap);
+  PetscCheck(c.ac_alpha >= 0 && c.ac_beta >= 0 && c.ac_alpha_max >= 0, comm, PETSC_ERR_USER,
              "-ac_alpha/-ac_beta/-ac_alpha_max: must be >= 0");
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 /// The time integrator: PETSc TS or SUNDIALS, their tolerances and step bounds.
-PetscErrorCode Config::read_integrator(MPI_Comm comm) {
+PetscErrorCode read_integrator(Config &c, MPI_Comm comm) {
   PetscFunctionBeginUser;
   PetscOptionsBegin(comm, "", "Time integrator", "sph");
   {
-    int ii = static_cast<int>(integrator);
+    int ii = static_cast<int>(c.integrator);
     PetscCall(choice_option(PetscOptionsObject, comm, "-integrator",
                             "Time integrator: PETSc TS (-ts_type kdk, rk, ssp, ...), SUNDIALS ARKODE or CVODE",
                             {"ts", "arkode", "cvode"}, &ii));
-    integrator = static_cast<IntegratorKind>(ii);
+    c.integrator = static_cast<IntegratorKind>(ii);
     const std::vector<std::string> am = {"erk", "dirk", "imex"};
     int mi = 0;
     for (size_t k = 0; k < am.size(); ++k)
-      if (am[k] == arkode_method) mi = static_cast<int>(k);
+      if (am[k] == c.arkode_method) mi = static_cast<int>(k);
     PetscCall(choice_option(PetscOptionsObject, comm, "-arkode_method",
                             "ARKODE: explicit ERKStep, implicit (DIRK) or IMEX ARKStep with a PETSc SNES", am, &mi));
-    arkode_method = am[mi];
+    c.arkode_method = am[mi];
     auto table = [&](const char *opt, const char *help, const std::vector<std::string> &names,
                      std::string *value) -> PetscErrorCode {
       PetscFunctionBeginUser;
@@ -644,147 +643,147 @@ PetscErrorCode Config::read_integrator(MPI_Comm comm) {
       PetscFunctionReturn(PETSC_SUCCESS);
     };
     PetscCall(table("-arkode_erk_table", "ARKODE explicit Butcher table (e.g. dormand_prince_7_4_5)",
-                    erk_table_names(), &arkode_erk_table));
+                    erk_table_names(), &c.arkode_erk_table));
     PetscCall(table("-arkode_dirk_table", "ARKODE implicit Butcher table (e.g. sdirk_5_3_4)", dirk_table_names(),
-                    &arkode_dirk_table));
+                    &c.arkode_dirk_table));
     PetscCall(finite_real(PetscOptionsObject, comm, "-arkode_rtol", "ARKODE relative tolerance", "",
-                          arkode_rtol, &arkode_rtol));
+                          c.arkode_rtol, &c.arkode_rtol));
     PetscCall(finite_real(PetscOptionsObject, comm, "-arkode_atol", "ARKODE absolute tolerance", "",
-                          arkode_atol, &arkode_atol));
+                          c.arkode_atol, &c.arkode_atol));
     PetscCall(bool_option(PetscOptionsObject, "-arkode_fixed_step",
-                          "ARKODE: fixed steps set by the CFL/energy/force bounds", &arkode_fixed_step));
-    int ci = cvode_method == "adams" ? 1 : 0;
+                          "ARKODE: fixed steps set by the CFL/energy/force bounds", &c.arkode_fixed_step));
+    int ci = c.cvode_method == "adams" ? 1 : 0;
     PetscCall(choice_option(PetscOptionsObject, comm, "-cvode_method", "CVODE linear multistep family",
                             {"bdf", "adams"}, &ci));
-    cvode_method = ci ? "adams" : "bdf";
-    PetscCall(finite_real(PetscOptionsObject, comm, "-cvode_rtol", "CVODE relative tolerance", "", cvode_rtol,
-                          &cvode_rtol));
-    PetscCall(finite_real(PetscOptionsObject, comm, "-cvode_atol", "CVODE absolute tolerance", "", cvode_atol,
-                          &cvode_atol));
+    c.cvode_method = ci ? "adams" : "bdf";
+    PetscCall(finite_real(PetscOptionsObject, comm, "-cvode_rtol", "CVODE relative tolerance", "", c.cvode_rtol,
+                          &c.cvode_rtol));
+    PetscCall(finite_real(PetscOptionsObject, comm, "-cvode_atol", "CVODE absolute tolerance", "", c.cvode_atol,
+                          &c.cvode_atol));
     PetscCall(int_option(PetscOptionsObject, "-cvode_max_order",
-                         "CVODE maximum order (0: 5 for BDF, 12 for Adams)", "", &cvode_max_order));
+                         "CVODE maximum order (0: 5 for BDF, 12 for Adams)", "", &c.cvode_max_order));
     PetscCall(finite_real(PetscOptionsObject, comm, "-ts_dt_min",
-                          "Stop with a diagnostic snapshot if the step falls below this", "", ts_dt_min,
-                          &ts_dt_min));
+                          "Stop with a diagnostic snapshot if the step falls below this", "", c.ts_dt_min,
+                          &c.ts_dt_min));
     PetscCall(finite_real(PetscOptionsObject, comm, "-ts_fixed_dt",
                           "Fixed step (all integrators) instead of the CFL/energy/force bounds", "",
-                          ts_fixed_dt, &ts_fixed_dt));
+                          c.ts_fixed_dt, &c.ts_fixed_dt));
   }
   PetscOptionsEnd();
-  PetscCheck(arkode_rtol > 0 && arkode_atol > 0, comm, PETSC_ERR_USER, "-arkode_rtol/-arkode_atol: must be > 0");
-  PetscCheck(cvode_rtol > 0 && cvode_atol > 0, comm, PETSC_ERR_USER, "-cvode_rtol/-cvode_atol: must be > 0");
-  PetscCheck(cvode_max_order >= 0 && cvode_max_order <= (cvode_method == "bdf" ? 5 : 12), comm, PETSC_ERR_USER,
-             "-cvode_max_order %d: must lie in [0, %d] for %s", cvode_max_order, cvode_method == "bdf" ? 5 : 12,
-             cvode_method.c_str());
-  PetscCheck(ts_dt_min >= 0 && ts_fixed_dt >= 0, comm, PETSC_ERR_USER, "-ts_dt_min/-ts_fixed_dt: must be >= 0");
-  PetscCheck(!(integrator == IntegratorKind::Arkode && arkode_method == "imex" && gravity == Gravity::None), comm,
+  PetscCheck(c.arkode_rtol > 0 && c.arkode_atol > 0, comm, PETSC_ERR_USER, "-arkode_rtol/-arkode_atol: must be > 0");
+  PetscCheck(c.cvode_rtol > 0 && c.cvode_atol > 0, comm, PETSC_ERR_USER, "-cvode_rtol/-cvode_atol: must be > 0");
+  PetscCheck(c.cvode_max_order >= 0 && c.cvode_max_order <= (c.cvode_method == "bdf" ? 5 : 12), comm, PETSC_ERR_USER,
+             "-cvode_max_order %d: must lie in [0, %d] for %s", c.cvode_max_order, c.cvode_method == "bdf" ? 5 : 12,
+             c.cvode_method.c_str());
+  PetscCheck(c.ts_dt_min >= 0 && c.ts_fixed_dt >= 0, comm, PETSC_ERR_USER, "-ts_dt_min/-ts_fixed_dt: must be >= 0");
+  PetscCheck(!(c.integrator == IntegratorKind::Arkode && c.arkode_method == "imex" && c.gravity == Gravity::None), comm,
              PETSC_ERR_USER,
              "-arkode_method imex: the implicit part is the external gravity; use it with -gravity uniform|point");
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 /// Time stepping, output, restarts, progress and the decomposition; the output schedules.
-PetscErrorCode Config::read_stepping(MPI_Comm comm) {
+PetscErrorCode read_stepping(Config &c, MPI_Comm comm) {
   PetscFunctionBeginUser;
   PetscOptionsBegin(comm, "", "Time stepping and output", "sph");
   PetscCall(
-      finite_real(PetscOptionsObject, comm, "-cfl", "Courant factor C in dt = 2 C H / v_sig", "", cfl, &cfl));
+      finite_real(PetscOptionsObject, comm, "-cfl", "Courant factor C in dt = 2 C H / v_sig", "", c.cfl, &c.cfl));
   PetscCall(finite_real(PetscOptionsObject, comm, "-cfl_energy",
-                        "Energy criterion dt <= C_u u / |du/dt| (0: off)", "", cfl_energy, &cfl_energy));
+                        "Energy criterion dt <= C_u u / |du/dt| (0: off)", "", c.cfl_energy, &c.cfl_energy));
   PetscCall(finite_real(PetscOptionsObject, comm, "-cfl_force",
-                        "Force criterion dt <= C_a sqrt(h / |a|) (0: off)", "", cfl_force, &cfl_force));
+                        "Force criterion dt <= C_a sqrt(h / |a|) (0: off)", "", c.cfl_force, &c.cfl_force));
   PetscCall(finite_real(PetscOptionsObject, comm, "-ts_max_time", "End time (scene default)", "TSSetMaxTime",
-                        t_end, &t_end));
+                        c.t_end, &c.t_end));
   PetscCall(int_option(PetscOptionsObject, "-ts_max_steps", "Maximum number of steps (-1: none)",
-                       "TSSetMaxSteps", &max_steps));
+                       "TSSetMaxSteps", &c.max_steps));
   {
     char buf[PETSC_MAX_PATH_LEN];
-    const std::string def = "output/" + scene + "_" + std::to_string(dim) + "d";
+    const std::string def = "output/" + c.scene + "_" + std::to_string(c.dim) + "d";
     PetscCall(PetscStrncpy(buf, def.c_str(), sizeof buf));
     PetscCall(PetscOptionsString("-output_dir", "Directory for snapshots and summary.json", "", buf, buf,
                                  sizeof buf, nullptr));
-    output_dir = buf;
-    record("-output_dir", output_dir);
+    c.output_dir = buf;
+    record("-output_dir", c.output_dir);
     PetscCall(choice_flag(PetscOptionsObject, comm, "-output_precision", "Snapshot floating-point precision",
-                          {"double", "single"}, &output_single));
+                          {"double", "single"}, &c.output_single));
     PetscCall(int_option(PetscOptionsObject, "-output_compression",
-                         "gzip level of the snapshot datasets (0: none, 1-9)", "", &output_compression));
-    PetscCall(read_unit_system(PetscOptionsObject, comm, units_cgs));
+                         "gzip level of the snapshot datasets (0: none, 1-9)", "", &c.output_compression));
+    PetscCall(read_unit_system(PetscOptionsObject, comm, c.units_cgs));
     const char *unit_opts[3] = {"-units_length_cgs", "-units_mass_cgs", "-units_time_cgs"};
     const char *unit_help[3] = {"Centimetres per code length unit, declared in the snapshots (default: the IC file's, else 1)",
                                 "Grams per code mass unit, declared in the snapshots (default: the IC file's, else 1)",
                                 "Seconds per code time unit, declared in the snapshots (default: the IC file's, else 1)"};
     for (int k = 0; k < 3; ++k) {
-      PetscCall(finite_real(PetscOptionsObject, comm, unit_opts[k], unit_help[k], "", units_cgs[k], &units_cgs[k]));
-      PetscCheck(units_cgs[k] > 0, comm, PETSC_ERR_USER, "%s %g: must be positive", unit_opts[k], units_cgs[k]);
+      PetscCall(finite_real(PetscOptionsObject, comm, unit_opts[k], unit_help[k], "", c.units_cgs[k], &c.units_cgs[k]));
+      PetscCheck(c.units_cgs[k] > 0, comm, PETSC_ERR_USER, "%s %g: must be positive", unit_opts[k], c.units_cgs[k]);
     }
     PetscCall(finite_real(PetscOptionsObject, comm, "-checkpoint_interval",
                           "Wall-clock seconds between checkpoints (restartable snapshots; the last two kept)",
-                          "", checkpoint_interval, &checkpoint_interval));
+                          "", c.checkpoint_interval, &c.checkpoint_interval));
     PetscCall(finite_real(PetscOptionsObject, comm, "-wall_time_limit",
                           "Stop with a checkpoint before this many wall-clock seconds (0: none; SIGUSR1 and "
                           "SIGTERM stop the same way at the end of the step)",
-                          "", wall_time_limit, &wall_time_limit));
+                          "", c.wall_time_limit, &c.wall_time_limit));
     buf[0] = 0;
     PetscCall(PetscOptionsString("-restart", "Resume the run stored in this snapshot", "", buf, buf, sizeof buf,
                                  nullptr));
-    restart = buf;
-    record("-restart", restart);
+    c.restart = buf;
+    record("-restart", c.restart);
   }
   PetscCall(finite_real(PetscOptionsObject, comm, "-output_interval",
-                        "Simulation time between snapshots (0: first and last only)", "", output_interval,
-                        &output_interval));
+                        "Simulation time between snapshots (0: first and last only)", "", c.output_interval,
+                        &c.output_interval));
   PetscCall(finite_real(PetscOptionsObject, comm, "-diagnostics_interval",
                         "Simulation time between rows of timeseries.csv (0: first and last only)", "",
-                        diagnostics_interval, &diagnostics_interval));
+                        c.diagnostics_interval, &c.diagnostics_interval));
   PetscCall(finite_real(PetscOptionsObject, comm, "-progress_interval",
-                        "Wall-clock seconds between progress lines (0: every step)", "", progress_interval,
-                        &progress_interval));
+                        "Wall-clock seconds between progress lines (0: every step)", "", c.progress_interval,
+                        &c.progress_interval));
   PetscCall(int_option(PetscOptionsObject, "-bench_rhs",
-                       "Benchmark: evaluate the RHS this many times on the initial state", "", &bench_rhs));
+                       "Benchmark: evaluate the RHS this many times on the initial state", "", &c.bench_rhs));
   PetscCall(int_option(PetscOptionsObject, "-sort_interval",
-                       "Steps between reorderings of the particles by cell (0: never)", "", &sort_interval));
+                       "Steps between reorderings of the particles by cell (0: never)", "", &c.sort_interval));
   PetscCall(finite_real(PetscOptionsObject, comm, "-halo_skin",
                         "How far (relative to the support radius bound) a particle may leave its subdomain "
                         "before it migrates",
-                        "", halo_skin, &halo_skin));
+                        "", c.halo_skin, &c.halo_skin));
   PetscCall(int_option(PetscOptionsObject, "-balance_interval",
                        "Steps between load-balancing of the decomposition (0: never)", "",
-                       &balance_interval));
+                       &c.balance_interval));
   PetscCall(finite_real(PetscOptionsObject, comm, "-balance_threshold",
-                        "Rebalance when max/mean particles per rank exceeds this", "", balance_threshold,
-                        &balance_threshold));
+                        "Rebalance when max/mean particles per rank exceeds this", "", c.balance_threshold,
+                        &c.balance_threshold));
   PetscCall(bool_option(PetscOptionsObject, "-check_counts", "Verify the global particle count after every migrate",
-                        &check_counts));
+                        &c.check_counts));
   PetscCall(bool_option(
       PetscOptionsObject, "-check_memory",
       "Refuse, before allocating, a scene whose particle count cannot fit the memory of the ranks' "
       "nodes",
-      &check_memory));
+      &c.check_memory));
   PetscOptionsEnd();
-  PetscCheck(cfl > 0 && cfl <= 1.0, comm, PETSC_ERR_USER, "-cfl %g: must lie in (0, 1]", cfl);
-  PetscCheck(cfl_energy >= 0, comm, PETSC_ERR_USER, "-cfl_energy %g: must be >= 0 (0: off)", cfl_energy);
-  PetscCheck(cfl_force >= 0, comm, PETSC_ERR_USER, "-cfl_force %g: must be >= 0 (0: off)", cfl_force);
-  PetscCheck(diagnostics_interval >= 0, comm, PETSC_ERR_USER, "-diagnostics_interval %g: must be >= 0",
-             diagnostics_interval);
-  PetscCheck(progress_interval >= 0, comm, PETSC_ERR_USER, "-progress_interval %g: must be >= 0", progress_interval);
-  PetscCheck(bench_rhs >= 0, comm, PETSC_ERR_USER, "-bench_rhs %d: must be >= 0 (0: off)", bench_rhs);
-  PetscCheck(sort_interval >= 0, comm, PETSC_ERR_USER, "-sort_interval %d: must be >= 0 (0: never)", sort_interval);
-  PetscCheck(balance_interval >= 0, comm, PETSC_ERR_USER, "-balance_interval %d: must be >= 0 (0: never)",
-             balance_interval);
-  PetscCheck(max_steps >= -1, comm, PETSC_ERR_USER, "-ts_max_steps %d: must be >= -1 (-1: no limit)", max_steps);
-  PetscCheck(balance_threshold >= 1, comm, PETSC_ERR_USER,
-             "-balance_threshold %g: must be >= 1 (the max/mean particles per rank)", balance_threshold);
-  PetscCheck(t_end >= 0 && std::isfinite(t_end), comm, PETSC_ERR_USER, "-ts_max_time %g: must be >= 0", t_end);
-  PetscCheck(halo_skin >= 0 && halo_skin <= 2, comm, PETSC_ERR_USER, "-halo_skin %g: must lie in [0, 2]", halo_skin);
-  PetscCheck(output_interval >= 0, comm, PETSC_ERR_USER, "-output_interval %g: must be >= 0", output_interval);
-  PetscCheck(!output_dir.empty(), comm, PETSC_ERR_USER, "-output_dir: must not be empty");
-  PetscCheck(output_compression >= 0 && output_compression <= 9, comm, PETSC_ERR_USER,
-             "-output_compression %d: must lie in 0..9", output_compression);
-  PetscCheck(checkpoint_interval >= 0, comm, PETSC_ERR_USER, "-checkpoint_interval %g: must be >= 0",
-             checkpoint_interval);
-  PetscCheck(wall_time_limit >= 0, comm, PETSC_ERR_USER, "-wall_time_limit %g: must be >= 0 (0: none)",
-             wall_time_limit);
+  PetscCheck(c.cfl > 0 && c.cfl <= 1.0, comm, PETSC_ERR_USER, "-cfl %g: must lie in (0, 1]", c.cfl);
+  PetscCheck(c.cfl_energy >= 0, comm, PETSC_ERR_USER, "-cfl_energy %g: must be >= 0 (0: off)", c.cfl_energy);
+  PetscCheck(c.cfl_force >= 0, comm, PETSC_ERR_USER, "-cfl_force %g: must be >= 0 (0: off)", c.cfl_force);
+  PetscCheck(c.diagnostics_interval >= 0, comm, PETSC_ERR_USER, "-diagnostics_interval %g: must be >= 0",
+             c.diagnostics_interval);
+  PetscCheck(c.progress_interval >= 0, comm, PETSC_ERR_USER, "-progress_interval %g: must be >= 0", c.progress_interval);
+  PetscCheck(c.bench_rhs >= 0, comm, PETSC_ERR_USER, "-bench_rhs %d: must be >= 0 (0: off)", c.bench_rhs);
+  PetscCheck(c.sort_interval >= 0, comm, PETSC_ERR_USER, "-sort_interval %d: must be >= 0 (0: never)", c.sort_interval);
+  PetscCheck(c.balance_interval >= 0, comm, PETSC_ERR_USER, "-balance_interval %d: must be >= 0 (0: never)",
+             c.balance_interval);
+  PetscCheck(c.max_steps >= -1, comm, PETSC_ERR_USER, "-ts_max_steps %d: must be >= -1 (-1: no limit)", c.max_steps);
+  PetscCheck(c.balance_threshold >= 1, comm, PETSC_ERR_USER,
+             "-balance_threshold %g: must be >= 1 (the max/mean particles per rank)", c.balance_threshold);
+  PetscCheck(c.t_end >= 0 && std::isfinite(c.t_end), comm, PETSC_ERR_USER, "-ts_max_time %g: must be >= 0", c.t_end);
+  PetscCheck(c.halo_skin >= 0 && c.halo_skin <= 2, comm, PETSC_ERR_USER, "-halo_skin %g: must lie in [0, 2]", c.halo_skin);
+  PetscCheck(c.output_interval >= 0, comm, PETSC_ERR_USER, "-output_interval %g: must be >= 0", c.output_interval);
+  PetscCheck(!c.output_dir.empty(), comm, PETSC_ERR_USER, "-output_dir: must not be empty");
+  PetscCheck(c.output_compression >= 0 && c.output_compression <= 9, comm, PETSC_ERR_USER,
+             "-output_compression %d: must lie in 0..9", c.output_compression);
+  PetscCheck(c.checkpoint_interval >= 0, comm, PETSC_ERR_USER, "-checkpoint_interval %g: must be >= 0",
+             c.checkpoint_interval);
+  PetscCheck(c.wall_time_limit >= 0, comm, PETSC_ERR_USER, "-wall_time_limit %g: must be >= 0 (0: none)",
+             c.wall_time_limit);
   // The run lands on every output and diagnostics time. An interval below the run's time resolution
   // (times within 1e-12 max(1, t_end) count as reached) would hang the schedule's advance (eps / interval
   // additions per landing), and a tiny one would write a file or a row per step for ever: at most 10^6
@@ -792,21 +791,23 @@ PetscErrorCode Config::read_stepping(MPI_Comm comm) {
   const struct {
     const char *name, *what;
     double interval, most;
-  } schedules[] = {{"-output_interval", "snapshots", output_interval, 1e6},
-                   {"-diagnostics_interval", "time-series rows", diagnostics_interval, 1e7}};
+  } schedules[] = {{"-output_interval", "snapshots", c.output_interval, 1e6},
+                   {"-diagnostics_interval", "time-series rows", c.diagnostics_interval, 1e7}};
   for (const auto &s : schedules) {
     if (!(s.interval > 0)) continue;
-    PetscCheck(s.interval >= 1e-11 * t_end, comm, PETSC_ERR_USER,
+    PetscCheck(s.interval >= 1e-11 * c.t_end, comm, PETSC_ERR_USER,
                "%s %g: below the time resolution of a run to -ts_max_time %g (at least %g)", s.name,
-               s.interval, t_end, 1e-11 * t_end);
-    const double n = t_end / s.interval;
-    PetscCheck(n <= s.most || (max_steps >= 0 && max_steps <= s.most), comm, PETSC_ERR_USER,
+               s.interval, c.t_end, 1e-11 * c.t_end);
+    const double n = c.t_end / s.interval;
+    PetscCheck(n <= s.most || (c.max_steps >= 0 && c.max_steps <= s.most), comm, PETSC_ERR_USER,
                "%s %g: %.3g %s up to -ts_max_time %g (at most %.0e; raise the interval, or bound the run "
                "with -ts_max_steps)",
-               s.name, s.interval, n, s.what, t_end, s.most);
+               s.name, s.interval, n, s.what, c.t_end, s.most);
   }
   PetscFunctionReturn(PETSC_SUCCESS);
 }
+
+} // namespace
 
 /// Every option group in turn; the scene's own checks last.
 PetscErrorCode Config::from_options(MPI_Comm comm) {
@@ -815,12 +816,12 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
   SceneDefaults sd;
   settings_.clear();
   g_read = &settings_;
-  PetscCall(read_scene(comm, &sc, &sd));
-  PetscCall(read_geometry(comm, sd)); // the scene's gravity direction
-  PetscCall(read_formulation(comm));
-  PetscCall(read_viscosity(comm));
-  PetscCall(read_integrator(comm));
-  PetscCall(read_stepping(comm));
+  PetscCall(read_scene(*this, comm, &sc, &sd));
+  PetscCall(read_geometry(*this, comm, sd)); // the scene's gravity direction
+  PetscCall(read_formulation(*this, comm));
+  PetscCall(read_viscosity(*this, comm));
+  PetscCall(read_integrator(*this, comm));
+  PetscCall(read_stepping(*this, comm));
   g_read = nullptr;
   PetscCall(sc->check(comm, *this));
   PetscFunctionReturn(PETSC_SUCCESS);
