@@ -6,9 +6,9 @@
 namespace sph {
 namespace run_detail {
 
-template <int D> class RunOutput : public RunPart<D> {
+template <int D> class RunOutput : RunContext {
 public:
-  using RunPart<D>::RunPart;
+  explicit RunOutput(RunState<D> &r) : RunContext(r.comm, r.cfg, r.scene), r_(r) {}
   PetscErrorCode write_output(Output kind);
   PetscErrorCode write_timeseries();
 
@@ -23,12 +23,7 @@ private:
   void restart_fields(const std::vector<std::vector<double>> &saved, const std::vector<double> &kdk_rhs,
                       std::vector<SnapshotField> *fields);
   void rotate_checkpoints(const std::string &path);
-  using RunPart<D>::r_;
-  using RunPart<D>::comm_;
-  using RunPart<D>::cfg_;
-  using RunPart<D>::scene_;
-  using RunPart<D>::rank_;
-  using RunPart<D>::size_;
+  RunState<D> &r_;
 };
 
 } // namespace run_detail

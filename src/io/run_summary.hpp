@@ -6,9 +6,9 @@
 namespace sph {
 namespace run_detail {
 
-template <int D> class RunSummary : public RunPart<D> {
+template <int D> class RunSummary : RunContext {
 public:
-  using RunPart<D>::RunPart;
+  explicit RunSummary(RunState<D> &r) : RunContext(r.comm, r.cfg, r.scene), r_(r) {}
   PetscErrorCode write_summary();
 
 private:
@@ -17,12 +17,7 @@ private:
   void summary_conservation(Json &c, const Totals &fin) const;
   PetscErrorCode write_json_file(const std::string &path, const Json &j) const;
   PetscErrorCode print_phase_times(double wall) const;
-  using RunPart<D>::r_;
-  using RunPart<D>::comm_;
-  using RunPart<D>::cfg_;
-  using RunPart<D>::scene_;
-  using RunPart<D>::rank_;
-  using RunPart<D>::size_;
+  RunState<D> &r_;
 };
 
 } // namespace run_detail

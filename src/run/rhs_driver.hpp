@@ -7,9 +7,9 @@
 namespace sph {
 namespace run_detail {
 
-template <int D> class RhsDriver : public RunPart<D> {
+template <int D> class RhsDriver : RunContext {
 public:
-  using RunPart<D>::RunPart;
+  explicit RhsDriver(RunState<D> &r) : RunContext(r.comm, r.cfg, r.scene), r_(r) {}
   /// part: 0 everything, 1 all but the external gravity, 2 the external gravity only (IMEX split).
   PetscErrorCode evaluate(Vec U, Vec F, double t, int part = 0);
   /// External gravity: adds its accelerations for positions x (owned particles), returns the
@@ -24,12 +24,7 @@ private:
   PetscErrorCode implicit_gravity(Vec U, Vec F);
   PetscErrorCode predict_support_radii(double t, double *H, const double *div);
   PetscErrorCode hold_fixed(double *f, const HydroOutput &out);
-  using RunPart<D>::r_;
-  using RunPart<D>::comm_;
-  using RunPart<D>::cfg_;
-  using RunPart<D>::scene_;
-  using RunPart<D>::rank_;
-  using RunPart<D>::size_;
+  RunState<D> &r_;
 };
 
 } // namespace run_detail

@@ -6,9 +6,9 @@
 namespace sph {
 namespace run_detail {
 
-template <int D> class RunRestart : public RunPart<D> {
+template <int D> class RunRestart : RunContext {
 public:
-  using RunPart<D>::RunPart;
+  explicit RunRestart(RunState<D> &r) : RunContext(r.comm, r.cfg, r.scene), r_(r) {}
   PetscErrorCode restart_setup();
   /// The run's scalars a restart takes back (the one list the writer and the reader both use).
   std::vector<RestartScalar> restart_scalars();
@@ -22,12 +22,7 @@ public:
 private:
   PetscErrorCode read_restart_particles(const SnapshotReader &r, long long start, long long count);
   PetscErrorCode read_restart_scalars(const SnapshotReader &r, double r_cut);
-  using RunPart<D>::r_;
-  using RunPart<D>::comm_;
-  using RunPart<D>::cfg_;
-  using RunPart<D>::scene_;
-  using RunPart<D>::rank_;
-  using RunPart<D>::size_;
+  RunState<D> &r_;
 };
 
 } // namespace run_detail

@@ -6,9 +6,9 @@
 namespace sph {
 namespace run_detail {
 
-template <int D> class RunSetup : public RunPart<D> {
+template <int D> class RunSetup : RunContext {
 public:
-  using RunPart<D>::RunPart;
+  explicit RunSetup(RunState<D> &r) : RunContext(r.comm, r.cfg, r.scene), r_(r) {}
   PetscErrorCode setup();
   PetscErrorCode count_scene(double *hmax, long long *count);
   void own_particles(std::vector<ParticleInit> *mine);
@@ -26,12 +26,7 @@ public:
   PetscErrorCode balanced_domain();
 
 private:
-  using RunPart<D>::r_;
-  using RunPart<D>::comm_;
-  using RunPart<D>::cfg_;
-  using RunPart<D>::scene_;
-  using RunPart<D>::rank_;
-  using RunPart<D>::size_;
+  RunState<D> &r_;
 };
 
 } // namespace run_detail

@@ -1,6 +1,6 @@
 #pragma once
 // The state of one run (RunState<D>: the particles, the domain, the state vector, the clock, the
-// counters), which the run's parts share, and the base of those parts (RunPart<D>). The parts, one
+// counters), which the run's parts share, and what they all read (RunContext). The parts, one
 // concern each: RunSetup (the initial state), RunRestart (restart and checkpoints), RhsDriver (the
 // right-hand side), RunOutput (snapshots, time series), RunSummary (summary.json), RunStops (the ways a
 // run stops early), and Simulation (the integrator and the run loop). Internal to the executable; the
@@ -212,16 +212,16 @@ template <int D> struct RunState {
   double bound_max = 0; ///< the largest explicit step bound so far (check_dt_min)
 };
 
-/// A part of the run: the shared state and the run's communicator, options and scene.
-template <int D> class RunPart {
+/// What every part of the run reads: the communicator and its rank and size, the options and the
+/// scene. A base that does not depend on D, so that a part's methods name these directly.
+class RunContext {
 public:
-  explicit RunPart(RunState<D> &r) : r_(r), comm_(r.comm), cfg_(r.cfg), scene_(r.scene) {
+  RunContext(MPI_Comm comm, const Config &cfg, const Scene &scene) : comm_(comm), cfg_(cfg), scene_(scene) {
     MPI_Comm_rank(comm_, &rank_);
     MPI_Comm_size(comm_, &size_);
   }
 
 protected:
-  RunState<D> &r_;
   MPI_Comm comm_;
   const Config &cfg_;
   const Scene &scene_;

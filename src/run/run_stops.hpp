@@ -7,9 +7,9 @@
 namespace sph {
 namespace run_detail {
 
-template <int D> class RunStops : public RunPart<D> {
+template <int D> class RunStops : RunContext {
 public:
-  using RunPart<D>::RunPart;
+  explicit RunStops(RunState<D> &r) : RunContext(r.comm, r.cfg, r.scene), r_(r) {}
   /// After the set-up and after every step: a solve that did not converge since the last check stops
   /// the run with a diagnostic snapshot, or with -ii_on_divergence continue is reported once.
   PetscErrorCode check_ii_failure();
@@ -32,12 +32,7 @@ public:
   PetscErrorCode stop_with_snapshot(const char *format, ...) __attribute__((format(printf, 2, 3)));
 
 private:
-  using RunPart<D>::r_;
-  using RunPart<D>::comm_;
-  using RunPart<D>::cfg_;
-  using RunPart<D>::scene_;
-  using RunPart<D>::rank_;
-  using RunPart<D>::size_;
+  RunState<D> &r_;
 };
 
 } // namespace run_detail

@@ -13,13 +13,11 @@
 namespace sph {
 namespace run_detail {
 
-template <int D> class Simulation {
+template <int D> class Simulation : RunContext {
 public:
   Simulation(MPI_Comm comm, const Config &cfg, const Scene &scene)
-      : state_(comm, cfg, scene), comm_(comm), cfg_(cfg), scene_(scene), setup_(state_), restart_(state_),
-        rhs_(state_), out_(state_), summary_(state_), stops_(state_) {
-    MPI_Comm_rank(comm_, &rank_);
-    MPI_Comm_size(comm_, &size_);
+      : RunContext(comm, cfg, scene), state_(comm, cfg, scene), setup_(state_), restart_(state_), rhs_(state_),
+        out_(state_), summary_(state_), stops_(state_) {
     state_.setup = &setup_, state_.restart = &restart_, state_.rhs = &rhs_, state_.out = &out_;
     state_.summary = &summary_, state_.stops = &stops_, state_.sim = this;
   }
@@ -54,10 +52,6 @@ private:
 
   RunState<D> state_; // first: the parts below are built on it
   RunState<D> &r_ = state_;
-  MPI_Comm comm_;
-  const Config &cfg_;
-  const Scene &scene_;
-  int rank_ = 0, size_ = 1;
   RunSetup<D> setup_;
   RunRestart<D> restart_;
   RhsDriver<D> rhs_;
