@@ -1,5 +1,6 @@
 #pragma once
-// Implementation of sph::Hydro<D>, included by hydro_1d.cpp, hydro_2d.cpp and hydro_3d.cpp.
+// Implementation of sph::Hydro<D>, its frame (HydroFrame) and its passes (DensityPass, GradientPass,
+// ForcePass), included by hydro_1d.cpp, hydro_2d.cpp and hydro_3d.cpp.
 #include "sph/hydro.hpp"
 
 #include <algorithm>
@@ -122,13 +123,10 @@ template <int D> inline double isotropy_weight(const double *M, double thr) {
 }
 } // namespace
 
-template <int D>
-Hydro<D>::Hydro(const Config &cfg, const Box &box, Domain &domain)
-    : cfg_(cfg), box_(box), dom_(domain), select_(simd::pair_select(D, cfg.simd)) {}
 
 // Periodic image of an owned position nearest to this rank's subdomain: a particle that has just
 // crossed a periodic face (it migrates only after the step) stays next to its subdomain.
-template <int D> void Hydro<D>::wrap(double *x) const {
+template <int D> void HydroFrame<D>::wrap(double *x) const {
   for (int a = 0; a < D; ++a) {
     if (!box_.periodic(a)) continue;
     const double L = box_.length[a];
@@ -138,7 +136,7 @@ template <int D> void Hydro<D>::wrap(double *x) const {
   }
 }
 
-template <int D> PetscErrorCode Hydro<D>::build_frame(const HydroState &in) {
+template <int D> PetscErrorCode HydroFrame<D>::build_frame(const HydroState &in) {
   PetscFunctionBeginUser;
   const double r_ext = halo_depth(); // support radius bound plus the migration skin
   // Halo ghosts: x (shifted), v, m, u, H and the extras (alpha, [alpha_D], [previous acceleration]).
@@ -284,7 +282,7 @@ template <int D> PetscErrorCode Hydro<D>::build_frame(const HydroState &in) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-template <int D> void Hydro<D>::cell_of(int k, int cell[3]) const {
+template <int D> void HydroFrame<D>::cell_of(int k, int cell[3]) const {
   cell[0] = cell[1] = cell[2] = 0;
   for (int a = 0; a < D; ++a) {
     int c = static_cast<int>(std::floor((fx_[a][k] - grid_lo_[a]) / cell_edge_[a]));
@@ -294,7 +292,7 @@ template <int D> void Hydro<D>::cell_of(int k, int cell[3]) const {
 
 template <int D>
 template <class Visit>
-void Hydro<D>::for_each_cell_run(Visit &&visit) const {
+void HydroFrame<D>::for_each_cell_run(Visit &&visit) const {
   std::vector<std::pair<int, int>> own, ghost;
   for (int cz = 0; cz < ncell_[2]; ++cz)
     for (int cy = 0; cy < ncell_[1]; ++cy)
@@ -346,7 +344,7 @@ void Hydro<D>::for_each_cell_run(Visit &&visit) const {
 /// Builds, for every particle of the frame (owned ones against all, ghosts against owned ones), the
 /// list of partners of its half stencil within max(H_i, H_j) for the support radii whose squares
 /// are H2 (CSR in frame order: partners of i at list[start[i] .. start[i+1])).
-template <int D> template <class Unused> void Hydro<D>::build_neighbour_lists(const std::vector<double> &H2) {
+template <int D> template <class Unused> void HydroFrame<D>::build_neighbour_lists(const std::vector<double> &H2) {
   nbr_start_.assign(n_raw_ + 1, 0);
   size_t used = 0;
   if (nbr_list_.size() < 64 * static_cast<size_t>(n_raw_) + 4096)
@@ -380,20 +378,20 @@ template <int D> template <class Unused> void Hydro<D>::build_neighbour_lists(co
 
 // One particle i against its partner list: symmetric density sums at fixed H (plus, for DISPH,
 // the energy-density sums with weights U = m u, METHODS §3b).
-template <int D> template <class K, bool DI> void Hydro<D>::density_pairs(int i, const int *list, int nlist) {
-  const double *x0 = fx_[0].data(), *x1 = fx_[D > 1 ? 1 : 0].data(), *x2 = fx_[D > 2 ? 2 : 0].data();
-  const double *v0 = fv_[0].data(), *v1 = fv_[D > 1 ? 1 : 0].data(), *v2 = fv_[D > 2 ? 2 : 0].data();
-  const double *H2 = fH2_.data(), *invH = finvH_.data(), *m = fm_.data();
-  double *S = sS_.data(), *Sq = sSq_.data(), *Sr = sRho_.data(), *Sdr = sDrho_.data(), *Sdv = sDiv_.data();
-  double *C0 = sCurl_[0].data(), *C1 = sCurl_[1].data(), *C2 = sCurl_[2].data(), *N = sCount_.data();
+template <int D> template <class K, bool DI> void DensityPass<D>::density_pairs(int i, const int *list, int nlist) {
+  const double *x0 = f_.fx_[0].data(), *x1 = f_.fx_[D > 1 ? 1 : 0].data(), *x2 = f_.fx_[D > 2 ? 2 : 0].data();
+  const double *v0 = f_.fv_[0].data(), *v1 = f_.fv_[D > 1 ? 1 : 0].data(), *v2 = f_.fv_[D > 2 ? 2 : 0].data();
+  const double *H2 = f_.fH2_.data(), *invH = f_.finvH_.data(), *m = f_.fm_.data();
+  double *S = f_.sS_.data(), *Sq = f_.sSq_.data(), *Sr = f_.sRho_.data(), *Sdr = f_.sDrho_.data(), *Sdv = f_.sDiv_.data();
+  double *C0 = f_.sCurl_[0].data(), *C1 = f_.sCurl_[1].data(), *C2 = f_.sCurl_[2].data(), *N = f_.sCount_.data();
   const double xi0 = x0[i], xi1 = x1[i], xi2 = x2[i], vi0 = v0[i], vi1 = v1[i], vi2 = v2[i];
   const double Hi2 = H2[i], invHi = invH[i], mi = m[i];
-  const double *uu = fu_.data();
-  double *SU = DI ? sU_.data() : nullptr, *SdU = DI ? sdU_.data() : nullptr;
+  const double *uu = f_.fu_.data();
+  double *SU = DI ? f_.sU_.data() : nullptr, *SdU = DI ? f_.sdU_.data() : nullptr;
   const double Ui = DI ? FormulationEq<true>::weight(mi, uu[i]) : 0.0;
   // partner columns: S, Sq, Sr, Sdr, Sdv, N [, C2 [, C0, C1]] [, SU, SdU]
   constexpr int NCURL = D == 3 ? 3 : D == 2 ? 1 : 0, NC = 6 + NCURL + (DI ? 2 : 0);
-  const PartnerTerms pt(pair_buf_, NC, nlist);
+  const PartnerTerms pt(f_.pair_buf_, NC, nlist);
   double *bS = pt.col(0), *bSq = pt.col(1), *bSr = pt.col(2), *bSdr = pt.col(3), *bSdv = pt.col(4),
          *bN = pt.col(5);
   double *bC2 = pt.col(6), *bC0 = pt.col(7), *bC1 = pt.col(8); // (columns past NC are never read)
@@ -455,13 +453,13 @@ template <int D> template <class K, bool DI> void Hydro<D>::density_pairs(int i,
 // Turns converged sums at H into density, grad-h factor, div v and |curl v| (METHODS §2, §4.3).
 template <int D>
 template <class K>
-void Hydro<D>::finish_density(int k, double H, bool capped) {
-  const double S = sS_[k], Sdn = D * S + sSq_[k], Srho = sRho_[k], Sdrho = sDrho_[k];
+void DensityPass<D>::finish_density(int k, double H, bool capped) {
+  const double S = f_.sS_[k], Sdn = D * S + f_.sSq_[k], Srho = f_.sRho_[k], Sdrho = f_.sDrho_[k];
   const double CH = K::C / ipow<D>(H);
   const double rho = CH * Srho;
-  fH_[k] = H;
-  frho_[k] = rho;
-  fngb_[k] = sCount_[k];
+  f_.fH_[k] = H;
+  f_.frho_[k] = rho;
+  f_.fngb_[k] = f_.sCount_[k];
   // Grad-h factor for h set by the number density (METHODS §2.3, SPHENIX form):
   // ftilde = (H/(d n)) drho/dH / (1 + (H/(d n)) dn/dH) = -Sdrho / (d S - Sdn); f_ij = 1 - ftilde / m_j.
   const double denom = D * S - Sdn;
@@ -469,56 +467,56 @@ void Hydro<D>::finish_density(int k, double H, bool capped) {
   const bool no_gradh = capped || x_dn < -0.9999 || denom <= 0;
   if (cfg_.formulation == Formulation::DISPH) {
     // Energy density q = sum U_j W(H_i) and its grad-h factor with weights U (f_ij = 1 - ftilde_i / U_j).
-    fq_[k] = CH * sU_[k];
-    fgradh_[k] = no_gradh ? 0.0 : FormulationEq<true>::gradh(Sdrho, sdU_[k], denom);
+    f_.fq_[k] = CH * f_.sU_[k];
+    f_.fgradh_[k] = no_gradh ? 0.0 : FormulationEq<true>::gradh(Sdrho, f_.sdU_[k], denom);
   } else {
-    fgradh_[k] = no_gradh ? 0.0 : FormulationEq<false>::gradh(Sdrho, 0.0, denom);
+    f_.fgradh_[k] = no_gradh ? 0.0 : FormulationEq<false>::gradh(Sdrho, 0.0, denom);
   }
   const double dWfac = CH / H; // C / H^(d+1)
-  fdiv_[k] = -dWfac * sDiv_[k] / rho;
-  const double c0 = sCurl_[0][k], c1 = sCurl_[1][k], c2 = sCurl_[2][k];
-  fcurl_[k] = dWfac * (D == 2 ? std::fabs(c2) : std::sqrt(c0 * c0 + c1 * c1 + c2 * c2)) / rho;
-  if (D == 1) fcurl_[k] = 0;
+  f_.fdiv_[k] = -dWfac * f_.sDiv_[k] / rho;
+  const double c0 = f_.sCurl_[0][k], c1 = f_.sCurl_[1][k], c2 = f_.sCurl_[2][k];
+  f_.fcurl_[k] = dWfac * (D == 2 ? std::fabs(c2) : std::sqrt(c0 * c0 + c1 * c1 + c2 * c2)) / rho;
+  if (D == 1) f_.fcurl_[k] = 0;
 }
 
 // Robust one-sided path for a particle whose support radius moved: gather candidates, Newton on
 // G(H) = sum_j w(r_j/H) - target (monotone in H) with bracketing and bisection, sums at the result.
 template <int D>
 template <class K>
-void Hydro<D>::density_particle(int k, double *need, const int *l1, int n1, const int *l2, int n2, double R_known) {
-  const double r_ext = r_cut_;
+void DensityPass<D>::density_particle(int k, double *need, const int *l1, int n1, const int *l2, int n2, double R_known) {
+  const double r_ext = f_.r_cut_;
   const double h_cap = cfg_.h_max > 0 ? std::min(cfg_.h_max, r_ext) : r_ext;
   const double target = std::pow(K::gamma_K * cfg_.eta, D) / K::C; // sum of w(q) at convergence
-  double H = std::min(fH_[k], h_cap);
+  double H = std::min(f_.fH_[k], h_cap);
   double R = std::min(r_ext, 1.2 * H);
   int cell[3];
-  cell_of(k, cell);
-  const double xk[3] = {fx_[0][k], fx_[D > 1 ? 1 : 0][k], fx_[D > 2 ? 2 : 0][k]};
-  const double *const x[3] = {fx_[0].data(), fx_[D > 1 ? 1 : 0].data(), fx_[D > 2 ? 2 : 0].data()};
-  std::vector<int> &idx = gather_idx_;
-  std::vector<double> &dist = gather_r_;
+  f_.cell_of(k, cell);
+  const double xk[3] = {f_.fx_[0][k], f_.fx_[D > 1 ? 1 : 0][k], f_.fx_[D > 2 ? 2 : 0][k]};
+  const double *const x[3] = {f_.fx_[0].data(), f_.fx_[D > 1 ? 1 : 0].data(), f_.fx_[D > 2 ? 2 : 0].data()};
+  std::vector<int> &idx = f_.gather_idx_;
+  std::vector<double> &dist = f_.gather_r_;
   int n = 0;
   auto gather = [&](double radius) {
     int lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
     for (int a = 0; a < D; ++a) {
-      const int span = static_cast<int>(std::ceil(radius / cell_edge_[a]));
+      const int span = static_cast<int>(std::ceil(radius / f_.cell_edge_[a]));
       lo[a] = std::max(0, cell[a] - span);
-      hi[a] = std::min(ncell_[a] - 1, cell[a] + span);
+      hi[a] = std::min(f_.ncell_[a] - 1, cell[a] + span);
     }
     n = 0;
     for (int cz = lo[2]; cz <= hi[2]; ++cz)
       for (int cy = lo[1]; cy <= hi[1]; ++cy) {
-        const int row = ncell_[0] * (cy + ncell_[1] * cz);
-        const int j0 = cell_start_[row + lo[0]], j1 = cell_start_[row + hi[0] + 1];
+        const int row = f_.ncell_[0] * (cy + f_.ncell_[1] * cz);
+        const int j0 = f_.cell_start_[row + lo[0]], j1 = f_.cell_start_[row + hi[0] + 1];
         if (idx.size() < static_cast<size_t>(n + j1 - j0 + simd::kListPad))
           idx.resize(2 * static_cast<size_t>(n + j1 - j0 + simd::kListPad));
-        n = select_.gather(x, xk, radius * radius, j0, j1, idx.data(), n);
+        n = f_.select_.gather(x, xk, radius * radius, j0, j1, idx.data(), n);
       }
     if (dist.size() < static_cast<size_t>(n)) dist.resize(2 * static_cast<size_t>(n));
     for (int l = 0; l < n; ++l) {
       const int j = idx[l];
       double r2 = 0;
-      for (int a = 0; a < D; ++a) r2 += (xk[a] - fx_[a][j]) * (xk[a] - fx_[a][j]);
+      for (int a = 0; a < D; ++a) r2 += (xk[a] - f_.fx_[a][j]) * (xk[a] - f_.fx_[a][j]);
       dist[l] = std::sqrt(r2);
     }
   };
@@ -534,13 +532,13 @@ void Hydro<D>::density_particle(int k, double *need, const int *l1, int n1, cons
     for (int l = 0; l < n; ++l) {
       const int j = idx[l];
       double r2 = 0;
-      for (int a = 0; a < D; ++a) r2 += (xk[a] - fx_[a][j]) * (xk[a] - fx_[a][j]);
+      for (int a = 0; a < D; ++a) r2 += (xk[a] - f_.fx_[a][j]) * (xk[a] - f_.fx_[a][j]);
       dist[l] = std::sqrt(r2);
     }
   } else {
     gather(R);
   }
-  stats_.density_candidates += n;
+  f_.stats_.density_candidates += n;
 
   double lo = 0, hi = kInf;
   bool capped = false;
@@ -578,16 +576,16 @@ void Hydro<D>::density_particle(int k, double *need, const int *l1, int n1, cons
   }
   if (capped && (cfg_.h_max <= 0 || cfg_.h_max > r_ext)) *need = std::max(*need, 1.3 * r_ext);
   else if (capped)
-    ++stats_.h_capped; // (the robust path runs for owned particles only)
+    ++f_.stats_.h_capped; // (the robust path runs for owned particles only)
 
   // All density-pass sums at the accepted H (self included through r = 0).
   const double invH = 1.0 / H;
-  const double *x0 = fx_[0].data(), *x1 = fx_[D > 1 ? 1 : 0].data(), *x2 = fx_[D > 2 ? 2 : 0].data();
-  const double *v0 = fv_[0].data(), *v1 = fv_[D > 1 ? 1 : 0].data(), *v2 = fv_[D > 2 ? 2 : 0].data();
-  const double *m = fm_.data(), *d = dist.data();
+  const double *x0 = f_.fx_[0].data(), *x1 = f_.fx_[D > 1 ? 1 : 0].data(), *x2 = f_.fx_[D > 2 ? 2 : 0].data();
+  const double *v0 = f_.fv_[0].data(), *v1 = f_.fv_[D > 1 ? 1 : 0].data(), *v2 = f_.fv_[D > 2 ? 2 : 0].data();
+  const double *m = f_.fm_.data(), *d = dist.data();
   const int *id = idx.data();
   const double vk0 = v0[k], vk1 = v1[k], vk2 = v2[k];
-  const double *uu = fu_.data();
+  const double *uu = f_.fu_.data();
   double S = 0, Sq = 0, Srho = 0, Sdrho = 0, Sdiv = 0, C0 = 0, C1 = 0, C2 = 0, count = 0, SU = 0, SdU = 0;
 #pragma omp simd reduction(+ : S, Sq, Srho, Sdrho, Sdiv, C0, C1, C2, count, SU, SdU)
   for (int l = 0; l < n; ++l) {
@@ -611,65 +609,65 @@ void Hydro<D>::density_particle(int k, double *need, const int *l1, int n1, cons
     C1 += f * (dv2 * dx0 - dv0 * dx2);
     C2 += f * (dv0 * dx1 - dv1 * dx0);
   }
-  sS_[k] = S, sSq_[k] = Sq, sRho_[k] = Srho, sDrho_[k] = Sdrho, sDiv_[k] = Sdiv, sCount_[k] = count;
-  sCurl_[0][k] = C0, sCurl_[1][k] = C1, sCurl_[2][k] = C2;
-  if (cfg_.formulation == Formulation::DISPH) sU_[k] = SU, sdU_[k] = SdU;
+  f_.sS_[k] = S, f_.sSq_[k] = Sq, f_.sRho_[k] = Srho, f_.sDrho_[k] = Sdrho, f_.sDiv_[k] = Sdiv, f_.sCount_[k] = count;
+  f_.sCurl_[0][k] = C0, f_.sCurl_[1][k] = C1, f_.sCurl_[2][k] = C2;
+  if (cfg_.formulation == Formulation::DISPH) f_.sU_[k] = SU, f_.sdU_[k] = SdU;
   finish_density<K>(k, H, capped);
 }
 
 template <int D>
 template <class K>
-PetscErrorCode Hydro<D>::density_pass(double *need) {
+PetscErrorCode DensityPass<D>::density_pass(double *need) {
   PetscFunctionBeginUser;
   PetscCall(PetscLogEventBegin(log_events().density, 0, 0, 0, 0));
   *need = 0;
-  const int nc = static_cast<int>(cell_owned_.size());
-  const double r_ext = r_cut_;
+  const int nc = static_cast<int>(f_.cell_owned_.size());
+  const double r_ext = f_.r_cut_;
   const double h_cap = cfg_.h_max > 0 ? std::min(cfg_.h_max, r_ext) : r_ext;
   // Symmetric pass at the guessed H for all particles (ghosts carry their owner's guess).
-  fH2_.resize(n_raw_), finvH_.resize(n_raw_);
-  for (int k = 0; k < n_raw_; ++k) {
-    fH_[k] = std::min(fH_[k], h_cap);
-    fH2_[k] = fH_[k] * fH_[k];
-    finvH_[k] = 1.0 / fH_[k];
+  f_.fH2_.resize(f_.n_raw_), f_.finvH_.resize(f_.n_raw_);
+  for (int k = 0; k < f_.n_raw_; ++k) {
+    f_.fH_[k] = std::min(f_.fH_[k], h_cap);
+    f_.fH2_[k] = f_.fH_[k] * f_.fH_[k];
+    f_.finvH_[k] = 1.0 / f_.fH_[k];
   }
-  cell_Hmax_.assign(nc, 0.0);
+  f_.cell_Hmax_.assign(nc, 0.0);
   for (int c = 0; c < nc; ++c)
-    for (int k = cell_start_[c]; k < cell_start_[c + 1]; ++k)
-      cell_Hmax_[c] = std::max(cell_Hmax_[c], kListSkin * fH_[k]);
+    for (int k = f_.cell_start_[c]; k < f_.cell_start_[c + 1]; ++k)
+      f_.cell_Hmax_[c] = std::max(f_.cell_Hmax_[c], kListSkin * f_.fH_[k]);
   const bool disph = cfg_.formulation == Formulation::DISPH;
-  for (std::vector<double> *v : {&sS_, &sSq_, &sRho_, &sDrho_, &sDiv_, &sCurl_[0], &sCurl_[1], &sCurl_[2], &sCount_})
-    v->assign(n_raw_, 0.0);
-  if (disph) sU_.assign(n_raw_, 0.0), sdU_.assign(n_raw_, 0.0), fq_.assign(n_raw_, 0.0);
+  for (std::vector<double> *v : {&f_.sS_, &f_.sSq_, &f_.sRho_, &f_.sDrho_, &f_.sDiv_, &f_.sCurl_[0], &f_.sCurl_[1], &f_.sCurl_[2], &f_.sCount_})
+    v->assign(f_.n_raw_, 0.0);
+  if (disph) f_.sU_.assign(f_.n_raw_, 0.0), f_.sdU_.assign(f_.n_raw_, 0.0), f_.fq_.assign(f_.n_raw_, 0.0);
   // Partner lists with a skin over the guessed H; the force pass reuses them if H stays inside it.
-  fHguess_.assign(fH_.begin(), fH_.end());
-  lists_final_ = false;
+  f_.fHguess_.assign(f_.fH_.begin(), f_.fH_.end());
+  f_.lists_final_ = false;
   {
-    std::vector<double> &search = fA_; // scratch: squared search radii
-    search.resize(n_raw_);
-    for (int k = 0; k < n_raw_; ++k) search[k] = kListSkin * kListSkin * fH2_[k];
-    build_neighbour_lists<void>(search);
+    std::vector<double> &search = f_.fA_; // scratch: squared search radii
+    search.resize(f_.n_raw_);
+    for (int k = 0; k < f_.n_raw_; ++k) search[k] = kListSkin * kListSkin * f_.fH2_[k];
+    f_.template build_neighbour_lists<void>(search);
   }
-  for (int i = 0; i < n_raw_; ++i)
-    if (nbr_start_[i + 1] > nbr_start_[i]) {
-      if (disph) density_pairs<K, true>(i, &nbr_list_[nbr_start_[i]], nbr_start_[i + 1] - nbr_start_[i]);
-      else density_pairs<K, false>(i, &nbr_list_[nbr_start_[i]], nbr_start_[i + 1] - nbr_start_[i]);
+  for (int i = 0; i < f_.n_raw_; ++i)
+    if (f_.nbr_start_[i + 1] > f_.nbr_start_[i]) {
+      if (disph) density_pairs<K, true>(i, &f_.nbr_list_[f_.nbr_start_[i]], f_.nbr_start_[i + 1] - f_.nbr_start_[i]);
+      else density_pairs<K, false>(i, &f_.nbr_list_[f_.nbr_start_[i]], f_.nbr_start_[i + 1] - f_.nbr_start_[i]);
     }
   // Newton check per owned particle; accept the guess or redo it on the robust path.
   const double target = std::pow(K::gamma_K * cfg_.eta, D) / K::C;
   long long redo = 0;
-  redo_.clear();
+  f_.redo_.clear();
   for (int c = 0; c < nc; ++c)
-    for (int k = cell_start_[c]; k < cell_start_[c] + cell_owned_[c]; ++k) {
-      const double H = fH_[k];
-      const double S = sS_[k] + K::w0, Sq = sSq_[k];
-      sS_[k] = S; // self term
-      sRho_[k] += fm_[k] * K::w0;
-      sDrho_[k] += fm_[k] * D * K::w0;
-      sCount_[k] += 1;
+    for (int k = f_.cell_start_[c]; k < f_.cell_start_[c] + f_.cell_owned_[c]; ++k) {
+      const double H = f_.fH_[k];
+      const double S = f_.sS_[k] + K::w0, Sq = f_.sSq_[k];
+      f_.sS_[k] = S; // self term
+      f_.sRho_[k] += f_.fm_[k] * K::w0;
+      f_.sDrho_[k] += f_.fm_[k] * D * K::w0;
+      f_.sCount_[k] += 1;
       if (disph) {
-        sU_[k] += FormulationEq<true>::weight(fm_[k], fu_[k]) * K::w0;
-        sdU_[k] += FormulationEq<true>::weight(fm_[k], fu_[k]) * D * K::w0;
+        f_.sU_[k] += FormulationEq<true>::weight(f_.fm_[k], f_.fu_[k]) * K::w0;
+        f_.sdU_[k] += FormulationEq<true>::weight(f_.fm_[k], f_.fu_[k]) * D * K::w0;
       }
       const double G = S - target, dGdH = -Sq / H;
       const double Hn = dGdH > 0 ? H - G / dGdH : -1.0;
@@ -677,43 +675,43 @@ PetscErrorCode Hydro<D>::density_pass(double *need) {
         finish_density<K>(k, H, false);
       } else {
         ++redo;
-        if (Hn > 0.5 * H && Hn < 2.0 * H) fH_[k] = std::min(Hn, h_cap);
-        redo_.push_back(k);
+        if (Hn > 0.5 * H && Hn < 2.0 * H) f_.fH_[k] = std::min(Hn, h_cap);
+        f_.redo_.push_back(k);
       }
     }
-  stats_.h_capped = 0;
-  if (!redo_.empty()) {
+  f_.stats_.h_capped = 0;
+  if (!f_.redo_.empty()) {
     // Transposed partner lists of the particles to redo: every j that lists k.
-    slot_.assign(n_raw_, -1);
-    for (size_t q = 0; q < redo_.size(); ++q) slot_[redo_[q]] = static_cast<int>(q);
-    rev_start_.assign(redo_.size() + 1, 0);
-    for (int i = 0; i < n_raw_; ++i)
-      for (int l = nbr_start_[i]; l < nbr_start_[i + 1]; ++l)
-        if (slot_[nbr_list_[l]] >= 0) ++rev_start_[slot_[nbr_list_[l]] + 1];
-    for (size_t q = 0; q < redo_.size(); ++q) rev_start_[q + 1] += rev_start_[q];
-    rev_list_.resize(rev_start_.back());
-    std::vector<int> &cursor = scratch_j_;
-    cursor.assign(rev_start_.begin(), rev_start_.end() - 1);
-    for (int i = 0; i < n_raw_; ++i)
-      for (int l = nbr_start_[i]; l < nbr_start_[i + 1]; ++l) {
-        const int q = slot_[nbr_list_[l]];
-        if (q >= 0) rev_list_[cursor[q]++] = i;
+    f_.slot_.assign(f_.n_raw_, -1);
+    for (size_t q = 0; q < f_.redo_.size(); ++q) f_.slot_[f_.redo_[q]] = static_cast<int>(q);
+    f_.rev_start_.assign(f_.redo_.size() + 1, 0);
+    for (int i = 0; i < f_.n_raw_; ++i)
+      for (int l = f_.nbr_start_[i]; l < f_.nbr_start_[i + 1]; ++l)
+        if (f_.slot_[f_.nbr_list_[l]] >= 0) ++f_.rev_start_[f_.slot_[f_.nbr_list_[l]] + 1];
+    for (size_t q = 0; q < f_.redo_.size(); ++q) f_.rev_start_[q + 1] += f_.rev_start_[q];
+    f_.rev_list_.resize(f_.rev_start_.back());
+    std::vector<int> &cursor = f_.scratch_j_;
+    cursor.assign(f_.rev_start_.begin(), f_.rev_start_.end() - 1);
+    for (int i = 0; i < f_.n_raw_; ++i)
+      for (int l = f_.nbr_start_[i]; l < f_.nbr_start_[i + 1]; ++l) {
+        const int q = f_.slot_[f_.nbr_list_[l]];
+        if (q >= 0) f_.rev_list_[cursor[q]++] = i;
       }
-    for (size_t q = 0; q < redo_.size(); ++q) {
-      const int k = redo_[q];
-      density_particle<K>(k, need, &nbr_list_[nbr_start_[k]], nbr_start_[k + 1] - nbr_start_[k],
-                          rev_list_.data() + rev_start_[q], rev_start_[q + 1] - rev_start_[q],
-                          kListSkin * fHguess_[k]);
+    for (size_t q = 0; q < f_.redo_.size(); ++q) {
+      const int k = f_.redo_[q];
+      density_particle<K>(k, need, &f_.nbr_list_[f_.nbr_start_[k]], f_.nbr_start_[k + 1] - f_.nbr_start_[k],
+                          f_.rev_list_.data() + f_.rev_start_[q], f_.rev_start_[q + 1] - f_.rev_start_[q],
+                          kListSkin * f_.fHguess_[k]);
     }
   }
-  stats_.density_redo = redo;
-  PetscCall(PetscLogFlops(60.0 * static_cast<double>(stats_.density_candidates)));
+  f_.stats_.density_redo = redo;
+  PetscCall(PetscLogFlops(60.0 * static_cast<double>(f_.stats_.density_candidates)));
   PetscCall(PetscLogEventEnd(log_events().density, 0, 0, 0, 0));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 // Partner lists at the support radii themselves: every pair closer than max(H_i, H_j).
-template <int D> void Hydro<D>::lists_at_support() {
+template <int D> void HydroFrame<D>::lists_at_support() {
   const int nc = static_cast<int>(cell_owned_.size());
   fH2_.resize(n_raw_);
   for (int k = 0; k < n_raw_; ++k) fH2_[k] = fH_[k] * fH_[k];
@@ -725,7 +723,7 @@ template <int D> void Hydro<D>::lists_at_support() {
 
 // Makes the partner lists valid for the converged support radii: the density pass built them with a
 // skin over the guessed H; they are rebuilt only if some H outgrew it.
-template <int D> void Hydro<D>::ensure_lists() {
+template <int D> void HydroFrame<D>::ensure_lists() {
   if (lists_final_) return;
   bool reuse = true;
   for (int k = 0; k < n_raw_ && reuse; ++k) reuse = fH_[k] <= kListSkin * fHguess_[k];
@@ -734,7 +732,7 @@ template <int D> void Hydro<D>::ensure_lists() {
   lists_final_ = true;
 }
 
-template <int D> PetscErrorCode Hydro<D>::exchange_derived() {
+template <int D> PetscErrorCode HydroFrame<D>::exchange_derived() {
   PetscFunctionBeginUser;
   PetscCall(PetscLogEventBegin(log_events().halo, 0, 0, 0, 0));
   constexpr int stride = 7;
@@ -769,28 +767,28 @@ template <int D> PetscErrorCode Hydro<D>::exchange_derived() {
 // symmetrically to i and j. Branch-free so the j loop vectorises.
 template <int D>
 template <class K, PairViscosity AV, PairConduction AC, bool DI>
-void Hydro<D>::force_pairs(int i, const int *list, int nlist) {
-  const double *x0 = fx_[0].data(), *x1 = fx_[D > 1 ? 1 : 0].data(), *x2 = fx_[D > 2 ? 2 : 0].data();
-  const double *v0 = fv_[0].data(), *v1 = fv_[D > 1 ? 1 : 0].data(), *v2 = fv_[D > 2 ? 2 : 0].data();
-  double *a0 = facc_[0].data(), *a1 = facc_[D > 1 ? 1 : 0].data(), *a2 = facc_[D > 2 ? 2 : 0].data();
-  const double *H2 = fH2_.data(), *invH = finvH_.data(), *dWf = fdWf_.data(), *A = fA_.data();
-  const double *m = fm_.data(), *invm = finvm_.data(), *rho = frho_.data(), *c = fc_.data();
-  const double *g = fgradh_.data(), *B = fbalsara_.data(), *al = falpha_.data(), *H = fH_.data();
+void ForcePass<D>::force_pairs(int i, const int *list, int nlist) {
+  const double *x0 = f_.fx_[0].data(), *x1 = f_.fx_[D > 1 ? 1 : 0].data(), *x2 = f_.fx_[D > 2 ? 2 : 0].data();
+  const double *v0 = f_.fv_[0].data(), *v1 = f_.fv_[D > 1 ? 1 : 0].data(), *v2 = f_.fv_[D > 2 ? 2 : 0].data();
+  double *a0 = f_.facc_[0].data(), *a1 = f_.facc_[D > 1 ? 1 : 0].data(), *a2 = f_.facc_[D > 2 ? 2 : 0].data();
+  const double *H2 = f_.fH2_.data(), *invH = f_.finvH_.data(), *dWf = f_.fdWf_.data(), *A = f_.fA_.data();
+  const double *m = f_.fm_.data(), *invm = f_.finvm_.data(), *rho = f_.frho_.data(), *c = f_.fc_.data();
+  const double *g = f_.fgradh_.data(), *B = f_.fbalsara_.data(), *al = f_.falpha_.data(), *H = f_.fH_.data();
   // SSPH weights are the masses themselves: read them from the same array (one gather less).
-  const double *X = DI ? fX_.data() : fm_.data(), *invX = DI ? finvX_.data() : finvm_.data();
-  const double *uu = fu_.data(), *P = fP_.data();
-  const double *aD = AC == PairConduction::Sphenix ? falphaD_.data() : nullptr;
-  const double *Q = AV == PairViscosity::VNR ? fQ_.data() : nullptr; // viscous pressure over rho^2
+  const double *X = DI ? f_.fX_.data() : f_.fm_.data(), *invX = DI ? f_.finvX_.data() : f_.finvm_.data();
+  const double *uu = f_.fu_.data(), *P = f_.fP_.data();
+  const double *aD = AC == PairConduction::Sphenix ? f_.falphaD_.data() : nullptr;
+  const double *Q = AV == PairViscosity::VNR ? f_.fQ_.data() : nullptr; // viscous pressure over rho^2
   const double Qi = AV == PairViscosity::VNR ? Q[i] : 0.0;
   constexpr bool directional = AV == PairViscosity::Directional;
   constexpr bool rec = AV == PairViscosity::ReconstructedM97 || AV == PairViscosity::ReconstructedMG;
   constexpr int NS = D * (D + 1) / 2;
-  const double *G0 = rec ? fGs_[0].data() : nullptr, *G1 = rec ? fGs_[NS > 1 ? 1 : 0].data() : nullptr,
-               *G2 = rec ? fGs_[NS > 2 ? 2 : 0].data() : nullptr,
-               *G3 = rec ? fGs_[NS > 3 ? 3 : 0].data() : nullptr,
-               *G4 = rec ? fGs_[NS > 4 ? 4 : 0].data() : nullptr,
-               *G5 = rec ? fGs_[NS > 5 ? 5 : 0].data() : nullptr;
-  const double *spc = rec ? fspc_.data() : nullptr;
+  const double *G0 = rec ? f_.fGs_[0].data() : nullptr, *G1 = rec ? f_.fGs_[NS > 1 ? 1 : 0].data() : nullptr,
+               *G2 = rec ? f_.fGs_[NS > 2 ? 2 : 0].data() : nullptr,
+               *G3 = rec ? f_.fGs_[NS > 3 ? 3 : 0].data() : nullptr,
+               *G4 = rec ? f_.fGs_[NS > 4 ? 4 : 0].data() : nullptr,
+               *G5 = rec ? f_.fGs_[NS > 5 ? 5 : 0].data() : nullptr;
+  const double *spc = rec ? f_.fspc_.data() : nullptr;
   // i's symmetric gradient: 1-D (xx); 2-D (xx, xy, yy); 3-D (xx, xy, xz, yy, yz, zz)
   const double gi0 = rec ? G0[i] : 0.0, gi1 = rec && NS > 1 ? G1[i] : 0.0, gi2 = rec && NS > 2 ? G2[i] : 0.0,
                gi3 = rec && NS > 3 ? G3[i] : 0.0, gi4 = rec && NS > 4 ? G4[i] : 0.0,
@@ -799,9 +797,9 @@ void Hydro<D>::force_pairs(int i, const int *list, int nlist) {
   const bool receding = cfg_.av_reconstruct_receding;
   (void)gi0, (void)gi1, (void)gi2, (void)gi3, (void)gi4, (void)gi5, (void)spci, (void)rcap, (void)receding;
   const double noncentral = cfg_.av_torque_correction ? 0.0 : 1.0;
-  const double *n0 = directional ? fn1_[0].data() : nullptr, *n1 = directional ? fn1_[D > 1 ? 1 : 0].data() : nullptr,
-               *n2 = directional ? fn1_[D > 2 ? 2 : 0].data() : nullptr;
-  double *du = fdudt_.data(), *vs = fvsig_.data();
+  const double *n0 = directional ? f_.fn1_[0].data() : nullptr, *n1 = directional ? f_.fn1_[D > 1 ? 1 : 0].data() : nullptr,
+               *n2 = directional ? f_.fn1_[D > 2 ? 2 : 0].data() : nullptr;
+  double *du = f_.fdudt_.data(), *vs = f_.fvsig_.data();
   const double beta = cfg_.av_beta, ac_alpha = cfg_.ac_alpha;
   const double xi0 = x0[i], xi1 = x1[i], xi2 = x2[i], vi0 = v0[i], vi1 = v1[i], vi2 = v2[i];
   const double Hi2 = H2[i], invHi = invH[i], dWi = dWf[i], Ai = A[i], mi = m[i], invmi = invm[i];
@@ -811,10 +809,10 @@ void Hydro<D>::force_pairs(int i, const int *list, int nlist) {
                ni2 = directional && D > 2 ? n2[i] : 0.0;
   (void)ni0, (void)ni1, (void)ni2;
   double acc0 = 0, acc1 = 0, acc2 = 0, dui = 0, pairs = 0;
-  if (vsig_buf_.size() < static_cast<size_t>(nlist)) vsig_buf_.resize(2 * static_cast<size_t>(nlist));
-  double *vsb = vsig_buf_.data();
+  if (f_.vsig_buf_.size() < static_cast<size_t>(nlist)) f_.vsig_buf_.resize(2 * static_cast<size_t>(nlist));
+  double *vsb = f_.vsig_buf_.data();
   // (A max-reduction would keep GCC from vectorising; the pair signal velocities go to a buffer.)
-  const PartnerTerms pt(pair_buf_, D + 1, nlist); // the partner's acceleration and du/dt
+  const PartnerTerms pt(f_.pair_buf_, D + 1, nlist); // the partner's acceleration and du/dt
   double *ba0 = pt.col(0), *ba1 = pt.col(D > 1 ? 1 : 0), *ba2 = pt.col(D > 2 ? 2 : 0), *bdu = pt.col(D);
 #pragma omp simd reduction(+ : acc0, acc1, acc2, dui, pairs)
   for (int l = 0; l < nlist; ++l) {
@@ -947,7 +945,7 @@ void Hydro<D>::force_pairs(int i, const int *list, int nlist) {
     vsb[l] = vsig;
     pairs += msk;
   }
-  add_partner_forces<D>(pt, list, facc_, du);
+  add_partner_forces<D>(pt, list, f_.facc_, du);
   double vsi = vs[i];
   for (int l = 0; l < nlist; ++l) {
     const int j = list[l];
@@ -959,7 +957,7 @@ void Hydro<D>::force_pairs(int i, const int *list, int nlist) {
   if constexpr (D > 2) a2[i] += acc2;
   du[i] += dui;
   vs[i] = vsi;
-  stats_.pairs += static_cast<long long>(pairs);
+  f_.stats_.pairs += static_cast<long long>(pairs);
 }
 
 // -ii_thermal particle: the compression work of the energy equation with the particle velocities V
@@ -969,21 +967,21 @@ void Hydro<D>::force_pairs(int i, const int *list, int nlist) {
 // with u (the viscosity acts on u).
 template <int D>
 template <class K, bool DI>
-void Hydro<D>::particle_work_pairs(int i, const int *list, int nlist) {
-  const double *v0 = fv_[0].data(), *v1 = fv_[D > 1 ? 1 : 0].data(), *v2 = fv_[D > 2 ? 2 : 0].data();
-  const double *p0 = fpv_[0].data(), *p1 = fpv_[D > 1 ? 1 : 0].data(), *p2 = fpv_[D > 2 ? 2 : 0].data();
-  const double *A = fA_.data(), *g = fgradh_.data(), *X = DI ? fX_.data() : fm_.data();
-  double *du = fdudt_.data();
+void ForcePass<D>::particle_work_pairs(int i, const int *list, int nlist) {
+  const double *v0 = f_.fv_[0].data(), *v1 = f_.fv_[D > 1 ? 1 : 0].data(), *v2 = f_.fv_[D > 2 ? 2 : 0].data();
+  const double *p0 = f_.fpv_[0].data(), *p1 = f_.fpv_[D > 1 ? 1 : 0].data(), *p2 = f_.fpv_[D > 2 ? 2 : 0].data();
+  const double *A = f_.fA_.data(), *g = f_.fgradh_.data(), *X = DI ? f_.fX_.data() : f_.fm_.data();
+  double *du = f_.fdudt_.data();
   const double wi0 = p0[i] - v0[i], wi1 = D > 1 ? p1[i] - v1[i] : 0.0, wi2 = D > 2 ? p2[i] - v2[i] : 0.0;
   const double Ai = A[i], gi = g[i], Xi = X[i];
-  const PairFrame f = pair_frame();
-  const PartnerTerms pt(pair_buf_, 1, nlist);
+  const PairFrame f = f_.pair_frame();
+  const PartnerTerms pt(f_.pair_buf_, 1, nlist);
   double *bdu = pt.col(0);
   double dui = 0;
 #pragma omp simd reduction(+ : dui)
   for (int l = 0; l < nlist; ++l) {
     const int j = list[l];
-    const PairKernel k = pair_kernel<K>(f, i, j);
+    const PairKernel k = HydroFrame<D>::template pair_kernel<K>(f, i, j);
     const double dw0 = wi0 - (p0[j] - v0[j]);
     const double dw1 = D > 1 ? wi1 - (p1[j] - v1[j]) : 0.0;
     const double dw2 = D > 2 ? wi2 - (p2[j] - v2[j]) : 0.0;
@@ -999,7 +997,7 @@ void Hydro<D>::particle_work_pairs(int i, const int *list, int nlist) {
 
 template <int D>
 template <class K>
-inline typename Hydro<D>::PairKernel Hydro<D>::pair_kernel(const PairFrame &f, int i, int j) {
+inline typename HydroFrame<D>::PairKernel HydroFrame<D>::pair_kernel(const PairFrame &f, int i, int j) {
   PairKernel k;
   k.dx0 = f.x0[i] - f.x0[j];
   k.dx1 = D > 1 ? f.x1[i] - f.x1[j] : 0.0;
@@ -1019,19 +1017,19 @@ inline typename Hydro<D>::PairKernel Hydro<D>::pair_kernel(const PairFrame &f, i
 // budget.
 template <int D>
 template <class K, bool DI>
-void Hydro<D>::ambient_pairs(int i, const int *list, int nlist) {
-  double *a0 = facc_[0].data(), *a1 = facc_[D > 1 ? 1 : 0].data(), *a2 = facc_[D > 2 ? 2 : 0].data();
-  const double *B = fB_.data(), *m = fm_.data(), *invm = finvm_.data(), *g = fgradh_.data();
-  const double *X = DI ? fX_.data() : fm_.data();
+void ForcePass<D>::ambient_pairs(int i, const int *list, int nlist) {
+  double *a0 = f_.facc_[0].data(), *a1 = f_.facc_[D > 1 ? 1 : 0].data(), *a2 = f_.facc_[D > 2 ? 2 : 0].data();
+  const double *B = f_.fB_.data(), *m = f_.fm_.data(), *invm = f_.finvm_.data(), *g = f_.fgradh_.data();
+  const double *X = DI ? f_.fX_.data() : f_.fm_.data();
   const double gi = g[i], Xi = X[i], mi = m[i], invmi = invm[i], Bi = B[i];
-  const PairFrame f = pair_frame();
-  const PartnerTerms pt(pair_buf_, D, nlist);
+  const PairFrame f = f_.pair_frame();
+  const PartnerTerms pt(f_.pair_buf_, D, nlist);
   double *b0 = pt.col(0), *b1 = pt.col(D > 1 ? 1 : 0), *b2 = pt.col(D > 2 ? 2 : 0);
   double acc0 = 0, acc1 = 0, acc2 = 0;
 #pragma omp simd reduction(+ : acc0, acc1, acc2)
   for (int l = 0; l < nlist; ++l) {
     const int j = list[l];
-    const PairKernel k = pair_kernel<K>(f, i, j);
+    const PairKernel k = HydroFrame<D>::template pair_kernel<K>(f, i, j);
     const double F = mi * (X[j] - gi) * Bi * k.wi + m[j] * (Xi - g[j]) * B[j] * k.wj; // on i: +F xhat_ij
     const double Fr = F * k.rinv;
     acc0 += Fr * k.dx0 * invmi;
@@ -1045,7 +1043,7 @@ void Hydro<D>::ambient_pairs(int i, const int *list, int nlist) {
       b2[l] = -(Fr * k.dx2 * invm[j]);
     }
   }
-  add_partner_forces<D>(pt, list, facc_, nullptr);
+  add_partner_forces<D>(pt, list, f_.facc_, nullptr);
   a0[i] += acc0;
   if constexpr (D > 1) a1[i] += acc1;
   if constexpr (D > 2) a2[i] += acc2;
@@ -1060,29 +1058,29 @@ void Hydro<D>::ambient_pairs(int i, const int *list, int nlist) {
 // longer exact for linear fields off the lattice's symmetry axes.
 template <int D>
 template <class K, bool DI, bool CENTRAL>
-void Hydro<D>::corrected_pairs(int i, const int *list, int nlist) {
+void ForcePass<D>::corrected_pairs(int i, const int *list, int nlist) {
   constexpr int DD = D * D;
-  double *a0 = facc_[0].data(), *a1 = facc_[D > 1 ? 1 : 0].data(), *a2 = facc_[D > 2 ? 2 : 0].data();
-  const bool pv = extra_pv_ >= 0; // -ii_thermal particle: the work along the particle velocities
-  const double *v0 = (pv ? fpv_ : fv_)[0].data(), *v1 = (pv ? fpv_ : fv_)[D > 1 ? 1 : 0].data(),
-               *v2 = (pv ? fpv_ : fv_)[D > 2 ? 2 : 0].data();
-  const double *A = fA_.data(), *g = fgradh_.data(), *m = fm_.data(), *invm = finvm_.data();
-  const double *X = DI ? fX_.data() : fm_.data();
+  double *a0 = f_.facc_[0].data(), *a1 = f_.facc_[D > 1 ? 1 : 0].data(), *a2 = f_.facc_[D > 2 ? 2 : 0].data();
+  const bool pv = f_.extra_pv_ >= 0; // -ii_thermal particle: the work along the particle velocities
+  const double *v0 = (pv ? f_.fpv_ : f_.fv_)[0].data(), *v1 = (pv ? f_.fpv_ : f_.fv_)[D > 1 ? 1 : 0].data(),
+               *v2 = (pv ? f_.fpv_ : f_.fv_)[D > 2 ? 2 : 0].data();
+  const double *A = f_.fA_.data(), *g = f_.fgradh_.data(), *m = f_.fm_.data(), *invm = f_.finvm_.data();
+  const double *X = DI ? f_.fX_.data() : f_.fm_.data();
   const double *Lp[9];
-  for (int e = 0; e < 9; ++e) Lp[e] = fL_[e < DD ? e : 0].data();
-  double *du = fdudt_.data();
+  for (int e = 0; e < 9; ++e) Lp[e] = f_.fL_[e < DD ? e : 0].data();
+  double *du = f_.fdudt_.data();
   const double Ai = A[i], gi = g[i], Xi = X[i], mi = m[i], invmi = invm[i];
   const double vi0 = v0[i], vi1 = D > 1 ? v1[i] : 0.0, vi2 = D > 2 ? v2[i] : 0.0;
   double Li[9] = {};
   for (int e = 0; e < DD; ++e) Li[e] = Lp[e][i];
-  const PairFrame f = pair_frame();
-  const PartnerTerms pt(pair_buf_, D + 1, nlist);
+  const PairFrame f = f_.pair_frame();
+  const PartnerTerms pt(f_.pair_buf_, D + 1, nlist);
   double *b0 = pt.col(0), *b1 = pt.col(D > 1 ? 1 : 0), *b2 = pt.col(D > 2 ? 2 : 0), *bdu = pt.col(D);
   double acc0 = 0, acc1 = 0, acc2 = 0, dui = 0;
 #pragma omp simd reduction(+ : acc0, acc1, acc2, dui)
   for (int l = 0; l < nlist; ++l) {
     const int j = list[l];
-    const PairKernel k = pair_kernel<K>(f, i, j);
+    const PairKernel k = HydroFrame<D>::template pair_kernel<K>(f, i, j);
     const double e0 = k.dx0 * k.rinv, e1 = k.dx1 * k.rinv, e2 = k.dx2 * k.rinv; // xhat_ij
     // (L - I) xhat for both particles
     double ci0, ci1 = 0, ci2 = 0, cj0, cj1 = 0, cj2 = 0;
@@ -1121,7 +1119,7 @@ void Hydro<D>::corrected_pairs(int i, const int *list, int nlist) {
       b2[l] = F2 * invm[j];
     }
   }
-  add_partner_forces<D>(pt, list, facc_, du);
+  add_partner_forces<D>(pt, list, f_.facc_, du);
   a0[i] += acc0;
   if constexpr (D > 1) a1[i] += acc1;
   if constexpr (D > 2) a2[i] += acc2;
@@ -1130,46 +1128,46 @@ void Hydro<D>::corrected_pairs(int i, const int *list, int nlist) {
 
 template <int D>
 template <class K>
-void Hydro<D>::force_pass() {
+void ForcePass<D>::force_pass() {
   PetscLogEventBegin(log_events().force, 0, 0, 0, 0);
-  for (int a = 0; a < D; ++a) std::fill(facc_[a].begin(), facc_[a].end(), 0.0);
-  fdudt_.assign(n_raw_, 0.0);
-  fvsig_.resize(n_raw_);
-  fH2_.resize(n_raw_), finvH_.resize(n_raw_), fdWf_.resize(n_raw_), fA_.resize(n_raw_), finvm_.resize(n_raw_);
-  fX_.resize(n_raw_), finvX_.resize(n_raw_);
+  for (int a = 0; a < D; ++a) std::fill(f_.facc_[a].begin(), f_.facc_[a].end(), 0.0);
+  f_.fdudt_.assign(f_.n_raw_, 0.0);
+  f_.fvsig_.resize(f_.n_raw_);
+  f_.fH2_.resize(f_.n_raw_), f_.finvH_.resize(f_.n_raw_), f_.fdWf_.resize(f_.n_raw_), f_.fA_.resize(f_.n_raw_), f_.finvm_.resize(f_.n_raw_);
+  f_.fX_.resize(f_.n_raw_), f_.finvX_.resize(f_.n_raw_);
   const bool disph = cfg_.formulation == Formulation::DISPH;
   const double gm1 = cfg_.gamma - 1.0;
-  for (int k = 0; k < n_raw_; ++k) {
-    fvsig_[k] = 2.0 * fc_[k];
-    fH2_[k] = fH_[k] * fH_[k];
-    finvH_[k] = 1.0 / fH_[k];
-    fdWf_[k] = K::C / (ipow<D>(fH_[k]) * fH_[k]);
-    finvm_[k] = 1.0 / fm_[k];
+  for (int k = 0; k < f_.n_raw_; ++k) {
+    f_.fvsig_[k] = 2.0 * f_.fc_[k];
+    f_.fH2_[k] = f_.fH_[k] * f_.fH_[k];
+    f_.finvH_[k] = 1.0 / f_.fH_[k];
+    f_.fdWf_[k] = K::C / (ipow<D>(f_.fH_[k]) * f_.fH_[k]);
+    f_.finvm_[k] = 1.0 / f_.fm_[k];
     if (disph) { // the formulation's weight X and force factor A (formulation.hpp)
-      fX_[k] = FormulationEq<true>::weight(fm_[k], fu_[k]);
-      fA_[k] = FormulationEq<true>::force_factor(gm1, fP_[k], frho_[k], fu_[k]);
+      f_.fX_[k] = FormulationEq<true>::weight(f_.fm_[k], f_.fu_[k]);
+      f_.fA_[k] = FormulationEq<true>::force_factor(gm1, f_.fP_[k], f_.frho_[k], f_.fu_[k]);
     } else {
-      fX_[k] = FormulationEq<false>::weight(fm_[k], fu_[k]);
-      fA_[k] = FormulationEq<false>::force_factor(gm1, fP_[k], frho_[k], fu_[k]);
+      f_.fX_[k] = FormulationEq<false>::weight(f_.fm_[k], f_.fu_[k]);
+      f_.fA_[k] = FormulationEq<false>::force_factor(gm1, f_.fP_[k], f_.frho_[k], f_.fu_[k]);
     }
-    finvX_[k] = fX_[k] > 0 ? 1.0 / fX_[k] : 0.0;
+    f_.finvX_[k] = f_.fX_[k] > 0 ? 1.0 / f_.fX_[k] : 0.0;
   }
   const double Pb = cfg_.ambient_pressure;
   if (Pb > 0) { // the ambient pressure's part of A (formulation.hpp)
-    fB_.resize(n_raw_);
-    for (int k = 0; k < n_raw_; ++k)
-      fB_[k] = disph ? FormulationEq<true>::ambient_factor(Pb, fA_[k], fP_[k], frho_[k])
-                     : FormulationEq<false>::ambient_factor(Pb, fA_[k], fP_[k], frho_[k]);
+    f_.fB_.resize(f_.n_raw_);
+    for (int k = 0; k < f_.n_raw_; ++k)
+      f_.fB_[k] = disph ? FormulationEq<true>::ambient_factor(Pb, f_.fA_[k], f_.fP_[k], f_.frho_[k])
+                     : FormulationEq<false>::ambient_factor(Pb, f_.fA_[k], f_.fP_[k], f_.frho_[k]);
   }
-  stats_.pairs = 0;
-  ensure_lists();
+  f_.stats_.pairs = 0;
+  f_.ensure_lists();
   // One pass over every particle's partner list, with the formulation as a compile-time flag.
   auto each_list = [&](auto pass) {
-    for (int i = 0; i < n_raw_; ++i) {
-      const int n = nbr_start_[i + 1] - nbr_start_[i];
+    for (int i = 0; i < f_.n_raw_; ++i) {
+      const int n = f_.nbr_start_[i + 1] - f_.nbr_start_[i];
       if (!n) continue;
-      if (disph) pass(std::true_type{}, i, &nbr_list_[nbr_start_[i]], n);
-      else pass(std::false_type{}, i, &nbr_list_[nbr_start_[i]], n);
+      if (disph) pass(std::true_type{}, i, &f_.nbr_list_[f_.nbr_start_[i]], n);
+      else pass(std::false_type{}, i, &f_.nbr_list_[f_.nbr_start_[i]], n);
     }
   };
   auto run = [&](auto av_tag, auto ac_tag) {
@@ -1184,8 +1182,8 @@ void Hydro<D>::force_pass() {
   };
   const bool directional = cfg_.av_switch == AVSwitch::Compression && cfg_.av_directional;
   if (cfg_.av_reconstruct) { // the midpoint reconstruction's mean spacings
-    fspc_.resize(n_raw_);
-    for (int k = 0; k < n_raw_; ++k) fspc_[k] = std::pow(fm_[k] / frho_[k], 1.0 / D);
+    f_.fspc_.resize(f_.n_raw_);
+    for (int k = 0; k < f_.n_raw_; ++k) f_.fspc_[k] = std::pow(f_.fm_[k] / f_.frho_[k], 1.0 / D);
   }
   if (cfg_.av_type == AVType::None) run_ac(av_form<PairViscosity::None>{});
   else if (cfg_.av_reconstruct && cfg_.av_type == AVType::Monaghan97) run_ac(av_form<PairViscosity::ReconstructedM97>{});
@@ -1194,7 +1192,7 @@ void Hydro<D>::force_pass() {
   else if (cfg_.av_type == AVType::Monaghan97) run_ac(av_form<PairViscosity::Monaghan97>{});
   else if (cfg_.av_type == AVType::VNR) run_ac(av_form<PairViscosity::VNR>{});
   else run_ac(av_form<PairViscosity::MonaghanGingold>{});
-  if (extra_pv_ >= 0) // Imaeda-Inutsuka -ii_thermal particle: the pressure work along the particle paths
+  if (f_.extra_pv_ >= 0) // Imaeda-Inutsuka -ii_thermal particle: the pressure work along the particle paths
     each_list([&](auto di, int i, const int *list, int n) { particle_work_pairs<K, decltype(di)::value>(i, list, n); });
   if (cfg_.gradient == GradientType::Corrected)
     each_list([&](auto di, int i, const int *list, int n) { corrected_pairs<K, decltype(di)::value, false>(i, list, n); });
@@ -1202,7 +1200,7 @@ void Hydro<D>::force_pass() {
     each_list([&](auto di, int i, const int *list, int n) { corrected_pairs<K, decltype(di)::value, true>(i, list, n); });
   if (Pb > 0) // the ambient pressure's force: the momentum equation sees P - P_b
     each_list([&](auto di, int i, const int *list, int n) { ambient_pairs<K, decltype(di)::value>(i, list, n); });
-  PetscLogFlops(115.0 * static_cast<double>(stats_.pairs));
+  PetscLogFlops(115.0 * static_cast<double>(f_.stats_.pairs));
   PetscLogEventEnd(log_events().force, 0, 0, 0, 0);
 }
 
@@ -1242,22 +1240,22 @@ inline void outer_pair(double &s00, double &s01, double &s02, double &s10, doubl
 // through per-pair buffers (a max-reduction would keep GCC from vectorising).
 template <int D>
 template <class K, int MODE>
-void Hydro<D>::gradient_pairs(int i, const int *list, int nlist) {
+void GradientPass<D>::gradient_pairs(int i, const int *list, int nlist) {
   constexpr bool FULL = MODE & 1, CD = MODE & 2; // FULL: the Laplacian of u and the largest alpha
-  const PairFrame f = pair_frame();
-  const double *v0 = fv_[0].data(), *v1 = fv_[D > 1 ? 1 : 0].data(), *v2 = fv_[D > 2 ? 2 : 0].data();
-  const double *p0 = fap_[0].data(), *p1 = fap_[D > 1 ? 1 : 0].data(), *p2 = fap_[D > 2 ? 2 : 0].data();
-  const double *m = fm_.data(), *H2 = fH2_.data(), *invH = f.invH, *rho = frho_.data(), *uu = fu_.data();
-  const double *c = fc_.data(), *div = fdiv_.data(), *al = falpha_.data();
+  const PairFrame f = f_.pair_frame();
+  const double *v0 = f_.fv_[0].data(), *v1 = f_.fv_[D > 1 ? 1 : 0].data(), *v2 = f_.fv_[D > 2 ? 2 : 0].data();
+  const double *p0 = f_.fap_[0].data(), *p1 = f_.fap_[D > 1 ? 1 : 0].data(), *p2 = f_.fap_[D > 2 ? 2 : 0].data();
+  const double *m = f_.fm_.data(), *H2 = f_.fH2_.data(), *invH = f.invH, *rho = f_.frho_.data(), *uu = f_.fu_.data();
+  const double *c = f_.fc_.data(), *div = f_.fdiv_.data(), *al = f_.falpha_.data();
   // the record stride, grad_stride_ (int offsets for the vector scatters: S n_raw_ < 2^31, i.e. up to
   // 69 million frame particles per rank, far beyond memory here)
-  constexpr int S = CD ? kGDa + D * D : kGDa;
-  double *acc = grad_acc_.data(), *G[9], *T[9], *A[9];
+  constexpr int S = CD ? HydroFrame<D>::kGDa + D * D : HydroFrame<D>::kGDa;
+  double *acc = f_.grad_acc_.data(), *G[9], *T[9], *A[9];
   for (int e = 0; e < 9; ++e) {
     const int s = e < D * D ? e : 0;
-    G[e] = acc + kGDv + s, T[e] = acc + kGT + s, A[e] = acc + kGDa + s;
+    G[e] = acc + HydroFrame<D>::kGDv + s, T[e] = acc + HydroFrame<D>::kGT + s, A[e] = acc + HydroFrame<D>::kGDa + s;
   }
-  double *R = acc + kGR, *Lap = acc + kGLap, *Vs = acc + kGVs, *Am = acc + kGAm;
+  double *R = acc + HydroFrame<D>::kGR, *Lap = acc + HydroFrame<D>::kGLap, *Vs = acc + HydroFrame<D>::kGVs, *Am = acc + HydroFrame<D>::kGAm;
   const int is = i * S;
   const double mi = m[i], vi0 = v0[i], vi1 = D > 1 ? v1[i] : 0.0, vi2 = D > 2 ? v2[i] : 0.0;
   const double pi0 = CD ? p0[i] : 0.0, pi1 = CD && D > 1 ? p1[i] : 0.0, pi2 = CD && D > 2 ? p2[i] : 0.0;
@@ -1267,41 +1265,41 @@ void Hydro<D>::gradient_pairs(int i, const int *list, int nlist) {
   double t00 = 0, t01 = 0, t02 = 0, t11 = 0, t12 = 0, t22 = 0;
   double h00 = 0, h01 = 0, h02 = 0, h10 = 0, h11 = 0, h12 = 0, h20 = 0, h21 = 0, h22 = 0;
   double r_i = 0, lap_i = 0;
-  if ((FULL || CD) && vsig_buf_.size() < 2 * static_cast<size_t>(nlist))
-    vsig_buf_.resize(4 * static_cast<size_t>(nlist));
-  double *vsb = vsig_buf_.data(), *amb = vsb + nlist;
+  if ((FULL || CD) && f_.vsig_buf_.size() < 2 * static_cast<size_t>(nlist))
+    f_.vsig_buf_.resize(4 * static_cast<size_t>(nlist));
+  double *vsb = f_.vsig_buf_.data(), *amb = vsb + nlist;
   // the partner's share of each record entry o goes to column o (PartnerTerms); the offsets each
   // MODE adds to, and the two it raises to a maximum (the largest alpha, the CD signal velocity)
   static const std::vector<int> add_offs = [] {
     std::vector<int> o;
-    for (int e = 0; e < D * D; ++e) o.push_back(kGDv + e);
+    for (int e = 0; e < D * D; ++e) o.push_back(HydroFrame<D>::kGDv + e);
     for (int a = 0; a < D; ++a)
-      for (int b = a; b < D; ++b) o.push_back(kGT + a * D + b);
-    if (FULL) o.push_back(kGLap);
+      for (int b = a; b < D; ++b) o.push_back(HydroFrame<D>::kGT + a * D + b);
+    if (FULL) o.push_back(HydroFrame<D>::kGLap);
     if (CD) {
-      o.push_back(kGR);
-      for (int e = 0; e < D * D; ++e) o.push_back(kGDa + e);
+      o.push_back(HydroFrame<D>::kGR);
+      for (int e = 0; e < D * D; ++e) o.push_back(HydroFrame<D>::kGDa + e);
     }
     return o;
   }();
   static const std::vector<int> max_offs = [] {
     std::vector<int> o;
-    if (FULL) o.push_back(kGAm);
-    if (CD) o.push_back(kGVs);
+    if (FULL) o.push_back(HydroFrame<D>::kGAm);
+    if (CD) o.push_back(HydroFrame<D>::kGVs);
     return o;
   }();
-  const PartnerTerms pt(pair_buf_, S, nlist);
+  const PartnerTerms pt(f_.pair_buf_, S, nlist);
   double *Gb[9], *Tb[9], *Ab[9];
   for (int e = 0; e < 9; ++e) {
     const int s = e < D * D ? e : 0;
-    Gb[e] = pt.col(kGDv + s), Tb[e] = pt.col(kGT + s), Ab[e] = pt.col(CD ? kGDa + s : 0);
+    Gb[e] = pt.col(HydroFrame<D>::kGDv + s), Tb[e] = pt.col(HydroFrame<D>::kGT + s), Ab[e] = pt.col(CD ? HydroFrame<D>::kGDa + s : 0);
   }
-  double *Rb = pt.col(kGR), *Lb = pt.col(kGLap), *Vb = pt.col(kGVs), *Amb = pt.col(kGAm);
+  double *Rb = pt.col(HydroFrame<D>::kGR), *Lb = pt.col(HydroFrame<D>::kGLap), *Vb = pt.col(HydroFrame<D>::kGVs), *Amb = pt.col(HydroFrame<D>::kGAm);
 #pragma omp simd reduction(+ : g00, g01, g02, g10, g11, g12, g20, g21, g22, t00, t01, t02, t11, t12, t22, h00, h01, \
                                h02, h10, h11, h12, h20, h21, h22, r_i, lap_i)
   for (int l = 0; l < nlist; ++l) {
     const int j = list[l];
-    const PairKernel k = pair_kernel<K>(f, i, j);
+    const PairKernel k = HydroFrame<D>::template pair_kernel<K>(f, i, j);
     const double ca = -m[j] * k.wi * k.rinv, cb = -mi * k.wj * k.rinv; // m W' / r at both supports
     const double d0 = vi0 - v0[j], d1 = D > 1 ? vi1 - v1[j] : 0.0, d2 = D > 2 ? vi2 - v2[j] : 0.0;
     outer_pair<D>(g00, g01, g02, g10, g11, g12, g20, g21, g22, Gb, l, ca, cb, d0, d1, d2, k);
@@ -1368,21 +1366,21 @@ void Hydro<D>::gradient_pairs(int i, const int *list, int nlist) {
 // triangle), for both particles of each pair (vectorised).
 template <int D>
 template <class K>
-void Hydro<D>::moment_pairs(int i, const int *list, int nlist) {
-  const PairFrame f = pair_frame();
-  const double *vol = fvol_.data();
-  double *M00 = gM_[0].data(), *M01 = gM_[D > 1 ? 1 : 0].data(), *M02 = gM_[D > 2 ? 2 : 0].data();
-  double *M11 = gM_[D > 1 ? D + 1 : 0].data(), *M12 = gM_[D > 2 ? D + 2 : 0].data(), *M22 = gM_[D > 2 ? 8 : 0].data();
+void GradientPass<D>::moment_pairs(int i, const int *list, int nlist) {
+  const PairFrame f = f_.pair_frame();
+  const double *vol = f_.fvol_.data();
+  double *M00 = f_.gM_[0].data(), *M01 = f_.gM_[D > 1 ? 1 : 0].data(), *M02 = f_.gM_[D > 2 ? 2 : 0].data();
+  double *M11 = f_.gM_[D > 1 ? D + 1 : 0].data(), *M12 = f_.gM_[D > 2 ? D + 2 : 0].data(), *M22 = f_.gM_[D > 2 ? 8 : 0].data();
   const double Vi = vol[i];
   constexpr int NC = D * (D + 1) / 2; // columns: M00 [, M01, M11 [, M02, M12, M22]]
-  const PartnerTerms pt(pair_buf_, NC, nlist);
+  const PartnerTerms pt(f_.pair_buf_, NC, nlist);
   double *b00 = pt.col(0), *b01 = pt.col(NC > 1 ? 1 : 0), *b11 = pt.col(NC > 2 ? 2 : 0);
   double *b02 = pt.col(NC > 3 ? 3 : 0), *b12 = pt.col(NC > 4 ? 4 : 0), *b22 = pt.col(NC > 5 ? 5 : 0);
   double s00 = 0, s01 = 0, s02 = 0, s11 = 0, s12 = 0, s22 = 0;
 #pragma omp simd reduction(+ : s00, s01, s02, s11, s12, s22)
   for (int l = 0; l < nlist; ++l) {
     const int j = list[l];
-    const PairKernel k = pair_kernel<K>(f, i, j);
+    const PairKernel k = HydroFrame<D>::template pair_kernel<K>(f, i, j);
     const double ci = -vol[j] * k.wi * k.rinv, cj = -Vi * k.wj * k.rinv; // W' / r at both supports
     s00 += ci * k.dx0 * k.dx0, b00[l] = cj * k.dx0 * k.dx0;
     if constexpr (D > 1) {
@@ -1404,47 +1402,47 @@ void Hydro<D>::moment_pairs(int i, const int *list, int nlist) {
 
 template <int D>
 template <class K>
-void Hydro<D>::gradient_pass() {
+void GradientPass<D>::gradient_pass() {
   PetscLogEventBegin(log_events().force, 0, 0, 0, 0);
-  fH2_.resize(n_raw_), finvH_.resize(n_raw_), fdWf_.resize(n_raw_);
-  for (int k = 0; k < n_raw_; ++k) {
-    fH2_[k] = fH_[k] * fH_[k];
-    finvH_[k] = 1.0 / fH_[k];
-    fdWf_[k] = K::C / (ipow<D>(fH_[k]) * fH_[k]);
+  f_.fH2_.resize(f_.n_raw_), f_.finvH_.resize(f_.n_raw_), f_.fdWf_.resize(f_.n_raw_);
+  for (int k = 0; k < f_.n_raw_; ++k) {
+    f_.fH2_[k] = f_.fH_[k] * f_.fH_[k];
+    f_.finvH_[k] = 1.0 / f_.fH_[k];
+    f_.fdWf_[k] = K::C / (ipow<D>(f_.fH_[k]) * f_.fH_[k]);
   }
-  ensure_lists();
+  f_.ensure_lists();
   if (cfg_.gradient != GradientType::Kernel) { // the formulation's volume: m / rho, or U / q for DISPH
     const bool disph = cfg_.formulation == Formulation::DISPH;
-    fvol_.resize(n_raw_);
-    for (int k = 0; k < n_raw_; ++k)
-      fvol_[k] = disph ? FormulationEq<true>::volume(cfg_.gamma, fm_[k], fu_[k], frho_[k], fP_[k])
-                       : FormulationEq<false>::volume(cfg_.gamma, fm_[k], fu_[k], frho_[k], fP_[k]);
-    for (int e = 0; e < D * D; ++e) gM_[e].assign(n_raw_, 0.0);
-    for (int i = 0; i < n_raw_; ++i) {
-      const int n = nbr_start_[i + 1] - nbr_start_[i];
-      if (n) moment_pairs<K>(i, &nbr_list_[nbr_start_[i]], n);
+    f_.fvol_.resize(f_.n_raw_);
+    for (int k = 0; k < f_.n_raw_; ++k)
+      f_.fvol_[k] = disph ? FormulationEq<true>::volume(cfg_.gamma, f_.fm_[k], f_.fu_[k], f_.frho_[k], f_.fP_[k])
+                       : FormulationEq<false>::volume(cfg_.gamma, f_.fm_[k], f_.fu_[k], f_.frho_[k], f_.fP_[k]);
+    for (int e = 0; e < D * D; ++e) f_.gM_[e].assign(f_.n_raw_, 0.0);
+    for (int i = 0; i < f_.n_raw_; ++i) {
+      const int n = f_.nbr_start_[i + 1] - f_.nbr_start_[i];
+      if (n) moment_pairs<K>(i, &f_.nbr_list_[f_.nbr_start_[i]], n);
     }
-    if (!need_gradients_) { // the switches' sums are not needed
+    if (!f_.need_gradients_) { // the switches' sums are not needed
       PetscLogEventEnd(log_events().force, 0, 0, 0, 0);
       return;
     }
   }
   const bool cd = cfg_.av_switch == AVSwitch::CullenDehnen;
-  const int S = grad_stride_ = cd ? kGDa + D * D : kGDa;
-  grad_acc_.assign(static_cast<size_t>(S) * n_raw_, 0.0);
+  const int S = f_.grad_stride_ = cd ? HydroFrame<D>::kGDa + D * D : HydroFrame<D>::kGDa;
+  f_.grad_acc_.assign(static_cast<size_t>(S) * f_.n_raw_, 0.0);
   if (cfg_.av_switch == AVSwitch::Compression && cfg_.av_directional)
-    for (int a = 0; a < D; ++a) fn1_[a].assign(n_raw_, 0.0);
-  for (int k = 0; k < n_raw_; ++k) { // self terms: R includes particle i itself, v_sig >= c_i
-    double *g = &grad_acc_[static_cast<size_t>(S) * k];
-    g[kGR] = (fdiv_[k] > 0 ? 1.0 : fdiv_[k] < 0 ? -1.0 : 0.0) * fm_[k] * K::C / ipow<D>(fH_[k]) * K::w0;
-    g[kGVs] = fc_[k];
+    for (int a = 0; a < D; ++a) f_.fn1_[a].assign(f_.n_raw_, 0.0);
+  for (int k = 0; k < f_.n_raw_; ++k) { // self terms: R includes particle i itself, v_sig >= c_i
+    double *g = &f_.grad_acc_[static_cast<size_t>(S) * k];
+    g[HydroFrame<D>::kGR] = (f_.fdiv_[k] > 0 ? 1.0 : f_.fdiv_[k] < 0 ? -1.0 : 0.0) * f_.fm_[k] * K::C / ipow<D>(f_.fH_[k]) * K::w0;
+    g[HydroFrame<D>::kGVs] = f_.fc_[k];
   }
   // the sums each module needs: the Laplacian of u for SPHENIX conduction, the CD terms for that switch
   const int mode = (cfg_.ac_type == ACType::Sphenix ? 1 : 0) | (cd ? 2 : 0);
-  for (int i = 0; i < n_raw_; ++i) {
-    const int n = nbr_start_[i + 1] - nbr_start_[i];
+  for (int i = 0; i < f_.n_raw_; ++i) {
+    const int n = f_.nbr_start_[i + 1] - f_.nbr_start_[i];
     if (!n) continue;
-    const int *list = &nbr_list_[nbr_start_[i]];
+    const int *list = &f_.nbr_list_[f_.nbr_start_[i]];
     if (mode == 0)
       gradient_pairs<K, 0>(i, list, n);
     else if (mode == 1)
@@ -1458,13 +1456,13 @@ void Hydro<D>::gradient_pass() {
 }
 
 // Per owned particle: grad v = D T^-1 and the switch indicators from it (METHODS §4.5, §4.9).
-template <int D> void Hydro<D>::finish_gradients(int k, HydroOutput &out, int i) {
+template <int D> void GradientPass<D>::finish_gradients(int k, HydroOutput &out, int i) {
   constexpr int DD = D * D;
   double Dm[DD], T[DD], Ti[DD], G[DD] = {}, Ga[DD] = {};
-  const double *g = &grad_acc_[static_cast<size_t>(grad_stride_) * k];
+  const double *g = &f_.grad_acc_[static_cast<size_t>(f_.grad_stride_) * k];
   for (int a = 0; a < D; ++a) // T is symmetric: the pairs filled its upper triangle
     for (int b = 0; b < D; ++b)
-      Dm[a * D + b] = g[kGDv + a * D + b], T[a * D + b] = g[kGT + std::min(a, b) * D + std::max(a, b)];
+      Dm[a * D + b] = g[HydroFrame<D>::kGDv + a * D + b], T[a * D + b] = g[HydroFrame<D>::kGT + std::min(a, b) * D + std::max(a, b)];
   const bool ok = invert_matrix(D, T, Ti);
   if (ok)
     for (int a = 0; a < D; ++a)
@@ -1475,9 +1473,9 @@ template <int D> void Hydro<D>::finish_gradients(int k, HydroOutput &out, int i)
   if (cfg_.av_reconstruct) {
     int n = 0;
     for (int a = 0; a < D; ++a)
-      for (int b = a; b < D; ++b) fGs_[n++][k] = 0.5 * (G[a * D + b] + G[b * D + a]);
+      for (int b = a; b < D; ++b) f_.fGs_[n++][k] = 0.5 * (G[a * D + b] + G[b * D + a]);
   }
-  const double H = fH_[k], cs = fc_[k];
+  const double H = f_.fH_[k], cs = f_.fc_[k];
   if (cfg_.av_type == AVType::VNR) {
     // q = alpha B rho h |div v| (c + beta h |div v|) where div v < 0, h = H / 2 (the von Neumann-
     // Richtmyer-Landshoff form with a high-order div v, as Hosono, Saitoh & Makino 2016 use for discs);
@@ -1491,36 +1489,36 @@ template <int D> void Hydro<D>::finish_gradients(int k, HydroOutput &out, int i)
     // cold gas was cooled below u = 0 in the Sedov blast; taking the smaller compression of the two
     // instead left the Sedov shock 19% behind at 32^3).
     const double w = ok ? isotropy_weight<D>(T, cfg_.gradient_isotropy) : 0.0;
-    div = w * div + (1.0 - w) * fdiv_[k];
-    const double h = 0.5 * H, s = div < 0 && fdiv_[k] < 0 ? -div * h : 0.0;
-    fQ_[k] = falpha_[k] * fbalsara_[k] * s * (cs + cfg_.av_beta * s) / frho_[k];
+    div = w * div + (1.0 - w) * f_.fdiv_[k];
+    const double h = 0.5 * H, s = div < 0 && f_.fdiv_[k] < 0 ? -div * h : 0.0;
+    f_.fQ_[k] = f_.falpha_[k] * f_.fbalsara_[k] * s * (cs + cfg_.av_beta * s) / f_.frho_[k];
   }
   if (cfg_.av_switch == AVSwitch::CullenDehnen) {
     if (ok)
       for (int a = 0; a < D; ++a)
         for (int b = 0; b < D; ++b)
-          for (int c = 0; c < D; ++c) Ga[a * D + b] += g[kGDa + a * D + c] * Ti[c * D + b];
-    const double R = g[kGR] / frho_[k];
+          for (int c = 0; c < D; ++c) Ga[a * D + b] += g[HydroFrame<D>::kGDa + a * D + c] * Ti[c * D + b];
+    const double R = g[HydroFrame<D>::kGR] / f_.frho_[k];
     if (out.alpha_loc)
-      out.alpha_loc[i] = ok ? cullen_dehnen_alpha_loc(D, G, Ga, R, g[kGVs], H, cfg_.av_alpha_max) : 0.0;
-    if (out.vsig_cd) out.vsig_cd[i] = g[kGVs];
+      out.alpha_loc[i] = ok ? cullen_dehnen_alpha_loc(D, G, Ga, R, g[HydroFrame<D>::kGVs], H, cfg_.av_alpha_max) : 0.0;
+    if (out.vsig_cd) out.vsig_cd[i] = g[HydroFrame<D>::kGVs];
   }
   if (cfg_.av_switch == AVSwitch::Compression) {
     const CompressionIndicator ci = compression_indicator(D, G, cs, H, cfg_.compression_epsilon);
     if (out.comp_indicator) out.comp_indicator[i] = ci.indicator;
     if (out.comp_mach) out.comp_mach[i] = ci.mach;
     if (cfg_.av_directional)
-      for (int a = 0; a < D; ++a) fn1_[a][k] = ci.n1[a];
+      for (int a = 0; a < D; ++a) f_.fn1_[a][k] = ci.n1[a];
   }
-  if (out.laplace_u) out.laplace_u[i] = g[kGLap];
-  if (out.alpha_max_ngb) out.alpha_max_ngb[i] = g[kGAm];
+  if (out.laplace_u) out.laplace_u[i] = g[HydroFrame<D>::kGLap];
+  if (out.alpha_max_ngb) out.alpha_max_ngb[i] = g[HydroFrame<D>::kGAm];
 }
 
 // Sends nc per-particle fields f[0..nc) of the owned particles to their halo ghosts and sets the
 // mirror ghosts from their sources, component c multiplied by sign(c, reflected axes).
 template <int D>
 template <class Sign>
-PetscErrorCode Hydro<D>::send_to_ghosts(std::vector<double> *f, int nc, Sign &&sign) {
+PetscErrorCode HydroFrame<D>::send_to_ghosts(std::vector<double> *f, int nc, Sign &&sign) {
   PetscFunctionBeginUser;
   PetscCall(halo_.exchange(
       nc, [&](int i, const double *, double *out) { for (int c = 0; c < nc; ++c) out[c] = f[c][frame_of_[i]]; },
@@ -1537,7 +1535,7 @@ PetscErrorCode Hydro<D>::send_to_ghosts(std::vector<double> *f, int nc, Sign &&s
 }
 
 // Sends the compression directions of owned particles to their ghosts (directional viscosity).
-template <int D> PetscErrorCode Hydro<D>::exchange_normals() {
+template <int D> PetscErrorCode HydroFrame<D>::exchange_normals() {
   PetscFunctionBeginUser;
   PetscCall(send_to_ghosts(fn1_, D, [](int a, int axes) { return (axes >> a & 1) ? -1.0 : 1.0; }));
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -1548,24 +1546,24 @@ template <int D> PetscErrorCode Hydro<D>::exchange_normals() {
 // ring, an isolated particle) M is anisotropic or near-singular and the correction would amplify the
 // pressure force of a few neighbours: with iso = lambda_min(M) / mean eigenvalue (1 on a lattice),
 // L = I + w (M^-1 - I), w = 1 for iso >= a (-sph_gradient_isotropy), 0 for iso <= a/2, linear between.
-template <int D> PetscErrorCode Hydro<D>::finish_correction() {
+template <int D> PetscErrorCode GradientPass<D>::finish_correction() {
   PetscFunctionBeginUser;
   constexpr int DD = D * D;
-  for (int e = 0; e < DD; ++e) fL_[e].assign(n_raw_, 0.0);
-  for (int i = 0; i < n_own_; ++i) {
-    const int k = frame_of_[i];
+  for (int e = 0; e < DD; ++e) f_.fL_[e].assign(f_.n_raw_, 0.0);
+  for (int i = 0; i < f_.n_own_; ++i) {
+    const int k = f_.frame_of_[i];
     double M[DD], L[DD];
     for (int a = 0; a < D; ++a) // moment_pairs fills the upper triangle
-      for (int b = 0; b < D; ++b) M[a * D + b] = gM_[std::min(a, b) * D + std::max(a, b)][k];
+      for (int b = 0; b < D; ++b) M[a * D + b] = f_.gM_[std::min(a, b) * D + std::max(a, b)][k];
     const double wgt = isotropy_weight<D>(M, cfg_.gradient_isotropy);
     const bool ok = wgt > 0 && invert_matrix(D, M, L);
     for (int e = 0; e < DD; ++e) {
       const double I = (e % (D + 1) == 0) ? 1.0 : 0.0;
       L[e] = ok ? I + wgt * (L[e] - I) : I;
     }
-    for (int e = 0; e < DD; ++e) fL_[e][k] = L[e];
+    for (int e = 0; e < DD; ++e) f_.fL_[e][k] = L[e];
   }
-  PetscCall(send_to_ghosts(fL_, DD, [](int e, int axes) { // S L S
+  PetscCall(f_.send_to_ghosts(f_.fL_, DD, [](int e, int axes) { // S L S
     return ((axes >> (e / D) & 1) ? -1.0 : 1.0) * ((axes >> (e % D) & 1) ? -1.0 : 1.0);
   }));
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -1574,7 +1572,7 @@ template <int D> PetscErrorCode Hydro<D>::finish_correction() {
 // The owned particles of `in` as the first entries of the raw list (positions wrapped to the images
 // nearest this subdomain) with their extras; the overhang beyond the subdomain and, on first use,
 // the halo bound (collective).
-template <int D> PetscErrorCode Hydro<D>::load_owned(const HydroState &in) {
+template <int D> PetscErrorCode HydroFrame<D>::load_owned(const HydroState &in) {
   PetscFunctionBeginUser;
   n_own_ = in.n;
   raw_x_.assign(in.x, in.x + static_cast<size_t>(D) * n_own_);
@@ -1620,161 +1618,161 @@ template <int D> PetscErrorCode Hydro<D>::load_owned(const HydroState &in) {
 /// Equation of state and switch factors of the owned particles. SSPH: P = (gamma-1) rho u; DISPH:
 /// P = (gamma-1) q (METHODS §3b). The sound speed is c = sqrt(gamma P / rho) in both (isothermal:
 /// c = sqrt(P / rho), u held fixed).
-template <int D> void Hydro<D>::equation_of_state() {
+template <int D> void DensityPass<D>::equation_of_state() {
   const double g = cfg_.gamma, gc = cfg_.isothermal ? 1.0 : cfg_.gamma;
   const bool disph = cfg_.formulation == Formulation::DISPH;
   const bool balsara = switch_module(cfg_.av_switch).balsara;
   const double gk = kernel_info(cfg_.kernel).gamma_K[D - 1];
-  for (int c = 0; c < static_cast<int>(cell_owned_.size()); ++c)
-    for (int k = cell_start_[c]; k < cell_start_[c] + cell_owned_[c]; ++k) {
-      fP_[k] = disph ? FormulationEq<true>::pressure(g, frho_[k], fq_[k], fu_[k])
-                     : FormulationEq<false>::pressure(g, frho_[k], fq_[k], fu_[k]);
-      fc_[k] = std::sqrt(gc * std::max(fP_[k], 0.0) / frho_[k]);
+  for (int c = 0; c < static_cast<int>(f_.cell_owned_.size()); ++c)
+    for (int k = f_.cell_start_[c]; k < f_.cell_start_[c] + f_.cell_owned_[c]; ++k) {
+      f_.fP_[k] = disph ? FormulationEq<true>::pressure(g, f_.frho_[k], f_.fq_[k], f_.fu_[k])
+                     : FormulationEq<false>::pressure(g, f_.frho_[k], f_.fq_[k], f_.fu_[k]);
+      f_.fc_[k] = std::sqrt(gc * std::max(f_.fP_[k], 0.0) / f_.frho_[k]);
       if (balsara) { // Balsara (1995), METHODS §4.3, h = H / gamma_K (Dehnen-Aly)
-        const double h = fH_[k] / gk;
-        const double ad = std::fabs(fdiv_[k]);
-        const double den = ad + fcurl_[k] + cfg_.balsara_epsilon * fc_[k] / h;
-        fbalsara_[k] = den > 0 ? ad / den : 0.0;
+        const double h = f_.fH_[k] / gk;
+        const double ad = std::fabs(f_.fdiv_[k]);
+        const double den = ad + f_.fcurl_[k] + cfg_.balsara_epsilon * f_.fc_[k] / h;
+        f_.fbalsara_[k] = den > 0 ? ad / den : 0.0;
       }
     }
 }
 
 template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOutput &out) {
   PetscFunctionBeginUser;
-  PetscCall(load_owned(in));
+  PetscCall(f_.load_owned(in));
   const bool vnr = cfg_.av_type == AVType::VNR;
-  need_gradients_ =
+  f_.need_gradients_ =
       vnr || switch_module(cfg_.av_switch).gradients || cfg_.av_reconstruct || cfg_.ac_type == ACType::Sphenix;
   const bool corrected = cfg_.gradient != GradientType::Kernel;
-  stats_.halo_retries = 0;
-  stats_.density_candidates = 0;
-  const double width = dom_.min_width();
+  f_.stats_.halo_retries = 0;
+  f_.stats_.density_candidates = 0;
+  const double width = f_.dom_.min_width();
   for (;;) {
     // Ghost depth must fit the narrowest decomposed subdomain (or the box, for a single periodic rank).
     const double limit = width;
     PetscCheck(
-        halo_depth() <= limit * (1 + 1e-12), dom_.comm, PETSC_ERR_USER,
-        "the kernel support grew to %.4g; with the migration skin (-halo_skin %g of it) the halo is %.4g "
+        f_.halo_depth() <= limit * (1 + 1e-12), f_.dom_.comm, PETSC_ERR_USER,
+        "the kernel support grew to %.4g; with the migration f_.skin (-halo_skin %g of it) the halo is %.4g "
         "deep, more than the narrowest subdomain (%.4g) can hold: use fewer ranks, a smaller -halo_skin "
         "or bound the support with -sph_h_max",
-        r_cut_ / 1.1, cfg_.halo_skin, halo_depth(), limit);
-    n_raw_ = n_own_;
-    raw_x_.resize(static_cast<size_t>(D) * n_own_), raw_v_.resize(static_cast<size_t>(D) * n_own_);
-    raw_m_.resize(n_own_), raw_u_.resize(n_own_), raw_H_.resize(n_own_);
-    raw_extra_.resize(static_cast<size_t>(n_extra_) * n_own_);
-    PetscCall(build_frame(in));
+        f_.r_cut_ / 1.1, cfg_.halo_skin, f_.halo_depth(), limit);
+    f_.n_raw_ = f_.n_own_;
+    f_.raw_x_.resize(static_cast<size_t>(D) * f_.n_own_), f_.raw_v_.resize(static_cast<size_t>(D) * f_.n_own_);
+    f_.raw_m_.resize(f_.n_own_), f_.raw_u_.resize(f_.n_own_), f_.raw_H_.resize(f_.n_own_);
+    f_.raw_extra_.resize(static_cast<size_t>(f_.n_extra_) * f_.n_own_);
+    PetscCall(f_.build_frame(in));
     double need = 0, gneed;
     PetscCall(dispatch_kernel<D>(cfg_.kernel, [&](auto tag) {
       using K = typename decltype(tag)::type;
-      return this->template density_pass<K>(&need);
+      return density_.template density_pass<K>(&need);
     }));
-    PetscCallMPI(MPI_Allreduce(&need, &gneed, 1, MPI_DOUBLE, MPI_MAX, dom_.comm));
+    PetscCallMPI(MPI_Allreduce(&need, &gneed, 1, MPI_DOUBLE, MPI_MAX, f_.dom_.comm));
     if (gneed <= 0) break;
-    const double grown = std::min(std::max(gneed, 1.3 * r_cut_), limit / (1.0 + skin_fraction()));
+    const double grown = std::min(std::max(gneed, 1.3 * f_.r_cut_), limit / (1.0 + f_.skin_fraction()));
     // At the bound the loop cannot make progress: say why instead of retrying to the count.
     PetscCheck(
-        grown > r_cut_ * (1 + 1e-12), dom_.comm, PETSC_ERR_USER,
+        grown > f_.r_cut_ * (1 + 1e-12), f_.dom_.comm, PETSC_ERR_USER,
         "a kernel support outgrew %.4g, the most the narrowest subdomain (%.4g wide; the periodic box on "
         "one rank) can hold: raise -scene_resolution, lower -sph_eta, use fewer ranks or bound it with "
         "-sph_h_max",
-        r_cut_, limit);
-    r_cut_ = grown;
-    ++stats_.halo_retries;
-    PetscCheck(stats_.halo_retries < 20, dom_.comm, PETSC_ERR_CONV_FAILED,
+        f_.r_cut_, limit);
+    f_.r_cut_ = grown;
+    ++f_.stats_.halo_retries;
+    PetscCheck(f_.stats_.halo_retries < 20, f_.dom_.comm, PETSC_ERR_CONV_FAILED,
                "smoothing lengths did not converge within the halo after 20 enlargements");
   }
 
-  equation_of_state();
+  density_.equation_of_state();
   const bool disph = cfg_.formulation == Formulation::DISPH;
   const double gk = kernel_info(cfg_.kernel).gamma_K[D - 1];
-  PetscCall(exchange_derived());
-  if (need_gradients_ || corrected) {
+  PetscCall(f_.exchange_derived());
+  if (f_.need_gradients_ || corrected) {
     dispatch_kernel<D>(cfg_.kernel, [&](auto tag) {
       using K = typename decltype(tag)::type;
-      this->template gradient_pass<K>();
+      gradient_.template gradient_pass<K>();
     });
-    if (vnr) fQ_.assign(n_raw_, 0.0);
+    if (vnr) f_.fQ_.assign(f_.n_raw_, 0.0);
     if (cfg_.av_reconstruct)
-      for (auto &f : fGs_) f.assign(n_raw_, 0.0);
-    if (need_gradients_)
-      for (int i = 0; i < n_own_; ++i) finish_gradients(frame_of_[i], out, i);
-    if (vnr) PetscCall(send_to_ghosts(&fQ_, 1, [](int, int) { return 1.0; }));
+      for (auto &f : f_.fGs_) f.assign(f_.n_raw_, 0.0);
+    if (f_.need_gradients_)
+      for (int i = 0; i < f_.n_own_; ++i) gradient_.finish_gradients(f_.frame_of_[i], out, i);
+    if (vnr) PetscCall(f_.send_to_ghosts(&f_.fQ_, 1, [](int, int) { return 1.0; }));
     if (cfg_.av_reconstruct) { // a mirror image's gradient is S G S: component (a, b) flips with s_a s_b
       int ca[D * (D + 1) / 2], cb[D * (D + 1) / 2], n = 0;
       for (int a = 0; a < D; ++a)
         for (int b = a; b < D; ++b) ca[n] = a, cb[n] = b, ++n;
-      PetscCall(send_to_ghosts(fGs_, n, [&](int c, int axes) {
+      PetscCall(f_.send_to_ghosts(f_.fGs_, n, [&](int c, int axes) {
         return ((axes >> ca[c] & 1) ^ (axes >> cb[c] & 1)) ? -1.0 : 1.0;
       }));
     }
     // Both particles' compression axes enter every pair (ghosts included), with or without the
     // torque correction.
-    if (cfg_.av_switch == AVSwitch::Compression && cfg_.av_directional) PetscCall(exchange_normals());
-    if (corrected) PetscCall(finish_correction());
+    if (cfg_.av_switch == AVSwitch::Compression && cfg_.av_directional) PetscCall(f_.exchange_normals());
+    if (corrected) PetscCall(gradient_.finish_correction());
   }
   dispatch_kernel<D>(cfg_.kernel, [&](auto tag) {
     using K = typename decltype(tag)::type;
-    this->template force_pass<K>();
+    force_.template force_pass<K>();
   });
 
   // Results in owned order; time step and statistics.
   // Time-step bounds (METHODS §4.8): signal-velocity CFL, energy (u may fall by at most a fraction
   // C_u per step, essential for DISPH) and force C_a sqrt(h / |a|).
   double dt_local = kInf, dt_u = kInf, dt_a = kInf, ngb[3] = {0, kInf, 0}, hmax = 0;
-  for (int &w : stats_.dt_argmin) w = -1;
-  for (int i = 0; i < n_own_; ++i) {
-    const int k = frame_of_[i];
-    for (int a = 0; a < D; ++a) out.accel[D * i + a] = facc_[a][k];
-    if (cfg_.isothermal) fdudt_[k] = 0.0;
-    out.dudt[i] = fdudt_[k];
-    in.H[i] = fH_[k];
-    if (out.rho) out.rho[i] = frho_[k];
-    if (out.P) out.P[i] = fP_[k];
-    if (out.c) out.c[i] = fc_[k];
-    if (out.gradh) out.gradh[i] = fgradh_[k];
-    if (out.div_v) out.div_v[i] = fdiv_[k];
-    if (out.curl_v) out.curl_v[i] = fcurl_[k];
-    if (out.v_signal) out.v_signal[i] = fvsig_[k];
-    if (out.balsara) out.balsara[i] = fbalsara_[k];
-    if (out.neighbours) out.neighbours[i] = fngb_[k];
-    if (out.energy_density && disph) out.energy_density[i] = fq_[k];
-    if (fvsig_[k] > 0) {
-      const double d = 2.0 * cfg_.cfl * fH_[k] / fvsig_[k];
-      if (d < dt_local) dt_local = d, stats_.dt_argmin[0] = i;
+  for (int &w : f_.stats_.dt_argmin) w = -1;
+  for (int i = 0; i < f_.n_own_; ++i) {
+    const int k = f_.frame_of_[i];
+    for (int a = 0; a < D; ++a) out.accel[D * i + a] = f_.facc_[a][k];
+    if (cfg_.isothermal) f_.fdudt_[k] = 0.0;
+    out.dudt[i] = f_.fdudt_[k];
+    in.H[i] = f_.fH_[k];
+    if (out.rho) out.rho[i] = f_.frho_[k];
+    if (out.P) out.P[i] = f_.fP_[k];
+    if (out.c) out.c[i] = f_.fc_[k];
+    if (out.gradh) out.gradh[i] = f_.fgradh_[k];
+    if (out.div_v) out.div_v[i] = f_.fdiv_[k];
+    if (out.curl_v) out.curl_v[i] = f_.fcurl_[k];
+    if (out.v_signal) out.v_signal[i] = f_.fvsig_[k];
+    if (out.balsara) out.balsara[i] = f_.fbalsara_[k];
+    if (out.neighbours) out.neighbours[i] = f_.fngb_[k];
+    if (out.energy_density && disph) out.energy_density[i] = f_.fq_[k];
+    if (f_.fvsig_[k] > 0) {
+      const double d = 2.0 * cfg_.cfl * f_.fH_[k] / f_.fvsig_[k];
+      if (d < dt_local) dt_local = d, f_.stats_.dt_argmin[0] = i;
     }
-    if (cfg_.cfl_energy > 0 && fdudt_[k] < 0) {
-      const double d = cfg_.cfl_energy * fu_[k] / -fdudt_[k];
-      if (d < dt_u) dt_u = d, stats_.dt_argmin[1] = i;
+    if (cfg_.cfl_energy > 0 && f_.fdudt_[k] < 0) {
+      const double d = cfg_.cfl_energy * f_.fu_[k] / -f_.fdudt_[k];
+      if (d < dt_u) dt_u = d, f_.stats_.dt_argmin[1] = i;
     }
     if (cfg_.cfl_force > 0) {
       double a2 = 0;
-      for (int a = 0; a < D; ++a) a2 += facc_[a][k] * facc_[a][k];
+      for (int a = 0; a < D; ++a) a2 += f_.facc_[a][k] * f_.facc_[a][k];
       if (a2 > 0) {
-        const double d = cfg_.cfl_force * std::sqrt(fH_[k] / gk / std::sqrt(a2));
-        if (d < dt_a) dt_a = d, stats_.dt_argmin[2] = i;
+        const double d = cfg_.cfl_force * std::sqrt(f_.fH_[k] / gk / std::sqrt(a2));
+        if (d < dt_a) dt_a = d, f_.stats_.dt_argmin[2] = i;
       }
     }
-    ngb[0] += fngb_[k];
-    ngb[1] = std::min(ngb[1], fngb_[k]);
-    ngb[2] = std::max(ngb[2], fngb_[k]);
-    hmax = std::max(hmax, fH_[k]);
+    ngb[0] += f_.fngb_[k];
+    ngb[1] = std::min(ngb[1], f_.fngb_[k]);
+    ngb[2] = std::max(ngb[2], f_.fngb_[k]);
+    hmax = std::max(hmax, f_.fH_[k]);
   }
   double red_min[5] = {dt_local, ngb[1], -ngb[2], dt_u, dt_a}, gmin[5];
-  double red_sum[2] = {ngb[0], static_cast<double>(n_own_)}, gsum[2];
-  PetscCallMPI(MPI_Allreduce(red_min, gmin, 5, MPI_DOUBLE, MPI_MIN, dom_.comm));
-  PetscCallMPI(MPI_Allreduce(red_sum, gsum, 2, MPI_DOUBLE, MPI_SUM, dom_.comm));
-  PetscCallMPI(MPI_Allreduce(&hmax, &stats_.H_max, 1, MPI_DOUBLE, MPI_MAX, dom_.comm));
-  stats_.dt_local_min[0] = dt_local, stats_.dt_local_min[1] = dt_u, stats_.dt_local_min[2] = dt_a;
-  stats_.dt_cfl = gmin[0];
-  stats_.dt_energy = gmin[3];
-  stats_.dt_force = gmin[4];
-  stats_.neighbours_min = gmin[1];
-  stats_.neighbours_max = -gmin[2];
-  stats_.neighbours_mean = gsum[1] > 0 ? gsum[0] / gsum[1] : 0;
-  stats_.r_cut = r_cut_;
-  stats_.bytes_halo = halo_.bytes_sent();
+  double red_sum[2] = {ngb[0], static_cast<double>(f_.n_own_)}, gsum[2];
+  PetscCallMPI(MPI_Allreduce(red_min, gmin, 5, MPI_DOUBLE, MPI_MIN, f_.dom_.comm));
+  PetscCallMPI(MPI_Allreduce(red_sum, gsum, 2, MPI_DOUBLE, MPI_SUM, f_.dom_.comm));
+  PetscCallMPI(MPI_Allreduce(&hmax, &f_.stats_.H_max, 1, MPI_DOUBLE, MPI_MAX, f_.dom_.comm));
+  f_.stats_.dt_local_min[0] = dt_local, f_.stats_.dt_local_min[1] = dt_u, f_.stats_.dt_local_min[2] = dt_a;
+  f_.stats_.dt_cfl = gmin[0];
+  f_.stats_.dt_energy = gmin[3];
+  f_.stats_.dt_force = gmin[4];
+  f_.stats_.neighbours_min = gmin[1];
+  f_.stats_.neighbours_max = -gmin[2];
+  f_.stats_.neighbours_mean = gsum[1] > 0 ? gsum[0] / gsum[1] : 0;
+  f_.stats_.r_cut = f_.r_cut_;
+  f_.stats_.bytes_halo = f_.halo_.bytes_sent();
   // Next evaluation's halo: 10% above the largest support radius (it is enlarged on demand).
-  r_cut_ = 1.1 * stats_.H_max;
+  f_.r_cut_ = 1.1 * f_.stats_.H_max;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -1783,55 +1781,55 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
 
 template <int D> PetscErrorCode Hydro<D>::ii_to_frame(const double *owned, std::vector<double> &frame) {
   PetscFunctionBeginUser;
-  frame.resize(n_raw_);
-  for (int i = 0; i < n_own_; ++i) frame[frame_of_[i]] = owned[i];
-  PetscCall(halo_.exchange(1, [&](int i, const double *, double *out) { out[0] = owned[i]; }, recv_));
-  const int ng = halo_.n_ghost();
-  for (int g = 0; g < ng; ++g) frame[frame_of_[n_own_ + g]] = recv_[g];
+  frame.resize(f_.n_raw_);
+  for (int i = 0; i < f_.n_own_; ++i) frame[f_.frame_of_[i]] = owned[i];
+  PetscCall(f_.halo_.exchange(1, [&](int i, const double *, double *out) { out[0] = owned[i]; }, f_.recv_));
+  const int ng = f_.halo_.n_ghost();
+  for (int g = 0; g < ng; ++g) frame[f_.frame_of_[f_.n_own_ + g]] = f_.recv_[g];
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 template <int D> PetscErrorCode Hydro<D>::ii_setup(const HydroState &in) {
   PetscFunctionBeginUser;
-  PetscCall(load_owned(in)); // level 1 positions x0 + dt V: their own overhang
-  PetscCall(build_frame(in));
-  PetscCheck(mirror_source_.empty(), dom_.comm, PETSC_ERR_SUP,
+  PetscCall(f_.load_owned(in)); // level 1 positions x0 + dt V: their own overhang
+  PetscCall(f_.build_frame(in));
+  PetscCheck(f_.mirror_source_.empty(), f_.dom_.comm, PETSC_ERR_SUP,
              "-velocity_separation ii: reflecting (mirror) walls are not supported");
   // Pairs within Hbar_ij from the half-stencil lists at radius max(H_i, H_j) (>= Hbar_ij).
-  lists_at_support();
-  lists_final_ = false; // the next evaluation builds its own
+  f_.lists_at_support();
+  f_.lists_final_ = false; // the next evaluation builds its own
   ii_i_.clear(), ii_j_.clear(), ii_a_.clear();
-  ii_w0_.resize(n_raw_);
-  std::vector<double> rt(n_raw_, 0.0);
+  ii_w0_.resize(f_.n_raw_);
+  std::vector<double> rt(f_.n_raw_, 0.0);
   dispatch_kernel<D>(cfg_.kernel, [&](auto tag) {
     using K = typename decltype(tag)::type;
-    for (int k = 0; k < n_raw_; ++k) ii_w0_[k] = K::C / ipow<D>(fH_[k]) * K::w(0.0);
-    for (int i = 0; i < n_raw_; ++i)
-      for (int l = nbr_start_[i]; l < nbr_start_[i + 1]; ++l) {
-        const int j = nbr_list_[l];
+    for (int k = 0; k < f_.n_raw_; ++k) ii_w0_[k] = K::C / ipow<D>(f_.fH_[k]) * K::w(0.0);
+    for (int i = 0; i < f_.n_raw_; ++i)
+      for (int l = f_.nbr_start_[i]; l < f_.nbr_start_[i + 1]; ++l) {
+        const int j = f_.nbr_list_[l];
         double r2 = 0;
-        for (int a = 0; a < D; ++a) r2 += (fx_[a][i] - fx_[a][j]) * (fx_[a][i] - fx_[a][j]);
-        const double Hb = 0.5 * (fH_[i] + fH_[j]);
+        for (int a = 0; a < D; ++a) r2 += (f_.fx_[a][i] - f_.fx_[a][j]) * (f_.fx_[a][i] - f_.fx_[a][j]);
+        const double Hb = 0.5 * (f_.fH_[i] + f_.fH_[j]);
         if (!(r2 < Hb * Hb)) continue;
         const double A = K::C / ipow<D>(Hb) * K::w(std::sqrt(r2) / Hb);
         ii_i_.push_back(i), ii_j_.push_back(j), ii_a_.push_back(A);
-        rt[i] += fm_[j] * A, rt[j] += fm_[i] * A;
+        rt[i] += f_.fm_[j] * A, rt[j] += f_.fm_[i] * A;
       }
   });
-  std::vector<double> own(n_own_);
-  for (int i = 0; i < n_own_; ++i) {
-    const int k = frame_of_[i];
-    own[i] = rt[k] + fm_[k] * ii_w0_[k];
+  std::vector<double> own(f_.n_own_);
+  for (int i = 0; i < f_.n_own_; ++i) {
+    const int k = f_.frame_of_[i];
+    own[i] = rt[k] + f_.fm_[k] * ii_w0_[k];
   }
   PetscCall(ii_to_frame(own.data(), ii_rt_));
-  ii_w_.resize(n_own_);
-  for (int i = 0; i < n_own_; ++i) ii_w_[i] = raw_m_[i] / own[i];
-  for (int i = 0; i < n_own_; ++i) own[i] = ii_w_[i] / (own[i] * own[i]);
+  ii_w_.resize(f_.n_own_);
+  for (int i = 0; i < f_.n_own_; ++i) ii_w_[i] = f_.raw_m_[i] / own[i];
+  for (int i = 0; i < f_.n_own_; ++i) own[i] = ii_w_[i] / (own[i] * own[i]);
   PetscCall(ii_to_frame(own.data(), ii_g_));
-  long long n = n_own_, offset = 0;
-  PetscCallMPI(MPI_Exscan(&n, &offset, 1, MPI_LONG_LONG, MPI_SUM, dom_.comm));
-  if (dom_.rank == 0) offset = 0;
-  for (int i = 0; i < n_own_; ++i) own[i] = static_cast<double>(offset + i);
+  long long n = f_.n_own_, offset = 0;
+  PetscCallMPI(MPI_Exscan(&n, &offset, 1, MPI_LONG_LONG, MPI_SUM, f_.dom_.comm));
+  if (f_.dom_.rank == 0) offset = 0;
+  for (int i = 0; i < f_.n_own_; ++i) own[i] = static_cast<double>(offset + i);
   PetscCall(ii_to_frame(own.data(), ii_gid_));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -1839,35 +1837,35 @@ template <int D> PetscErrorCode Hydro<D>::ii_setup(const HydroState &in) {
 template <int D> PetscErrorCode Hydro<D>::ii_S(const double *v, double *y) {
   PetscFunctionBeginUser;
   PetscCall(ii_to_frame(v, ii_fa_));
-  ii_fb_.assign(n_raw_, 0.0);
+  ii_fb_.assign(f_.n_raw_, 0.0);
   const size_t np = ii_a_.size();
   for (size_t p = 0; p < np; ++p) {
     const int i = ii_i_[p], j = ii_j_[p];
-    ii_fb_[i] += fm_[j] * ii_a_[p] * ii_fa_[j];
-    ii_fb_[j] += fm_[i] * ii_a_[p] * ii_fa_[i];
+    ii_fb_[i] += f_.fm_[j] * ii_a_[p] * ii_fa_[j];
+    ii_fb_[j] += f_.fm_[i] * ii_a_[p] * ii_fa_[i];
   }
-  for (int i = 0; i < n_own_; ++i) {
-    const int k = frame_of_[i];
-    y[i] = (ii_fb_[k] + fm_[k] * ii_w0_[k] * ii_fa_[k]) / ii_rt_[k];
+  for (int i = 0; i < f_.n_own_; ++i) {
+    const int k = f_.frame_of_[i];
+    y[i] = (ii_fb_[k] + f_.fm_[k] * ii_w0_[k] * ii_fa_[k]) / ii_rt_[k];
   }
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 template <int D> PetscErrorCode Hydro<D>::ii_ST(const double *z, double *y) {
   PetscFunctionBeginUser;
-  ii_tmp_.resize(n_own_);
-  for (int i = 0; i < n_own_; ++i) ii_tmp_[i] = z[i] / ii_rt_[frame_of_[i]];
+  ii_tmp_.resize(f_.n_own_);
+  for (int i = 0; i < f_.n_own_; ++i) ii_tmp_[i] = z[i] / ii_rt_[f_.frame_of_[i]];
   PetscCall(ii_to_frame(ii_tmp_.data(), ii_fa_)); // t = z / rho~
-  ii_fb_.assign(n_raw_, 0.0);
+  ii_fb_.assign(f_.n_raw_, 0.0);
   const size_t np = ii_a_.size();
   for (size_t p = 0; p < np; ++p) {
     const int i = ii_i_[p], j = ii_j_[p];
     ii_fb_[i] += ii_a_[p] * ii_fa_[j];
     ii_fb_[j] += ii_a_[p] * ii_fa_[i];
   }
-  for (int i = 0; i < n_own_; ++i) {
-    const int k = frame_of_[i];
-    y[i] = fm_[k] * (ii_fb_[k] + ii_w0_[k] * ii_fa_[k]);
+  for (int i = 0; i < f_.n_own_; ++i) {
+    const int k = f_.frame_of_[i];
+    y[i] = f_.fm_[k] * (ii_fb_[k] + ii_w0_[k] * ii_fa_[k]);
   }
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -1875,53 +1873,53 @@ template <int D> PetscErrorCode Hydro<D>::ii_ST(const double *z, double *y) {
 template <int D> PetscErrorCode Hydro<D>::ii_normal(const double *v, double *y, double lambda, const double *lam) {
   PetscFunctionBeginUser;
   std::vector<double> &s = ii_s_; // a member: this runs in every Krylov iteration
-  s.resize(n_own_);
+  s.resize(f_.n_own_);
   PetscCall(ii_S(v, s.data()));
-  for (int i = 0; i < n_own_; ++i) s[i] *= ii_w_[i];
+  for (int i = 0; i < f_.n_own_; ++i) s[i] *= ii_w_[i];
   PetscCall(ii_ST(s.data(), y));
   if (lam)
-    for (int i = 0; i < n_own_; ++i) y[i] += lam[i] * ii_w_[i] * v[i];
+    for (int i = 0; i < f_.n_own_; ++i) y[i] += lam[i] * ii_w_[i] * v[i];
   else
-    for (int i = 0; i < n_own_; ++i) y[i] += lambda * ii_w_[i] * v[i];
+    for (int i = 0; i < f_.n_own_; ++i) y[i] += lambda * ii_w_[i] * v[i];
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 template <int D> void Hydro<D>::ii_normal_diagonal(double lambda, double *d, const double *lam) const {
-  std::vector<double> acc(n_raw_, 0.0);
+  std::vector<double> acc(f_.n_raw_, 0.0);
   const size_t np = ii_a_.size();
   for (size_t p = 0; p < np; ++p) { // sum_k S_ki^2 w_k = m_i^2 sum_k A_ik^2 w_k / rho~_k^2
     const int i = ii_i_[p], j = ii_j_[p];
     const double a2 = ii_a_[p] * ii_a_[p];
     acc[i] += a2 * ii_g_[j], acc[j] += a2 * ii_g_[i];
   }
-  for (int i = 0; i < n_own_; ++i) {
-    const int k = frame_of_[i];
-    d[i] = fm_[k] * fm_[k] * (acc[k] + ii_w0_[k] * ii_w0_[k] * ii_g_[k]) + (lam ? lam[i] : lambda) * ii_w_[i];
+  for (int i = 0; i < f_.n_own_; ++i) {
+    const int k = f_.frame_of_[i];
+    d[i] = f_.fm_[k] * f_.fm_[k] * (acc[k] + ii_w0_[k] * ii_w0_[k] * ii_g_[k]) + (lam ? lam[i] : lambda) * ii_w_[i];
   }
 }
 
 template <int D>
 PetscErrorCode Hydro<D>::ii_assemble(MPI_Comm comm, Mat *S, int dof, double shift, const double *shifts) const {
   PetscFunctionBeginUser;
-  std::vector<PetscInt> dnz(n_own_, 1), onz(n_own_, 0);
-  long long n = n_own_, offset = 0;
+  std::vector<PetscInt> dnz(f_.n_own_, 1), onz(f_.n_own_, 0);
+  long long n = f_.n_own_, offset = 0;
   PetscCallMPI(MPI_Exscan(&n, &offset, 1, MPI_LONG_LONG, MPI_SUM, comm));
-  if (dom_.rank == 0) offset = 0;
+  if (f_.dom_.rank == 0) offset = 0;
   auto local = [&](int k) {
     const long long g = static_cast<long long>(ii_gid_[k]);
-    return g >= offset && g < offset + n_own_;
+    return g >= offset && g < offset + f_.n_own_;
   };
   const size_t np = ii_a_.size();
   for (size_t p = 0; p < np; ++p) {
     const int i = ii_i_[p], j = ii_j_[p];
-    if (ii_owned(i)) ++(local(j) ? dnz : onz)[raw_of_[i]];
-    if (ii_owned(j)) ++(local(i) ? dnz : onz)[raw_of_[j]];
+    if (ii_owned(i)) ++(local(j) ? dnz : onz)[f_.raw_of_[i]];
+    if (ii_owned(j)) ++(local(i) ? dnz : onz)[f_.raw_of_[j]];
   }
-  std::vector<PetscInt> dn(static_cast<size_t>(dof) * n_own_), on(static_cast<size_t>(dof) * n_own_);
-  for (int i = 0; i < n_own_; ++i)
+  std::vector<PetscInt> dn(static_cast<size_t>(dof) * f_.n_own_), on(static_cast<size_t>(dof) * f_.n_own_);
+  for (int i = 0; i < f_.n_own_; ++i)
     for (int a = 0; a < dof; ++a)
-      dn[dof * i + a] = std::min<PetscInt>(dnz[i], n_own_), on[dof * i + a] = onz[i];
-  const PetscInt nl = static_cast<PetscInt>(dof) * n_own_;
+      dn[dof * i + a] = std::min<PetscInt>(dnz[i], f_.n_own_), on[dof * i + a] = onz[i];
+  const PetscInt nl = static_cast<PetscInt>(dof) * f_.n_own_;
   PetscCall(MatCreateAIJ(comm, nl, nl, PETSC_DETERMINE, PETSC_DETERMINE, 0, dn.data(), 0, on.data(), S));
   PetscCall(MatSetOption(*S, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_FALSE));
   auto add = [&](long long gi, long long gj, double val) -> PetscErrorCode {
@@ -1932,15 +1930,15 @@ PetscErrorCode Hydro<D>::ii_assemble(MPI_Comm comm, Mat *S, int dof, double shif
     }
     PetscFunctionReturn(PETSC_SUCCESS);
   };
-  for (int i = 0; i < n_own_; ++i) {
-    const int k = frame_of_[i];
-    PetscCall(add(offset + i, offset + i, fm_[k] * ii_w0_[k] / ii_rt_[k] + (shifts ? shifts[i] : shift)));
+  for (int i = 0; i < f_.n_own_; ++i) {
+    const int k = f_.frame_of_[i];
+    PetscCall(add(offset + i, offset + i, f_.fm_[k] * ii_w0_[k] / ii_rt_[k] + (shifts ? shifts[i] : shift)));
   }
   for (size_t p = 0; p < np; ++p) {
     const int i = ii_i_[p], j = ii_j_[p];
     const long long gi = static_cast<long long>(ii_gid_[i]), gj = static_cast<long long>(ii_gid_[j]);
-    if (ii_owned(i)) PetscCall(add(gi, gj, fm_[j] * ii_a_[p] / ii_rt_[i]));
-    if (ii_owned(j)) PetscCall(add(gj, gi, fm_[i] * ii_a_[p] / ii_rt_[j]));
+    if (ii_owned(i)) PetscCall(add(gi, gj, f_.fm_[j] * ii_a_[p] / ii_rt_[i]));
+    if (ii_owned(j)) PetscCall(add(gj, gi, f_.fm_[i] * ii_a_[p] / ii_rt_[j]));
   }
   PetscCall(MatAssemblyBegin(*S, MAT_FINAL_ASSEMBLY));
   PetscCall(MatAssemblyEnd(*S, MAT_FINAL_ASSEMBLY));
