@@ -8,6 +8,7 @@
 
 #include "sph/kernel.hpp"
 #include "sph/simd.hpp"
+#include "sph/conduction_module.hpp"
 #include "sph/gravity_module.hpp"
 #include "sph/switch_module.hpp"
 
@@ -15,7 +16,6 @@ namespace sph {
 
 enum class Formulation { SSPH, DISPH };
 enum class AVType { None, Monaghan97, MonaghanGingold, VNR };
-enum class ACType { None, Price08, Sphenix };
 // Kernel gradient of the pressure force: the kernel's own, or linearly corrected by the inverse of the
 // per-particle moment matrix (METHODS §3, -sph_gradient corrected), optionally projected on x_ij.
 enum class GradientType { Kernel, Corrected, CorrectedCentral };

@@ -68,9 +68,10 @@ template <int D> PetscErrorCode RunOutput<D>::write_output(Output kind) {
     }
   }
   const SwitchModule &sw = switch_module(cfg_.av_switch);
-  std::vector<std::pair<const char *, const char *>> module_out = {{field::alpha, "ViscosityParameters"},
-                                                                   {field::alpha_diff, "DiffusionParameters"},
-                                                                   {field::energy_density, "EnergyDensity"}};
+  std::vector<std::pair<const char *, const char *>> module_out = {{field::alpha, "ViscosityParameters"}};
+  for (const SwitchModule::Field &f : conduction_module(cfg_.ac_type).fields)
+    if (f.snapshot) module_out.push_back({f.name, f.snapshot});
+  module_out.push_back({field::energy_density, "EnergyDensity"});
   for (const SwitchModule::Field &f : sw.fields)
     if (f.snapshot) module_out.push_back({f.name, f.snapshot});
   for (const auto &nf : module_out)
@@ -236,8 +237,10 @@ void RunOutput<D>::restart_fields(const std::vector<std::vector<double>> &saved,
     for (const char *f : {field::curl_v, field::sound_speed}) restart_names.push_back(f);
   for (const SwitchModule::Field &f : sw.fields) // the switch's state, then alpha and the other modules'
     if (f.restart) restart_names.push_back(f.name);
-  for (const char *f : {field::alpha, field::alpha_diff, field::ii_velocity})
-    if (r_.parts.has(f)) restart_names.push_back(f);
+  if (r_.parts.has(field::alpha)) restart_names.push_back(field::alpha);
+  for (const SwitchModule::Field &f : conduction_module(cfg_.ac_type).fields)
+    if (f.restart) restart_names.push_back(f.name);
+  if (r_.parts.has(field::ii_velocity)) restart_names.push_back(field::ii_velocity);
   if (cfg_.output_single)
     for (const char *f : {field::coordinates, field::velocity, field::mass, field::u})
       restart_names.push_back(f);

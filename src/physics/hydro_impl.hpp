@@ -1438,7 +1438,7 @@ void GradientPass<D>::gradient_pass() {
     g[HydroFrame<D>::kGVs] = f_.fc_[k];
   }
   // the sums each module needs: the Laplacian of u for SPHENIX conduction, the CD terms for that switch
-  const int mode = (cfg_.ac_type == ACType::Sphenix ? 1 : 0) | (cd ? 2 : 0);
+  const int mode = (conduction_module(cfg_.ac_type).gradients ? 1 : 0) | (cd ? 2 : 0);
   for (int i = 0; i < f_.n_raw_; ++i) {
     const int n = f_.nbr_start_[i + 1] - f_.nbr_start_[i];
     if (!n) continue;
@@ -1642,7 +1642,7 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
   PetscCall(f_.load_owned(in));
   const bool vnr = cfg_.av_type == AVType::VNR;
   f_.need_gradients_ =
-      vnr || switch_module(cfg_.av_switch).gradients || cfg_.av_reconstruct || cfg_.ac_type == ACType::Sphenix;
+      vnr || switch_module(cfg_.av_switch).gradients || cfg_.av_reconstruct || conduction_module(cfg_.ac_type).gradients;
   const bool corrected = cfg_.gradient != GradientType::Kernel;
   f_.stats_.halo_retries = 0;
   f_.stats_.density_candidates = 0;

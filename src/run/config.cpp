@@ -15,9 +15,8 @@ const char *formulation_name(Formulation f) { return f == Formulation::SSPH ? "s
 const char *av_type_name(AVType t) {
   return t == AVType::None ? "none" : t == AVType::Monaghan97 ? "monaghan97" : t == AVType::VNR ? "vnr" : "mg";
 }
-static const std::vector<std::string> kConductionNames = {"none", "price08", "sphenix"};
 const char *av_switch_name(AVSwitch s) { return switch_module(s).name; }
-const char *ac_type_name(ACType t) { return kConductionNames[static_cast<int>(t)].c_str(); }
+const char *ac_type_name(ACType t) { return conduction_module(t).name; }
 const char *gradient_name(GradientType g) {
   return g == GradientType::Kernel ? "kernel" : g == GradientType::Corrected ? "corrected" : "corrected_central";
 }
@@ -560,9 +559,11 @@ PetscErrorCode read_viscosity(Config &c, MPI_Comm comm) {
                         "Compression switch: compression Mach number to turn off", "", c.mach_off, &c.mach_off));
   {
     int ci = static_cast<int>(c.ac_type);
-    PetscCall(choice_option(PetscOptionsObject, comm, "-ac_type", "Artificial conduction", kConductionNames, &ci));
+    std::string help = "Artificial conduction";
+    for (const ConductionModule *m : conduction_registry()) help += std::string("; ") + m->name + ": " + m->help;
+    PetscCall(choice_option(PetscOptionsObject, comm, "-ac_type", help.c_str(), conduction_names(), &ci));
     c.ac_type = static_cast<ACType>(ci);
-    if (c.ac_type == ACType::Sphenix) c.ac_alpha = 0.0;
+    if (const auto set = conduction_module(c.ac_type).defaults) set(c);
   }
   PetscCall(finite_real(PetscOptionsObject, comm, "-ac_alpha",
                         "Conduction alpha_u (price08) or initial alpha_D (sphenix)", "", c.ac_alpha,

@@ -233,7 +233,7 @@ template <int D> PetscErrorCode Simulation<D>::run() {
   bool adaptive = false;
   PetscCall(r_.stepper->adaptive(&adaptive));
   // Switches updated once per step change the state outside an integrator's knowledge.
-  const bool switch_updates = switch_module(cfg_.av_switch).update || cfg_.ac_type == ACType::Sphenix;
+  const bool switch_updates = switch_module(cfg_.av_switch).update || conduction_module(cfg_.ac_type).update;
   install_stop_signals();
   while (r_.t < r_.t_end - eps && (cfg_.max_steps < 0 || r_.step < cfg_.max_steps)) {
     const double step_start = MPI_Wtime();

@@ -135,7 +135,7 @@ template <int D> PetscErrorCode RhsDriver<D>::evaluate(Vec U, Vec F, double t, i
   out.v_signal = vsig, out.balsara = bal, out.neighbours = ngb;
   // Module fields: state blocks of the Vec and per-particle outputs in the swarm.
   const int ia = alpha_is_state(cfg_.av_switch) ? 0 : -1;
-  const int iad = cfg_.ac_type == ACType::Sphenix ? (ia + 1) : -1;
+  const int iad = conduction_module(cfg_.ac_type).alpha_state ? (ia + 1) : -1;
   if (ia >= 0) in.alpha = u + r_.block(ia);
   if (iad >= 0) in.alpha_diff = u + r_.block(iad);
   std::vector<std::pair<const char *, double *>> mods;
@@ -226,11 +226,13 @@ template <int D> PetscErrorCode RhsDriver<D>::evaluate(Vec U, Vec F, double t, i
 }
 
 /// Once per step: the switch's own update (Cullen-Dehnen, SPHENIX, compression: switch_module) and
-/// the SPHENIX conduction coefficient, from the last evaluation's indicators (METHODS §4.5-4.7, §4.9).
+/// the conduction's (SPHENIX's alpha_D: conduction_module), from the last evaluation's indicators
+/// (METHODS §4.5-4.7, §4.9).
 template <int D> PetscErrorCode RhsDriver<D>::update_switches(double dt) {
   PetscFunctionBeginUser;
   const SwitchModule &sw = switch_module(cfg_.av_switch);
-  if ((!sw.update && cfg_.ac_type != ACType::Sphenix) || dt <= 0) PetscFunctionReturn(PETSC_SUCCESS);
+  const ConductionModule &cm = conduction_module(cfg_.ac_type);
+  if ((!sw.update && !cm.update) || dt <= 0) PetscFunctionReturn(PETSC_SUCCESS);
   double *u, *H, *c, *div, *curl, *vsig, *fx;
   PetscCall(VecGetArray(r_.U, &u));
   PetscCall(r_.parts.get(field::H, &H));
@@ -246,15 +248,11 @@ template <int D> PetscErrorCode RhsDriver<D>::update_switches(double dt) {
     s.H = H, s.c = c, s.div = div, s.curl = curl, s.vsig = vsig, s.alpha = alpha, s.parts = &r_.parts;
     PetscCall(sw.update(s));
   }
-  if (cfg_.ac_type == ACType::Sphenix) {
-    double *lap, *amax;
-    double *aD = u + r_.block(alpha ? 1 : 0);
-    PetscCall(r_.parts.get(field::laplace_u, &lap));
-    PetscCall(r_.parts.get(field::alpha_max_ngb, &amax));
-    for (int i = 0; i < r_.n; ++i)
-      aD[i] = sphenix_conduction_update(aD[i], lap[i], u[2 * D * r_.n + i], vsig[i], H[i], dt, amax[i], cfg_);
-    PetscCall(r_.parts.restore(field::alpha_max_ngb, &amax));
-    PetscCall(r_.parts.restore(field::laplace_u, &lap));
+  if (cm.update) {
+    ConductionStep s;
+    s.n = r_.n, s.dt = dt, s.cfg = &cfg_, s.H = H, s.u = u + 2 * D * r_.n, s.vsig = vsig;
+    s.alpha_D = cm.alpha_state ? u + r_.block(alpha ? 1 : 0) : nullptr, s.parts = &r_.parts;
+    PetscCall(cm.update(s));
   }
   for (int i = 0; i < r_.n && alpha; ++i)
     if (fx[i] != 0.0) alpha[i] = cfg_.av_alpha_min;

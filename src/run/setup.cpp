@@ -78,10 +78,9 @@ template <int D> PetscErrorCode RunSetup<D>::register_fields() {
   }
   for (const SwitchModule::Field &f : sw.fields)
     extra.push_back({f.name, f.components > 0 ? f.components : D});
-  if (cfg_.ac_type == ACType::Sphenix) {
-    for (const char *f : {field::alpha_diff, field::laplace_u, field::alpha_max_ngb}) extra.push_back({f, 1});
-    r_.state_fields.push_back(field::alpha_diff);
-  }
+  const ConductionModule &cm = conduction_module(cfg_.ac_type);
+  for (const SwitchModule::Field &f : cm.fields) extra.push_back({f.name, f.components > 0 ? f.components : D});
+  if (cm.alpha_state) r_.state_fields.push_back(field::alpha_diff);
   if (cfg_.formulation == Formulation::DISPH) extra.push_back({field::energy_density, 1});
   if (cfg_.ii) extra.push_back({field::ii_velocity, D});
   PetscCall(r_.parts.create(comm_, D, extra));
