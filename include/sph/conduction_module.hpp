@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "sph/module_registry.hpp"
+
 #include "sph/switch_module.hpp"
 
 namespace sph {
@@ -57,6 +59,6 @@ inline const ConductionModule &conduction_module(ACType t) {
   return *conduction_registry()[static_cast<int>(t)];
 }
 /// The -ac_type names, in registry order.
-std::vector<std::string> conduction_names();
+inline std::vector<std::string> conduction_names() { return registry_names(conduction_registry()); }
 
 } // namespace sph

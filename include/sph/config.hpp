@@ -9,13 +9,13 @@
 #include "sph/kernel.hpp"
 #include "sph/simd.hpp"
 #include "sph/conduction_module.hpp"
+#include "sph/formulation_module.hpp"
 #include "sph/gravity_module.hpp"
 #include "sph/switch_module.hpp"
+#include "sph/viscosity_module.hpp"
 
 namespace sph {
 
-enum class Formulation { SSPH, DISPH };
-enum class AVType { None, Monaghan97, MonaghanGingold, VNR };
 // Kernel gradient of the pressure force: the kernel's own, or linearly corrected by the inverse of the
 // per-particle moment matrix (METHODS §3, -sph_gradient corrected), optionally projected on x_ij.
 enum class GradientType { Kernel, Corrected, CorrectedCentral };

@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "sph/module_registry.hpp"
+
 namespace sph {
 
 struct Config;
@@ -40,6 +42,6 @@ struct GravityModule {
 const std::vector<const GravityModule *> &gravity_registry();
 inline const GravityModule &gravity_module(Gravity g) { return *gravity_registry()[static_cast<int>(g)]; }
 /// The -gravity names, in registry order.
-std::vector<std::string> gravity_names();
+inline std::vector<std::string> gravity_names() { return registry_names(gravity_registry()); }
 
 } // namespace sph

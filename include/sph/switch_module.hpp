@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "sph/module_registry.hpp"
+
 namespace sph {
 
 struct Config;
@@ -67,6 +69,6 @@ inline const SwitchModule &switch_module(AVSwitch s) {
   return *switch_registry()[static_cast<int>(s)];
 }
 /// The -av_switch names, in registry order.
-std::vector<std::string> switch_names();
+inline std::vector<std::string> switch_names() { return registry_names(switch_registry()); }
 
 } // namespace sph

@@ -71,7 +71,8 @@ template <int D> PetscErrorCode RunOutput<D>::write_output(Output kind) {
   std::vector<std::pair<const char *, const char *>> module_out = {{field::alpha, "ViscosityParameters"}};
   for (const SwitchModule::Field &f : conduction_module(cfg_.ac_type).fields)
     if (f.snapshot) module_out.push_back({f.name, f.snapshot});
-  module_out.push_back({field::energy_density, "EnergyDensity"});
+  for (const SwitchModule::Field &f : formulation_module(cfg_.formulation).fields)
+    if (f.snapshot) module_out.push_back({f.name, f.snapshot});
   for (const SwitchModule::Field &f : sw.fields)
     if (f.snapshot) module_out.push_back({f.name, f.snapshot});
   for (const auto &nf : module_out)

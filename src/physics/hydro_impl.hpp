@@ -1642,7 +1642,8 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
   PetscCall(f_.load_owned(in));
   const bool vnr = cfg_.av_type == AVType::VNR;
   f_.need_gradients_ =
-      vnr || switch_module(cfg_.av_switch).gradients || cfg_.av_reconstruct || conduction_module(cfg_.ac_type).gradients;
+      viscosity_module(cfg_.av_type).gradients || switch_module(cfg_.av_switch).gradients || cfg_.av_reconstruct ||
+      conduction_module(cfg_.ac_type).gradients;
   const bool corrected = cfg_.gradient != GradientType::Kernel;
   f_.stats_.halo_retries = 0;
   f_.stats_.density_candidates = 0;

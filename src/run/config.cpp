@@ -11,10 +11,8 @@
 
 namespace sph {
 
-const char *formulation_name(Formulation f) { return f == Formulation::SSPH ? "ssph" : "disph"; }
-const char *av_type_name(AVType t) {
-  return t == AVType::None ? "none" : t == AVType::Monaghan97 ? "monaghan97" : t == AVType::VNR ? "vnr" : "mg";
-}
+const char *formulation_name(Formulation f) { return formulation_module(f).name; }
+const char *av_type_name(AVType t) { return viscosity_module(t).name; }
 const char *av_switch_name(AVSwitch s) { return switch_module(s).name; }
 const char *ac_type_name(ACType t) { return conduction_module(t).name; }
 const char *gradient_name(GradientType g) {
@@ -432,7 +430,9 @@ PetscErrorCode read_formulation(Config &c, MPI_Comm comm) {
   PetscOptionsBegin(comm, "", "SPH formulation and kernel", "sph");
   {
     int fi = static_cast<int>(c.formulation);
-    PetscCall(choice_option(PetscOptionsObject, comm, "-sph_formulation", "Formulation", {"ssph", "disph"}, &fi));
+    std::string help = "Formulation";
+    for (const FormulationModule *m : formulation_registry()) help += std::string("; ") + m->name + ": " + m->help;
+    PetscCall(choice_option(PetscOptionsObject, comm, "-sph_formulation", help.c_str(), formulation_names(), &fi));
     c.formulation = static_cast<Formulation>(fi);
     int nk;
     const KernelInfo *tab = kernel_table(&nk);
@@ -502,10 +502,11 @@ PetscErrorCode read_viscosity(Config &c, MPI_Comm comm) {
                         &c.av_alpha));
   {
     int ai = static_cast<int>(c.av_type);
-    PetscCall(choice_option(PetscOptionsObject, comm, "-av_type", "Artificial viscosity form",
-                            {"none", "monaghan97", "mg", "vnr"}, &ai));
+    std::string form_help = "Artificial viscosity form";
+    for (const ViscosityModule *m : viscosity_registry()) form_help += std::string("; ") + m->name + ": " + m->help;
+    PetscCall(choice_option(PetscOptionsObject, comm, "-av_type", form_help.c_str(), viscosity_names(), &ai));
     c.av_type = static_cast<AVType>(ai);
-    c.av_beta = c.av_type == AVType::MonaghanGingold ? 2.0 * c.av_alpha : c.av_type == AVType::VNR ? 2.0 : 3.0;
+    c.av_beta = viscosity_module(c.av_type).beta(c.av_alpha);
     int si = static_cast<int>(c.av_switch);
     std::string help = "Viscosity switch";
     for (const SwitchModule *m : switch_registry()) help += std::string("; ") + m->name + ": " + m->help;
@@ -595,7 +596,7 @@ PetscErrorCode read_viscosity(Config &c, MPI_Comm comm) {
   PetscCheck(!c.av_directional || (c.av_switch == AVSwitch::Compression && c.av_type == AVType::Monaghan97), comm,
              PETSC_ERR_USER, "-av_directional needs -av_switch compression with -av_type monaghan97");
   PetscCheck(!c.av_reconstruct ||
-                 ((c.av_type == AVType::Monaghan97 || c.av_type == AVType::MonaghanGingold) && !c.av_directional),
+                 (viscosity_module(c.av_type).pairwise && !c.av_directional),
              comm, PETSC_ERR_USER,
              "-av_reconstruct needs a pair viscosity: -av_type monaghan97 or mg, without -av_directional");
   PetscCheck(c.av_reconstruct_cap >= 1.0, comm, PETSC_ERR_USER, "-av_reconstruct_cap %g: must be >= 1",

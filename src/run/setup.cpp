@@ -81,7 +81,8 @@ template <int D> PetscErrorCode RunSetup<D>::register_fields() {
   const ConductionModule &cm = conduction_module(cfg_.ac_type);
   for (const SwitchModule::Field &f : cm.fields) extra.push_back({f.name, f.components > 0 ? f.components : D});
   if (cm.alpha_state) r_.state_fields.push_back(field::alpha_diff);
-  if (cfg_.formulation == Formulation::DISPH) extra.push_back({field::energy_density, 1});
+  for (const SwitchModule::Field &f : formulation_module(cfg_.formulation).fields)
+    extra.push_back({f.name, f.components > 0 ? f.components : D});
   if (cfg_.ii) extra.push_back({field::ii_velocity, D});
   PetscCall(r_.parts.create(comm_, D, extra));
   PetscFunctionReturn(PETSC_SUCCESS);

@@ -12,10 +12,4 @@ const std::vector<const ConductionModule *> &conduction_registry() {
   return r;
 }
 
-std::vector<std::string> conduction_names() {
-  std::vector<std::string> n;
-  for (const ConductionModule *m : conduction_registry()) n.push_back(m->name);
-  return n;
-}
-
 } // namespace sph

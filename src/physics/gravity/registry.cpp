@@ -12,10 +12,4 @@ const std::vector<const GravityModule *> &gravity_registry() {
   return r;
 }
 
-std::vector<std::string> gravity_names() {
-  std::vector<std::string> n;
-  for (const GravityModule *m : gravity_registry()) n.push_back(m->name);
-  return n;
-}
-
 } // namespace sph

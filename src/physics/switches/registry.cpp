@@ -12,10 +12,4 @@ const std::vector<const SwitchModule *> &switch_registry() {
   return r;
 }
 
-std::vector<std::string> switch_names() {
-  std::vector<std::string> n;
-  for (const SwitchModule *m : switch_registry()) n.push_back(m->name);
-  return n;
-}
-
 } // namespace sph
