@@ -47,6 +47,8 @@ struct ConductionModule {
   void (*defaults)(Config &);
   /// Once per step after the integrator's step, or nullptr.
   PetscErrorCode (*update)(const ConductionStep &);
+  /// Its own options (read whichever scheme the run uses), or nullptr.
+  ModuleOptions options = nullptr;
 };
 
 #define SPH_CONDUCTION(E, id) extern const ConductionModule conduction_##id;

@@ -1,13 +1,14 @@
 #pragma once
 // External gravity fields as modules (docs/methods.md, -gravity). A field is one file in src/physics/gravity/ that
 // fills one GravityModule, plus its line in gravity.def: its acceleration and potential, the length
-// its force time-step criterion uses, and what it writes to the banner and summary.json. Its options
-// (-gravity_g, -gravity_mass, ...) are read with the scene's geometry (src/run/config.cpp), which
-// sets their defaults.
+// its force time-step criterion uses, what it writes to the banner and summary.json, and its own
+// options (-gravity_g, -gravity_mass, ...: read in the scene-geometry group, after the scene has set
+// their defaults).
 #include <string>
 #include <vector>
 
 #include "sph/module_registry.hpp"
+#include "sph/option_readers.hpp"
 
 namespace sph {
 
@@ -32,6 +33,8 @@ struct GravityModule {
   std::string (*banner)(const Config &);
   /// Its entries in summary.json's "method" (beside "gravity": the name).
   void (*summary)(const Config &, Json &method);
+  /// Its own options (read whichever field the run uses, after -dim), or nullptr.
+  ModuleOptions options = nullptr;
 };
 
 #define SPH_GRAVITY(E, id) extern const GravityModule gravity_##id;

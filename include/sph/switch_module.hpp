@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "sph/module_registry.hpp"
+#include "sph/option_readers.hpp"
 
 namespace sph {
 
@@ -57,6 +58,8 @@ struct SwitchModule {
   double (*rate)(double alpha, double div, double c, double H, const Config &);
   /// Once per step after the integrator's step, or nullptr.
   PetscErrorCode (*update)(const SwitchStep &);
+  /// Its own options (read whichever switch the run uses), or nullptr.
+  ModuleOptions options = nullptr;
 };
 
 #define SPH_SWITCH(E, id) extern const SwitchModule switch_##id;

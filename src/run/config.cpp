@@ -172,6 +172,8 @@ PetscErrorCode check_value(PetscOptionItems *PetscOptionsObject, const char *opt
   if (components) *components = n;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
+} // namespace
+
 /// Reads an integer option.
 PetscErrorCode int_option(PetscOptionItems *PetscOptionsObject, const char *opt, const char *help,
                           const char *man, PetscInt *value) {
@@ -225,6 +227,8 @@ PetscErrorCode finite_real_array(PetscOptionItems *PetscOptionsObject, MPI_Comm 
   record(opt, number(value[0]) + "," + number(value[1]) + "," + number(value[2]));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
+
+namespace {
 
 /// The scene, first: it provides the defaults of everything below (-scene, -scene_variant, the IC file).
 PetscErrorCode read_scene(Config &c, MPI_Comm comm, std::unique_ptr<Scene> *scene_out, SceneDefaults *defaults) {
@@ -381,16 +385,7 @@ PetscErrorCode read_geometry(Config &c, MPI_Comm comm, const SceneDefaults &sd) 
                             "counted (summary.json) and the run goes on",
                             {"stop", "continue"}, &c.ii_continue_on_divergence));
     }
-    PetscCall(finite_real_array(PetscOptionsObject, comm, "-gravity_g",
-                                "Uniform gravity: acceleration gx,gy,gz", c.dim, c.gravity_g));
-    PetscCall(finite_real_array(PetscOptionsObject, comm, "-gravity_centre", "Point mass: position x,y,z",
-                                c.dim, c.gravity_centre));
-    PetscCall(finite_real(PetscOptionsObject, comm, "-gravity_mass", "Point mass: G M", "", c.gravity_mass,
-                          &c.gravity_mass));
-    PetscCall(bool_option(PetscOptionsObject, "-gravity_rotation_equilibrium",
-                          "Discs: set v_phi from the measured radial acceleration at t = 0", &c.rotation_equilibrium));
-    PetscCall(finite_real(PetscOptionsObject, comm, "-gravity_softening",
-                          "Point mass: Plummer softening length", "", c.gravity_softening, &c.gravity_softening));
+    PetscCall(read_module_options(gravity_registry(), PetscOptionsObject, comm, c)); // the fields' own
   }
   {
     PetscCall(finite_real_array(PetscOptionsObject, comm, "-scene_velocity",
@@ -417,10 +412,6 @@ PetscErrorCode read_geometry(Config &c, MPI_Comm comm, const SceneDefaults &sd) 
   PetscCheck(c.gamma > 1.0, comm, PETSC_ERR_USER, "-eos_gamma %g: must be > 1", c.gamma);
   PetscCheck(std::isfinite(c.ambient_pressure) && c.ambient_pressure >= 0.0, comm, PETSC_ERR_USER,
              "-eos_ambient_pressure %g: must be >= 0", c.ambient_pressure);
-  PetscCheck(c.gravity_mass > 0 && std::isfinite(c.gravity_mass), comm, PETSC_ERR_USER, "-gravity_mass %g: must be > 0",
-             c.gravity_mass);
-  PetscCheck(c.gravity_softening >= 0, comm, PETSC_ERR_USER, "-gravity_softening %g: must be >= 0",
-             c.gravity_softening);
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -525,9 +516,7 @@ PetscErrorCode read_viscosity(Config &c, MPI_Comm comm) {
                         "", c.av_decay, &c.av_decay));
   PetscCall(finite_real(PetscOptionsObject, comm, "-av_alpha_initial",
                         "Initial alpha of time-dependent switches", "", c.av_alpha_initial, &c.av_alpha_initial));
-  PetscCall(bool_option(PetscOptionsObject, "-av_directional",
-                        "Compression switch: viscosity acts along the compression axes (tensor form)",
-                        &c.av_directional));
+  PetscCall(read_module_options(switch_registry(), PetscOptionsObject, comm, c)); // the switches' own
   {
     static const std::vector<std::string> kReconstructNames = {"none", "linear", "linear_approaching"};
     int ri = !c.av_reconstruct ? 0 : c.av_reconstruct_receding ? 1 : 2;
@@ -542,22 +531,6 @@ PetscErrorCode read_viscosity(Config &c, MPI_Comm comm) {
       finite_real(PetscOptionsObject, comm, "-av_reconstruct_cap",
                   "linear_approaching: reconstructed approach speed at most this times the actual one (>= 1)",
                   "", c.av_reconstruct_cap, &c.av_reconstruct_cap));
-  PetscCall(finite_real(PetscOptionsObject, comm, "-av_compression_epsilon",
-                        "Compression switch: eps of the eps c/H floor", "", c.compression_epsilon,
-                        &c.compression_epsilon));
-  PetscCall(bool_option(PetscOptionsObject, "-av_torque_correction",
-                        "Compression switch: project its directional pair force onto x_ij (central forces)",
-                        &c.av_torque_correction));
-  PetscCall(finite_real(PetscOptionsObject, comm, "-av_compression_on",
-                        "Compression switch: indicator threshold to turn on", "", c.compression_on,
-                        &c.compression_on));
-  PetscCall(finite_real(PetscOptionsObject, comm, "-av_compression_off",
-                        "Compression switch: indicator threshold to turn off", "", c.compression_off,
-                        &c.compression_off));
-  PetscCall(finite_real(PetscOptionsObject, comm, "-av_mach_on",
-                        "Compression switch: compression Mach number to turn on", "", c.mach_on, &c.mach_on));
-  PetscCall(finite_real(PetscOptionsObject, comm, "-av_mach_off",
-                        "Compression switch: compression Mach number to turn off", "", c.mach_off, &c.mach_off));
   {
     int ci = static_cast<int>(c.ac_type);
     std::string help = "Artificial conduction";
@@ -569,16 +542,11 @@ PetscErrorCode read_viscosity(Config &c, MPI_Comm comm) {
   PetscCall(finite_real(PetscOptionsObject, comm, "-ac_alpha",
                         "Conduction alpha_u (price08) or initial alpha_D (sphenix)", "", c.ac_alpha,
                         &c.ac_alpha));
-  PetscCall(
-      finite_real(PetscOptionsObject, comm, "-ac_beta", "SPHENIX conduction beta_D", "", c.ac_beta, &c.ac_beta));
-  PetscCall(finite_real(PetscOptionsObject, comm, "-ac_alpha_max", "SPHENIX conduction alpha_D,max", "",
-                        c.ac_alpha_max, &c.ac_alpha_max));
+  PetscCall(read_module_options(conduction_registry(), PetscOptionsObject, comm, c)); // the schemes' own
   PetscCall(finite_real(
       PetscOptionsObject, comm, "-av_beta",
       "beta: signal-velocity factor (monaghan97, default 3), quadratic term (mg, 2 alpha; vnr, 2)", "",
       c.av_beta, &c.av_beta));
-  PetscCall(finite_real(PetscOptionsObject, comm, "-av_balsara_epsilon", "Balsara switch epsilon (in c/h)",
-                        "", c.balsara_epsilon, &c.balsara_epsilon));
   PetscOptionsEnd();
   PetscCheck(c.av_alpha >= 0 && std::isfinite(c.av_alpha), comm, PETSC_ERR_USER, "-av_alpha %g: must be >= 0",
              c.av_alpha);
@@ -588,11 +556,6 @@ PetscErrorCode read_viscosity(Config &c, MPI_Comm comm) {
   PetscCheck(c.av_decay > 0, comm, PETSC_ERR_USER, "-av_decay %g: must be positive", c.av_decay);
   PetscCheck(c.av_alpha_initial >= 0 && c.av_alpha_initial <= c.av_alpha_max, comm, PETSC_ERR_USER,
              "-av_alpha_initial %g: must lie in [0, -av_alpha_max %g]", c.av_alpha_initial, c.av_alpha_max);
-  PetscCheck(c.balsara_epsilon >= 0, comm, PETSC_ERR_USER, "-av_balsara_epsilon %g: must be >= 0", c.balsara_epsilon);
-  PetscCheck(c.compression_epsilon >= 0 && c.compression_on >= 0 && c.compression_off >= 0 && c.mach_on >= 0 &&
-                 c.mach_off >= 0,
-             comm, PETSC_ERR_USER,
-             "-av_compression_epsilon/-av_compression_on/-av_compression_off/-av_mach_on/-av_mach_off: must be >= 0");
   PetscCheck(!c.av_directional || (c.av_switch == AVSwitch::Compression && c.av_type == AVType::Monaghan97), comm,
              PETSC_ERR_USER, "-av_directional needs -av_switch compression with -av_type monaghan97");
   PetscCheck(!c.av_reconstruct ||

@@ -26,6 +26,15 @@ PetscErrorCode update(const ConductionStep &s) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+PetscErrorCode options(PetscOptionItems *PetscOptionsObject, MPI_Comm comm, Config &c) {
+  PetscFunctionBeginUser;
+  PetscCall(
+      finite_real(PetscOptionsObject, comm, "-ac_beta", "SPHENIX conduction beta_D", "", c.ac_beta, &c.ac_beta));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-ac_alpha_max", "SPHENIX conduction alpha_D,max", "",
+                        c.ac_alpha_max, &c.ac_alpha_max));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 } // namespace
 
 const ConductionModule conduction_sphenix = {
@@ -37,6 +46,7 @@ const ConductionModule conduction_sphenix = {
      {field::laplace_u, 1, false, nullptr},
      {field::alpha_max_ngb, 1, false, nullptr}},
     defaults,
-    update};
+    update,
+    options};
 
 } // namespace sph

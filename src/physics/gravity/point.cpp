@@ -44,9 +44,26 @@ void summary(const Config &c, Json &m) {
   m.set("gravity_softening", c.gravity_softening);
 }
 
+PetscErrorCode options(PetscOptionItems *PetscOptionsObject, MPI_Comm comm, Config &c) {
+  PetscFunctionBeginUser;
+  PetscCall(finite_real_array(PetscOptionsObject, comm, "-gravity_centre", "Point mass: position x,y,z", c.dim,
+                              c.gravity_centre));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-gravity_mass", "Point mass: G M", "", c.gravity_mass,
+                        &c.gravity_mass));
+  PetscCall(bool_option(PetscOptionsObject, "-gravity_rotation_equilibrium",
+                        "Discs: set v_phi from the measured radial acceleration at t = 0", &c.rotation_equilibrium));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-gravity_softening", "Point mass: Plummer softening length", "",
+                        c.gravity_softening, &c.gravity_softening));
+  PetscCheck(c.gravity_mass > 0 && std::isfinite(c.gravity_mass), comm, PETSC_ERR_USER,
+             "-gravity_mass %g: must be > 0", c.gravity_mass);
+  PetscCheck(c.gravity_softening >= 0, comm, PETSC_ERR_USER, "-gravity_softening %g: must be >= 0",
+             c.gravity_softening);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 } // namespace
 
 const GravityModule gravity_point = {"point", "a softened point mass -gravity_mass at -gravity_centre",
-                                     accelerate, potential, banner, summary};
+                                     accelerate, potential, banner, summary, options};
 
 } // namespace sph

@@ -28,9 +28,16 @@ std::string banner(const Config &c) {
 
 void summary(const Config &, Json &) {}
 
+PetscErrorCode options(PetscOptionItems *PetscOptionsObject, MPI_Comm comm, Config &c) {
+  PetscFunctionBeginUser;
+  PetscCall(finite_real_array(PetscOptionsObject, comm, "-gravity_g", "Uniform gravity: acceleration gx,gy,gz",
+                              c.dim, c.gravity_g));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 } // namespace
 
 const GravityModule gravity_uniform = {"uniform", "uniform acceleration -gravity_g", accelerate, potential,
-                                       banner, summary};
+                                       banner, summary, options};
 
 } // namespace sph

@@ -35,6 +35,36 @@ PetscErrorCode update(const SwitchStep &s) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+/// Its options: the directional (tensor) form and its torque correction, the indicator's floor and
+/// the hysteresis thresholds of the indicator and the compression Mach number.
+PetscErrorCode options(PetscOptionItems *PetscOptionsObject, MPI_Comm comm, Config &c) {
+  PetscFunctionBeginUser;
+  PetscCall(bool_option(PetscOptionsObject, "-av_directional",
+                        "Compression switch: viscosity acts along the compression axes (tensor form)",
+                        &c.av_directional));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-av_compression_epsilon",
+                        "Compression switch: eps of the eps c/H floor", "", c.compression_epsilon,
+                        &c.compression_epsilon));
+  PetscCall(bool_option(PetscOptionsObject, "-av_torque_correction",
+                        "Compression switch: project its directional pair force onto x_ij (central forces)",
+                        &c.av_torque_correction));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-av_compression_on",
+                        "Compression switch: indicator threshold to turn on", "", c.compression_on,
+                        &c.compression_on));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-av_compression_off",
+                        "Compression switch: indicator threshold to turn off", "", c.compression_off,
+                        &c.compression_off));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-av_mach_on",
+                        "Compression switch: compression Mach number to turn on", "", c.mach_on, &c.mach_on));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-av_mach_off",
+                        "Compression switch: compression Mach number to turn off", "", c.mach_off, &c.mach_off));
+  PetscCheck(c.compression_epsilon >= 0 && c.compression_on >= 0 && c.compression_off >= 0 && c.mach_on >= 0 &&
+                 c.mach_off >= 0,
+             comm, PETSC_ERR_USER,
+             "-av_compression_epsilon/-av_compression_on/-av_compression_off/-av_mach_on/-av_mach_off: must be >= 0");
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 } // namespace
 
 const SwitchModule switch_compression = {
@@ -49,6 +79,7 @@ const SwitchModule switch_compression = {
      {field::comp_toff, 1, true, nullptr}},
     defaults,
     nullptr,
-    update};
+    update,
+    options};
 
 } // namespace sph
