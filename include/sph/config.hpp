@@ -200,6 +200,8 @@ private:
   std::vector<std::pair<std::string, std::string>> settings_;
 };
 
+/// The particle fields of the run's modules: its switch's, its conduction's and its formulation's.
+std::vector<SwitchModule::Field> module_fields(const Config &c);
 const char *formulation_name(Formulation f);
 const char *av_type_name(AVType t);
 const char *av_switch_name(AVSwitch s);

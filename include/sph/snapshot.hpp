@@ -18,6 +18,10 @@ struct SnapshotField {
   bool restart = false; // restart data: /RestartState/Particles/<name>, always double, not in the XDMF
 };
 
+/// The /Units attributes of length, mass and time (SWIFT's names), as written and read back.
+inline constexpr const char *kUnitKeys[3] = {"Unit length in cgs (U_L)", "Unit mass in cgs (U_M)",
+                                             "Unit time in cgs (U_t)"};
+
 struct SnapshotHeader {
   double time = 0, dt = 0;
   long long step = 0;

@@ -57,7 +57,7 @@ class Snapshot:
         return self._cache[full]
 
     def __getattr__(self, name):
-        if name in ALIASES and name != "_attrs" and ALIASES[name] in self.__dict__.get("_attrs", {}):
+        if name in ALIASES and ALIASES[name] in self.__dict__.get("_attrs", {}):
             return self[name]
         raise AttributeError(name)
 

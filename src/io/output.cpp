@@ -67,13 +67,8 @@ template <int D> PetscErrorCode RunOutput<D>::write_output(Output kind) {
       fields.push_back({"ParticleVelocities", D, p, true});
     }
   }
-  const SwitchModule &sw = switch_module(cfg_.av_switch);
   std::vector<std::pair<const char *, const char *>> module_out = {{field::alpha, "ViscosityParameters"}};
-  for (const SwitchModule::Field &f : conduction_module(cfg_.ac_type).fields)
-    if (f.snapshot) module_out.push_back({f.name, f.snapshot});
-  for (const SwitchModule::Field &f : formulation_module(cfg_.formulation).fields)
-    if (f.snapshot) module_out.push_back({f.name, f.snapshot});
-  for (const SwitchModule::Field &f : sw.fields)
+  for (const SwitchModule::Field &f : module_fields(cfg_))
     if (f.snapshot) module_out.push_back({f.name, f.snapshot});
   for (const auto &nf : module_out)
     if (r_.parts.has(nf.first)) {
@@ -228,7 +223,6 @@ void RunOutput<D>::restart_fields(const std::vector<std::vector<double>> &saved,
       if (r_.parts.real_fields[k].first == name) return &saved[k];
     return nullptr;
   };
-  const SwitchModule &sw = switch_module(cfg_.av_switch);
   const int ns = static_cast<int>(r_.state_fields.size());
   // the support radii the next density pass starts from, the divergences its prediction uses, the
   // module state
@@ -236,10 +230,8 @@ void RunOutput<D>::restart_fields(const std::vector<std::vector<double>> &saved,
   if (r_.n_fixed > 0) restart_names.push_back(field::fixed);
   if (cfg_.ii && cfg_.ii_lambda_local) // the first solve's lambda_i after the restart
     for (const char *f : {field::curl_v, field::sound_speed}) restart_names.push_back(f);
-  for (const SwitchModule::Field &f : sw.fields) // the switch's state, then alpha and the other modules'
-    if (f.restart) restart_names.push_back(f.name);
   if (r_.parts.has(field::alpha)) restart_names.push_back(field::alpha);
-  for (const SwitchModule::Field &f : conduction_module(cfg_.ac_type).fields)
+  for (const SwitchModule::Field &f : module_fields(cfg_)) // the modules' state
     if (f.restart) restart_names.push_back(f.name);
   if (r_.parts.has(field::ii_velocity)) restart_names.push_back(field::ii_velocity);
   if (cfg_.output_single)

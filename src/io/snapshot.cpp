@@ -390,9 +390,7 @@ void write_header_groups(hid_t file, const SnapshotHeader &header, long long nto
   H5Gclose(g);
   for (const char *group : {"Units", "InternalCodeUnits"}) { // one-element arrays, as SWIFT writes them
     g = H5Gcreate2(file, group, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    write_array1_attr(g, "Unit length in cgs (U_L)", header.units_cgs[0]);
-    write_array1_attr(g, "Unit mass in cgs (U_M)", header.units_cgs[1]);
-    write_array1_attr(g, "Unit time in cgs (U_t)", header.units_cgs[2]);
+    for (int k = 0; k < 3; ++k) write_array1_attr(g, kUnitKeys[k], header.units_cgs[k]);
     write_array1_attr(g, "Unit current in cgs (U_I)", 1.0);
     write_array1_attr(g, "Unit temperature in cgs (U_T)", 1.0);
     H5Gclose(g);

@@ -12,6 +12,14 @@
 namespace sph {
 
 const char *formulation_name(Formulation f) { return formulation_module(f).name; }
+
+std::vector<SwitchModule::Field> module_fields(const Config &c) {
+  std::vector<SwitchModule::Field> all;
+  for (const auto *fields : {&switch_module(c.av_switch).fields, &conduction_module(c.ac_type).fields,
+                             &formulation_module(c.formulation).fields})
+    all.insert(all.end(), fields->begin(), fields->end());
+  return all;
+}
 const char *av_type_name(AVType t) { return viscosity_module(t).name; }
 const char *av_switch_name(AVSwitch s) { return switch_module(s).name; }
 const char *ac_type_name(ACType t) { return conduction_module(t).name; }
@@ -421,8 +429,7 @@ PetscErrorCode read_formulation(Config &c, MPI_Comm comm) {
   PetscOptionsBegin(comm, "", "SPH formulation and kernel", "sph");
   {
     int fi = static_cast<int>(c.formulation);
-    std::string help = "Formulation";
-    for (const FormulationModule *m : formulation_registry()) help += std::string("; ") + m->name + ": " + m->help;
+    const std::string help = registry_help("Formulation", formulation_registry());
     PetscCall(choice_option(PetscOptionsObject, comm, "-sph_formulation", help.c_str(), formulation_names(), &fi));
     c.formulation = static_cast<Formulation>(fi);
     int nk;
@@ -493,14 +500,12 @@ PetscErrorCode read_viscosity(Config &c, MPI_Comm comm) {
                         &c.av_alpha));
   {
     int ai = static_cast<int>(c.av_type);
-    std::string form_help = "Artificial viscosity form";
-    for (const ViscosityModule *m : viscosity_registry()) form_help += std::string("; ") + m->name + ": " + m->help;
+    const std::string form_help = registry_help("Artificial viscosity form", viscosity_registry());
     PetscCall(choice_option(PetscOptionsObject, comm, "-av_type", form_help.c_str(), viscosity_names(), &ai));
     c.av_type = static_cast<AVType>(ai);
     c.av_beta = viscosity_module(c.av_type).beta(c.av_alpha);
     int si = static_cast<int>(c.av_switch);
-    std::string help = "Viscosity switch";
-    for (const SwitchModule *m : switch_registry()) help += std::string("; ") + m->name + ": " + m->help;
+    const std::string help = registry_help("Viscosity switch", switch_registry());
     PetscCall(choice_option(PetscOptionsObject, comm, "-av_switch", help.c_str(), switch_names(), &si));
     c.av_switch = static_cast<AVSwitch>(si);
     // The switch's own defaults (alpha bounds, decay, initial alpha) before those options are read.
@@ -533,8 +538,7 @@ PetscErrorCode read_viscosity(Config &c, MPI_Comm comm) {
                   "", c.av_reconstruct_cap, &c.av_reconstruct_cap));
   {
     int ci = static_cast<int>(c.ac_type);
-    std::string help = "Artificial conduction";
-    for (const ConductionModule *m : conduction_registry()) help += std::string("; ") + m->name + ": " + m->help;
+    const std::string help = registry_help("Artificial conduction", conduction_registry());
     PetscCall(choice_option(PetscOptionsObject, comm, "-ac_type", help.c_str(), conduction_names(), &ci));
     c.ac_type = static_cast<ACType>(ci);
     if (const auto set = conduction_module(c.ac_type).defaults) set(c);

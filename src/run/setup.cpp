@@ -76,13 +76,8 @@ template <int D> PetscErrorCode RunSetup<D>::register_fields() {
     extra.push_back({field::alpha, 1}), extra.push_back({field::alpha_dt, 1});
     r_.state_fields.push_back(field::alpha);
   }
-  for (const SwitchModule::Field &f : sw.fields)
-    extra.push_back({f.name, f.components > 0 ? f.components : D});
-  const ConductionModule &cm = conduction_module(cfg_.ac_type);
-  for (const SwitchModule::Field &f : cm.fields) extra.push_back({f.name, f.components > 0 ? f.components : D});
-  if (cm.alpha_state) r_.state_fields.push_back(field::alpha_diff);
-  for (const SwitchModule::Field &f : formulation_module(cfg_.formulation).fields)
-    extra.push_back({f.name, f.components > 0 ? f.components : D});
+  for (const SwitchModule::Field &f : module_fields(cfg_)) extra.push_back({f.name, f.components > 0 ? f.components : D});
+  if (conduction_module(cfg_.ac_type).alpha_state) r_.state_fields.push_back(field::alpha_diff);
   if (cfg_.ii) extra.push_back({field::ii_velocity, D});
   PetscCall(r_.parts.create(comm_, D, extra));
   PetscFunctionReturn(PETSC_SUCCESS);

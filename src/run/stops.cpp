@@ -118,8 +118,8 @@ PetscErrorCode RunStops<D>::first_bad_particle(const double *u, bool with_u, lon
 
 /// What to change when a step broke the state.
 template <int D> std::string RunStops<D>::remedy() const {
-  return std::string(cfg_.ts_fixed_dt > 0 ? "lower -ts_fixed_dt" : "lower -cfl / -cfl_energy") +
-         (formulation_module(cfg_.formulation).cold_gas_remedy ? formulation_module(cfg_.formulation).cold_gas_remedy : "");
+  const char *more = formulation_module(cfg_.formulation).cold_gas_remedy;
+  return std::string(cfg_.ts_fixed_dt > 0 ? "lower -ts_fixed_dt" : "lower -cfl / -cfl_energy") + (more ? more : "");
 }
 
 template <int D> PetscErrorCode RunStops<D>::stop_nonfinite(long long id, double t) {

@@ -61,12 +61,11 @@ ICHeader read_header(const std::string &path) {
       const std::vector<double> o = r.attrs("/Header", "BoxOrigin");
       if (o.size() == 3) std::copy(o.begin(), o.end(), h.origin);
       h.mass_table = r.attr("/Header", "MassTable", 0.0); // the first entry: gas
-      const char *unit_keys[3] = {"Unit length in cgs (U_L)", "Unit mass in cgs (U_M)", "Unit time in cgs (U_t)"};
       for (int k = 0; k < 3; ++k) {
-        const std::vector<double> u = r.attrs("/Units", unit_keys[k]);
+        const std::vector<double> u = r.attrs("/Units", kUnitKeys[k]);
         if (!u.empty()) h.units_cgs[k] = u[0];
         if (!(h.units_cgs[k] > 0) || !std::isfinite(h.units_cgs[k]))
-          h.problem = "-ic " + path + ": /Units/" + unit_keys[k] + " is not a positive number";
+          h.problem = "-ic " + path + ": /Units/" + kUnitKeys[k] + " is not a positive number";
       }
     } else {
       h.problem = "-ic " + path + ": missing group /Header";
