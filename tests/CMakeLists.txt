@@ -19,7 +19,7 @@ endfunction()
 foreach(t sod3d_peer sod1d_convergence sound1d_order uniform_rest bad_input mpi_ranks mpi_stress ic_file
           formulations sedov blob_contact integrator_order energy_kdk gravity_scenes
           restart ii ambient gradient viscosity h_predict realisations reconstruct simd_paths options_doc
-          readme_tutorial snapshot_units snapshot_yt units)
+          readme_tutorial snapshot_units snapshot_yt units study)
   sph_regression(${t} ${t})
 endforeach()
 # The reader's install and cmake --install of this build tree.
@@ -39,5 +39,7 @@ set_tests_properties(switches_gresho PROPERTIES COST 140)
 set_tests_properties(switches_sod PROPERTIES COST 110)
 set_tests_properties(sedov PROPERTIES COST 90)
 set_tests_properties(ii PROPERTIES COST 50)
+# The trade-study engine's fronts, fits and study files on synthetic data (issue 30).
+add_test(NAME study_unit COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/unit_study.py)
 # Code shape (issue 28): no function over 150 lines outside the SIMD pair kernels.
 add_test(NAME function_lengths COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/scripts/function_lengths)
