@@ -1,5 +1,6 @@
 # Gresho-Chan vortex in 2-D (options/gresho.opts: DISPH, M4 at eta 1.2348, SPHENIX): how kernel,
 # formulation, switch and gradient estimator buy accuracy of a steady rotating flow.
+order: 4
 name: gresho
 title: Gresho–Chan vortex, 2-D
 about: >

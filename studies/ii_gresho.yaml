@@ -1,14 +1,15 @@
 # The Imaeda-Inutsuka velocity separation on the Gresho-Chan vortex (options/gresho.opts): the
 # resolution convergence of the physics error with and without the scheme, with realisations as
 # error bars, and the scheme's settings (lambda, level, form, lambda mode) at 64^2.
+order: 10
 name: ii_gresho
 title: Velocity separation on the Gresho vortex, 2-D
 about: >
   Binned L1 of v_phi at t = 1; three realisations (the lattice displaced by up to 1e-3 of the
   spacing, seeds 1–3) per configuration: the table's ± is their standard deviation. At a fixed η
   the neighbour number is fixed too (≈ π (2η)² ≈ 19 for M4 at 1.2348, 32 for Wendland C4 at 1.6),
-  so the kernel axis is the fixed-neighbour-number comparison; resolution at a fixed H (neighbours
-  ∝ N) is the `fixed_h` design, not run by default.
+  so the kernel axis is the fixed-neighbour-number comparison. 256² is not in the map: one run
+  with the scheme costs about 25 minutes of CPU there.
 base: options/gresho.opts
 options: {output_interval: 1e9}
 dim: 2

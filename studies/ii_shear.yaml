@@ -1,6 +1,7 @@
 # The Imaeda-Inutsuka velocity separation on the sinusoidal shear (options/shear.opts): nu_eff with
 # and without the scheme across resolution, at a fixed alpha = 1 (where the viscosity acts on the
 # resolved shear) and with the Cullen-Dehnen switch, three realisations each.
+order: 9
 name: ii_shear
 title: Velocity separation on the sinusoidal shear, 2-D
 about: >

@@ -1,6 +1,7 @@
 # Kelvin-Helmholtz instability, McNally et al. (2012) set-up (options/kh_mcnally.opts: DISPH,
 # Wendland C4 at eta 1.6, Cullen-Dehnen): the mode amplitude at t = 1.5 against this code's own run
 # at twice the finest resolution.
+order: 7
 name: kh
 title: Kelvin–Helmholtz (McNally), 2-D
 about: >

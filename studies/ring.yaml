@@ -1,5 +1,6 @@
 # Keplerian ring around a point mass (options/ring.opts, Cullen-Dehnen, c = 0.05): how many orbits the
 # ring stays intact, per CPU second, over 8 orbits.
+order: 8
 name: ring
 title: Keplerian ring, 2-D
 about: >

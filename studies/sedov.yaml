@@ -1,5 +1,6 @@
 # Sedov-Taylor blast in 3-D (options/sedov.opts: SSPH, M4, Monaghan alpha 1 with Balsara, kdk at
 # CFL 0.1, global time step): the shock radius against cost.
+order: 5
 name: sedov
 title: Sedov–Taylor blast, 3-D
 about: >

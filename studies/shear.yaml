@@ -1,5 +1,6 @@
 # Sinusoidal shear flow in 2-D (options/shear.opts: Wendland C4 at eta 1.6, Cullen-Dehnen): the
 # numerical viscosity nu_eff of each dissipation setting (the exact flow is inviscid).
+order: 6
 name: shear
 title: Sinusoidal shear flow, 2-D
 about: >

@@ -1,6 +1,7 @@
 # Sod shock tube in 3-D (options/sod3d.opts: SSPH, M4 at eta 1.2348, Monaghan viscosity with the
 # Balsara switch, kdk at CFL 0.1): error against cost over the kernel, formulation, viscosity switch,
 # gradient estimator and integrator, each across resolution.
+order: 1
 name: sod3d
 title: Sod shock tube, 3-D
 about: >

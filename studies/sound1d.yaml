@@ -1,5 +1,6 @@
 # Linear sound wave in 1-D (options/sound1d.opts: A = 1e-4, no viscosity, one crossing, M6): the
 # convergence order of each kernel, formulation and integrator.
+order: 2
 name: sound1d
 title: Sound wave, 1-D
 about: >

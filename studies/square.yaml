@@ -1,5 +1,6 @@
 # Hydrostatic square in 2-D (options/square.opts: DISPH, M4, Monaghan alpha 0.8, density contrast 4):
 # the spurious surface tension of SSPH against DISPH, and what kernel and gradient add.
+order: 3
 name: square
 title: Hydrostatic square, 2-D
 about: >

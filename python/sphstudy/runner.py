@@ -137,8 +137,8 @@ class Runner:
         self._write(d, res)
         with self.lock:
             self.executed += 1
-            self.log.write("study: %-40s %s\n" % (study.differs(run.point) + _res_label(study, run),
-                                                  _status_line(res)))
+            label = getattr(run, "label", None) or study.differs(run.point) + _res_label(study, run)
+            self.log.write("study: %-40s %s\n" % (label, _status_line(res)))
             self.log.flush()
         return res
 
@@ -174,11 +174,15 @@ class Runner:
             json.dump(res, f, indent=1, sort_keys=True)
         os.replace(tmp, os.path.join(d, "result.json"))  # a result exists whole or not at all
 
-    def execute_all(self, runs, study):
-        """Every run, `jobs` at a time; results in the order of runs (None where the budget ran out), each
-        with its summary.json attached as res["summary"]."""
+    def execute_all(self, runs, study, priority=None):
+        """Every run, `jobs` at a time, started in descending priority (the first of equals first: the
+        longest first packs the jobs best); results in the order of runs (None where the budget ran
+        out), each with its summary.json attached as res["summary"]."""
+        order = sorted(range(len(runs)), key=lambda i: -priority(runs[i])) if priority else range(len(runs))
+        results = [None] * len(runs)
         with ThreadPoolExecutor(max_workers=max(1, self.jobs)) as pool:
-            results = list(pool.map(lambda r: self.execute(r, study), runs))
+            for i, res in zip(order, pool.map(lambda i: self.execute(runs[i], study), order)):
+                results[i] = res
         for run, res in zip(runs, results):
             if res is not None and res["status"] == "ok":
                 with open(os.path.join(self.dir_of(run), "summary.json")) as f:

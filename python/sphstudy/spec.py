@@ -3,6 +3,7 @@
 A study file is YAML (Debian's python3-yaml):
 
     name: sod3d                         # the study's directory under --out
+    order: 1                            # --all runs the studies in this order (optional)
     title: Sod shock tube, 3-D
     base: options/sod3d.opts            # relative to the checkout
     options: {output_interval: 1e9}     # extra options on top of the base (optional)
@@ -140,7 +141,8 @@ class Study:
         if ref is not None and not isinstance(ref, dict):
             raise StudyError("%s: reference must map options to values" % where)
         self.reference = {str(k): _fmt(v) for k, v in ref.items()} if ref else None
-        self.publish = bool(raw.get("publish", True))
+        self.publish = bool(raw.get("publish", True))  # --all runs it and puts it in docs/tradeoffs.md
+        self.order = float(raw.get("order", 1e9))  # --all's order (so a budget cuts the last)
         self.base_options = self._base_options(where)
 
     @staticmethod
@@ -256,7 +258,9 @@ class Study:
         base = {a.name: a.base for a in self.axes}
         opts = dict(self.options_of(base))
         opts.update(self.reference)
-        return Run(dict(base), 0, list(opts.items()))
+        run = Run(dict(base), 0, list(opts.items()))
+        run.label = "reference (%s)" % ", ".join("%s %s" % kv for kv in self.reference.items())
+        return run
 
     def differs(self, point):
         """The axis labels of a point that differ from the base, resolution left out: its label."""
