@@ -81,6 +81,8 @@ struct Config {
   double scene_width = -1;              // scene-specific width (ring: Gaussian width w; annulus: edge taper); < 0: the scene default
   double scene_jitter = 0;              // random displacement of every free particle, in units of 1/resolution
   int scene_seed = 1;                   // seed of that displacement (a function of seed, ID and axis only)
+  std::string scene_arrangement = "lattice"; // lattice | glass | random (include/sph/arrangement.hpp)
+  std::string scene_glass;              // the glass tile of -scene_arrangement glass (scripts/make_glass)
   // formulation and kernel
   Formulation formulation = Formulation::SSPH;
   KernelType kernel = KernelType::M4;
@@ -161,6 +163,7 @@ struct Config {
   double cfl = 0.1;
   double cfl_energy = 0.3; // energy criterion C_u (0: off)
   double cfl_force = 0.25; // force criterion C_a (0: off)
+  double relax_damping = 0; // > 0: glass relaxation, a -= v / relax_damping and du/dt = 0 (scripts/make_glass)
   double t_end = 0.2;
   int max_steps = -1;
   // output

@@ -56,6 +56,9 @@ public:
   /// Emits the initial condition: every particle (each rank keeps those it owns), or, for a
   /// distributed() scene, this rank's share of them (migrated to their owners afterwards).
   virtual void generate(const Config &cfg, const Box &box, const Emit &emit) const = 0;
+  /// Whether the scene places its particles on lattice sites that -scene_arrangement glass|random may
+  /// move (include/sph/arrangement.hpp); scenes that place them otherwise refuse those arrangements.
+  virtual bool arranges() const { return false; }
   /// Whether generate() emits a disjoint per-rank share instead of the whole set (file input).
   virtual bool distributed() const { return false; }
   /// Whether the code sets each particle's rotation about the point mass from its measured

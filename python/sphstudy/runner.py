@@ -43,8 +43,9 @@ def cpu_info():
 
 
 def binary_id(sph, root):
-    """The binary's git hash (from `sph -version`); if the checkout has uncommitted source changes the
-    hash does not name what was built, so the binary's own SHA-256 is appended."""
+    """The binary's git hash (from `sph -version`). A binary built in this checkout (under ROOT) whose
+    sources have uncommitted changes is not named by that hash, so its SHA-256 is appended; a binary
+    elsewhere (a frozen copy for a long study) is named by its hash alone."""
     try:
         out = subprocess.run([sph, "-version"], capture_output=True, text=True, timeout=60).stdout
     except (OSError, subprocess.TimeoutExpired) as e:
@@ -53,8 +54,9 @@ def binary_id(sph, root):
     if line is None or "(" not in line:
         raise SystemExit("study: %s -version did not print its version line" % sph)
     git = line.split("(", 1)[1].split(")", 1)[0]
-    dirty = subprocess.run(["git", "-C", root, "status", "--porcelain", "--", "src", "include", "CMakeLists.txt"],
-                           capture_output=True, text=True).stdout.strip()
+    inside = os.path.realpath(sph).startswith(os.path.realpath(root) + os.sep)
+    dirty = inside and subprocess.run(["git", "-C", root, "status", "--porcelain", "--", "src", "include",
+                                       "CMakeLists.txt"], capture_output=True, text=True).stdout.strip()
     if dirty:
         with open(sph, "rb") as f:
             git += "+" + hashlib.sha256(f.read()).hexdigest()[:12]

@@ -44,7 +44,9 @@ def write(done, docs, command):
              "Written by `%s` from the study files in `studies/` (the tool: `docs/studies.md`). Every "
              "figure below is a run of the cache; its row in the study's `runs.csv` (linked) has the exact "
              "command, commit, CPU and date. Costs are CPU seconds of one rank unless a study says otherwise; "
-             "they are this machine's and compare only within a study." % command, ""]
+             "they are this machine's and compare only within a study. What the map says, with its numbers: "
+             "[results.md](results.md#the-speedaccuracy-map). The last section, *What to pick*, sums it up." % command,
+             ""]
     pick = ["## What to pick", "",
             "Per scene, the cheapest measured run reaching a loose, a middle and a tight target error "
             "(the study's targets; `run` is its key in that study's runs.csv).", "",
@@ -60,7 +62,7 @@ def write(done, docs, command):
                                                        c["runs"][0]))
         if cells:
             pick.append("| %s | %s | %s |" % (study.title, study.error, " | ".join(cells)))
-    text = "\n".join(lines + pick + [""] + sections).rstrip() + "\n"
+    text = "\n".join(lines + sections + pick).rstrip() + "\n"
     path = os.path.join(docs, "tradeoffs.md")
     with open(path, "w") as f:
         f.write(text)

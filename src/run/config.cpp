@@ -7,6 +7,7 @@
 #include <cstring>
 #include <sstream>
 
+#include "sph/arrangement.hpp"
 #include "sph/scene.hpp"
 
 namespace sph {
@@ -409,7 +410,23 @@ PetscErrorCode read_geometry(Config &c, MPI_Comm comm, const SceneDefaults &sd) 
                           "per axis (uniform, from -scene_seed and the particle ID; 0: off): one realisation of an "
                           "ensemble",
                           "", c.scene_jitter, &c.scene_jitter));
-    PetscCall(int_option(PetscOptionsObject, "-scene_seed", "Seed of -scene_jitter", "", &c.scene_seed));
+    PetscCall(int_option(PetscOptionsObject, "-scene_seed", "Seed of -scene_jitter and -scene_arrangement random", "",
+                         &c.scene_seed));
+    const std::vector<std::string> arrangements = {"lattice", "glass", "random"};
+    int ai = static_cast<int>(std::find(arrangements.begin(), arrangements.end(), c.scene_arrangement) -
+                              arrangements.begin());
+    PetscCall(choice_option(PetscOptionsObject, comm, "-scene_arrangement",
+                            "Where the scene's lattice sites put their particles: the lattice, a relaxed glass tile "
+                            "(-scene_glass) tiled over it site by site, or one random point per cell",
+                            arrangements, &ai));
+    c.scene_arrangement = arrangements[ai];
+    char buf[PETSC_MAX_PATH_LEN] = "";
+    PetscBool set = PETSC_FALSE;
+    PetscCall(PetscStrncpy(buf, c.scene_glass.c_str(), sizeof buf));
+    PetscCall(PetscOptionsString("-scene_glass", "Glass tile of -scene_arrangement glass (HDF5; scripts/make_glass)",
+                                 "", buf, buf, sizeof buf, &set));
+    c.scene_glass = buf;
+    if (set) record("-scene_glass", c.scene_glass);
   }
   PetscOptionsEnd();
   PetscCheck(c.scene_jitter >= 0 && c.scene_jitter <= 0.25, comm, PETSC_ERR_USER,
@@ -665,6 +682,11 @@ PetscErrorCode read_stepping(Config &c, MPI_Comm comm) {
                         c.t_end, &c.t_end));
   PetscCall(int_option(PetscOptionsObject, "-ts_max_steps", "Maximum number of steps (-1: none)",
                        "TSSetMaxSteps", &c.max_steps));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-relax_damping",
+                        "Relaxation (glass making, scripts/make_glass): add -v / TAU to every acceleration and hold "
+                        "u fixed (0: off)", "", c.relax_damping, &c.relax_damping));
+  PetscCheck(c.relax_damping >= 0, comm, PETSC_ERR_USER, "-relax_damping %g: must be >= 0 (a time; 0: off)",
+             c.relax_damping);
   {
     char buf[PETSC_MAX_PATH_LEN];
     const std::string def = "output/" + c.scene + "_" + std::to_string(c.dim) + "d";
@@ -793,6 +815,11 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
   PetscCall(read_stepping(*this, comm));
   g_read = nullptr;
   PetscCall(sc->check(comm, *this));
+  PetscCheck(scene_arrangement == "lattice" || sc->arranges(), comm, PETSC_ERR_USER,
+             "-scene_arrangement %s: the %s scene places its particles itself (no lattice region to arrange)",
+             scene_arrangement.c_str(), scene.c_str());
+  const Arrangement &arr = Arrangement::of(*this);
+  PetscCheck(arr.problem().empty(), comm, PETSC_ERR_USER, "%s", arr.problem().c_str());
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

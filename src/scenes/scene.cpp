@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "sph/arrangement.hpp"
 #include "sph/riemann.hpp"
 
 namespace sph {
@@ -62,6 +63,7 @@ namespace {
 class UniformScene : public Scene {
 public:
   const char *name() const override { return "uniform"; }
+  bool arranges() const override { return true; }
   const char *description() const override {
     return "lattice at rest, rho = 1, P = 1; the last axis periodic, between mirror walls or fixed layers";
   }
@@ -92,7 +94,7 @@ public:
     // Fixed variant: two kernel supports of lattice rows at each end of the last axis never move.
     const int layers = cfg.scene_variant == "fixed" ? static_cast<int>(std::ceil(2.2 * H / dx[0])) : 0;
     const int last = cfg.dim - 1;
-    for_lattice(cfg.dim, n, box.lo, dx, [&](int i, int j, int k, const double *x) {
+    for_sites(cfg, cfg.dim, n, box.lo, dx, [&](int i, int j, int k, const double *x) {
       ParticleInit p;
       for (int d = 0; d < 3; ++d) p.x[d] = x[d];
       p.m = m;
@@ -138,6 +140,7 @@ public:
 class SoundScene : public Scene {
 public:
   const char *name() const override { return "sound"; }
+  bool arranges() const override { return true; }
   const char *description() const override { return "linear sound wave along x, A = 1e-4 (-scene_amplitude), c = 1"; }
   static double amp(const Config &cfg) { return cfg.scene_amplitude > 0 ? cfg.scene_amplitude : 1e-4; }
   PetscErrorCode check(MPI_Comm comm, const Config &cfg) const override {
@@ -172,7 +175,7 @@ public:
     const double m = vol / N;
     const double P0 = 1.0 / cfg.gamma; // c = 1 at rho = 1
     const double A = amp(cfg);
-    for_lattice(cfg.dim, n, box.lo, dx, [&](int i, int j, int k, const double *xl) {
+    for_sites(cfg, cfg.dim, n, box.lo, dx, [&](int i, int j, int k, const double *xl) {
       // Equal masses: place x so that the cumulative mass matches the lattice point's,
       // x + A (1 - cos 2 pi x) / (2 pi) = s  (Newton).
       const double s = xl[0];
@@ -232,6 +235,7 @@ public:
 class SodScene : public Scene {
 public:
   const char *name() const override { return "sod"; }
+  bool arranges() const override { return true; }
   const char *description() const override {
     return "Sod shock tube, periodic slab [0,2]x[0,0.5]^(d-1), equal-mass lattices";
   }
@@ -278,7 +282,7 @@ public:
     const double mL = 1.0 * vol / NL, mR = 0.125 * vol / NR;
     const double lo_l[3] = {0, 0, 0}, lo_r[3] = {1, 0, 0};
     std::int64_t id = 0;
-    for_lattice(cfg.dim, nl, lo_l, dl, [&](int, int, int, const double *x) {
+    for_sites(cfg, cfg.dim, nl, lo_l, dl, [&](int, int, int, const double *x) {
       ParticleInit p;
       for (int d = 0; d < 3; ++d) p.x[d] = x[d];
       p.m = mL;
@@ -287,7 +291,7 @@ public:
       p.id = id++;
       emit(p);
     });
-    for_lattice(cfg.dim, nr, lo_r, dr, [&](int, int, int, const double *x) {
+    for_sites(cfg, cfg.dim, nr, lo_r, dr, [&](int, int, int, const double *x) {
       ParticleInit p;
       for (int d = 0; d < 3; ++d) p.x[d] = x[d];
       p.m = mR;

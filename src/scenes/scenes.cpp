@@ -5,6 +5,7 @@
 #include <cmath>
 #include <vector>
 
+#include "sph/arrangement.hpp"
 #include "sph/scene.hpp"
 
 namespace sph {
@@ -271,6 +272,7 @@ public:
 class GreshoScene : public Scene {
 public:
   const char *name() const override { return "gresho"; }
+  bool arranges() const override { return true; }
   const char *description() const override { return "Gresho-Chan vortex, 2-D, steady"; }
   std::vector<std::string> variants() const override { return {"box", "padded"}; }
   /// Side of the box: 1, or for `padded` the smallest integer with 0.4 + 1.25 c_max t_end + 0.1 inside
@@ -307,7 +309,7 @@ public:
     const int R = cfg.resolution, NL = R * side(cfg);
     const int n[3] = {NL, NL, 1};
     const double dx[3] = {1.0 / R, 1.0 / R, 1.0};
-    for_lattice(2, n, box.lo, dx, [&](int i, int j, int, const double *x) {
+    for_sites(cfg, 2, n, box.lo, dx, [&](int i, int j, int, const double *x) {
       const double X = x[0] - 0.5, Y = x[1] - 0.5, r = std::hypot(X, Y);
       ParticleInit p;
       p.x[0] = x[0], p.x[1] = x[1];
@@ -369,6 +371,7 @@ public:
 class SedovScene : public Scene {
 public:
   const char *name() const override { return "sedov"; }
+  bool arranges() const override { return true; }
   const char *description() const override { return "Sedov-Taylor blast wave, 3-D lattice, E = 1"; }
   SceneDefaults defaults(const std::string &) const override {
     SceneDefaults d;
@@ -393,7 +396,7 @@ public:
     const double m = 1.0 / std::pow(static_cast<double>(R), cfg.dim);
     const int ncentral = 1 << cfg.dim; // the 2^d lattice points around the centre
     const double E = 1.0;
-    for_lattice(cfg.dim, n, box.lo, dx, [&](int i, int j, int k, const double *x) {
+    for_sites(cfg, cfg.dim, n, box.lo, dx, [&](int i, int j, int k, const double *x) {
       ParticleInit p;
       for (int a = 0; a < 3; ++a) p.x[a] = x[a];
       const bool central = (i == R / 2 - 1 || i == R / 2) && (cfg.dim < 2 || j == R / 2 - 1 || j == R / 2) &&
@@ -459,6 +462,7 @@ public:
 class NohScene : public Scene {
 public:
   const char *name() const override { return "noh"; }
+  bool arranges() const override { return true; }
   const char *description() const override { return "Noh implosion, cold gas converging at unit speed"; }
   SceneDefaults defaults(const std::string &) const override {
     SceneDefaults d;
@@ -483,7 +487,7 @@ public:
     const int n[3] = {n1, n1, n1};
     const double dx[3] = {1.0 / R, 1.0 / R, 1.0 / R};
     const double m = std::pow(1.0 / R, cfg.dim);
-    for_lattice(cfg.dim, n, box.lo, dx, [&](int i, int j, int k, const double *x) {
+    for_sites(cfg, cfg.dim, n, box.lo, dx, [&](int i, int j, int k, const double *x) {
       double r = 0;
       for (int a = 0; a < cfg.dim; ++a) r += x[a] * x[a];
       r = std::sqrt(r);
@@ -547,6 +551,7 @@ public:
 class ShearScene : public Scene {
 public:
   const char *name() const override { return "shear"; }
+  bool arranges() const override { return true; }
   const char *description() const override { return "sinusoidal shear flow v_x = A sin(2 pi y), 2-D, c = 1"; }
   SceneDefaults defaults(const std::string &) const override {
     SceneDefaults d;
@@ -568,7 +573,7 @@ public:
     const int n[3] = {R, R, R};
     const double dx[3] = {1.0 / R, 1.0 / R, 1.0 / R};
     const double A = amplitude(cfg);
-    for_lattice(cfg.dim, n, box.lo, dx, [&](int i, int j, int k, const double *x) {
+    for_sites(cfg, cfg.dim, n, box.lo, dx, [&](int i, int j, int k, const double *x) {
       ParticleInit p;
       for (int a = 0; a < 3; ++a) p.x[a] = x[a];
       p.v[0] = A * std::sin(2 * kPi * x[1]);
@@ -631,6 +636,7 @@ public:
 class BlobScene : public Scene {
 public:
   const char *name() const override { return "blob"; }
+  bool arranges() const override { return true; }
   const char *description() const override { return "cloud in a supersonic wind (Agertz et al. 2007), 3-D"; }
   SceneDefaults defaults(const std::string &) const override {
     SceneDefaults d;
@@ -676,7 +682,7 @@ public:
     const int n[3] = {10 * R, 10 * R, 30 * R};
     const double lo[3] = {0, 0, 0}, dx[3] = {de, de, de};
     const double vw = wind(cfg.gamma);
-    for_lattice(3, n, lo, dx, [&](int, int, int, const double *x) {
+    for_sites(cfg, 3, n, lo, dx, [&](int, int, int, const double *x) {
       if (in_cloud(x)) return;
       ParticleInit p;
       for (int a = 0; a < 3; ++a) p.x[a] = x[a];
