@@ -8,8 +8,9 @@ about: >
   Binned L1 of v_phi at t = 1; three realisations (the lattice displaced by up to 1e-3 of the
   spacing, seeds 1–3) per configuration: the table's ± is their standard deviation. At a fixed η
   the neighbour number is fixed too (≈ π (2η)² ≈ 19 for M4 at 1.2348, 32 for Wendland C4 at 1.6),
-  so the kernel axis is the fixed-neighbour-number comparison. 256² is not in the map: one run
-  with the scheme costs about 25 minutes of CPU there.
+  so the kernel axis is the fixed-neighbour-number comparison (Wendland C4 at 32² and 64² only:
+  with the scheme, one C4 run at 128² costs about 6 minutes of CPU). 256² is not in the map: one
+  run with the scheme costs about 25 minutes of CPU there.
 base: options/gresho.opts
 options: {output_interval: 1e9}
 dim: 2
@@ -24,7 +25,8 @@ axes:
   form: {filter: {ii_form: filter}, mass_matrix: {ii_form: mass_matrix}}
   lambda_mode: {constant: {ii_lambda_mode: constant}, compression: {ii_lambda_mode: compression}}
 designs:
-  convergence: [scene_resolution, scheme, kernel]
+  convergence: [scene_resolution, scheme]
+  kernel_c4: {scene_resolution: [32, 64], scheme: all, kernel: [c4]}
   lambda: {scene_resolution: [64], scheme: [ii], lambda: all}
   level: {scene_resolution: [64], scheme: [ii], level: all}
   form: {scene_resolution: [64], scheme: [ii], form: all}
