@@ -241,6 +241,14 @@ def _fit_section(table, figures):
         out.append("| %s | %d–%d | %s ± %s | %s ± %s | %s | %s | %s |" % (
             f["label"], min(ns), max(ns), g(f["p"], "%.2f"), g(f["dp"], "%.2f"), g(f["q"], "%.2f"),
             g(f["dq"], "%.2f"), g(f["q_updates"], "%.2f"), g(f["q_code"], "%.2f"), " | ".join(cells)))
+    off = [f for f in fs if f["q"] is not None and f["q_updates"] and abs(f["q"] / f["q_updates"] - 1) > 0.1]
+    if off:
+        out += ["", "Where q is more than 10% from q_upd the cost per particle update is not constant over the "
+                "range: it changes as N^(q − q_upd), " + ", ".join("%s %+.2f" % (f["label"], f["q"] - f["q_updates"])
+                                                                  for f in off[:6]) + (", …" if len(off) > 6 else "") +
+                ". A negative exponent is the fixed cost of a run (start-up, set-up) and of a step (the "
+                "integrator, neighbour-list rebuilds, halo exchange) spread over more particles; the study's notes "
+                "(docs/results.md) say which."]
     return out + [""]
 
 

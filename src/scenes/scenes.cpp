@@ -22,6 +22,7 @@ double eos_u(const Config &cfg, double P, double rho) { return P / ((cfg.gamma -
 class SquareScene : public Scene {
 public:
   const char *name() const override { return "square"; }
+  bool arranges() const override { return true; }
   const char *description() const override { return "dense square (rho 4 in rho 1) in pressure equilibrium, 2-D"; }
   std::vector<std::string> variants() const override { return {"mass", "spacing"}; }
   SceneDefaults defaults(const std::string &) const override {
@@ -55,12 +56,14 @@ public:
       emit(p);
     };
     const double N = static_cast<double>(R) * R;
+    const Arrangement &arr = Arrangement::of(cfg);
     if (cfg.scene_variant == "spacing") {
       const int n2 = 2 * R; // inner lattice, spacing 1/(2R), equal masses 1/N
       for (int pass = 0; pass < 2; ++pass)
         for (int j = 0; j < (pass ? R : n2); ++j)
           for (int i = 0; i < (pass ? R : n2); ++i) {
-            const double x = pass ? (i + 0.5) / R : (i + 0.5) / n2, y = pass ? (j + 0.5) / R : (j + 0.5) / n2;
+            double x, y;
+            site(arr, i, j, pass ? R : n2, true, &x, &y);
             if (inside(x, y) != (pass == 0)) continue;
             make(x, y, 1.0 / N, pass ? 1.0 : 4.0, pass ? 1.0 / R : 0.5 / R);
           }
@@ -68,23 +71,34 @@ public:
       for (int pass = 0; pass < 2; ++pass)
         for (int j = 0; j < R; ++j)
           for (int i = 0; i < R; ++i) {
-            const double x = static_cast<double>(i) / R, y = static_cast<double>(j) / R;
+            double x, y;
+            site(arr, i, j, R, false, &x, &y);
             const bool in = inside(x, y);
             if (in != (pass == 0)) continue;
             make(x, y, in ? 4.0 / N : 1.0 / N, in ? 4.0 : 1.0, 1.0 / R);
           }
     }
   }
+  /// Site (i, j) of an n x n lattice at (i + 1/2)/n (centred) or i/n, moved by the arrangement.
+  static void site(const Arrangement &arr, int i, int j, int n, bool centred, double *x, double *y) {
+    double d[3];
+    site_offset(arr, i, j, n, d);
+    const double c = centred ? 0.5 : 0.0;
+    *x = (i + c) / n, *y = (j + c) / n;
+    if (!arr.is_lattice()) *x += d[0] / n, *y += d[1] / n;
+  }
   static long long n_inside(const Config &cfg) {
     const int R = cfg.resolution;
+    const Arrangement &arr = Arrangement::of(cfg);
+    const bool spacing = cfg.scene_variant == "spacing";
+    const int n = spacing ? 2 * R : R;
     long long c = 0;
-    if (cfg.scene_variant == "spacing") {
-      for (int j = 0; j < 2 * R; ++j)
-        for (int i = 0; i < 2 * R; ++i) c += inside((i + 0.5) / (2 * R), (j + 0.5) / (2 * R));
-    } else {
-      for (int j = 0; j < R; ++j)
-        for (int i = 0; i < R; ++i) c += inside(static_cast<double>(i) / R, static_cast<double>(j) / R);
-    }
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) {
+        double x, y;
+        site(arr, i, j, n, spacing, &x, &y);
+        c += inside(x, y);
+      }
     return c;
   }
   PetscErrorCode measure(MPI_Comm comm, const Config &cfg, const ParticleView &p, double *dP, double *kept,
@@ -136,6 +150,7 @@ public:
 class KelvinHelmholtzScene : public Scene {
 public:
   const char *name() const override { return "kh"; }
+  bool arranges() const override { return true; }
   const char *description() const override { return "Kelvin-Helmholtz instability, 2-D (sharp or McNally)"; }
   std::vector<std::string> variants() const override { return {"sharp", "mcnally"}; }
   SceneDefaults defaults(const std::string &variant) const override {
@@ -177,15 +192,27 @@ public:
       }
       const double mtot = cum[nq];
       const double m = mtot / (static_cast<double>(R) * ny);
-      for (int j = 0; j < ny; ++j) {
-        const double target = (j + 0.5) / ny * mtot;
+      const Arrangement &arr = Arrangement::of(cfg);
+      auto y_of = [&](double s) { // the height below which the mass fraction s of the box lies
+        const double target = s * mtot;
         const int k = static_cast<int>(std::upper_bound(cum.begin(), cum.end(), target) - cum.begin()) - 1;
-        const double y = (k + (target - cum[k]) / (cum[k + 1] - cum[k])) / nq;
-        double rho, vx;
-        mcnally(y, &rho, &vx);
+        const int kk = std::min(std::max(k, 0), nq - 1);
+        return (kk + (target - cum[kk]) / (cum[kk + 1] - cum[kk])) / nq;
+      };
+      for (int j = 0; j < ny; ++j) {
         for (int i = 0; i < R; ++i) {
+          // Lattice: staggered rows at the row's mass height; otherwise each site's own height, its
+          // arranged position in mass coordinates (a glass stretched to the density profile).
+          double d[3] = {0, 0, 0};
+          if (!arr.is_lattice()) {
+            const long long ijk[3] = {i, j, 0}, nn[3] = {R, ny, 1};
+            arr.offset(2, ijk, nn, d);
+          }
+          const double y = y_of(std::min(std::max((j + 0.5 + d[1]) / ny, 0.0), 1.0));
+          double rho, vx;
+          mcnally(y, &rho, &vx);
           ParticleInit p;
-          const double x = (i + 0.5 * (j % 2)) / R; // staggered rows
+          const double x = arr.is_lattice() ? (i + 0.5 * (j % 2)) / R : (i + 0.5 + d[0]) / R; // staggered rows
           p.x[0] = x, p.x[1] = y;
           p.v[0] = vx;
           p.v[1] = 0.01 * std::sin(4 * kPi * x);
@@ -199,9 +226,23 @@ public:
       return;
     }
     const int Rin = static_cast<int>(std::lround(R * std::sqrt(2.0)));
+    const Arrangement &arr = Arrangement::of(cfg);
+    auto place = [&](int i, int j, int n, double *x, double *y) { // site (i, j) of the n x n lattice
+      double d[3];
+      site_offset(arr, i, j, n, d);
+      *x = (i + 0.5 + d[0]) / n, *y = (j + 0.5 + d[1]) / n;
+    };
     long long nin = 0, nout = 0;
-    for (int j = 0; j < Rin; ++j) nin += std::fabs((j + 0.5) / Rin - 0.5) < 0.25 ? Rin : 0;
-    for (int j = 0; j < R; ++j) nout += std::fabs((j + 0.5) / R - 0.5) < 0.25 ? 0 : R;
+    for (int pass = 0; pass < 2; ++pass) { // the strip from the fine lattice, the rest from the coarse one
+      const int n = pass ? R : Rin;
+      for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) {
+          double x, y;
+          place(i, j, n, &x, &y);
+          const bool strip = std::fabs(y - 0.5) < 0.25;
+          if (strip == (pass == 0)) (pass ? nout : nin) += 1;
+        }
+    }
     const double m = 0.5 / static_cast<double>(nout); // equal masses; outer density exactly 1
     const double rho_in = m * static_cast<double>(nin) / 0.5;
     const double s = 0.05 / std::sqrt(2.0);
@@ -213,7 +254,8 @@ public:
       const int n = pass ? R : Rin;
       for (int j = 0; j < n; ++j)
         for (int i = 0; i < n; ++i) {
-          const double x = (i + 0.5) / n, y = (j + 0.5) / n;
+          double x, y;
+          place(i, j, n, &x, &y);
           const bool strip = std::fabs(y - 0.5) < 0.25;
           if (strip != (pass == 0)) continue;
           ParticleInit p;
@@ -737,6 +779,7 @@ public:
 class ContactScene : public Scene {
 public:
   const char *name() const override { return "contact"; }
+  bool arranges() const override { return true; }
   const char *description() const override { return "stationary density jump (rho 4 | 1) at uniform pressure"; }
   SceneDefaults defaults(const std::string &) const override {
     SceneDefaults d;
@@ -756,11 +799,14 @@ public:
     const int R = cfg.resolution;
     std::int64_t id = 0;
     const double m = 1.0 / (static_cast<double>(R) * R);
+    const Arrangement &arr = Arrangement::of(cfg);
     for (int pass = 0; pass < 2; ++pass) {
       const int n = pass ? R : 2 * R;
       for (int j = 0; j < n; ++j)
         for (int i = 0; i < n; ++i) {
-          const double x = (i + 0.5) / n, y = (j + 0.5) / n;
+          double d[3];
+          site_offset(arr, i, j, n, d);
+          const double x = (i + 0.5 + d[0]) / n, y = (j + 0.5 + d[1]) / n;
           const bool dense = x > 0.25 && x < 0.75;
           if (dense != (pass == 0)) continue;
           ParticleInit p;

@@ -1,0 +1,56 @@
+#!/usr/bin/env bash
+# Issue 35 (part): glass initial conditions. scripts/make_glass relaxes a 2-D 32^2 tile (Wendland C4,
+# eta 1.6; seconds); the uniform scene on it, tiled 2 x 2 (64^2), has the tile's density scatter
+# (the tiling is seamless); a second make_glass call is a cache hit; every lattice scene is bitwise
+# what it was (compare_builds, not here); bad glass input is refused in one line.
+# Measured (Zen 5; every run is the same bits on every CPU and SIMD path): the tile's density scatter
+# 4.7e-4 (bound 1e-3), the tiled 64^2 box's 4.7e-4 (bound: within 20% of the tile's), E0 error 1.2e-3.
+source "$(dirname "$0")/common.sh"
+MG="$ROOT/scripts/make_glass --sph $SPH --cache $W/glass --ranks 1"
+G=$($MG --dim 2 --n 32 | tail -n 1)
+[ -f "$G" ] || { echo "FAIL: make_glass wrote no file"; exit 1; }
+$MG --dim 2 --n 32 | grep -q '^make_glass: cached' || { echo "FAIL: the second make_glass call relaxed again"; exit 1; }
+quiet "$SPH" -scene uniform -dim 2 -scene_resolution 64 -scene_arrangement glass -scene_glass "$G" \
+  -sph_kernel wendland_c4 -sph_eta 1.6 -ts_max_steps 1 -output_dir "$W/tiled"
+/usr/bin/python3 - "$G" "$W/tiled/snapshot_0000.h5" <<'PY'
+import sys, h5py, numpy as np
+g = h5py.File(sys.argv[1], "r")["Glass"].attrs
+with h5py.File(sys.argv[2], "r") as f:
+    rho = f["PartType0/Density"][:]
+    n = len(rho)
+tile, tiled = float(g["density_scatter"]), float(np.sqrt(np.mean((rho / rho.mean() - 1) ** 2)))
+print("glass 32^2: density scatter %.2e, E0 error %.2e; tiled 64^2 (%d particles): %.2e" % (tile, g["e0_error"], n, tiled))
+bad = []
+if not tile <= 1e-3: bad.append("the tile's density scatter %.2e > 1e-3" % tile)
+if n != 64 * 64: bad.append("the tiled box has %d particles, not 4096" % n)
+if not abs(tiled / tile - 1) <= 0.2: bad.append("the tiled box's scatter %.2e is not within 20%% of the tile's" % tiled)
+if bad: sys.exit("FAIL: " + "; ".join(bad))
+PY
+# Bad input: one line naming the option or file, non-zero exit, nothing written.
+/usr/bin/python3 - "$W" <<'PY'
+import sys, h5py, numpy as np
+w = sys.argv[1]
+def write(name, x, dim, box=(1.0, 1.0, 1.0)):
+    with h5py.File("%s/%s.h5" % (w, name), "w") as f:
+        f.create_group("Header").attrs.update({"BoxSize": np.array(box), "Dimension": np.int32(dim)})
+        f.create_dataset("PartType0/Coordinates", data=x)
+rng = np.random.default_rng(1)
+write("notsquare", rng.random((1000, 3)) * [1, 1, 0], 2)
+write("longbox", rng.random((1024, 3)) * [2, 1, 0], 2, (2.0, 1.0, 1.0))
+PY
+refuse() { # refuse "EXPECTED TEXT" OPTIONS...
+  local want=$1; shift
+  run_capture -ts_max_steps 1 "$@"
+  [ "$rc" -ne 0 ] || { echo "FAIL: accepted $*"; exit 1; }
+  [ "$(wc -l < "$W/stderr")" -le 2 ] || { echo "FAIL: more than one error line for $*"; exit 1; }
+  grep -q -- "$want" "$W/stderr" || { echo "FAIL: the error for $* does not say '$want'"; exit 1; }
+  [ ! -e "$out/snapshot_0000.h5" ] || { echo "FAIL: $* wrote a snapshot"; exit 1; }
+}
+refuse "needs -scene_glass" -scene uniform -dim 2 -scene_arrangement glass
+refuse "a 2-D glass for a 3-D run" -scene uniform -dim 3 -scene_arrangement glass -scene_glass "$G"
+refuse "no such file" -scene uniform -dim 2 -scene_arrangement glass -scene_glass "$W/none.h5"
+refuse "is not n^2" -scene uniform -dim 2 -scene_arrangement glass -scene_glass "$W/notsquare.h5"
+refuse "not a cube" -scene uniform -dim 2 -scene_arrangement glass -scene_glass "$W/longbox.h5"
+refuse "places its particles itself" -scene ring -scene_arrangement glass -scene_glass "$G"
+refuse "not one of" -scene uniform -dim 2 -scene_arrangement hexagonal
+echo "glass: ok"
