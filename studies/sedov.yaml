@@ -4,8 +4,11 @@ order: 5
 name: sedov
 title: Sedov–Taylor blast, 3-D
 about: >
-  Relative error of the shock radius (the peak of the binned density) at t = 0.05 against the
-  similarity solution; N = R^3. The peak density (exact 4 for gamma 5/3) is a second metric.
+  The deficit of the peak density, |1 − ρ_peak/4| at t = 0.05 (the strong-shock compression of
+  γ = 5/3 is 4; SPH smears the shell over a few smoothing lengths, so the deficit falls with
+  resolution); N = R^3. The shock radius's relative error against the similarity solution is a second
+  metric: it is the position of the peak of the binned density, quantised by the bins (100 across
+  the half box: 1.4% of the radius), so below a few percent it is the bins' luck, not the scheme's.
 base: options/sedov.opts
 options: {output_interval: 1e9}
 dim: 3
@@ -24,9 +27,9 @@ designs:
   switches: {scene_resolution: [16, 32, 48], switch: all}
   conduction: {scene_resolution: [16, 32, 48], conduction: all}
 metrics:
-  shock_radius_error: errors.shock_radius_rel_error
   peak_density_deficit: abs(1 - errors.peak_density / 4)
-error: shock_radius_error
+  shock_radius_error: errors.shock_radius_rel_error
+error: peak_density_deficit
 cost: cpu_seconds
 quick:
   axes: {scene_resolution: [16, 24]}

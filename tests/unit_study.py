@@ -123,6 +123,8 @@ class Dominance(unittest.TestCase):
         self.assertEqual(len(t), 3)
         self.assertTrue(all(0.001 <= x <= 1.0 for x in t))
         self.assertEqual(t, sorted(t, reverse=True))
+        # the tightest is one the best run reaches (rounded up, not to the nearest)
+        self.assertGreaterEqual(min(analysis.default_targets([0.315, 0.4, 0.5, 0.7])), 0.315)
 
 
 class Metrics(unittest.TestCase):

@@ -146,5 +146,11 @@ def default_targets(errors, count=3):
         return []
     lo, hi = math.log10(e[0]), math.log10(e[len(e) // 2])
     if hi <= lo:
-        return [float("%.2g" % e[0])]
-    return [float("%.2g" % 10 ** (hi - (hi - lo) * k / (count - 1))) for k in range(count)]
+        return [_round_up(e[0])]
+    return [_round_up(10 ** (hi - (hi - lo) * k / (count - 1))) for k in range(count)]
+
+
+def _round_up(x):
+    """x rounded up to two significant digits (so the tightest default target is one a run reaches)."""
+    unit = 10 ** (math.floor(math.log10(x)) - 1)
+    return float("%.2g" % (math.ceil(x / unit * (1 - 1e-12)) * unit))

@@ -227,17 +227,15 @@ def _fit_section(table, figures):
            "points); q_upd is the exponent of the particle updates, q_run that of the run's own time (the summary's "
            "wall_seconds x ranks: without the process start-up and MPI/PETSc initialisation, ~0.1-0.2 s, which the "
            "CPU seconds include and which flattens q at small N). Cost to reach ε from the two fits "
-           "(* extrapolated beyond the measured N)." % study.dim, ""]
+           "(* extrapolated beyond the measured N; † more than 10× beyond it, not given; — the error does not "
+           "fall with N: p ≤ 0 or p within two standard errors of 0)." % study.dim, ""]
     if figures:
         out += ["![convergence](convergence.png)", ""]
     out += ["| configuration | N | p | q | q_upd | q_run | " + " | ".join("cost to ε=%s" % g(e) for e in targets) + " |",
             "|---|---|---|---|---|---|" + "---|" * len(targets)]
     for f in fs:
         ns = [c["n"] for c in f["configs"]]
-        cells = []
-        for eps in targets:
-            t = analysis.cost_to_target(f["err_fit"], f["cost_fit"], eps)
-            cells.append("—" if t is None else g(t[1]) + ("*" if t[2] else ""))
+        cells = [_target_cell(f, eps, ns) for eps in targets]
         out.append("| %s | %d–%d | %s ± %s | %s ± %s | %s | %s | %s |" % (
             f["label"], min(ns), max(ns), g(f["p"], "%.2f"), g(f["dp"], "%.2f"), g(f["q"], "%.2f"),
             g(f["dq"], "%.2f"), g(f["q_updates"], "%.2f"), g(f["q_code"], "%.2f"), " | ".join(cells)))
@@ -250,6 +248,19 @@ def _fit_section(table, figures):
                 "integrator, neighbour-list rebuilds, halo exchange) spread over more particles; the study's notes "
                 "(docs/results.md) say which."]
     return out + [""]
+
+
+def _target_cell(f, eps, ns):
+    """The cost to reach eps from a family's fits, as the table shows it."""
+    p, dp = f["p"], f["dp"]
+    if p is None or p <= 0 or (dp is not None and p < 2 * dp):
+        return "—"
+    t = analysis.cost_to_target(f["err_fit"], f["cost_fit"], eps)
+    if t is None:
+        return "—"
+    if max(t[0] / max(ns), min(ns) / t[0]) > 10:
+        return "†"
+    return g(t[1]) + ("*" if t[2] else "")
 
 
 def _dominance_section(table):

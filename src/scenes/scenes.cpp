@@ -227,22 +227,23 @@ public:
     }
     const int Rin = static_cast<int>(std::lround(R * std::sqrt(2.0)));
     const Arrangement &arr = Arrangement::of(cfg);
-    auto place = [&](int i, int j, int n, double *x, double *y) { // site (i, j) of the n x n lattice
-      double d[3];
-      site_offset(arr, i, j, n, d);
-      *x = (i + 0.5 + d[0]) / n, *y = (j + 0.5 + d[1]) / n;
+    // The strip from the fine lattice (Rin per unit length), the rest from the coarse one (R): f(x, y,
+    // strip, n) for every site kept, each placed by the arrangement.
+    auto for_kept_sites = [&](auto &&f) {
+      for (int pass = 0; pass < 2; ++pass) {
+        const int n = pass ? R : Rin;
+        for (int j = 0; j < n; ++j)
+          for (int i = 0; i < n; ++i) {
+            double d[3];
+            site_offset(arr, i, j, n, d);
+            const double x = (i + 0.5 + d[0]) / n, y = (j + 0.5 + d[1]) / n;
+            const bool strip = std::fabs(y - 0.5) < 0.25;
+            if (strip == (pass == 0)) f(x, y, strip, n);
+          }
+      }
     };
     long long nin = 0, nout = 0;
-    for (int pass = 0; pass < 2; ++pass) { // the strip from the fine lattice, the rest from the coarse one
-      const int n = pass ? R : Rin;
-      for (int j = 0; j < n; ++j)
-        for (int i = 0; i < n; ++i) {
-          double x, y;
-          place(i, j, n, &x, &y);
-          const bool strip = std::fabs(y - 0.5) < 0.25;
-          if (strip == (pass == 0)) (pass ? nout : nin) += 1;
-        }
-    }
+    for_kept_sites([&](double, double, bool strip, int) { (strip ? nin : nout) += 1; });
     const double m = 0.5 / static_cast<double>(nout); // equal masses; outer density exactly 1
     const double rho_in = m * static_cast<double>(nin) / 0.5;
     const double s = 0.05 / std::sqrt(2.0);
@@ -250,25 +251,17 @@ public:
       return 0.1 * std::sin(4 * kPi * x) *
              (std::exp(-(y - 0.25) * (y - 0.25) / (2 * s * s)) + std::exp(-(y - 0.75) * (y - 0.75) / (2 * s * s)));
     };
-    for (int pass = 0; pass < 2; ++pass) {
-      const int n = pass ? R : Rin;
-      for (int j = 0; j < n; ++j)
-        for (int i = 0; i < n; ++i) {
-          double x, y;
-          place(i, j, n, &x, &y);
-          const bool strip = std::fabs(y - 0.5) < 0.25;
-          if (strip != (pass == 0)) continue;
-          ParticleInit p;
-          p.x[0] = x, p.x[1] = y;
-          p.v[0] = strip ? 0.5 : -0.5;
-          p.v[1] = vy(x, y);
-          p.m = m;
-          p.u = eos_u(cfg, P, strip ? rho_in : 1.0);
-          p.H = support_guess(cfg, 1.0 / n);
-          p.id = id++;
-          emit(p);
-        }
-    }
+    for_kept_sites([&](double x, double y, bool strip, int n) {
+      ParticleInit p;
+      p.x[0] = x, p.x[1] = y;
+      p.v[0] = strip ? 0.5 : -0.5;
+      p.v[1] = vy(x, y);
+      p.m = m;
+      p.u = eos_u(cfg, P, strip ? rho_in : 1.0);
+      p.H = support_guess(cfg, 1.0 / n);
+      p.id = id++;
+      emit(p);
+    });
   }
   /// McNally et al. (2012) mode amplitude M (METHODS §6.5).
   static PetscErrorCode mode_amplitude(MPI_Comm comm, const ParticleView &p, double *M) {
