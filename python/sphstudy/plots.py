@@ -16,12 +16,17 @@ def pareto(table, front, path):
     cs = table.configs
     fig, ax = plt.subplots(figsize=(7.5, 5))
     fam = table.families()
-    for k, (label, members) in enumerate(fam.items()):
+    # Colour and name the families with a point on the front (and the base); the others are grey.
+    named = [lab for lab in fam if lab == "base" or any(cs[i]["label"] == lab for i in front)]
+    for label, members in fam.items():
         ok = [c for c in members if c["error"] and c["cost"]]
         if not ok:
             continue
-        ax.plot([c["cost"] for c in ok], [c["error"] for c in ok], "o-", ms=3, lw=0.8, alpha=0.45,
-                color="C%d" % (k % 10), label=label if len(fam) <= 12 else None)
+        k = named.index(label) if label in named else None
+        ax.plot([c["cost"] for c in ok], [c["error"] for c in ok], "o-", ms=3, lw=0.8 if k is None else 1.2,
+                alpha=0.35 if k is None else 0.8, color="0.6" if k is None else "C%d" % (k % 10),
+                label=label if k is not None else None)
+    ax.plot([], [], "o-", color="0.6", lw=0.8, ms=3, label="others (report's tables)")
     fc = [cs[i] for i in front]
     ax.step([c["cost"] for c in fc], [c["error"] for c in fc], where="post", color="k", lw=1.5, label="front")
     ax.plot([c["cost"] for c in fc], [c["error"] for c in fc], "s", color="k", ms=5)
