@@ -10,9 +10,11 @@
 #      kdk's L1 density (measured ratios 0.983-0.989: the error is spatial), and kdk is the cheapest, in
 #      RHS evaluations and in CPU seconds (measured: the next cheapest, rk4, 1.75x kdk's CPU).
 #    - The square, R = 24 and 48: DISPH dominates SSPH. No SSPH run is on the front of error against
-#      particle updates; at each R DISPH's error is below half of SSPH's (measured 0.14 and 0.23) at a
-#      CPU cost within 1.25x of it (measured 0.89x and 0.93x); and DISPH at R = 24 beats SSPH at R = 48
-#      in error and in CPU seconds (0.0073 vs 0.030; 0.43 s vs 2.4 s).
+#      particle updates; at each R DISPH's error is below half of SSPH's (measured 0.14 and 0.23) at no
+#      more particle updates (measured 0.90x and 0.91x: DISPH takes fewer steps); and DISPH at R = 24
+#      beats SSPH at R = 48 in error and in CPU seconds (0.0073 vs 0.030; 0.43 s vs 2.4 s). Equal cost
+#      is asserted in particle updates, not CPU seconds: under the suite's two lanes a run's CPU time
+#      moves by up to 1.4x (DISPH/SSPH at R = 48: 0.93 idle, 1.32 in a clean-clone suite run).
 source "$(dirname "$0")/common.sh"
 study() { "$ROOT/scripts/study" "$@" --quick --jobs 1 --sph "$SPH" --out "$W/s"; }
 study "$ROOT/studies/sod3d.yaml" > "$W/first.txt"
@@ -58,10 +60,11 @@ if any(sq[i]["formulation"] == "ssph" for i in front):
 for res in ("24", "48"):
     d, s = by[("disph", res)], by[("ssph", res)]
     er = float(d["mean_dP_over_P"]) / float(s["mean_dP_over_P"])
+    ur = float(d["particle_updates"]) / float(s["particle_updates"])
     cr = float(d["cpu_seconds"]) / float(s["cpu_seconds"])
-    print("square R=%s DISPH/SSPH error %.3f CPU %.3f" % (res, er, cr))
-    if er >= 0.5 or cr > 1.25:
-        bad.append("square R=%s: DISPH/SSPH error %.3f (< 0.5), CPU %.3f (<= 1.25)" % (res, er, cr))
+    print("square R=%s DISPH/SSPH error %.3f particle updates %.3f (CPU %.3f, not asserted)" % (res, er, ur, cr))
+    if er >= 0.5 or ur > 1.0:
+        bad.append("square R=%s: DISPH/SSPH error %.3f (< 0.5), particle updates %.3f (<= 1)" % (res, er, ur))
 d, s = by[("disph", "24")], by[("ssph", "48")]
 if not (float(d["mean_dP_over_P"]) < float(s["mean_dP_over_P"]) and float(d["cpu_seconds"]) < float(s["cpu_seconds"])):
     bad.append("DISPH at R=24 does not beat SSPH at R=48 in both error and CPU")
