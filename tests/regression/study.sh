@@ -8,7 +8,8 @@
 #    simd_paths.sh, so the errors have no spread; the costs are CPU times, whose spread is the machine's):
 #    - Sod 3-D, R = 16: every integrator (rk4, ssp, ARKODE ERK and DIRK, CVODE BDF) lands within 5% of
 #      kdk's L1 density (measured ratios 0.983-0.989: the error is spatial), and kdk is the cheapest, in
-#      RHS evaluations and in CPU seconds (measured: the next cheapest, rk4, 1.75x kdk's CPU).
+#      RHS evaluations and in CPU seconds (measured: the next cheapest, rk4, 1.72x kdk's CPU, idle and in a
+#      clean-clone suite run alike; CPU ratios move by up to 1.4x under load, see below).
 #    - The square, R = 24 and 48: DISPH dominates SSPH. No SSPH run is on the front of error against
 #      particle updates; at each R DISPH's error is below half of SSPH's (measured 0.14 and 0.23) at no
 #      more particle updates (measured 0.90x and 0.91x: DISPH takes fewer steps); and DISPH at R = 24
