@@ -9,7 +9,8 @@ source "$(dirname "$0")/common.sh"
 MG="$ROOT/scripts/make_glass --sph $SPH --cache $W/glass --ranks 1"
 G=$($MG --dim 2 --n 32 | tail -n 1)
 [ -f "$G" ] || { echo "FAIL: make_glass wrote no file"; exit 1; }
-$MG --dim 2 --n 32 | grep -q '^make_glass: cached' || { echo "FAIL: the second make_glass call relaxed again"; exit 1; }
+$MG --dim 2 --n 32 > "$W/second.txt" # (not piped into grep -q, which would close the pipe early)
+grep -q '^make_glass: cached' "$W/second.txt" || { echo "FAIL: the second make_glass call relaxed again"; exit 1; }
 quiet "$SPH" -scene uniform -dim 2 -scene_resolution 64 -scene_arrangement glass -scene_glass "$G" \
   -sph_kernel wendland_c4 -sph_eta 1.6 -ts_max_steps 1 -output_dir "$W/tiled"
 /usr/bin/python3 - "$G" "$W/tiled/snapshot_0000.h5" <<'PY'
