@@ -40,12 +40,12 @@ private:
   void load_glass(const Config &cfg);
 };
 
-/// Displacement of 2-D site (i, j) of an n x n region, in units of its spacing (0 on the lattice): for the
-/// scenes that place their lattices themselves (square, contact, KH), which add it to their positions.
-inline void site_offset(const Arrangement &arr, long long i, long long j, long long n, double d[3]) {
+/// Displacement of 2-D site (i, j) of an nx x ny region, in units of its spacing (0 on the lattice): for
+/// the scenes that place their lattices themselves (square, contact, KH), which add it to their positions.
+inline void site_offset(const Arrangement &arr, long long i, long long j, long long nx, long long ny, double d[3]) {
   d[0] = d[1] = d[2] = 0.0;
   if (arr.is_lattice()) return;
-  const long long ijk[3] = {i, j, 0}, nn[3] = {n, n, 1};
+  const long long ijk[3] = {i, j, 0}, nn[3] = {nx, ny, 1};
   arr.offset(2, ijk, nn, d);
 }
 

@@ -96,19 +96,6 @@ std::unique_ptr<Scene> make_ring_scene();
 std::unique_ptr<Scene> make_atmosphere_scene();
 std::unique_ptr<Scene> make_rt_scene();
 
-/// Calls f(i, j, k, x) for the cell centres of an n[0] x n[1] x n[2] lattice of spacing dx from lo;
-/// axes beyond dim have one point at coordinate 0.
-template <class F> void for_lattice(int dim, const int n[3], const double lo[3], const double dx[3], F &&f) {
-  const int nk = dim > 2 ? n[2] : 1, nj = dim > 1 ? n[1] : 1;
-  for (int k = 0; k < nk; ++k)
-    for (int j = 0; j < nj; ++j)
-      for (int i = 0; i < n[0]; ++i) {
-        double x[3] = {lo[0] + (i + 0.5) * dx[0], dim > 1 ? lo[1] + (j + 0.5) * dx[1] : 0.0,
-                       dim > 2 ? lo[2] + (k + 0.5) * dx[2] : 0.0};
-        f(i, j, k, x);
-      }
-}
-
 /// Sums over the owned particles of a view, reduced over comm (helpers for scene diagnostics).
 PetscErrorCode global_sum(MPI_Comm comm, double *values, int n);
 PetscErrorCode global_max(MPI_Comm comm, double *values, int n);

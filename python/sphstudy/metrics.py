@@ -41,23 +41,28 @@ def lookup(summary, dotted):
     return float(d)
 
 
-def _eval(node, summary):
+def _walk(node, leaf):
+    """The value of an expression tree whose summary paths leaf(path) gives; with leaf returning None the
+    arithmetic is skipped and the walk only checks that every node is allowed (MetricError if not)."""
     if isinstance(node, ast.Expression):
-        return _eval(node.body, summary)
+        return _walk(node.body, leaf)
     if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)):
         return float(node.value)
     if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
-        v = _eval(node.operand, summary)
-        return -v if isinstance(node.op, ast.USub) else v
+        v = _walk(node.operand, leaf)
+        return None if v is None else (-v if isinstance(node.op, ast.USub) else v)
     if isinstance(node, ast.BinOp) and type(node.op) in BINARY:
-        return BINARY[type(node.op)](_eval(node.left, summary), _eval(node.right, summary))
+        a, b = _walk(node.left, leaf), _walk(node.right, leaf)
+        return None if a is None or b is None else BINARY[type(node.op)](a, b)
     if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id in FUNCTIONS \
             and not node.keywords:
-        return float(FUNCTIONS[node.func.id](*[_eval(a, summary) for a in node.args]))
+        args = [_walk(x, leaf) for x in node.args]
+        return None if any(x is None for x in args) else float(FUNCTIONS[node.func.id](*args))
     path = _path(node)
     if path is not None:
-        return lookup(summary, path)
-    raise MetricError("not allowed in a metric: %s" % ast.dump(node)[:60])
+        return leaf(path)
+    raise MetricError("not allowed in a metric: %s (numbers, summary paths, + - * / ** and %s only)"
+                      % (ast.dump(node)[:60], ", ".join(FUNCTIONS)))
 
 
 def check(expr):
@@ -66,32 +71,16 @@ def check(expr):
         tree = ast.parse(expr, mode="eval")
     except SyntaxError as e:
         raise MetricError("cannot parse the metric %r: %s" % (expr, e.msg))
-    _check(tree.body, expr)
+    try:
+        _walk(tree, lambda path: None)
+    except MetricError as e:
+        raise MetricError("the metric %r: %s" % (expr, e))
     return tree
-
-
-def _check(node, expr):
-    if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)):
-        return
-    if _path(node) is not None:
-        return
-    if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
-        return _check(node.operand, expr)
-    if isinstance(node, ast.BinOp) and type(node.op) in BINARY:
-        _check(node.left, expr)
-        return _check(node.right, expr)
-    if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id in FUNCTIONS \
-            and not node.keywords:
-        for a in node.args:
-            _check(a, expr)
-        return
-    raise MetricError("the metric %r uses something other than numbers, summary paths, + - * / ** "
-                      "and %s" % (expr, ", ".join(FUNCTIONS)))
 
 
 def evaluate(expr, summary):
     """The metric's value for one run; MetricError if a path is missing or the arithmetic fails."""
     try:
-        return _eval(check(expr), summary)
+        return _walk(check(expr), lambda path: lookup(summary, path))
     except (ZeroDivisionError, ValueError, OverflowError) as e:
         raise MetricError("metric %r: %s" % (expr, e))

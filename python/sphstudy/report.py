@@ -79,6 +79,7 @@ class Table:
                         "error": float(np.mean(errs)) if errs else None,
                         "error_std": float(np.std(errs, ddof=1)) if len(errs) > 1 else None,
                         "cost": float(np.mean(costs)) if costs else None,
+                        "particle_updates": rs[0]["particle_updates"],
                         "cpu_spread": max(r["cpu_spread"] for r in rs) if max(r["repeats"] for r in rs) > 1
                         else None,
                         "code_seconds": float(np.mean([r["res"]["counts"]["wall_in_code"] * r["res"]["ranks"]
@@ -141,8 +142,7 @@ def fits(table):
         n = [c["n"] for c in cs]
         p, dp, ef = analysis.convergence_order(n, [c["error"] for c in cs], table.study.dim)
         q, dq, cf = analysis.cost_exponent(n, [c["cost"] for c in cs])
-        upd = [next(r for r in table.rows if r["run"] == c["runs"][0])["particle_updates"] for c in cs]
-        qu, _, _ = analysis.cost_exponent(n, upd)
+        qu, _, _ = analysis.cost_exponent(n, [c["particle_updates"] for c in cs])
         qc, _, _ = analysis.cost_exponent(n, [c["code_seconds"] for c in cs])
         out.append({"label": label, "configs": cs, "p": p, "dp": dp, "err_fit": ef, "q": q, "dq": dq,
                     "cost_fit": cf, "q_updates": qu, "q_code": qc})

@@ -113,12 +113,25 @@ class Runner:
     def _over_budget(self):
         return self.budget is not None and time.monotonic() - self.started > self.budget
 
-    def execute(self, run, study):
-        """Runs what the cache lacks of one run (all of it, or the missing timing repeats)."""
+    def usable(self, run):
+        """The cached result, or None where it must run again (not run, or killed at a shorter --timeout
+        than this call's)."""
         res = self.cached(run)
         if res is not None and res["status"] == "timeout" and res.get("timeout_s", 0) < (self.timeout or 1e30):
-            res = None  # killed at a shorter --timeout than this call's: try again
-        if res is not None and (res["status"] != "ok" or len(res["timings"]) >= self.repeat):
+            return None
+        return res
+
+    def _done(self, res):
+        """Whether a usable result is all this call wants of the run (a failure, or every timing repeat)."""
+        return res is not None and (res["status"] != "ok" or len(res["timings"]) >= self.repeat)
+
+    def complete(self, run):
+        return self._done(self.usable(run))
+
+    def execute(self, run, study):
+        """Runs what the cache lacks of one run (all of it, or the missing timing repeats)."""
+        res = self.usable(run)
+        if self._done(res):
             return res
         if self._over_budget():
             with self.lock:

@@ -19,7 +19,7 @@ def _pick(table):
     return [(e, analysis.cheapest_reaching(table.configs, e)) for e in chosen]
 
 
-def _section(study, table, out_dir, command, skipped, docs):
+def _section(study, out_dir, skipped, docs):
     name = study.name
     sub = os.path.join(docs, "tradeoffs")
     os.makedirs(sub, exist_ok=True)
@@ -52,8 +52,8 @@ def write(done, docs, command):
             "(the study's targets; `run` is its key in that study's runs.csv).", "",
             "| scene | error | low accuracy | medium | high accuracy |", "|---|---|---|---|---|"]
     sections = []
-    for study, table, out_dir, cmd, skipped in done:
-        sections += _section(study, table, out_dir, cmd, skipped, docs)
+    for study, table, out_dir, skipped in done:
+        sections += _section(study, out_dir, skipped, docs)
         cells = []
         for eps, c in _pick(table):
             cells.append("ε %s: none" % report.g(eps) if c is None else

@@ -82,7 +82,7 @@ public:
   /// Site (i, j) of an n x n lattice at (i + 1/2)/n (centred) or i/n, moved by the arrangement.
   static void site(const Arrangement &arr, int i, int j, int n, bool centred, double *x, double *y) {
     double d[3];
-    site_offset(arr, i, j, n, d);
+    site_offset(arr, i, j, n, n, d);
     const double c = centred ? 0.5 : 0.0;
     *x = (i + c) / n, *y = (j + c) / n;
     if (!arr.is_lattice()) *x += d[0] / n, *y += d[1] / n;
@@ -203,11 +203,8 @@ public:
         for (int i = 0; i < R; ++i) {
           // Lattice: staggered rows at the row's mass height; otherwise each site's own height, its
           // arranged position in mass coordinates (a glass stretched to the density profile).
-          double d[3] = {0, 0, 0};
-          if (!arr.is_lattice()) {
-            const long long ijk[3] = {i, j, 0}, nn[3] = {R, ny, 1};
-            arr.offset(2, ijk, nn, d);
-          }
+          double d[3];
+          site_offset(arr, i, j, R, ny, d);
           const double y = y_of(std::min(std::max((j + 0.5 + d[1]) / ny, 0.0), 1.0));
           double rho, vx;
           mcnally(y, &rho, &vx);
@@ -235,7 +232,7 @@ public:
         for (int j = 0; j < n; ++j)
           for (int i = 0; i < n; ++i) {
             double d[3];
-            site_offset(arr, i, j, n, d);
+            site_offset(arr, i, j, n, n, d);
             const double x = (i + 0.5 + d[0]) / n, y = (j + 0.5 + d[1]) / n;
             const bool strip = std::fabs(y - 0.5) < 0.25;
             if (strip == (pass == 0)) f(x, y, strip, n);
@@ -798,7 +795,7 @@ public:
       for (int j = 0; j < n; ++j)
         for (int i = 0; i < n; ++i) {
           double d[3];
-          site_offset(arr, i, j, n, d);
+          site_offset(arr, i, j, n, n, d);
           const double x = (i + 0.5 + d[0]) / n, y = (j + 0.5 + d[1]) / n;
           const bool dense = x > 0.25 && x < 0.75;
           if (dense != (pass == 0)) continue;
