@@ -20,12 +20,17 @@ axes:
     compression: {av_switch: compression}
     reconstruct: {av_switch: none, av_reconstruct: linear}
   gradient: {kernel: {sph_gradient: kernel}, corrected: {sph_gradient: corrected}}
+  arrangement:                  # the lattice, or a FIRE glass tile (scripts/make_glass, M4 at eta 1.2348)
+    lattice: {}
+    glass: {scene_arrangement: glass, scene_glass: "glass:dim=2,n=64,kernel=m4,eta=1.2348"}
 designs:
   kernels: [scene_resolution, kernel]
   formulations: [scene_resolution, formulation]
   switches: [scene_resolution, switch]
   gradients: [scene_resolution, gradient]
   c4_corrected: {scene_resolution: all, kernel: [c4], gradient: [corrected]}
+  arrangements: {scene_resolution: all, arrangement: all}
+unpublished: [arrangements]  # runs with --design arrangements only (not in docs/tradeoffs.md)
 metrics:
   L1_vphi_binned: errors.L1_vphi_binned
   L1_vphi: errors.L1_vphi

@@ -36,6 +36,9 @@ axes:
     arkode_erk: {integrator: arkode, arkode_rtol: 1e-3, arkode_atol: 1e-4}
     arkode_dirk: {integrator: arkode, arkode_method: dirk, arkode_rtol: 1e-3, arkode_atol: 1e-4}
     cvode_bdf: {integrator: cvode, cvode_method: bdf, cvode_rtol: 1e-3, cvode_atol: 1e-4}
+  arrangement:                  # the lattice, or a FIRE glass tile (scripts/make_glass, M4 at eta 1.2348)
+    lattice: {}
+    glass: {scene_arrangement: glass, scene_glass: "glass:dim=3,n=16,kernel=m4,eta=1.2348"}
 designs:
   kernels: {scene_resolution: all, kernel: all}
   formulations: {scene_resolution: [16, 32, 64], formulation: all}
@@ -43,6 +46,8 @@ designs:
   conduction: {scene_resolution: [16, 32, 64], conduction: all}
   gradients: {scene_resolution: [16, 32, 64], gradient: all}
   integrators: {scene_resolution: [16, 32], integrator: all}
+  arrangements: {scene_resolution: all, arrangement: all}
+unpublished: [arrangements]  # runs with --design arrangements only (not in docs/tradeoffs.md)
 metrics:
   L1_density: errors.L1_density
   L1_velocity: errors.L1_velocity

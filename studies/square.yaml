@@ -14,9 +14,14 @@ axes:
   formulation: {disph: {sph_formulation: disph}, ssph: {sph_formulation: ssph}}
   kernel: {m4: {sph_kernel: m4, sph_eta: 1.2348}, c4: {sph_kernel: wendland_c4, sph_eta: 1.6}}
   gradient: {kernel: {sph_gradient: kernel}, corrected: {sph_gradient: corrected}}
+  arrangement:                  # the lattice, or a FIRE glass tile (scripts/make_glass, M4 at eta 1.2348)
+    lattice: {}
+    glass: {scene_arrangement: glass, scene_glass: "glass:dim=2,n=64,kernel=m4,eta=1.2348"}
 designs:
   formulations: [scene_resolution, formulation, kernel]
   gradients: [scene_resolution, formulation, gradient]
+  arrangements: {scene_resolution: all, arrangement: all}
+unpublished: [arrangements]  # runs with --design arrangements only (not in docs/tradeoffs.md)
 metrics:
   mean_dP_over_P: errors.mean_dP_over_P
   heavy_inside_fraction: errors.heavy_inside_fraction

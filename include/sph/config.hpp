@@ -164,6 +164,10 @@ struct Config {
   double cfl_energy = 0.3; // energy criterion C_u (0: off)
   double cfl_force = 0.25; // force criterion C_a (0: off)
   double relax_damping = 0; // > 0: glass relaxation, a -= v / relax_damping and du/dt = 0 (scripts/make_glass)
+  bool relax_fire = false;          // glass relaxation by FIRE (sph/fire.hpp), du/dt = 0
+  double relax_fire_max_step = 4;   // FIRE's largest step, in explicit bounds
+  double relax_fire_tolerance = 0;  // > 0: end the run when the rms acceleration is below it
+  bool relaxing() const { return relax_damping > 0 || relax_fire; }
   double t_end = 0.2;
   int max_steps = -1;
   // output

@@ -21,6 +21,8 @@ import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 
+from . import glass
+
 
 MPIEXEC = ["mpiexec", "--allow-run-as-root", "--oversubscribe"]
 
@@ -75,6 +77,7 @@ class Runner:
         self.started = time.monotonic()
         self.executed = self.skipped = 0
         self.lock = threading.Lock()
+        self.glass_lock = threading.Lock()  # one glass tile made at a time
 
     def dir_of(self, run):
         return os.path.join(self.out, run.key(self.binary))
@@ -87,7 +90,8 @@ class Runner:
             return json.load(f)
 
     def command(self, run, out_dir):
-        cmd = [self.sph] + run.args() + ["-output_dir", out_dir, "-progress_interval", "1e30"]
+        args = glass.resolve(run.args(), self.sph, self.root, self.ranks, self.glass_lock)
+        cmd = [self.sph] + args + ["-output_dir", out_dir, "-progress_interval", "1e30"]
         return (MPIEXEC + ["-n", str(self.ranks)] + cmd) if self.ranks > 1 else cmd
 
     def _launch(self, cmd, out_dir):
@@ -158,8 +162,14 @@ class Runner:
         return res
 
     def _first(self, run, study, d):
-        cmd = self.command(run, d)
-        code, wall, cpu, rss = self._launch(cmd, d)
+        try:
+            cmd = self.command(run, d)
+        except glass.GlassError as e:
+            cmd, glass_error = [self.sph] + run.args(), str(e)
+            os.makedirs(d, exist_ok=True)
+        else:
+            glass_error = None
+        code, wall, cpu, rss = self._launch(cmd, d) if glass_error is None else ("glass", 0.0, 0.0, 0.0)
         res = {"key": run.key(self.binary), "point": run.point, "realisation": run.realisation,
                "options": run.options, "command": " ".join(shlex.quote(c) for c in cmd),
                "binary": self.binary, "version": self.version, "cpu": self.cpu, "ranks": self.ranks,
@@ -168,7 +178,7 @@ class Runner:
         if code != 0:
             res["status"] = "timeout" if code == "timeout" else "exit %s" % code
             res["timeout_s"] = self.timeout
-            res["message"] = _last_error(d)
+            res["message"] = glass_error or _last_error(d)
             return res
         with open(os.path.join(d, "summary.json")) as f:
             summary = json.load(f)

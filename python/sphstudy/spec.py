@@ -142,6 +142,14 @@ class Study:
             raise StudyError("%s: reference must map options to values" % where)
         self.reference = {str(k): _fmt(v) for k, v in ref.items()} if ref else None
         self.publish = bool(raw.get("publish", True))  # --all runs it and puts it in docs/tradeoffs.md
+        # Designs that only run when named (--design), not in --all's map (e.g. the glass arrangements,
+        # whose tiles cost a relaxation first).
+        self.unpublished = [str(d) for d in (raw.get("unpublished") or [])]
+        unknown = [d for d in self.unpublished if d not in self.designs]
+        if unknown and self.quick:  # --quick's own designs
+            self.unpublished = [d for d in self.unpublished if d in self.designs]
+        elif unknown:
+            raise StudyError("%s: unpublished names unknown designs %s" % (where, ", ".join(unknown)))
         self.order = float(raw.get("order", 1e9))  # --all's order (so a budget cuts the last)
         self.base_options = self._base_options(where)
 

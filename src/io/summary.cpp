@@ -140,6 +140,13 @@ template <int D> PetscErrorCode RunSummary<D>::summary_integrator(Json &it, Json
   }
   it.set("wall_seconds", wall);
   it.set("rhs_seconds", r_.time_rhs);
+  if (r_.fire) {
+    Json f = Json::object();
+    f.set("rms_acceleration", r_.fire_a_rms);
+    f.set("converged", r_.relaxed);
+    f.set("stops", r_.fire->stops());
+    it.set("fire", f);
+  }
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

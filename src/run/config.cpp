@@ -687,6 +687,22 @@ PetscErrorCode read_stepping(Config &c, MPI_Comm comm) {
                         "u fixed (0: off)", "", c.relax_damping, &c.relax_damping));
   PetscCheck(c.relax_damping >= 0, comm, PETSC_ERR_USER, "-relax_damping %g: must be >= 0 (a time; 0: off)",
              c.relax_damping);
+  PetscCall(bool_option(PetscOptionsObject, "-relax_fire",
+                        "Relaxation by FIRE (Bitzek et al. 2006; glass making): the velocities turned towards the "
+                        "force, the step grown while the power is positive, the motion stopped when it is not; "
+                        "u fixed", &c.relax_fire));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-relax_fire_max_step",
+                        "FIRE's largest step as a multiple of the explicit bound", "", c.relax_fire_max_step,
+                        &c.relax_fire_max_step));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-relax_fire_tolerance",
+                        "End the FIRE relaxation when the rms acceleration falls below this (0: run to the end time)",
+                        "", c.relax_fire_tolerance, &c.relax_fire_tolerance));
+  PetscCheck(c.relax_fire_max_step >= 1, comm, PETSC_ERR_USER, "-relax_fire_max_step %g: must be >= 1",
+             c.relax_fire_max_step);
+  PetscCheck(c.relax_fire_tolerance >= 0, comm, PETSC_ERR_USER, "-relax_fire_tolerance %g: must be >= 0 (0: off)",
+             c.relax_fire_tolerance);
+  PetscCheck(!(c.relax_fire && c.relax_damping > 0), comm, PETSC_ERR_USER,
+             "-relax_fire and -relax_damping: choose one relaxation");
   {
     char buf[PETSC_MAX_PATH_LEN];
     const std::string def = "output/" + c.scene + "_" + std::to_string(c.dim) + "d";

@@ -79,8 +79,12 @@ template <int D> PetscErrorCode Simulation<D>::progress(bool force) {
   PetscCallMPI(MPI_Allreduce(&redo, &gredo, 1, MPI_LONG_LONG, MPI_SUM, comm_));
   char imb[48] = "";
   if (size_ > 1) std::snprintf(imb, sizeof imb, "  imbalance %.3f", r_.imbalance);
-  PetscCall(PetscPrintf(comm_, "  t %.5g / %.5g  step %lld  dt %.3e (%s)  %.3e updates/s  h-redo %.1f%%%s  ETA %.0f s\n",
-                        r_.t, r_.t_end, r_.step, r_.dt, r_.dt_reason.c_str(), rate, 100.0 * gredo / r_.n_total, imb, eta));
+  char fire[64] = "";
+  if (r_.fire) std::snprintf(fire, sizeof fire, "  fire rms|a| %.3e (%lld stops, step x%.2f)", r_.fire_a_rms,
+                              r_.fire->stops(), r_.fire->scale());
+  PetscCall(PetscPrintf(comm_, "  t %.5g / %.5g  step %lld  dt %.3e (%s)  %.3e updates/s  h-redo %.1f%%%s%s  ETA %.0f s\n",
+                        r_.t, r_.t_end, r_.step, r_.dt, r_.dt_reason.c_str(), rate, 100.0 * gredo / r_.n_total, imb,
+                        fire, eta));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -89,6 +93,8 @@ template <int D> PetscErrorCode Simulation<D>::progress(bool force) {
 template <int D> PetscErrorCode Simulation<D>::start_run(double eps) {
   PetscFunctionBeginUser;
   PetscCall(create_integrator());
+  PetscCheck(!cfg_.relax_fire || r_.kdk, comm_, PETSC_ERR_USER, "-relax_fire: needs -integrator ts -ts_type kdk");
+  if (cfg_.relax_fire) r_.fire = std::make_unique<Fire>(cfg_.relax_fire_max_step);
   if (r_.restarted && r_.restart_kdk_valid && r_.ts()) PetscCall(r_.restart->install_kdk_cache());
   PetscCall(check_unused_options(comm_));
   PetscCall(banner());
@@ -155,6 +161,28 @@ template <int D> PetscErrorCode Simulation<D>::finish_step(const StepRequest &re
     PetscCall(r_.stops->check_dt_min(r_.dt, "adapt"));
     PetscCall(r_.stops->check_collapse(r_.dt, req.bound));
   }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// -relax_fire, after a step: FIRE's mixing of the velocities with kdk's accelerations at the step's end
+/// (unchanged by the mixing: the relaxation runs without viscosity's dependence on v being needed), and
+/// the end of the run once the rms acceleration is below -relax_fire_tolerance.
+template <int D> PetscErrorCode Simulation<D>::relax_step() {
+  PetscFunctionBeginUser;
+  Vec F;
+  PetscBool valid;
+  PetscCall(TSKDKGetCachedRHS(r_.ts(), &F, &valid));
+  PetscCheck(valid, comm_, PETSC_ERR_PLIB, "-relax_fire: kdk has no derivative after its step");
+  PetscScalar *u;
+  const PetscScalar *f;
+  PetscCall(VecGetArray(r_.U, &u));
+  PetscCall(VecGetArrayRead(F, &f));
+  double a_rms;
+  PetscCall(r_.fire->after_step(comm_, r_.n, D, u + D * r_.n, f + D * r_.n, &a_rms));
+  PetscCall(VecRestoreArrayRead(F, &f));
+  PetscCall(VecRestoreArray(r_.U, &u));
+  r_.fire_a_rms = a_rms;
+  r_.relaxed = cfg_.relax_fire_tolerance > 0 && a_rms < cfg_.relax_fire_tolerance;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -235,12 +263,13 @@ template <int D> PetscErrorCode Simulation<D>::run() {
   // Switches updated once per step change the state outside an integrator's knowledge.
   const bool switch_updates = switch_module(cfg_.av_switch).update || conduction_module(cfg_.ac_type).update;
   install_stop_signals();
-  while (r_.t < r_.t_end - eps && (cfg_.max_steps < 0 || r_.step < cfg_.max_steps)) {
+  while (r_.t < r_.t_end - eps && (cfg_.max_steps < 0 || r_.step < cfg_.max_steps) && !r_.relaxed) {
     const double step_start = MPI_Wtime();
     StepRequest req;
     req.t = r_.t, req.eps = eps, req.adaptive = adaptive;
     PetscCall(explicit_bound(&req.bound));
     req.dt = req.bound;
+    if (r_.fire) req.dt *= r_.fire->scale(), r_.dt_reason = "fire";
     if (adaptive && r_.stepper->follows_proposal() && r_.dt_adapt < req.dt) req.dt = r_.dt_adapt, r_.dt_reason = "adapt";
     req.target = std::min({r_.next_output, r_.next_diag, r_.t_end});
     if (r_.t + req.dt >= req.target - 1e-3 * req.dt) req.dt = req.target - r_.t, r_.dt_reason = "output", req.landing = true;
@@ -250,6 +279,7 @@ template <int D> PetscErrorCode Simulation<D>::run() {
     PetscCall(r_.stepper->advance(req, &res));
     PetscCall(PetscLogEventEnd(log_events().integrate, 0, 0, 0, 0));
     PetscCall(finish_step(req, res));
+    if (r_.fire) PetscCall(relax_step());
     const double target = req.target;
     PetscCall(r_.stops->check_ii_failure());
     if (std::fabs(r_.t - target) < 1e-9 * std::fabs(target)) r_.t = target;

@@ -196,9 +196,10 @@ template <int D> PetscErrorCode RhsDriver<D>::evaluate(Vec U, Vec F, double t, i
     }
     PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &r_.dt_body, 1, MPI_DOUBLE, MPI_MIN, comm_));
   }
-  if (!ierr && cfg_.relax_damping > 0) // glass relaxation: damped motion at fixed u (scripts/make_glass)
+  if (!ierr && cfg_.relaxing()) // glass relaxation at fixed u (scripts/make_glass), damped or by FIRE
     for (int i = 0; i < r_.n; ++i) {
-      for (int a = 0; a < D; ++a) out.accel[D * i + a] -= u[D * r_.n + D * i + a] / cfg_.relax_damping;
+      if (cfg_.relax_damping > 0)
+        for (int a = 0; a < D; ++a) out.accel[D * i + a] -= u[D * r_.n + D * i + a] / cfg_.relax_damping;
       out.dudt[i] = 0.0;
     }
   if (!ierr && ii_here && cfg_.ii_mass_matrix) { // dV/dt = A with S A ~ a (the previous A as guess)

@@ -24,6 +24,7 @@
 #include <string>
 
 #include "sph/domain.hpp"
+#include "sph/fire.hpp"
 #include "sph/hydro.hpp"
 #include "sph/ii.hpp"
 #include "sph/ii_run.hpp"
@@ -163,6 +164,9 @@ template <int D> struct RunState {
   TsStepper *tss = nullptr;         // the stepper, when it is a PETSc TS (-integrator ts)
   SundialsStepper *sun = nullptr;   // ... when it is SUNDIALS (-integrator arkode|cvode)
   std::unique_ptr<IIRun<D>> ii;     // -velocity_separation ii
+  std::unique_ptr<Fire> fire;       // -relax_fire
+  bool relaxed = false;             // -relax_fire_tolerance reached: the run ends
+  double fire_a_rms = 0;            // the rms acceleration after the last FIRE step
   bool kdk = false, ii_in_rhs = false;
   bool ii_failure_warned = false; // -ii_on_divergence continue: said once
   Vec U = nullptr, F = nullptr;

@@ -47,6 +47,7 @@ private:
   void install_stop_signals();
   PetscErrorCode explicit_bound(double *bound);
   PetscErrorCode finish_step(const StepRequest &req, const StepResult &res);
+  PetscErrorCode relax_step();
   PetscErrorCode reorganise_after_step(bool switch_updates, double eps);
   PetscErrorCode outputs_after_step(double eps, double step_start, bool *stopped);
 

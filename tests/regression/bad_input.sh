@@ -119,6 +119,12 @@ expect_error "-arkode_erk_table" -integrator arkode -arkode_erk_table NO_SUCH_TA
 expect_error "-arkode_dirk_table" -integrator arkode -arkode_method dirk -arkode_dirk_table HEUN_EULER_2_1_2
 expect_error "-cvode_method" -integrator cvode -cvode_method euler
 expect_error "-arkode_method imex" -scene sod -integrator arkode -arkode_method imex
+# Glass relaxation (-relax_fire, FIRE: it steers the leapfrog's velocities, so it needs kdk).
+expect_error "-relax_fire: needs" -scene uniform -dim 2 -scene_resolution 8 -relax_fire -integrator arkode
+expect_error "-relax_fire: needs" -scene uniform -dim 2 -scene_resolution 8 -relax_fire -ts_type rk
+expect_error "-relax_fire_max_step" -relax_fire -relax_fire_max_step 0.5
+expect_error "choose one relaxation" -relax_fire -relax_damping 1
+expect_error "-relax_damping" -relax_damping -1
 # ... and in-run failures stop with one line and a diagnostic snapshot in the output directory.
 in_run_error "-ts_dt_min" -scene sod -dim 1 -scene_resolution 64 -ts_dt_min 0.01
 in_run_error "-ts_dt_min" -scene sod -dim 1 -scene_resolution 64 -ts_type rk -ts_dt_min 0.01

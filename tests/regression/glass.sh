@@ -1,16 +1,32 @@
 #!/usr/bin/env bash
-# Issue 35 (part): glass initial conditions. scripts/make_glass relaxes a 2-D 32^2 tile (Wendland C4,
-# eta 1.6; seconds); the uniform scene on it, tiled 2 x 2 (64^2), has the tile's density scatter
-# (the tiling is seamless); a second make_glass call is a cache hit; every lattice scene is bitwise
-# what it was (compare_builds, not here); bad glass input is refused in one line.
-# Measured (Zen 5; every run is the same bits on every CPU and SIMD path): the tile's density scatter
-# 4.7e-4 (bound 1e-3), the tiled 64^2 box's 4.7e-4 (bound: within 20% of the tile's), E0 error 1.2e-3.
+# Issue 35 (part): glass initial conditions. scripts/make_glass relaxes 2-D 32^2 tiles (Wendland C4,
+# eta 1.6; seconds) by FIRE (the default) and by damped motion, and runs each at rest for 1000 steps; the
+# uniform scene on the FIRE tile, tiled 2 x 2 (64^2), has the tile's density scatter (the tiling is
+# seamless); a second make_glass call is a cache hit; every lattice scene is bitwise what it was
+# (compare_builds, not here); bad glass input is refused in one line.
+# Measured (Zen 5; every run is the same bits on every CPU and SIMD path), seeds 1, 2, 3 (the test runs 1):
+#   FIRE tile density scatter 2.0e-4, 3.9e-4, 3.1e-4 (bound 1e-3); the tiled 64^2 box's equals the tile's
+#   (bound: within 20%). At rest for 1000 steps, rms v/c: FIRE 1.03e-3, 1.70e-3, 1.72e-3; damped 3.45e-3,
+#   2.91e-3, 4.14e-3: FIRE / damped 0.30, 0.58, 0.42 (bound 0.75: FIRE's tile is the quieter one).
 source "$(dirname "$0")/common.sh"
-MG="$ROOT/scripts/make_glass --sph $SPH --cache $W/glass --ranks 1"
+MG="$ROOT/scripts/make_glass --sph $SPH --cache $W/glass --ranks 1 --rest-steps 1000"
 G=$($MG --dim 2 --n 32 | tail -n 1)
 [ -f "$G" ] || { echo "FAIL: make_glass wrote no file"; exit 1; }
+GD=$($MG --dim 2 --n 32 --method damped | tail -n 1)
 $MG --dim 2 --n 32 > "$W/second.txt" # (not piped into grep -q, which would close the pipe early)
 grep -q '^make_glass: cached' "$W/second.txt" || { echo "FAIL: the second make_glass call relaxed again"; exit 1; }
+/usr/bin/python3 - "$G" "$GD" <<'PY'
+import sys, h5py, math
+fire, damped = (dict(h5py.File(f, "r")["Glass"].attrs) for f in sys.argv[1:3])
+vf, vd = fire["rest_rms_velocity_over_c"], damped["rest_rms_velocity_over_c"]
+print("at rest for 1000 steps: rms v/c %.2e on the FIRE tile, %.2e on the damped one (ratio %.2f); orientational "
+      "order %.2f and %.2f" % (vf, vd, vf / vd, fire["orientational_order"], damped["orientational_order"]))
+bad = []
+if not vf < 0.75 * vd: bad.append("the FIRE tile is not quieter at rest than the damped one (%.2e vs %.2e)" % (vf, vd))
+if not all(0 <= g["orientational_order"] <= 1 for g in (fire, damped)): bad.append("orientational order out of [0, 1]")
+if fire["method"] != "fire" or damped["method"] != "damped": bad.append("the methods are not recorded")
+if bad: sys.exit("FAIL: " + "; ".join(bad))
+PY
 quiet "$SPH" -scene uniform -dim 2 -scene_resolution 64 -scene_arrangement glass -scene_glass "$G" \
   -sph_kernel wendland_c4 -sph_eta 1.6 -ts_max_steps 1 -output_dir "$W/tiled"
 /usr/bin/python3 - "$G" "$W/tiled/snapshot_0000.h5" <<'PY'
