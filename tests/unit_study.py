@@ -6,6 +6,7 @@ import math
 import os
 import sys
 import tempfile
+import threading
 import unittest
 
 import numpy as np
@@ -13,7 +14,7 @@ import numpy as np
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "python"))
 
-from sphstudy import analysis, metrics, spec  # noqa: E402
+from sphstudy import analysis, glass, metrics, spec  # noqa: E402
 
 
 class Front(unittest.TestCase):
@@ -204,12 +205,32 @@ class Spec(unittest.TestCase):
                            ("axes: {x: [1]}\nmetrics: {a: b}\ndesigns: {d: [y]}", "unknown axes"),
                            ("axes: {x: [1]}\nmetrics: {a: b}\ncost: money", "cost money"),
                            ("axes: {x: [1, 1]}\nmetrics: {a: b}", "twice"),
-                           ("axes: {x: [1]}\nmetrics: {a: b}\nbase: nothere.opts", "not found")]:
+                           ("axes: {x: [1]}\nmetrics: {a: b}\nbase: nothere.opts", "not found"),
+                           ("axes: {x: [1]}\nmetrics: {a: b}\nunpublished: [d]", "unpublished names unknown")]:
             with open(self.path, "w") as f:
                 f.write(text)
             with self.assertRaises(spec.StudyError) as cm:
                 spec.Study(self.path, self.dir)
             self.assertIn(word, str(cm.exception))
+
+
+class Glass(unittest.TestCase):
+    def test_names_become_make_glass_arguments(self):
+        self.assertEqual(glass.settings("glass:dim=2,n=64,kernel=m4,eta=1.2348,max_step=2"),
+                         ["--dim", "2", "--n", "64", "--kernel", "m4", "--eta", "1.2348", "--max-step", "2"])
+        for bad in ("glass:dim", "glass:dim=2,,n=4", "glass:=3"):
+            with self.assertRaises(glass.GlassError):
+                glass.settings(bad)
+
+    def test_only_glass_names_are_resolved(self):
+        made = []
+        real, glass.make = glass.make, lambda name, *a: made.append(name) or "/tiles/" + name[6:]
+        try:
+            out = glass.resolve(["-scene_glass", "glass:dim=2,n=8", "-x", "glassy"], "sph", ".", 1, threading.Lock())
+        finally:
+            glass.make = real
+        self.assertEqual(out, ["-scene_glass", "/tiles/dim=2,n=8", "-x", "glassy"])
+        self.assertEqual(made, ["glass:dim=2,n=8"])
 
 
 if __name__ == "__main__":

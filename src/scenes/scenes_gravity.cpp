@@ -5,6 +5,7 @@
 #include <cmath>
 #include <vector>
 
+#include "sph/arrangement.hpp"
 #include "sph/scene.hpp"
 
 namespace sph {
@@ -343,6 +344,18 @@ struct Layered {
     x[v] = (k + 0.5) * dx;
     return k < 0 || k >= R;
   }
+  /// As site(), with the fluid's sites placed by -scene_arrangement (2-D: the nh x R fluid region;
+  /// the wall layers stay on the lattice): where the particle of id starts.
+  static bool arranged_site(const Config &cfg, double width, std::int64_t id, double x[3]) {
+    const bool fixed = site(cfg, width, id, x);
+    const Arrangement &arr = Arrangement::of(cfg);
+    if (fixed || arr.is_lattice() || cfg.dim != 2) return fixed;
+    const std::int64_t nh = std::max(1L, std::lround(width * cfg.resolution));
+    double d[3];
+    site_offset(arr, id % nh, id / nh - layers(cfg), nh, cfg.resolution, d);
+    for (int a = 0; a < 2; ++a) x[a] += d[a] / cfg.resolution;
+    return fixed;
+  }
   /// f(x, fixed, id) for every lattice site of the fluid and the walls.
   template <class F> static void sites(const Config &cfg, double width, F &&f) {
     const std::int64_t nh = std::max(1L, std::lround(width * cfg.resolution));
@@ -350,7 +363,7 @@ struct Layered {
     const std::int64_t n = per_row * (cfg.resolution + 2 * layers(cfg));
     for (std::int64_t id = 0; id < n; ++id) {
       double x[3];
-      const bool fixed = site(cfg, width, id, x);
+      const bool fixed = arranged_site(cfg, width, id, x);
       f(x, fixed, id);
     }
   }
@@ -465,6 +478,7 @@ class RayleighTaylorScene : public Scene {
 public:
   const char *name() const override { return "rt"; }
   const char *description() const override { return "Rayleigh-Taylor instability, 2-D, fixed-particle walls"; }
+  bool arranges() const override { return true; } // the fluid; the walls stay on the lattice
   static constexpr double kWidth = 0.5, kDelta = 0.025, kP0 = 2.5;
   SceneDefaults defaults(const std::string &) const override {
     SceneDefaults d;
@@ -521,7 +535,7 @@ public:
     for (int i = 0; i < p.n; ++i) {
       if (p.fixed[i] != 0) continue;
       double x0[3];
-      Layered::site(cfg, kWidth, p.id[i], x0);
+      Layered::arranged_site(cfg, kWidth, p.id[i], x0);
       const double y0 = x0[1], y = p.x[2 * i + 1];
       if (y0 < 0.5) mx[0] = std::max(mx[0], y - 0.5);
       else mx[1] = std::max(mx[1], 0.5 - y);

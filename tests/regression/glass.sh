@@ -43,6 +43,30 @@ if n != 64 * 64: bad.append("the tiled box has %d particles, not 4096" % n)
 if not abs(tiled / tile - 1) <= 0.2: bad.append("the tiled box's scatter %.2e is not within 20%% of the tile's" % tiled)
 if bad: sys.exit("FAIL: " + "; ".join(bad))
 PY
+# Rayleigh-Taylor on the tile (its fluid; the wall layers stay on the lattice): the initial density
+# keeps the scene's profile rho(y) = 1.5 + 0.5 tanh((y - 1/2) / 0.025) away from the interface and the
+# walls (mean |rho / rho(y) - 1| 1.00e-3 on the glass, 1.08e-3 on the lattice: the kernel's own bias;
+# bound 2e-3), the fluid's particles are off their sites, the walls' on theirs.
+quiet "$SPH" -options_file "$ROOT/options/rt.opts" -scene_arrangement glass -scene_glass "$G" -ts_max_steps 1 \
+  -output_dir "$W/rt"
+/usr/bin/python3 - "$W/rt/snapshot_0000.h5" <<'PY'
+import sys, h5py, numpy as np
+with h5py.File(sys.argv[1], "r") as f:
+    x, rho = f["PartType0/Coordinates"][:], f["PartType0/Density"][:]
+R, y = 64, x[:, 1]
+far = (y > 0.1) & (y < 0.9) & (np.abs(y - 0.5) > 0.1)
+err = float(np.abs(rho[far] / (1.5 + 0.5 * np.tanh((y[far] - 0.5) / 0.025)) - 1).mean())
+site = lambda q: q * R - 0.5 - np.round(q * R - 0.5)  # offset from the nearest cell centre, in spacings
+wall, fluid = (y < 0) | (y > 1), (y > 0) & (y < 1)
+off_wall, off_fluid = float(np.abs(site(y[wall])).max()), float(np.sqrt((site(y[fluid]) ** 2).mean()))
+print("RT on the glass: mean |rho/rho(y) - 1| %.2e; walls off their sites by %.1e, fluid by %.2f spacings rms"
+      % (err, off_wall, off_fluid))
+bad = []
+if not err <= 2e-3: bad.append("the density profile is off by %.2e > 2e-3" % err)
+if off_wall != 0: bad.append("the walls moved")
+if not off_fluid > 0.1: bad.append("the fluid is still on its lattice")
+if bad: sys.exit("FAIL: " + "; ".join(bad))
+PY
 # Bad input: one line naming the option or file, non-zero exit, nothing written.
 /usr/bin/python3 - "$W" <<'PY'
 import sys, h5py, numpy as np
