@@ -61,6 +61,10 @@ public:
   };
   Memo memo() const { return {f_.stats_, f_.r_cut_}; }
   void recall(const Memo &m) { f_.stats_ = m.stats, f_.r_cut_ = m.r_cut; }
+  /// The E0 error of the last evaluation's arrangement (the disorder measure): per owned particle i,
+  /// H_i |sum_j (m_j / rho_j) grad_i W(r_ij, H_i)|, which vanishes on a perfect lattice and measures the
+  /// kernel-gradient error a disordered one leaves (Read, Hayfield & Agertz 2010, their E0).
+  void e0_errors(std::vector<double> &e0) const;
   /// Upper bound of the support radius for the next evaluation.
   double r_cut() const { return f_.r_cut_; }
   void set_r_cut(double r) { f_.r_cut_ = r; }

@@ -279,6 +279,7 @@ template <int D> PetscErrorCode RunOutput<D>::write_timeseries() {
                    {"energy", now.energy()},
                    {"energy_rel_drift", (now.energy() - r_.initial.energy()) / std::fabs(r_.initial.energy())}};
   for (int a = 0; a < D; ++a) row.push_back({std::string("momentum_") + "xyz"[a], now.momentum[a]});
+  row.push_back({"disorder_e0", r_.disorder_e0});
   if (D == 2) row.push_back({"angular_momentum", now.L[2]});
   if (D == 3)
     for (int a = 0; a < 3; ++a) row.push_back({std::string("angular_momentum_") + "xyz"[a], now.L[a]});
@@ -319,6 +320,17 @@ template <int D> PetscErrorCode RunOutput<D>::write_timeseries() {
             cfg_.ambient_pressure, 100 * frac, r_.t));
       }
       r_.ambient_tension_max = std::max(r_.ambient_tension_max, frac);
+    }
+    { // the neighbour count's relative scatter over the fluid (0 on a lattice away from walls)
+      double *ngb, loc[3] = {0, 0, 0}, glob[3];
+      PetscCall(r_.parts.get(field::neighbours, &ngb));
+      for (int i = 0; i < p.n; ++i)
+        if (p.fixed[i] == 0) loc[0] += ngb[i], loc[1] += ngb[i] * ngb[i], loc[2] += 1;
+      PetscCall(r_.parts.restore(field::neighbours, &ngb));
+      PetscCallMPI(MPI_Allreduce(loc, glob, 3, MPI_DOUBLE, MPI_SUM, comm_));
+      const double mean = glob[2] > 0 ? glob[0] / glob[2] : 0.0;
+      const double var = glob[2] > 0 ? std::max(glob[1] / glob[2] - mean * mean, 0.0) : 0.0;
+      row.push_back({"disorder_neighbours", mean > 0 ? std::sqrt(var) / mean : 0.0});
     }
     PetscCall(scene_.timeseries(comm_, cfg_, r_.box, p, r_.t, row));
     PetscFunctionReturn(PETSC_SUCCESS);

@@ -1637,6 +1637,31 @@ template <int D> void DensityPass<D>::equation_of_state() {
     }
 }
 
+template <int D> void Hydro<D>::e0_errors(std::vector<double> &e0) const {
+  const int nr = f_.n_raw_;
+  std::vector<double> g[D];
+  for (auto &c : g) c.assign(nr, 0.0);
+  dispatch_kernel<D>(cfg_.kernel, [&](auto tag) {
+    using K = typename decltype(tag)::type;
+    const typename HydroFrame<D>::PairFrame pf = f_.pair_frame();
+    for (int i = 0; i < nr; ++i) // each pair once: both particles' sums
+      for (int l = f_.nbr_start_[i]; l < f_.nbr_start_[i + 1]; ++l) {
+        const int j = f_.nbr_list_[l];
+        const auto k = HydroFrame<D>::template pair_kernel<K>(pf, i, j);
+        const double dx[3] = {k.dx0, k.dx1, k.dx2};
+        const double ci = f_.fm_[j] / f_.frho_[j] * k.wi * k.rinv, cj = f_.fm_[i] / f_.frho_[i] * k.wj * k.rinv;
+        for (int a = 0; a < D; ++a) g[a][i] += ci * dx[a], g[a][j] -= cj * dx[a];
+      }
+  });
+  e0.resize(f_.n_own_);
+  for (int i = 0; i < f_.n_own_; ++i) {
+    const int k = f_.frame_of_[i];
+    double s = 0;
+    for (int a = 0; a < D; ++a) s += g[a][k] * g[a][k];
+    e0[i] = f_.fH_[k] * std::sqrt(s);
+  }
+}
+
 template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOutput &out) {
   PetscFunctionBeginUser;
   PetscCall(f_.load_owned(in));

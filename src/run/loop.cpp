@@ -274,6 +274,7 @@ template <int D> PetscErrorCode Simulation<D>::run() {
     req.target = std::min({r_.next_output, r_.next_diag, r_.t_end});
     if (r_.t + req.dt >= req.target - 1e-3 * req.dt) req.dt = req.target - r_.t, r_.dt_reason = "output", req.landing = true;
     r_.dt = req.dt;
+    r_.want_disorder = req.landing || r_.t + req.dt >= r_.next_diag - eps;
     StepResult res;
     PetscCall(PetscLogEventBegin(log_events().integrate, 0, 0, 0, 0));
     PetscCall(r_.stepper->advance(req, &res));

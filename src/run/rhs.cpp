@@ -89,6 +89,20 @@ template <int D> PetscErrorCode RhsDriver<D>::hold_fixed(double *f, const HydroO
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+template <int D> PetscErrorCode RhsDriver<D>::measure_disorder() {
+  PetscFunctionBeginUser;
+  std::vector<double> e0;
+  r_.hydro.e0_errors(e0);
+  double *fx = nullptr, s[2] = {0, 0};
+  if (r_.n_fixed > 0) PetscCall(r_.parts.get(field::fixed, &fx));
+  for (int i = 0; i < r_.n && i < static_cast<int>(e0.size()); ++i)
+    if (!fx || fx[i] == 0.0) s[0] += e0[i] * e0[i], s[1] += 1;
+  if (fx) PetscCall(r_.parts.restore(field::fixed, &fx));
+  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, s, 2, MPI_DOUBLE, MPI_SUM, comm_));
+  r_.disorder_e0 = s[1] > 0 ? std::sqrt(s[0] / s[1]) : 0.0;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 template <int D> PetscErrorCode RhsDriver<D>::evaluate(Vec U, Vec F, double t, int part) {
   PetscFunctionBeginUser;
   if (part == 2) { // IMEX implicit part: the external gravity alone
@@ -210,6 +224,7 @@ template <int D> PetscErrorCode RhsDriver<D>::evaluate(Vec U, Vec F, double t, i
   if (!ierr && acc_prev && !(r_.body && part != 0)) std::copy(out.accel, out.accel + D * r_.n, acc_prev);
   for (auto it = mods.rbegin(); it != mods.rend(); ++it) PetscCall(r_.parts.restore(it->first, &it->second));
   if (!ierr && r_.n_fixed > 0) PetscCall(hold_fixed(f, out)); // boundary particles: no motion, no heating
+  if (!ierr && r_.want_disorder && part != 2) PetscCall(measure_disorder());
   PetscCall(r_.parts.restore(field::neighbours, &ngb));
   PetscCall(r_.parts.restore(field::balsara, &bal));
   PetscCall(r_.parts.restore(field::v_signal, &vsig));

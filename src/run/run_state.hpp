@@ -167,6 +167,10 @@ template <int D> struct RunState {
   std::unique_ptr<Fire> fire;       // -relax_fire
   bool relaxed = false;             // -relax_fire_tolerance reached: the run ends
   double fire_a_rms = 0;            // the rms acceleration after the last FIRE step
+  // The disorder measure: computed by the evaluations of a step that lands on a time series row (and
+  // the set-up's), so that a row reads it from its own state at no cost to the other steps.
+  bool want_disorder = true;
+  double disorder_e0 = 0;
   bool kdk = false, ii_in_rhs = false;
   bool ii_failure_warned = false; // -ii_on_divergence continue: said once
   Vec U = nullptr, F = nullptr;

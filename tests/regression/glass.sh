@@ -43,6 +43,19 @@ if n != 64 * 64: bad.append("the tiled box has %d particles, not 4096" % n)
 if not abs(tiled / tile - 1) <= 0.2: bad.append("the tiled box's scatter %.2e is not within 20%% of the tile's" % tiled)
 if bad: sys.exit("FAIL: " + "; ".join(bad))
 PY
+# The disorder measure of the time series (issue 32): the code's E0 error of the tiled box equals the
+# tile's, which make_glass sums independently with scipy (measured 5.40e-4 both, relative difference
+# below 1e-4; bound 1e-3); on the lattice it is round-off (3e-16; bound 1e-12).
+quiet "$SPH" -scene uniform -dim 2 -scene_resolution 16 -sph_kernel wendland_c4 -sph_eta 1.6 -ts_max_steps 1 \
+  -output_dir "$W/lattice"
+/usr/bin/python3 - "$G" "$W/tiled/timeseries.csv" "$W/lattice/timeseries.csv" <<'PY'
+import csv, sys, h5py
+tile = float(h5py.File(sys.argv[1], "r")["Glass"].attrs["e0_error"])
+glass, lattice = (float(list(csv.DictReader(open(f)))[0]["disorder_e0"]) for f in sys.argv[2:4])
+print("E0 error: the tile %.4e (make_glass), the tiled box %.4e (the code), the lattice %.1e" % (tile, glass, lattice))
+if not abs(glass / tile - 1) <= 1e-3: sys.exit("FAIL: the code's E0 error %.4e is not the tile's %.4e" % (glass, tile))
+if not lattice <= 1e-12: sys.exit("FAIL: E0 error %.1e on the lattice" % lattice)
+PY
 # Rayleigh-Taylor on the tile (its fluid; the wall layers stay on the lattice): the initial density
 # keeps the scene's profile rho(y) = 1.5 + 0.5 tanh((y - 1/2) / 0.025) away from the interface and the
 # walls (mean |rho / rho(y) - 1| 1.00e-3 on the glass, 1.08e-3 on the lattice: the kernel's own bias;
