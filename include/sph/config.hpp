@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "sph/kernel.hpp"
+#include "sph/regularise.hpp"
 #include "sph/simd.hpp"
 #include "sph/conduction_module.hpp"
 #include "sph/formulation_module.hpp"
@@ -93,6 +94,10 @@ struct Config {
   double cell_factor = 1.0; // cell-list edge relative to the typical support radius
   simd::Path simd = simd::Path::Auto; // -sph_simd: the pair-selection kernels (never changes a result)
   GradientType gradient = GradientType::Kernel; // -sph_gradient: kernel | corrected | corrected_central
+  Regularise regularise = Regularise::None; // -sph_regularise: none | zero_mean (sph/regularise.hpp)
+  double regularise_strength = 0.05;        // -sph_regularise_strength: kappa
+  double regularise_range = 1.0;            // -sph_regularise_range: q_c, in mean spacings
+  double regularise_speed = 0.0;            // -sph_regularise_speed: V (0: the pressure's scale)
   double gradient_isotropy = 0.5; // full correction where lambda_min(M)/mean >= this, none below half of it
   // dissipation
   AVType av_type = AVType::Monaghan97;

@@ -57,6 +57,9 @@ template <int D> class ForcePass {
 public:
   ForcePass(const Config &cfg, HydroFrame<D> &f) : cfg_(cfg), f_(f) {}
   template <class K> void force_pass();
+  /// -sph_regularise zero_mean: its pair force and work (sph/regularise.hpp), added to the force
+  /// pass's accelerations and du/dt.
+  void regularise_pass();
 
 private:
   using PairFrame = typename HydroFrame<D>::PairFrame;

@@ -1637,6 +1637,28 @@ template <int D> void DensityPass<D>::equation_of_state() {
     }
 }
 
+template <int D> void ForcePass<D>::regularise_pass() {
+  const int nr = f_.n_raw_;
+  const double qc = cfg_.regularise_range, Q = zero_mean_range(D, qc), kappa = cfg_.regularise_strength;
+  const double V2 = cfg_.regularise_speed * cfg_.regularise_speed;
+  std::vector<double> s(nr), w(nr);
+  for (int k = 0; k < nr; ++k)
+    s[k] = std::pow(f_.fm_[k] / f_.frho_[k], 1.0 / D),
+    w[k] = V2 > 0 ? V2 / f_.frho_[k] : f_.fP_[k] / (f_.frho_[k] * f_.frho_[k]);
+  for (int i = 0; i < nr; ++i) // each pair once: both particles
+    for (int l = f_.nbr_start_[i]; l < f_.nbr_start_[i + 1]; ++l) {
+      const int j = f_.nbr_list_[l];
+      double dx[3] = {0, 0, 0}, r2 = 0, vr = 0;
+      for (int a = 0; a < D; ++a) dx[a] = f_.fx_[a][i] - f_.fx_[a][j], r2 += dx[a] * dx[a];
+      const double sbar = 0.5 * (s[i] + s[j]), r = std::sqrt(r2);
+      if (!(r < Q * sbar) || r <= 0) continue;
+      const double g = kappa * (w[i] + w[j]) * zero_mean_profile(r / sbar, qc, Q) / (sbar * r); // times x_ij
+      for (int a = 0; a < D; ++a) vr += (f_.fv_[a][i] - f_.fv_[a][j]) * dx[a];
+      for (int a = 0; a < D; ++a) f_.facc_[a][i] += f_.fm_[j] * g * dx[a], f_.facc_[a][j] -= f_.fm_[i] * g * dx[a];
+      f_.fdudt_[i] -= 0.5 * f_.fm_[j] * g * vr, f_.fdudt_[j] -= 0.5 * f_.fm_[i] * g * vr;
+    }
+}
+
 template <int D> void Hydro<D>::e0_errors(std::vector<double> &e0) const {
   const int nr = f_.n_raw_;
   std::vector<double> g[D];
@@ -1740,6 +1762,7 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
     using K = typename decltype(tag)::type;
     force_.template force_pass<K>();
   });
+  if (cfg_.regularise == Regularise::ZeroMean) force_.regularise_pass();
 
   // Results in owned order; time step and statistics.
   // Time-step bounds (METHODS §4.8): signal-velocity CFL, energy (u may fall by at most a fraction

@@ -460,6 +460,27 @@ PetscErrorCode read_formulation(Config &c, MPI_Comm comm) {
     PetscCall(choice_option(PetscOptionsObject, comm, "-sph_gradient", "Kernel gradient of the pressure force",
                             {"kernel", "corrected", "corrected_central"}, &gi));
     c.gradient = static_cast<GradientType>(gi);
+    int ri = static_cast<int>(c.regularise);
+    PetscCall(choice_option(PetscOptionsObject, comm, "-sph_regularise",
+                            "Particle regularisation (sph/regularise.hpp): none, or zero_mean, a central pair force "
+                            "repulsive inside the mean spacing and attractive beyond, with no net pressure",
+                            {"none", "zero_mean"}, &ri));
+    c.regularise = static_cast<Regularise>(ri);
+    PetscCall(finite_real(PetscOptionsObject, comm, "-sph_regularise_strength",
+                          "Strength kappa of the regulariser, in units of the pressure force's scale", "",
+                          c.regularise_strength, &c.regularise_strength));
+    PetscCheck(c.regularise_strength >= 0, comm, PETSC_ERR_USER, "-sph_regularise_strength %g: must be >= 0",
+               c.regularise_strength);
+    PetscCall(finite_real(PetscOptionsObject, comm, "-sph_regularise_range",
+                          "Where the regulariser turns from repulsive to attractive, in local mean spacings", "",
+                          c.regularise_range, &c.regularise_range));
+    PetscCheck(c.regularise_range > 0, comm, PETSC_ERR_USER, "-sph_regularise_range %g: must be > 0",
+               c.regularise_range);
+    PetscCall(finite_real(PetscOptionsObject, comm, "-sph_regularise_speed",
+                          "The regulariser's scale as a sound speed V (V^2 / rho instead of P / rho^2; 0: the pressure's)",
+                          "", c.regularise_speed, &c.regularise_speed));
+    PetscCheck(c.regularise_speed >= 0, comm, PETSC_ERR_USER, "-sph_regularise_speed %g: must be >= 0",
+               c.regularise_speed);
     int pi = static_cast<int>(c.h_predict);
     PetscCall(choice_option(PetscOptionsObject, comm, "-sph_h_predict",
                             "Support-radius prediction before the density pass (number_density: dH/dt = +H div v / d, "
@@ -769,6 +790,13 @@ PetscErrorCode read_stepping(Config &c, MPI_Comm comm) {
       &c.check_memory));
   PetscOptionsEnd();
   PetscCheck(c.cfl > 0 && c.cfl <= 1.0, comm, PETSC_ERR_USER, "-cfl %g: must lie in (0, 1]", c.cfl);
+  if (c.regularise != Regularise::None) {
+    const double Q = zero_mean_range(c.dim, c.regularise_range), support = kernel_info(c.kernel).gamma_K[c.dim - 1] * c.eta;
+    PetscCheck(Q <= support, comm, PETSC_ERR_USER,
+               "-sph_regularise_range %g: the force reaches %.3g mean spacings, beyond the kernel's support (%.3g "
+               "at -sph_eta %g): lower the range or raise -sph_eta",
+               c.regularise_range, Q, support, c.eta);
+  }
   PetscCheck(c.cfl_energy >= 0, comm, PETSC_ERR_USER, "-cfl_energy %g: must be >= 0 (0: off)", c.cfl_energy);
   PetscCheck(c.cfl_force >= 0, comm, PETSC_ERR_USER, "-cfl_force %g: must be >= 0 (0: off)", c.cfl_force);
   PetscCheck(c.diagnostics_interval >= 0, comm, PETSC_ERR_USER, "-diagnostics_interval %g: must be >= 0",

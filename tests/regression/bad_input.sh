@@ -125,6 +125,9 @@ expect_error "-relax_fire: needs" -scene uniform -dim 2 -scene_resolution 8 -rel
 expect_error "-relax_fire_max_step" -relax_fire -relax_fire_max_step 0.5
 expect_error "choose one relaxation" -relax_fire -relax_damping 1
 expect_error "-relax_damping" -relax_damping -1
+expect_error "-sph_regularise_range" -scene shear -sph_regularise zero_mean -sph_regularise_range 3
+expect_error "-sph_regularise_strength" -sph_regularise zero_mean -sph_regularise_strength -1
+expect_error "-sph_regularise" -sph_regularise springs
 # ... and in-run failures stop with one line and a diagnostic snapshot in the output directory.
 in_run_error "-ts_dt_min" -scene sod -dim 1 -scene_resolution 64 -ts_dt_min 0.01
 in_run_error "-ts_dt_min" -scene sod -dim 1 -scene_resolution 64 -ts_type rk -ts_dt_min 0.01
