@@ -689,20 +689,10 @@ PetscErrorCode read_integrator(Config &c, MPI_Comm comm) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-/// Time stepping, output, restarts, progress and the decomposition; the output schedules.
-PetscErrorCode read_stepping(Config &c, MPI_Comm comm) {
+/// Glass relaxation (scripts/make_glass): damped motion or FIRE, u held fixed.
+PetscErrorCode read_relaxation(Config &c, MPI_Comm comm) {
   PetscFunctionBeginUser;
-  PetscOptionsBegin(comm, "", "Time stepping and output", "sph");
-  PetscCall(
-      finite_real(PetscOptionsObject, comm, "-cfl", "Courant factor C in dt = 2 C H / v_sig", "", c.cfl, &c.cfl));
-  PetscCall(finite_real(PetscOptionsObject, comm, "-cfl_energy",
-                        "Energy criterion dt <= C_u u / |du/dt| (0: off)", "", c.cfl_energy, &c.cfl_energy));
-  PetscCall(finite_real(PetscOptionsObject, comm, "-cfl_force",
-                        "Force criterion dt <= C_a sqrt(h / |a|) (0: off)", "", c.cfl_force, &c.cfl_force));
-  PetscCall(finite_real(PetscOptionsObject, comm, "-ts_max_time", "End time (scene default)", "TSSetMaxTime",
-                        c.t_end, &c.t_end));
-  PetscCall(int_option(PetscOptionsObject, "-ts_max_steps", "Maximum number of steps (-1: none)",
-                       "TSSetMaxSteps", &c.max_steps));
+  PetscOptionsBegin(comm, "", "Relaxation (glass making)", "sph");
   PetscCall(finite_real(PetscOptionsObject, comm, "-relax_damping",
                         "Relaxation (glass making, scripts/make_glass): add -v / TAU to every acceleration and hold "
                         "u fixed (0: off)", "", c.relax_damping, &c.relax_damping));
@@ -724,6 +714,24 @@ PetscErrorCode read_stepping(Config &c, MPI_Comm comm) {
              c.relax_fire_tolerance);
   PetscCheck(!(c.relax_fire && c.relax_damping > 0), comm, PETSC_ERR_USER,
              "-relax_fire and -relax_damping: choose one relaxation");
+  PetscOptionsEnd();
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// Time stepping, output, restarts, progress and the decomposition; the output schedules.
+PetscErrorCode read_stepping(Config &c, MPI_Comm comm) {
+  PetscFunctionBeginUser;
+  PetscOptionsBegin(comm, "", "Time stepping and output", "sph");
+  PetscCall(
+      finite_real(PetscOptionsObject, comm, "-cfl", "Courant factor C in dt = 2 C H / v_sig", "", c.cfl, &c.cfl));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-cfl_energy",
+                        "Energy criterion dt <= C_u u / |du/dt| (0: off)", "", c.cfl_energy, &c.cfl_energy));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-cfl_force",
+                        "Force criterion dt <= C_a sqrt(h / |a|) (0: off)", "", c.cfl_force, &c.cfl_force));
+  PetscCall(finite_real(PetscOptionsObject, comm, "-ts_max_time", "End time (scene default)", "TSSetMaxTime",
+                        c.t_end, &c.t_end));
+  PetscCall(int_option(PetscOptionsObject, "-ts_max_steps", "Maximum number of steps (-1: none)",
+                       "TSSetMaxSteps", &c.max_steps));
   {
     char buf[PETSC_MAX_PATH_LEN];
     const std::string def = "output/" + c.scene + "_" + std::to_string(c.dim) + "d";
@@ -857,6 +865,7 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
   PetscCall(read_viscosity(*this, comm));
   PetscCall(read_integrator(*this, comm));
   PetscCall(read_stepping(*this, comm));
+  PetscCall(read_relaxation(*this, comm));
   g_read = nullptr;
   PetscCall(sc->check(comm, *this));
   PetscCheck(scene_arrangement == "lattice" || sc->arranges(), comm, PETSC_ERR_USER,
