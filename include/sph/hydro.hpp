@@ -65,6 +65,11 @@ public:
   /// H_i |sum_j (m_j / rho_j) grad_i W(r_ij, H_i)|, which vanishes on a perfect lattice and measures the
   /// kernel-gradient error a disordered one leaves (Read, Hayfield & Agertz 2010, their E0).
   void e0_errors(std::vector<double> &e0) const;
+  /// Per owned particle of the last evaluation: g = sum_j V_j grad_i W(r_ij, H_i) (dim values) and, with
+  /// fields, the kernel gradients sum_j V_j (phi_j - phi_i) grad_i W of u (dim) and of each velocity
+  /// component (dim x dim, row a: grad v_a): what -sph_regularise shift moves the particles and
+  /// corrects their fields with.
+  void kernel_sums(std::vector<double> &out, bool fields) const;
   /// Upper bound of the support radius for the next evaluation.
   double r_cut() const { return f_.r_cut_; }
   void set_r_cut(double r) { f_.r_cut_ = r; }

@@ -20,9 +20,18 @@
 // internal energies, half to each particle of the pair,
 //   du_i/dt = -1/2 kappa sum_j m_j (P_i / rho_i^2 + P_j / rho_j^2) f(q_ij) (v_ij . xhat_ij) / s_ij,
 // so that the total energy is conserved as well.
+//
+// shift, the seed's "move only" in the form of Lind, Xu, Stansby & Rogers (2012): after each step every
+// fluid particle moves down the gradient of the particle concentration,
+//   dx_i = -beta H_i^2 g_i,  g_i = sum_j V_j grad_i W(r_ij, H_i)  (the E0 vector; C = sum_j V_j W_ij),
+// beta = -sph_regularise_strength, capped at a quarter of the local mean spacing, and its fields follow
+// to first order, phi_i += dx_i . grad phi_i with the kernel gradient sum_j V_j (phi_j - phi_i) grad W,
+// for u and each velocity component. Nothing is conserved exactly: the shift moves mass, momentum and
+// energy by O(dx^2) (summary.json's conservation block says by how much). With kdk only; the step's first
+// kick uses the accelerations at the positions before the shift.
 namespace sph {
 
-enum class Regularise { None, ZeroMean };
+enum class Regularise { None, ZeroMean, Shift };
 
 /// The zero-mean profile's range Q in units of the mean spacing, for the crossing q_c, in dim dimensions.
 inline double zero_mean_range(int dim, double qc) { return qc * (dim + 3.0) / (dim + 1.0); }

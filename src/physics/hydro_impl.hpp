@@ -1659,10 +1659,9 @@ template <int D> void ForcePass<D>::regularise_pass() {
     }
 }
 
-template <int D> void Hydro<D>::e0_errors(std::vector<double> &e0) const {
-  const int nr = f_.n_raw_;
-  std::vector<double> g[D];
-  for (auto &c : g) c.assign(nr, 0.0);
+template <int D> void Hydro<D>::kernel_sums(std::vector<double> &out, bool fields) const {
+  const int nr = f_.n_raw_, S = fields ? D + D + D * D : D; // g, then grad u, then grad v (row a: d v_a / dx)
+  std::vector<double> acc(static_cast<size_t>(S) * nr, 0.0);
   dispatch_kernel<D>(cfg_.kernel, [&](auto tag) {
     using K = typename decltype(tag)::type;
     const typename HydroFrame<D>::PairFrame pf = f_.pair_frame();
@@ -1671,16 +1670,32 @@ template <int D> void Hydro<D>::e0_errors(std::vector<double> &e0) const {
         const int j = f_.nbr_list_[l];
         const auto k = HydroFrame<D>::template pair_kernel<K>(pf, i, j);
         const double dx[3] = {k.dx0, k.dx1, k.dx2};
-        const double ci = f_.fm_[j] / f_.frho_[j] * k.wi * k.rinv, cj = f_.fm_[i] / f_.frho_[i] * k.wj * k.rinv;
-        for (int a = 0; a < D; ++a) g[a][i] += ci * dx[a], g[a][j] -= cj * dx[a];
+        // V_j grad_i W(H_i) and V_i grad_j W(H_j) = -V_i W'(H_j) x_ij / r
+        const double ci = f_.fm_[j] / f_.frho_[j] * k.wi * k.rinv, cj = -f_.fm_[i] / f_.frho_[i] * k.wj * k.rinv;
+        double *gi = &acc[static_cast<size_t>(S) * i], *gj = &acc[static_cast<size_t>(S) * j];
+        for (int a = 0; a < D; ++a) gi[a] += ci * dx[a], gj[a] += cj * dx[a];
+        if (!fields) continue;
+        const double du = f_.fu_[j] - f_.fu_[i];
+        for (int a = 0; a < D; ++a) gi[D + a] += ci * du * dx[a], gj[D + a] -= cj * du * dx[a];
+        for (int c = 0; c < D; ++c) {
+          const double dv = f_.fv_[c][j] - f_.fv_[c][i];
+          for (int a = 0; a < D; ++a) gi[2 * D + D * c + a] += ci * dv * dx[a], gj[2 * D + D * c + a] -= cj * dv * dx[a];
+        }
       }
   });
+  out.resize(static_cast<size_t>(S) * f_.n_own_);
+  for (int i = 0; i < f_.n_own_; ++i)
+    std::copy_n(&acc[static_cast<size_t>(S) * f_.frame_of_[i]], S, &out[static_cast<size_t>(S) * i]);
+}
+
+template <int D> void Hydro<D>::e0_errors(std::vector<double> &e0) const {
+  std::vector<double> g;
+  kernel_sums(g, false);
   e0.resize(f_.n_own_);
   for (int i = 0; i < f_.n_own_; ++i) {
-    const int k = f_.frame_of_[i];
     double s = 0;
-    for (int a = 0; a < D; ++a) s += g[a][k] * g[a][k];
-    e0[i] = f_.fH_[k] * std::sqrt(s);
+    for (int a = 0; a < D; ++a) s += g[D * i + a] * g[D * i + a];
+    e0[i] = f_.fH_[f_.frame_of_[i]] * std::sqrt(s);
   }
 }
 

@@ -463,8 +463,10 @@ PetscErrorCode read_formulation(Config &c, MPI_Comm comm) {
     int ri = static_cast<int>(c.regularise);
     PetscCall(choice_option(PetscOptionsObject, comm, "-sph_regularise",
                             "Particle regularisation (sph/regularise.hpp): none, or zero_mean, a central pair force "
-                            "repulsive inside the mean spacing and attractive beyond, with no net pressure",
-                            {"none", "zero_mean"}, &ri));
+                            "repulsive inside the mean spacing and attractive beyond, with no net pressure; shift, "
+                            "particles moved down the concentration gradient after each step, their fields "
+                            "corrected to first order (Lind et al. 2012)",
+                            {"none", "zero_mean", "shift"}, &ri));
     c.regularise = static_cast<Regularise>(ri);
     PetscCall(finite_real(PetscOptionsObject, comm, "-sph_regularise_strength",
                           "Strength kappa of the regulariser, in units of the pressure force's scale", "",
@@ -798,7 +800,7 @@ PetscErrorCode read_stepping(Config &c, MPI_Comm comm) {
       &c.check_memory));
   PetscOptionsEnd();
   PetscCheck(c.cfl > 0 && c.cfl <= 1.0, comm, PETSC_ERR_USER, "-cfl %g: must lie in (0, 1]", c.cfl);
-  if (c.regularise != Regularise::None) {
+  if (c.regularise == Regularise::ZeroMean) {
     const double Q = zero_mean_range(c.dim, c.regularise_range), support = kernel_info(c.kernel).gamma_K[c.dim - 1] * c.eta;
     PetscCheck(Q <= support, comm, PETSC_ERR_USER,
                "-sph_regularise_range %g: the force reaches %.3g mean spacings, beyond the kernel's support (%.3g "

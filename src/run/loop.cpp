@@ -95,6 +95,8 @@ template <int D> PetscErrorCode Simulation<D>::start_run(double eps) {
   PetscCall(create_integrator());
   PetscCheck(!cfg_.relax_fire || r_.kdk, comm_, PETSC_ERR_USER, "-relax_fire: needs -integrator ts -ts_type kdk");
   if (cfg_.relax_fire) r_.fire = std::make_unique<Fire>(cfg_.relax_fire_max_step);
+  PetscCheck(cfg_.regularise != Regularise::Shift || r_.kdk, comm_, PETSC_ERR_USER,
+             "-sph_regularise shift: needs -integrator ts -ts_type kdk");
   if (r_.restarted && r_.restart_kdk_valid && r_.ts()) PetscCall(r_.restart->install_kdk_cache());
   PetscCall(check_unused_options(comm_));
   PetscCall(banner());
@@ -281,6 +283,7 @@ template <int D> PetscErrorCode Simulation<D>::run() {
     PetscCall(PetscLogEventEnd(log_events().integrate, 0, 0, 0, 0));
     PetscCall(finish_step(req, res));
     if (r_.fire) PetscCall(relax_step());
+    if (cfg_.regularise == Regularise::Shift) PetscCall(r_.rhs->shift_particles());
     const double target = req.target;
     PetscCall(r_.stops->check_ii_failure());
     if (std::fabs(r_.t - target) < 1e-9 * std::fabs(target)) r_.t = target;

@@ -19,6 +19,9 @@ public:
   PetscErrorCode post_step(bool wrap_periodic, bool *need_migrate, bool *changed);
   PetscErrorCode totals(Totals *t);
   PetscErrorCode update_switches(double dt);
+  /// -sph_regularise shift, after a step (sph/regularise.hpp): the particles moved and their u and v
+  /// corrected, in the state vector U.
+  PetscErrorCode shift_particles();
 
 private:
   PetscErrorCode implicit_gravity(Vec U, Vec F);

@@ -128,6 +128,7 @@ expect_error "-relax_damping" -relax_damping -1
 expect_error "-sph_regularise_range" -scene shear -sph_regularise zero_mean -sph_regularise_range 3
 expect_error "-sph_regularise_strength" -sph_regularise zero_mean -sph_regularise_strength -1
 expect_error "-sph_regularise" -sph_regularise springs
+expect_error "-sph_regularise shift: needs" -scene shear -sph_regularise shift -ts_type rk
 # ... and in-run failures stop with one line and a diagnostic snapshot in the output directory.
 in_run_error "-ts_dt_min" -scene sod -dim 1 -scene_resolution 64 -ts_dt_min 0.01
 in_run_error "-ts_dt_min" -scene sod -dim 1 -scene_resolution 64 -ts_type rk -ts_dt_min 0.01

@@ -5,9 +5,12 @@
 #    bound 1e-12): the pairs cancel by symmetry.
 #  - It acts, linearly in kappa: on the glass at rest its own acceleration (run minus plain run) at
 #    kappa 0.2 is 4x that at 0.05 (measured 4.0000x; bound 4 +- 1%), rms 4.15e-5 at 0.05.
-#  - The sheared glass to t = 1 at kappa 20: momentum drift 2.9e-17 (bound 1e-14), energy drift 6.3e-7
+#  - The sheared glass to t = 1 at kappa 20: momentum drift 2-3e-17 (bound 1e-14), energy drift 6.3e-7
 #    against 5.5e-7 without it (ratio 1.14; bound 2: its work goes into u, the integrator's error is
 #    what is left).
+# The shift (-sph_regularise shift, beta 0.05) on the same sheared glass to t = 1: disorder_e0 0.63x that
+# without it (glass seeds 1, 2, 3: 0.63, 0.53, 0.59; bound 0.8), momentum no longer exact (1.7e-5, as
+# the docs say); on the lattice at rest it moves nothing beyond round-off (bound 1e-14 of the spacing).
 # Every run is the same bits on every CPU and SIMD path.
 source "$(dirname "$0")/common.sh"
 G=$("$ROOT/scripts/make_glass" --sph "$SPH" --cache "$W/glass" --ranks 1 --dim 2 --n 32 | tail -n 1)
@@ -20,6 +23,8 @@ done
 S=(-scene shear -dim 2 -scene_resolution 32 -scene_arrangement glass -scene_glass "$G" -ts_max_time 1)
 quiet "$SPH" "${S[@]}" -output_dir "$W/shear0" &
 quiet "$SPH" "${S[@]}" -sph_regularise zero_mean -sph_regularise_strength 20 -output_dir "$W/shear20" &
+quiet "$SPH" "${S[@]}" -sph_regularise shift -sph_regularise_strength 0.05 -output_dir "$W/shift" &
+quiet "$SPH" "${U[@]}" -ts_max_steps 5 -sph_regularise shift -sph_regularise_strength 0.05 -output_dir "$W/latshift" &
 wait_all
 /usr/bin/python3 - "$W" <<'PY'
 import json, sys, h5py, numpy as np
@@ -38,5 +43,15 @@ if not abs(ratio / 4 - 1) <= 0.01: bad.append("not linear in kappa (x%.4f, not 4
 if not rms(g1 - g0) > 0: bad.append("no effect")
 if not c20["momentum_abs_drift"] <= 1e-14: bad.append("momentum drift %.1e" % c20["momentum_abs_drift"])
 if not c20["energy_rel_drift"] <= 2 * c0["energy_rel_drift"]: bad.append("energy drift %.2e" % c20["energy_rel_drift"])
+import csv
+e0 = lambda d: float(list(csv.DictReader(open("%s/%s/timeseries.csv" % (w, d))))[-1]["disorder_e0"])
+shift_ratio = e0("shift") / e0("shear0")
+with h5py.File("%s/latshift/snapshot_0001.h5" % w, "r") as f:
+    x = f["PartType0/Coordinates"][:, :2] * 32 - 0.5
+moved = float(np.abs(x - np.round(x)).max())
+print("shift: disorder_e0 at t = 1 %.2fx that without it; on the lattice at rest the largest move %.1e spacings"
+      % (shift_ratio, moved))
+if not shift_ratio <= 0.8: bad.append("the shift leaves the disorder at %.2fx" % shift_ratio)
+if not moved <= 1e-14: bad.append("the shift moved lattice particles at rest by %.1e spacings" % moved)
 if bad: sys.exit("FAIL: " + "; ".join(bad))
 PY
