@@ -94,7 +94,7 @@ struct Config {
   double cell_factor = 1.0; // cell-list edge relative to the typical support radius
   simd::Path simd = simd::Path::Auto; // -sph_simd: the pair-selection kernels (never changes a result)
   GradientType gradient = GradientType::Kernel; // -sph_gradient: kernel | corrected | corrected_central
-  Regularise regularise = Regularise::None; // -sph_regularise: none | zero_mean (sph/regularise.hpp)
+  Regularise regularise = Regularise::None; // -sph_regularise: none | zero_mean | shift (sph/regularise.hpp)
   double regularise_strength = 0.05;        // -sph_regularise_strength: kappa
   double regularise_range = 1.0;            // -sph_regularise_range: q_c, in mean spacings
   double regularise_speed = 0.0;            // -sph_regularise_speed: V (0: the pressure's scale)

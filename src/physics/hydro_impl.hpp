@@ -1181,7 +1181,7 @@ void ForcePass<D>::force_pass() {
     else run(av_tag, ac_form<PairConduction::Sphenix>{});
   };
   const bool directional = cfg_.av_switch == AVSwitch::Compression && cfg_.av_directional;
-  if (cfg_.av_reconstruct) { // the midpoint reconstruction's mean spacings
+  if (cfg_.av_reconstruct || cfg_.regularise == Regularise::ZeroMean) { // mean spacings (m / rho)^(1/d)
     f_.fspc_.resize(f_.n_raw_);
     for (int k = 0; k < f_.n_raw_; ++k) f_.fspc_[k] = std::pow(f_.fm_[k] / f_.frho_[k], 1.0 / D);
   }
@@ -1641,10 +1641,9 @@ template <int D> void ForcePass<D>::regularise_pass() {
   const int nr = f_.n_raw_;
   const double qc = cfg_.regularise_range, Q = zero_mean_range(D, qc), kappa = cfg_.regularise_strength;
   const double V2 = cfg_.regularise_speed * cfg_.regularise_speed;
-  std::vector<double> s(nr), w(nr);
-  for (int k = 0; k < nr; ++k)
-    s[k] = std::pow(f_.fm_[k] / f_.frho_[k], 1.0 / D),
-    w[k] = V2 > 0 ? V2 / f_.frho_[k] : f_.fP_[k] / (f_.frho_[k] * f_.frho_[k]);
+  const std::vector<double> &s = f_.fspc_; // the force pass's mean spacings
+  std::vector<double> w(nr);
+  for (int k = 0; k < nr; ++k) w[k] = V2 > 0 ? V2 / f_.frho_[k] : f_.fP_[k] / (f_.frho_[k] * f_.frho_[k]);
   for (int i = 0; i < nr; ++i) // each pair once: both particles
     for (int l = f_.nbr_start_[i]; l < f_.nbr_start_[i + 1]; ++l) {
       const int j = f_.nbr_list_[l];

@@ -518,6 +518,13 @@ PetscErrorCode read_formulation(Config &c, MPI_Comm comm) {
                   "", c.gradient_isotropy, &c.gradient_isotropy));
   PetscOptionsEnd();
   PetscCheck(std::isfinite(c.eta) && c.eta > 0, comm, PETSC_ERR_USER, "-sph_eta %g: must be positive", c.eta);
+  if (c.regularise == Regularise::ZeroMean) {
+    const double Q = zero_mean_range(c.dim, c.regularise_range), support = kernel_info(c.kernel).gamma_K[c.dim - 1] * c.eta;
+    PetscCheck(Q <= support, comm, PETSC_ERR_USER,
+               "-sph_regularise_range %g: the force reaches %.3g mean spacings, beyond the kernel's support (%.3g "
+               "at -sph_eta %g): lower the range or raise -sph_eta",
+               c.regularise_range, Q, support, c.eta);
+  }
   PetscCheck(c.h_tolerance > 0 && c.h_tolerance < 0.1, comm, PETSC_ERR_USER,
              "-sph_h_tolerance %g: must lie in (0, 0.1)", c.h_tolerance);
   PetscCheck(c.h_max >= 0, comm, PETSC_ERR_USER, "-sph_h_max %g: must be >= 0", c.h_max);
@@ -800,13 +807,6 @@ PetscErrorCode read_stepping(Config &c, MPI_Comm comm) {
       &c.check_memory));
   PetscOptionsEnd();
   PetscCheck(c.cfl > 0 && c.cfl <= 1.0, comm, PETSC_ERR_USER, "-cfl %g: must lie in (0, 1]", c.cfl);
-  if (c.regularise == Regularise::ZeroMean) {
-    const double Q = zero_mean_range(c.dim, c.regularise_range), support = kernel_info(c.kernel).gamma_K[c.dim - 1] * c.eta;
-    PetscCheck(Q <= support, comm, PETSC_ERR_USER,
-               "-sph_regularise_range %g: the force reaches %.3g mean spacings, beyond the kernel's support (%.3g "
-               "at -sph_eta %g): lower the range or raise -sph_eta",
-               c.regularise_range, Q, support, c.eta);
-  }
   PetscCheck(c.cfl_energy >= 0, comm, PETSC_ERR_USER, "-cfl_energy %g: must be >= 0 (0: off)", c.cfl_energy);
   PetscCheck(c.cfl_force >= 0, comm, PETSC_ERR_USER, "-cfl_force %g: must be >= 0 (0: off)", c.cfl_force);
   PetscCheck(c.diagnostics_interval >= 0, comm, PETSC_ERR_USER, "-diagnostics_interval %g: must be >= 0",

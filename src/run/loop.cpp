@@ -276,7 +276,7 @@ template <int D> PetscErrorCode Simulation<D>::run() {
     req.target = std::min({r_.next_output, r_.next_diag, r_.t_end});
     if (r_.t + req.dt >= req.target - 1e-3 * req.dt) req.dt = req.target - r_.t, r_.dt_reason = "output", req.landing = true;
     r_.dt = req.dt;
-    r_.want_disorder = req.landing || r_.t + req.dt >= r_.next_diag - eps;
+    r_.want_disorder = req.landing; // every time series row is written at a step's target
     StepResult res;
     PetscCall(PetscLogEventBegin(log_events().integrate, 0, 0, 0, 0));
     PetscCall(r_.stepper->advance(req, &res));

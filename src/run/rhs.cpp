@@ -95,7 +95,7 @@ template <int D> PetscErrorCode RhsDriver<D>::measure_disorder() {
   r_.hydro.e0_errors(e0);
   double *fx = nullptr, s[2] = {0, 0};
   if (r_.n_fixed > 0) PetscCall(r_.parts.get(field::fixed, &fx));
-  for (int i = 0; i < r_.n && i < static_cast<int>(e0.size()); ++i)
+  for (int i = 0; i < r_.n; ++i) // this evaluation's particles, in the state's order
     if (!fx || fx[i] == 0.0) s[0] += e0[i] * e0[i], s[1] += 1;
   if (fx) PetscCall(r_.parts.restore(field::fixed, &fx));
   PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, s, 2, MPI_DOUBLE, MPI_SUM, comm_));
