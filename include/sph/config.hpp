@@ -80,6 +80,13 @@ struct Config {
   double scene_velocity[3] = {0, 0, 0}; // bulk velocity added to every particle (Galilean tests)
   double scene_amplitude = -1;          // scene-specific amplitude (shear: A); < 0: the scene default
   double scene_width = -1;              // scene-specific width (ring: Gaussian width w; annulus: edge taper); < 0: the scene default
+  // Scene parameters a scene declares it reads (Scene::parameters()); < 0 or unset: the scene's own.
+  double scene_contrast = -1;           // density ratio (contact, square: dense/outer)
+  double scene_pressure = -1;           // base pressure (uniform, contact; sedov, noh: the background)
+  double scene_energy = -1;             // injected energy (sedov)
+  double scene_left[3] = {1, 1, 0};     // sod: rho, P, vx of the left state
+  double scene_right[3] = {0.125, 0.1, 0}; // sod: rho, P, vx of the right state
+  std::vector<std::string> scene_parameters_set; // which of these the options set
   double scene_jitter = 0;              // random displacement of every free particle, in units of 1/resolution
   int scene_seed = 1;                   // seed of that displacement (a function of seed, ID and axis only)
   std::string scene_arrangement = "lattice"; // lattice | glass | random (include/sph/arrangement.hpp)
@@ -192,6 +199,7 @@ struct Config {
   int bench_rhs = 0;       // >0: evaluate the RHS this many times on the initial state, report, stop
   bool check_counts = false; // verify the global particle count after every migrate
   bool check_memory = true;  // refuse a scene whose particle count cannot fit the ranks' memory
+  long long test_nan_step = -1, test_nan_id = -1; // -test_inject_nan STEP,ID (test hook; -1: off)
   int sort_interval = 25;    // steps between physical reorderings of the particles by cell
   int balance_interval = 50; // steps between load-balancing of the ownership ranges (0: never)
   double halo_skin = 0.3;    // migration skin relative to the support-radius bound (several ranks)

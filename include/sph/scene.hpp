@@ -59,6 +59,12 @@ public:
   /// Whether the scene places its particles on lattice sites that -scene_arrangement glass|random may
   /// move (include/sph/arrangement.hpp); scenes that place them otherwise refuse those arrangements.
   virtual bool arranges() const { return false; }
+  /// The scene parameters it reads (-scene_contrast, -scene_pressure, -scene_energy, -scene_left,
+  /// -scene_right); setting one it does not read is refused.
+  virtual std::vector<std::string> parameters() const { return {}; }
+  /// Whether it takes -scene_velocity: a bulk velocity added to every free particle (Galilean tests),
+  /// with its diagnostics measured in the moving frame.
+  virtual bool boosts() const { return false; }
   /// Whether generate() emits a disjoint per-rank share instead of the whole set (file input).
   virtual bool distributed() const { return false; }
   /// Whether the code sets each particle's rotation about the point mass from its measured

@@ -727,6 +727,71 @@ PetscErrorCode read_relaxation(Config &c, MPI_Comm comm) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+/// The scene parameters (-scene_contrast, -scene_pressure, -scene_energy, -scene_left, -scene_right):
+/// what each means is the scene's (Scene::parameters() lists the ones it reads; Config::check refuses
+/// the others), so they are read here once and their being set is recorded.
+PetscErrorCode read_scene_parameters(Config &c, MPI_Comm comm) {
+  PetscFunctionBeginUser;
+  PetscOptionsBegin(comm, "", "Scene parameters", "sph");
+  struct Scalar {
+    const char *opt, *help;
+    double *value;
+  };
+  const Scalar scalars[] = {
+      {"-scene_contrast", "Density ratio of the scene's dense region to the rest (contact, square; <0: the scene's 4)",
+       &c.scene_contrast},
+      {"-scene_pressure", "Scene pressure (uniform 1, contact 2.5; sedov, noh: the background 1e-6; <0: the scene's)",
+       &c.scene_pressure},
+      {"-scene_energy", "Energy injected by the sedov blast (<0: 1)", &c.scene_energy}};
+  for (const Scalar &s : scalars) {
+    PetscBool set = PETSC_FALSE;
+    PetscCall(PetscOptionsHasName(nullptr, nullptr, s.opt, &set));
+    PetscCall(finite_real(PetscOptionsObject, comm, s.opt, s.help, "", *s.value, s.value));
+    if (!set) continue;
+    PetscCheck(*s.value > 0, comm, PETSC_ERR_USER, "%s %g: must be > 0", s.opt, *s.value);
+    c.scene_parameters_set.push_back(s.opt);
+  }
+  for (int side = 0; side < 2; ++side) {
+    const char *opt = side ? "-scene_right" : "-scene_left";
+    double *state = side ? c.scene_right : c.scene_left;
+    PetscInt n = 3;
+    PetscBool set = PETSC_FALSE;
+    PetscCall(PetscOptionsRealArray(opt, side ? "Sod: rho,P,vx of the right state (default 0.125,0.1,0)"
+                                              : "Sod: rho,P,vx of the left state (default 1,1,0)",
+                                    "", state, &n, &set));
+    if (!set) continue;
+    PetscCheck(n == 3, comm, PETSC_ERR_USER, "%s: give rho,P,vx (3 numbers; %d given)", opt, static_cast<int>(n));
+    for (int k = 0; k < 3; ++k)
+      PetscCheck(std::isfinite(state[k]) && (k == 2 || state[k] > 0), comm, PETSC_ERR_USER,
+                 "%s: %s is %g (must be %s)", opt, k == 0 ? "rho" : k == 1 ? "P" : "vx", state[k],
+                 k == 2 ? "finite" : "a positive finite number");
+    record(opt, number(state[0]) + "," + number(state[1]) + "," + number(state[2]));
+    c.scene_parameters_set.push_back(opt);
+  }
+  PetscOptionsEnd();
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// Test hooks: faults injected on purpose, to show that the run catches them (scripts/extremes).
+PetscErrorCode read_test_hooks(Config &c, MPI_Comm comm) {
+  PetscFunctionBeginUser;
+  PetscOptionsBegin(comm, "", "Test hooks", "sph");
+  PetscInt hook[2] = {-1, -1}, n = 2;
+  PetscBool set = PETSC_FALSE;
+  PetscCall(PetscOptionsIntArray("-test_inject_nan",
+                                 "Test hook: set u of particle ID to NaN after step STEP (STEP,ID), to show the "
+                                 "run stops there naming it",
+                                 "", hook, &n, &set));
+  if (set) {
+    PetscCheck(n == 2 && hook[0] >= 1 && hook[1] >= 0, comm, PETSC_ERR_USER,
+               "-test_inject_nan: give STEP,ID (STEP >= 1, ID >= 0)");
+    c.test_nan_step = hook[0], c.test_nan_id = hook[1];
+    record("-test_inject_nan", std::to_string(hook[0]) + "," + std::to_string(hook[1]));
+  }
+  PetscOptionsEnd();
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 /// Time stepping, output, restarts, progress and the decomposition; the output schedules.
 PetscErrorCode read_stepping(Config &c, MPI_Comm comm) {
   PetscFunctionBeginUser;
@@ -868,8 +933,21 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
   PetscCall(read_integrator(*this, comm));
   PetscCall(read_stepping(*this, comm));
   PetscCall(read_relaxation(*this, comm));
+  PetscCall(read_scene_parameters(*this, comm));
+  PetscCall(read_test_hooks(*this, comm));
   g_read = nullptr;
   PetscCall(sc->check(comm, *this));
+  {
+    const std::vector<std::string> takes = sc->parameters();
+    for (const std::string &opt : scene_parameters_set)
+      PetscCheck(std::find(takes.begin(), takes.end(), opt) != takes.end(), comm, PETSC_ERR_USER,
+                 "%s: the %s scene does not take it (it takes: %s)", opt.c_str(), scene.c_str(),
+                 takes.empty() ? "none" : join(takes).c_str());
+    const bool moving = scene_velocity[0] != 0 || scene_velocity[1] != 0 || scene_velocity[2] != 0;
+    PetscCheck(!moving || sc->boosts(), comm, PETSC_ERR_USER,
+               "-scene_velocity: the %s scene does not take a bulk velocity (uniform, square, contact, gresho do)",
+               scene.c_str());
+  }
   PetscCheck(scene_arrangement == "lattice" || sc->arranges(), comm, PETSC_ERR_USER,
              "-scene_arrangement %s: the %s scene places its particles itself (no lattice region to arrange)",
              scene_arrangement.c_str(), scene.c_str());

@@ -288,6 +288,7 @@ template <int D> PetscErrorCode Simulation<D>::run() {
     PetscCall(r_.stops->check_ii_failure());
     if (std::fabs(r_.t - target) < 1e-9 * std::fabs(target)) r_.t = target;
     ++r_.step;
+    if (r_.step == cfg_.test_nan_step) PetscCall(r_.rhs->inject_nan(cfg_.test_nan_id));
     PetscCall(reorganise_after_step(switch_updates, eps));
     bool stopped;
     PetscCall(outputs_after_step(eps, step_start, &stopped));

@@ -1,6 +1,8 @@
 // The right-hand side dU/dt = F(t, U): hydrodynamics, external gravity, switches; totals.
 #include "run/simulation_impl.hpp"
 
+#include <limits>
+
 namespace sph {
 namespace run_detail {
 
@@ -287,6 +289,19 @@ template <int D> PetscErrorCode RhsDriver<D>::update_switches(double dt) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+template <int D> PetscErrorCode RhsDriver<D>::inject_nan(long long id) {
+  PetscFunctionBeginUser;
+  std::int64_t *ids;
+  double *u;
+  PetscCall(r_.parts.get_ids(&ids));
+  PetscCall(VecGetArray(r_.U, &u));
+  for (int i = 0; i < r_.n; ++i)
+    if (ids[i] == id) u[2 * D * r_.n + i] = std::numeric_limits<double>::quiet_NaN();
+  PetscCall(VecRestoreArray(r_.U, &u));
+  PetscCall(r_.parts.restore_ids(&ids));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 /// Wraps periodic coordinates and reflects particles that crossed a wall; reports whether any
 /// particle left this rank's subdomain (collective).
 template <int D>
@@ -302,8 +317,9 @@ PetscErrorCode RhsDriver<D>::post_step(bool wrap_periodic, bool *need_migrate, b
   if (gbad >= 0) {
     PetscCall(VecRestoreArray(r_.U, &u));
     if (gu2 > 0) PetscCall(r_.stops->stop_nonfinite(gbad, r_.t)); // u is fine: the position or velocity is not
-    PetscCall(r_.stops->stop_with_snapshot("particle id %lld reached u = %g <= 0 at t = %g (step %lld): %s", gbad, gu2,
-                                 r_.t, r_.step, r_.stops->remedy().c_str()));
+    PetscCall(r_.stops->stop_with_snapshot("particle id %lld reached u = %g (%s) at t = %g (step %lld): %s", gbad, gu2,
+                                           std::isnan(gu2) ? "not a number" : "<= 0", r_.t, r_.step,
+                                           r_.stops->remedy().c_str()));
   }
   int out = 0, moved = 0;
   const double skin = r_.hydro.skin();

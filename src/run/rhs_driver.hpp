@@ -17,6 +17,8 @@ public:
   void body_force(const double *x, double *acc, const double *H, double *dt_bound) const;
   double potential(const double *x) const;
   PetscErrorCode post_step(bool wrap_periodic, bool *need_migrate, bool *changed);
+  /// -test_inject_nan: u of the particle with this id (on whichever rank holds it) becomes NaN.
+  PetscErrorCode inject_nan(long long id);
   PetscErrorCode totals(Totals *t);
   PetscErrorCode update_switches(double dt);
   /// -sph_regularise shift, after a step (sph/regularise.hpp): the particles moved and their u and v

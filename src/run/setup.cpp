@@ -164,6 +164,8 @@ template <int D> void RunSetup<D>::own_particles(std::vector<ParticleInit> *mine
   scene_.generate(cfg_, r_.box, [&](const ParticleInit &p) {
     ParticleInit q = p;
     if (cfg_.h_max > 0) q.H = std::min(q.H, cfg_.h_max); // -sph_h_max bounds the first guess too
+    if (scene_.boosts() && !q.fixed) // -scene_velocity: the bulk flow of a Galilean test
+      for (int a = 0; a < D; ++a) q.v[a] += cfg_.scene_velocity[a];
     if (jitter > 0 && !q.fixed)
       for (int a = 0; a < D; ++a) {
         q.x[a] += jitter * uniform(q.id, a);

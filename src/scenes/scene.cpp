@@ -68,6 +68,9 @@ public:
     return "lattice at rest, rho = 1, P = 1; the last axis periodic, between mirror walls or fixed layers";
   }
   std::vector<std::string> variants() const override { return {"periodic", "mirror", "fixed"}; }
+  std::vector<std::string> parameters() const override { return {"-scene_pressure"}; }
+  bool boosts() const override { return true; }
+  static double pressure(const Config &cfg) { return cfg.scene_pressure > 0 ? cfg.scene_pressure : 1.0; }
   SceneDefaults defaults(const std::string &) const override {
     SceneDefaults d;
     d.dim = 3;
@@ -89,7 +92,7 @@ public:
     const int n[3] = {R, R, R};
     const double dx[3] = {1.0 / R, 1.0 / R, 1.0 / R};
     const double m = 1.0 / std::pow(static_cast<double>(R), cfg.dim);
-    const double u = 1.0 / ((cfg.gamma - 1.0) * 1.0);
+    const double u = pressure(cfg) / ((cfg.gamma - 1.0) * 1.0);
     const double H = support_guess(cfg, dx[0]);
     // Fixed variant: two kernel supports of lattice rows at each end of the last axis never move.
     const int layers = cfg.scene_variant == "fixed" ? static_cast<int>(std::ceil(2.2 * H / dx[0])) : 0;
@@ -103,8 +106,6 @@ public:
       p.id = i + static_cast<std::int64_t>(R) * (j + static_cast<std::int64_t>(R) * k);
       const int c = last == 0 ? i : last == 1 ? j : k;
       p.fixed = c < layers || c >= R - layers;
-      if (!p.fixed)
-        for (int d = 0; d < cfg.dim; ++d) p.v[d] = cfg.scene_velocity[d];
       emit(p);
     });
   }
@@ -114,7 +115,7 @@ public:
     // Speeds relative to the bulk flow; density spread over the particles (a moving lattice keeps
     // its density exactly); the lattice density bias of the kernel is reported separately.
     double local[4] = {0, 0, 1e300, -1e300}, global[4];
-    const double c = std::sqrt(cfg.gamma * (cfg.gamma - 1.0) * (1.0 / (cfg.gamma - 1.0)));
+    const double c = std::sqrt(cfg.gamma * (cfg.gamma - 1.0) * (pressure(cfg) / (cfg.gamma - 1.0)));
     for (int i = 0; i < p.n; ++i) {
       double v2 = 0;
       for (int d = 0; d < p.dim; ++d) {
@@ -232,6 +233,9 @@ public:
 // ---------------------------------------------------------------------------------------------
 /// Sod shock tube as a periodic slab (the SWIFT 3-D setup): box [0,2] x [0,0.5]^(d-1), interfaces at
 /// x = 1 and x = 0 = 2; left rho = 1, P = 1 on spacing 1/R; right rho = 0.125, P = 0.1 on 2/R.
+/// -scene_left / -scene_right set any two states (rho, P, vx: strong shocks, colliding flows); the
+/// variant "spacing" (default) gives both equal masses, the right spacing (rho_L/rho_R)^(1/d) times the
+/// left, and "mass" puts both on the left's lattice with masses in the density ratio.
 class SodScene : public Scene {
 public:
   const char *name() const override { return "sod"; }
@@ -239,6 +243,8 @@ public:
   const char *description() const override {
     return "Sod shock tube, periodic slab [0,2]x[0,0.5]^(d-1), equal-mass lattices";
   }
+  std::vector<std::string> variants() const override { return {"spacing", "mass"}; }
+  std::vector<std::string> parameters() const override { return {"-scene_left", "-scene_right"}; }
   SceneDefaults defaults(const std::string &) const override {
     SceneDefaults d;
     d.dim = 3;
@@ -260,11 +266,17 @@ public:
     b.length[1] = b.length[2] = 0.5;
     return b;
   }
-  /// Lattice counts per axis: left region [0,1] x [0,0.5]^(d-1) at spacing 1/R; right region with
-  /// spacing 8^(1/d)/R (2/R in 3-D), so equal masses give the density ratio 8.
+  static PrimitiveState left(const Config &cfg) { return {cfg.scene_left[0], cfg.scene_left[2], cfg.scene_left[1]}; }
+  static PrimitiveState right(const Config &cfg) {
+    return {cfg.scene_right[0], cfg.scene_right[2], cfg.scene_right[1]};
+  }
+  /// Lattice counts per axis: left region [0,1] x [0,0.5]^(d-1) at spacing 1/R; the right region's
+  /// spacing (rho_L/rho_R)^(1/d)/R (2/R in 3-D for Sod), so equal masses give the density ratio, or
+  /// with variant "mass" the left's.
   static void counts(const Config &cfg, int nl[3], int nr[3]) {
     const int R = cfg.resolution;
-    const double ratio = std::pow(8.0, 1.0 / cfg.dim);
+    const double ratio =
+        cfg.scene_variant == "mass" ? 1.0 : std::pow(cfg.scene_left[0] / cfg.scene_right[0], 1.0 / cfg.dim);
     nl[0] = R, nl[1] = nl[2] = R / 2;
     nr[0] = std::max(1, static_cast<int>(std::lround(R / ratio)));
     nr[1] = nr[2] = std::max(1, static_cast<int>(std::lround(0.5 * R / ratio)));
@@ -278,39 +290,54 @@ public:
     double NL = 1, NR = 1;
     for (int d = 0; d < cfg.dim; ++d) NL *= nl[d], NR *= nr[d];
     const double vol = std::pow(0.5, cfg.dim - 1);
-    // Masses are equal when the counts are exact (always in 1-D and 3-D); each side keeps its density.
-    const double mL = 1.0 * vol / NL, mR = 0.125 * vol / NR;
+    const PrimitiveState L = left(cfg), Rt = right(cfg);
+    // Masses are equal when the counts are exact (always in 1-D and 3-D for Sod); each side keeps its density.
+    const double mL = L.rho * vol / NL, mR = Rt.rho * vol / NR;
     const double lo_l[3] = {0, 0, 0}, lo_r[3] = {1, 0, 0};
     std::int64_t id = 0;
-    for_sites(cfg, cfg.dim, nl, lo_l, dl, [&](int, int, int, const double *x) {
-      ParticleInit p;
-      for (int d = 0; d < 3; ++d) p.x[d] = x[d];
-      p.m = mL;
-      p.u = 1.0 / ((g - 1.0) * 1.0);
-      p.H = support_guess(cfg, dl[0]);
-      p.id = id++;
-      emit(p);
-    });
-    for_sites(cfg, cfg.dim, nr, lo_r, dr, [&](int, int, int, const double *x) {
-      ParticleInit p;
-      for (int d = 0; d < 3; ++d) p.x[d] = x[d];
-      p.m = mR;
-      p.u = 0.1 / ((g - 1.0) * 0.125);
-      p.H = support_guess(cfg, dr[0]);
-      p.id = id++;
-      emit(p);
-    });
+    auto side = [&](const int *n, const double *lo, const double *dx, double m, const PrimitiveState &st) {
+      for_sites(cfg, cfg.dim, n, lo, dx, [&](int, int, int, const double *x) {
+        ParticleInit p;
+        for (int d = 0; d < 3; ++d) p.x[d] = x[d];
+        p.v[0] = st.v;
+        p.m = m;
+        p.u = st.P / ((g - 1.0) * st.rho);
+        p.H = support_guess(cfg, dx[0]);
+        p.id = id++;
+        emit(p);
+      });
+    };
+    side(nl, lo_l, dl, mL, L);
+    side(nr, lo_r, dr, mR, Rt);
+  }
+  /// The right-moving shock's position: the largest x in (1, 1.5) where the density exceeds the mean
+  /// of the exact post-shock and right densities (-1 if that wave is a rarefaction, or past x = 1.5).
+  static PetscErrorCode shock_position(MPI_Comm comm, const Config &cfg, const ParticleView &p, double t,
+                                       double *measured, double *exact) {
+    PetscFunctionBeginUser;
+    const ExactRiemann ex(left(cfg), right(cfg), cfg.gamma);
+    *measured = *exact = -1;
+    const double xs = 1.0 + ex.right_wave_speed() * t;
+    if (!(t > 0) || ex.p_star() <= right(cfg).P || !(xs < 1.5)) PetscFunctionReturn(PETSC_SUCCESS);
+    const double mid = 0.5 * (ex.rho_star_right() + right(cfg).rho);
+    double x_max = -1;
+    for (int i = 0; i < p.n; ++i) {
+      const double x = p.x[i * p.dim];
+      if (x > 1.0 && x < 1.5 && p.rho[i] > mid) x_max = std::max(x_max, x);
+    }
+    PetscCall(global_max(comm, &x_max, 1));
+    *measured = x_max, *exact = xs;
+    PetscFunctionReturn(PETSC_SUCCESS);
   }
   PetscErrorCode diagnostics(MPI_Comm comm, const Config &cfg, const Box &, const ParticleView &p, double t,
                              Json &errors) const override {
     PetscFunctionBeginUser;
-    const ExactRiemann exact({1.0, 0.0, 1.0}, {0.125, 0.0, 0.1}, cfg.gamma);
+    const ExactRiemann exact(left(cfg), right(cfg), cfg.gamma);
     double local[4] = {0, 0, 0, 0}, global[4];
     for (int i = 0; i < p.n; ++i) {
       const double x = p.x[i * p.dim];
       if (!(x > 0.5 && x < 1.5)) continue;
-      const PrimitiveState s = t > 0 ? exact.sample((x - 1.0) / t) : (x < 1.0 ? PrimitiveState{1, 0, 1}
-                                                                              : PrimitiveState{0.125, 0, 0.1});
+      const PrimitiveState s = t > 0 ? exact.sample((x - 1.0) / t) : (x < 1.0 ? left(cfg) : right(cfg));
       local[0] += std::fabs(p.rho[i] - s.rho);
       local[1] += std::fabs(p.v[i * p.dim] - s.v);
       local[2] += std::fabs(p.P[i] - s.P);
@@ -322,6 +349,13 @@ public:
     errors.set("L1_velocity", global[1] / n);
     errors.set("L1_pressure", global[2] / n);
     errors.set("window", "0.5 < x < 1.5");
+    double xs = -1, xe = -1;
+    PetscCall(shock_position(comm, cfg, p, t, &xs, &xe));
+    if (xe > 0) {
+      errors.set("shock_position", xs);
+      errors.set("shock_position_exact", xe);
+      errors.set("shock_travel_rel_error", std::fabs(xs - xe) / (xe - 1.0));
+    }
     PetscFunctionReturn(PETSC_SUCCESS);
   }
   /// Largest viscosity alpha near the exact shock front (x_s - 0.08 < x < x_s + 0.02).
@@ -329,7 +363,7 @@ public:
                             SeriesRow &row) const override {
     PetscFunctionBeginUser;
     if (!p.alpha) PetscFunctionReturn(PETSC_SUCCESS);
-    const ExactRiemann exact({1.0, 0.0, 1.0}, {0.125, 0.0, 0.1}, cfg.gamma);
+    const ExactRiemann exact(left(cfg), right(cfg), cfg.gamma);
     const double xs = 1.0 + exact.right_wave_speed() * t;
     double amax = 0;
     for (int i = 0; i < p.n; ++i) {

@@ -25,6 +25,20 @@ public:
   bool arranges() const override { return true; }
   const char *description() const override { return "dense square (rho 4 in rho 1) in pressure equilibrium, 2-D"; }
   std::vector<std::string> variants() const override { return {"mass", "spacing"}; }
+  std::vector<std::string> parameters() const override { return {"-scene_contrast"}; }
+  bool boosts() const override { return true; }
+  /// -scene_contrast C (default 4): the square's density; "spacing" puts it on round(sqrt(C) R) sites
+  /// per unit length and its density is what that gives.
+  static void inner(const Config &cfg, int *n, double *rho) {
+    const double C = cfg.scene_contrast > 0 ? cfg.scene_contrast : 4.0;
+    const int R = cfg.resolution;
+    if (cfg.scene_variant != "spacing") {
+      *n = R, *rho = C;
+      return;
+    }
+    *n = std::max(1, static_cast<int>(std::lround(std::sqrt(C) * R)));
+    *rho = (static_cast<double>(*n) / R) * (static_cast<double>(*n) / R);
+  }
   SceneDefaults defaults(const std::string &) const override {
     SceneDefaults d;
     d.dim = 2;
@@ -57,15 +71,17 @@ public:
     };
     const double N = static_cast<double>(R) * R;
     const Arrangement &arr = Arrangement::of(cfg);
-    if (cfg.scene_variant == "spacing") {
-      const int n2 = 2 * R; // inner lattice, spacing 1/(2R), equal masses 1/N
+    int n2 = 0;
+    double rho_in = 0;
+    inner(cfg, &n2, &rho_in);
+    if (cfg.scene_variant == "spacing") { // inner lattice, spacing 1/n2 (1/(2R) by default), equal masses 1/N
       for (int pass = 0; pass < 2; ++pass)
         for (int j = 0; j < (pass ? R : n2); ++j)
           for (int i = 0; i < (pass ? R : n2); ++i) {
             double x, y;
             site(arr, i, j, pass ? R : n2, true, &x, &y);
             if (inside(x, y) != (pass == 0)) continue;
-            make(x, y, 1.0 / N, pass ? 1.0 : 4.0, pass ? 1.0 / R : 0.5 / R);
+            make(x, y, 1.0 / N, pass ? 1.0 : rho_in, pass ? 1.0 / R : 1.0 / n2);
           }
     } else {
       for (int pass = 0; pass < 2; ++pass)
@@ -75,7 +91,7 @@ public:
             site(arr, i, j, R, false, &x, &y);
             const bool in = inside(x, y);
             if (in != (pass == 0)) continue;
-            make(x, y, in ? 4.0 / N : 1.0 / N, in ? 4.0 : 1.0, 1.0 / R);
+            make(x, y, in ? rho_in / N : 1.0 / N, in ? rho_in : 1.0, 1.0 / R);
           }
     }
   }
@@ -91,7 +107,9 @@ public:
     const int R = cfg.resolution;
     const Arrangement &arr = Arrangement::of(cfg);
     const bool spacing = cfg.scene_variant == "spacing";
-    const int n = spacing ? 2 * R : R;
+    int n = R;
+    double rho_in = 0;
+    if (spacing) inner(cfg, &n, &rho_in);
     long long c = 0;
     for (int j = 0; j < n; ++j)
       for (int i = 0; i < n; ++i) {
@@ -113,7 +131,7 @@ public:
         s[2] += 1;
         s[3] += inside(p.x[2 * i], p.x[2 * i + 1]);
       }
-      mx = std::max(mx, std::hypot(p.v[2 * i], p.v[2 * i + 1]));
+      mx = std::max(mx, std::hypot(p.v[2 * i] - cfg.scene_velocity[0], p.v[2 * i + 1] - cfg.scene_velocity[1]));
     }
     PetscCall(global_sum(comm, s, 4));
     PetscCall(global_max(comm, &mx, 1));
@@ -307,6 +325,7 @@ public:
   bool arranges() const override { return true; }
   const char *description() const override { return "Gresho-Chan vortex, 2-D, steady"; }
   std::vector<std::string> variants() const override { return {"box", "padded"}; }
+  bool boosts() const override { return true; }
   /// Side of the box: 1, or for `padded` the smallest integer with 0.4 + 1.25 c_max t_end + 0.1 inside
   /// its half-width (c_max = sqrt(gamma P(r >= 0.4)), the outer, largest pressure).
   static int side(const Config &cfg) {
@@ -355,14 +374,24 @@ public:
       emit(p);
     });
   }
-  static PetscErrorCode errors_of(MPI_Comm comm, const ParticleView &p, double *l1, double *l1_binned) {
+  /// Errors in the vortex's frame: centred on 0.5 + V t (periodic) for -scene_velocity V.
+  static PetscErrorCode errors_of(MPI_Comm comm, const Config &cfg, double t, const ParticleView &p, double *l1,
+                                  double *l1_binned) {
     PetscFunctionBeginUser;
     constexpr int nb = 50;
+    const double L = side(cfg), *V = cfg.scene_velocity;
+    const bool moving = V[0] != 0 || V[1] != 0;
+    auto offset = [&](double x, int a) {
+      if (!moving) return x - 0.5;
+      const double d = x - 0.5 - V[a] * t;
+      return d - L * std::floor(d / L + 0.5);
+    };
     std::vector<double> s(3 * nb + 2, 0.0); // per bin: sum v_phi, sum exact, count; then L1 sums
     for (int i = 0; i < p.n; ++i) {
-      const double X = p.x[2 * i] - 0.5, Y = p.x[2 * i + 1] - 0.5, r = std::hypot(X, Y);
+      const double X = offset(p.x[2 * i], 0), Y = offset(p.x[2 * i + 1], 1), r = std::hypot(X, Y);
       if (!(r < 0.5) || r == 0) continue;
-      const double vp = (-Y * p.v[2 * i] + X * p.v[2 * i + 1]) / r, ve = vphi(r);
+      const double vx = p.v[2 * i] - V[0], vy = p.v[2 * i + 1] - V[1];
+      const double vp = (-Y * vx + X * vy) / r, ve = vphi(r);
       const int b = std::min(nb - 1, static_cast<int>(r / 0.5 * nb));
       s[3 * b] += vp, s[3 * b + 1] += ve, s[3 * b + 2] += 1;
       s[3 * nb] += std::fabs(vp - ve), s[3 * nb + 1] += 1;
@@ -376,19 +405,19 @@ public:
     *l1_binned = used ? acc / used : 0.0;
     PetscFunctionReturn(PETSC_SUCCESS);
   }
-  PetscErrorCode timeseries(MPI_Comm comm, const Config &, const Box &, const ParticleView &p, double,
+  PetscErrorCode timeseries(MPI_Comm comm, const Config &cfg, const Box &, const ParticleView &p, double t,
                             SeriesRow &row) const override {
     PetscFunctionBeginUser;
     double a = 0, b = 0;
-    PetscCall(errors_of(comm, p, &a, &b));
+    PetscCall(errors_of(comm, cfg, t, p, &a, &b));
     row.push_back({"L1_vphi", a}), row.push_back({"L1_vphi_binned", b});
     PetscFunctionReturn(PETSC_SUCCESS);
   }
-  PetscErrorCode diagnostics(MPI_Comm comm, const Config &, const Box &, const ParticleView &p, double,
+  PetscErrorCode diagnostics(MPI_Comm comm, const Config &cfg, const Box &, const ParticleView &p, double t,
                              Json &errors) const override {
     PetscFunctionBeginUser;
     double a = 0, b = 0;
-    PetscCall(errors_of(comm, p, &a, &b));
+    PetscCall(errors_of(comm, cfg, t, p, &a, &b));
     errors.set("L1_vphi", a);
     errors.set("L1_vphi_binned", b);
     errors.set("bins", 50);
@@ -405,6 +434,8 @@ public:
   const char *name() const override { return "sedov"; }
   bool arranges() const override { return true; }
   const char *description() const override { return "Sedov-Taylor blast wave, 3-D lattice, E = 1"; }
+  std::vector<std::string> parameters() const override { return {"-scene_energy", "-scene_pressure"}; }
+  static double energy(const Config &cfg) { return cfg.scene_energy > 0 ? cfg.scene_energy : 1.0; }
   SceneDefaults defaults(const std::string &) const override {
     SceneDefaults d;
     d.dim = 3;
@@ -427,14 +458,14 @@ public:
     const double dx[3] = {1.0 / R, 1.0 / R, 1.0 / R};
     const double m = 1.0 / std::pow(static_cast<double>(R), cfg.dim);
     const int ncentral = 1 << cfg.dim; // the 2^d lattice points around the centre
-    const double E = 1.0;
+    const double E = energy(cfg), P0 = cfg.scene_pressure > 0 ? cfg.scene_pressure : 1e-6;
     for_sites(cfg, cfg.dim, n, box.lo, dx, [&](int i, int j, int k, const double *x) {
       ParticleInit p;
       for (int a = 0; a < 3; ++a) p.x[a] = x[a];
       const bool central = (i == R / 2 - 1 || i == R / 2) && (cfg.dim < 2 || j == R / 2 - 1 || j == R / 2) &&
                            (cfg.dim < 3 || k == R / 2 - 1 || k == R / 2);
       p.m = m;
-      p.u = central ? E / (ncentral * m) : eos_u(cfg, 1e-6, 1.0);
+      p.u = central ? E / (ncentral * m) : eos_u(cfg, P0, 1.0);
       p.H = support_guess(cfg, dx[0]);
       p.id = i + static_cast<std::int64_t>(R) * (j + static_cast<std::int64_t>(R) * k);
       emit(p);
@@ -442,7 +473,7 @@ public:
   }
   static double shock_radius_exact(const Config &cfg, double t) {
     if (cfg.dim != 3 || std::fabs(cfg.gamma - 5.0 / 3.0) > 1e-9) return -1; // xi_0 only known here
-    return 1.15167 * std::pow(t * t, 0.2);
+    return 1.15167 * std::pow(energy(cfg) * t * t, 0.2);
   }
   static PetscErrorCode profile(MPI_Comm comm, const Config &cfg, const ParticleView &p, double *r_peak,
                                 double *rho_peak) {
@@ -496,6 +527,7 @@ public:
   const char *name() const override { return "noh"; }
   bool arranges() const override { return true; }
   const char *description() const override { return "Noh implosion, cold gas converging at unit speed"; }
+  std::vector<std::string> parameters() const override { return {"-scene_pressure"}; }
   SceneDefaults defaults(const std::string &) const override {
     SceneDefaults d;
     d.dim = 2;
@@ -527,7 +559,7 @@ public:
       for (int a = 0; a < 3; ++a) p.x[a] = x[a];
       for (int a = 0; a < cfg.dim; ++a) p.v[a] = r > 0 ? -x[a] / r : 0.0;
       p.m = m;
-      p.u = eos_u(cfg, 1e-6, 1.0);
+      p.u = eos_u(cfg, cfg.scene_pressure > 0 ? cfg.scene_pressure : 1e-6, 1.0);
       p.H = support_guess(cfg, dx[0]);
       p.id = i + static_cast<std::int64_t>(n1) * (j + static_cast<std::int64_t>(n1) * k);
       emit(p);
@@ -766,11 +798,18 @@ public:
 // ---------------------------------------------------------------------------------------------
 /// Stationary contact discontinuity (METHODS §6.8a): periodic [0,1]^2 with a stripe of density 4
 /// in 0.25 < x < 0.75 (equal masses, inner spacing halved), P = 2.5, v = 0, for 5 sound crossings.
+/// -scene_contrast C sets the density ratio (variant "spacing": inner lattice round(sqrt(C) R) per
+/// unit length, its density what that gives; "mass": one lattice, masses in the ratio C), and
+/// -scene_pressure P the pressure; -scene_velocity moves it (a cold stream in a hot medium).
 class ContactScene : public Scene {
 public:
   const char *name() const override { return "contact"; }
   bool arranges() const override { return true; }
   const char *description() const override { return "stationary density jump (rho 4 | 1) at uniform pressure"; }
+  std::vector<std::string> variants() const override { return {"spacing", "mass"}; }
+  std::vector<std::string> parameters() const override { return {"-scene_contrast", "-scene_pressure"}; }
+  bool boosts() const override { return true; }
+  static double pressure(const Config &cfg) { return cfg.scene_pressure > 0 ? cfg.scene_pressure : 2.5; }
   SceneDefaults defaults(const std::string &) const override {
     SceneDefaults d;
     d.dim = 2;
@@ -785,56 +824,73 @@ public:
     PetscFunctionReturn(PETSC_SUCCESS);
   }
   Box box(const Config &) const override { return Box{}; }
+  /// Sites per unit length of the dense stripe's lattice and its density.
+  static void dense(const Config &cfg, int *n, double *rho) {
+    const double C = cfg.scene_contrast > 0 ? cfg.scene_contrast : 4.0;
+    const int R = cfg.resolution;
+    if (cfg.scene_variant == "mass") {
+      *n = R, *rho = C;
+      return;
+    }
+    *n = std::max(1, static_cast<int>(std::lround(std::sqrt(C) * R)));
+    *rho = (static_cast<double>(*n) / R) * (static_cast<double>(*n) / R);
+  }
   void generate(const Config &cfg, const Box &, const Emit &emit) const override {
     const int R = cfg.resolution;
     std::int64_t id = 0;
     const double m = 1.0 / (static_cast<double>(R) * R);
+    int nd = 0;
+    double rho_d = 0;
+    dense(cfg, &nd, &rho_d);
     const Arrangement &arr = Arrangement::of(cfg);
     for (int pass = 0; pass < 2; ++pass) {
-      const int n = pass ? R : 2 * R;
+      const int n = pass ? R : nd;
       for (int j = 0; j < n; ++j)
         for (int i = 0; i < n; ++i) {
           double d[3];
           site_offset(arr, i, j, n, n, d);
           const double x = (i + 0.5 + d[0]) / n, y = (j + 0.5 + d[1]) / n;
-          const bool dense = x > 0.25 && x < 0.75;
-          if (dense != (pass == 0)) continue;
+          const bool in = x > 0.25 && x < 0.75;
+          if (in != (pass == 0)) continue;
           ParticleInit p;
           p.x[0] = x, p.x[1] = y;
-          p.m = m;
-          p.u = eos_u(cfg, 2.5, dense ? 4.0 : 1.0);
+          p.m = in && cfg.scene_variant == "mass" ? rho_d * m : m;
+          p.u = eos_u(cfg, pressure(cfg), in ? rho_d : 1.0);
           p.H = support_guess(cfg, 1.0 / n);
           p.id = id++;
           emit(p);
         }
     }
   }
-  static PetscErrorCode measure(MPI_Comm comm, const ParticleView &p, double *blip, double *mean_dP, double *vmax) {
+  /// Largest and mean |P - P0| / P0, and the largest speed in the frame of -scene_velocity.
+  static PetscErrorCode measure(MPI_Comm comm, const Config &cfg, const ParticleView &p, double *blip,
+                                double *mean_dP, double *vmax) {
     PetscFunctionBeginUser;
+    const double P0 = pressure(cfg);
     double mx[2] = {0, 0}, s[2] = {0, 0};
     for (int i = 0; i < p.n; ++i) {
-      const double d = std::fabs(p.P[i] - 2.5) / 2.5;
+      const double d = std::fabs(p.P[i] - P0) / P0;
       mx[0] = std::max(mx[0], d), s[0] += d, s[1] += 1;
-      mx[1] = std::max(mx[1], std::hypot(p.v[2 * i], p.v[2 * i + 1]));
+      mx[1] = std::max(mx[1], std::hypot(p.v[2 * i] - cfg.scene_velocity[0], p.v[2 * i + 1] - cfg.scene_velocity[1]));
     }
     PetscCall(global_max(comm, mx, 2));
     PetscCall(global_sum(comm, s, 2));
     *blip = mx[0], *mean_dP = s[0] / s[1], *vmax = mx[1];
     PetscFunctionReturn(PETSC_SUCCESS);
   }
-  PetscErrorCode timeseries(MPI_Comm comm, const Config &, const Box &, const ParticleView &p, double,
+  PetscErrorCode timeseries(MPI_Comm comm, const Config &cfg, const Box &, const ParticleView &p, double,
                             SeriesRow &row) const override {
     PetscFunctionBeginUser;
     double b = 0, m = 0, v = 0;
-    PetscCall(measure(comm, p, &b, &m, &v));
+    PetscCall(measure(comm, cfg, p, &b, &m, &v));
     row.push_back({"max_dP_over_P", b}), row.push_back({"mean_dP_over_P", m}), row.push_back({"max_speed", v});
     PetscFunctionReturn(PETSC_SUCCESS);
   }
-  PetscErrorCode diagnostics(MPI_Comm comm, const Config &, const Box &, const ParticleView &p, double,
+  PetscErrorCode diagnostics(MPI_Comm comm, const Config &cfg, const Box &, const ParticleView &p, double,
                              Json &errors) const override {
     PetscFunctionBeginUser;
     double b = 0, m = 0, v = 0;
-    PetscCall(measure(comm, p, &b, &m, &v));
+    PetscCall(measure(comm, cfg, p, &b, &m, &v));
     errors.set("max_dP_over_P", b);
     errors.set("mean_dP_over_P", m);
     errors.set("max_speed", v);
