@@ -119,17 +119,22 @@ public:
       }
     return c;
   }
-  PetscErrorCode measure(MPI_Comm comm, const Config &cfg, const ParticleView &p, double *dP, double *kept,
+  PetscErrorCode measure(MPI_Comm comm, const Config &cfg, const ParticleView &p, double t, double *dP, double *kept,
                          double *vmax) const {
     PetscFunctionBeginUser;
     const long long nin = n_inside(cfg);
+    const double *V = cfg.scene_velocity;
+    auto frame = [&](double x, int a) { // the position in the frame of -scene_velocity, in [0, 1)
+      const double y = x - V[a] * t;
+      return V[a] != 0 ? y - std::floor(y) : x;
+    };
     double s[4] = {0, 0, 0, 0}, mx = 0;
     for (int i = 0; i < p.n; ++i) {
       s[0] += std::fabs(p.P[i] - 2.5) / 2.5;
       s[1] += 1;
       if (p.id[i] < nin) {
         s[2] += 1;
-        s[3] += inside(p.x[2 * i], p.x[2 * i + 1]);
+        s[3] += inside(frame(p.x[2 * i], 0), frame(p.x[2 * i + 1], 1));
       }
       mx = std::max(mx, std::hypot(p.v[2 * i] - cfg.scene_velocity[0], p.v[2 * i + 1] - cfg.scene_velocity[1]));
     }
@@ -138,19 +143,19 @@ public:
     *dP = s[0] / s[1], *kept = s[3] / s[2], *vmax = mx;
     PetscFunctionReturn(PETSC_SUCCESS);
   }
-  PetscErrorCode timeseries(MPI_Comm comm, const Config &cfg, const Box &, const ParticleView &p, double,
+  PetscErrorCode timeseries(MPI_Comm comm, const Config &cfg, const Box &, const ParticleView &p, double t,
                             SeriesRow &row) const override {
     PetscFunctionBeginUser;
     double dP = 0, kept = 0, vmax = 0;
-    PetscCall(measure(comm, cfg, p, &dP, &kept, &vmax));
+    PetscCall(measure(comm, cfg, p, t, &dP, &kept, &vmax));
     row.push_back({"mean_dP_over_P", dP}), row.push_back({"heavy_inside", kept}), row.push_back({"max_speed", vmax});
     PetscFunctionReturn(PETSC_SUCCESS);
   }
-  PetscErrorCode diagnostics(MPI_Comm comm, const Config &cfg, const Box &, const ParticleView &p, double,
+  PetscErrorCode diagnostics(MPI_Comm comm, const Config &cfg, const Box &, const ParticleView &p, double t,
                              Json &errors) const override {
     PetscFunctionBeginUser;
     double dP = 0, kept = 0, vmax = 0;
-    PetscCall(measure(comm, cfg, p, &dP, &kept, &vmax));
+    PetscCall(measure(comm, cfg, p, t, &dP, &kept, &vmax));
     errors.set("mean_dP_over_P", dP);
     errors.set("heavy_inside_fraction", kept);
     errors.set("max_speed_over_c", vmax / std::sqrt(cfg.gamma * 2.5 / 1.0));
@@ -588,6 +593,38 @@ public:
     *penetrating = s[4];
     PetscFunctionReturn(PETSC_SUCCESS);
   }
+  /// The shock radius: where the binned mean radial velocity, going outwards from r = rs / 4, first
+  /// falls below -1/2 (halfway between the post-shock rest and the unit inflow), interpolated between
+  /// bins of width 0.005; -1 if it never does inside r = 0.5.
+  static PetscErrorCode shock_radius(MPI_Comm comm, const Config &cfg, const ParticleView &p, double t, double *r_s) {
+    PetscFunctionBeginUser;
+    constexpr int nb = 100;
+    constexpr double width = 0.5 / nb;
+    std::vector<double> s(2 * nb, 0.0);
+    for (int i = 0; i < p.n; ++i) {
+      double r2 = 0, vr = 0;
+      for (int a = 0; a < cfg.dim; ++a) r2 += p.x[cfg.dim * i + a] * p.x[cfg.dim * i + a];
+      const double r = std::sqrt(r2);
+      const int b = static_cast<int>(r / width);
+      if (r == 0 || b >= nb) continue;
+      for (int a = 0; a < cfg.dim; ++a) vr += p.v[cfg.dim * i + a] * p.x[cfg.dim * i + a] / r;
+      s[2 * b] += vr, s[2 * b + 1] += 1;
+    }
+    PetscCall(global_sum(comm, s.data(), 2 * nb));
+    *r_s = -1;
+    double prev = 0, r_prev = 0;
+    bool have = false;
+    for (int b = 0; b < nb; ++b) {
+      if (s[2 * b + 1] == 0) continue;
+      const double v = s[2 * b] / s[2 * b + 1], r = (b + 0.5) * width;
+      if (have && r > 0.25 * t / 3.0 && v < -0.5) {
+        *r_s = prev > -0.5 ? r_prev + (r - r_prev) * (prev + 0.5) / (prev - v) : r;
+        break;
+      }
+      prev = v, r_prev = r, have = true;
+    }
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
   PetscErrorCode timeseries(MPI_Comm comm, const Config &cfg, const Box &, const ParticleView &p, double t,
                             SeriesRow &row) const override {
     PetscFunctionBeginUser;
@@ -605,6 +642,11 @@ public:
     errors.set("plateau_density_exact", std::pow((cfg.gamma + 1) / (cfg.gamma - 1), cfg.dim));
     errors.set("L1_density", b);
     errors.set("penetrating_particles", c);
+    double rs = -1;
+    PetscCall(shock_radius(comm, cfg, p, t, &rs));
+    errors.set("shock_radius", rs);
+    errors.set("shock_radius_exact", t / 3.0);
+    if (rs > 0 && t > 0) errors.set("shock_radius_rel_error", std::fabs(rs - t / 3.0) / (t / 3.0));
     PetscFunctionReturn(PETSC_SUCCESS);
   }
 };
