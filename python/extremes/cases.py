@@ -52,6 +52,10 @@ class Case:
 ENERGY = "conservation.energy_rel_drift"
 
 
+MASS_RATIO = ("a mass ratio 1e4 across the contact: the light particles' densities are smoothed over their heavy "
+              "neighbours and the shock runs ahead (it converges slowly with resolution)")
+
+
 def strong_shocks():
     cases = [
         Case("sedov3d_E1e6", "strong shocks",
@@ -76,8 +80,13 @@ def strong_shocks():
              quick=True, note="pressure ratio 1e6, density ratio 100, equal masses"),
         Case("sod_p1e6_rho1e4_mass1d", "strong shocks",
              opts("sod1d") + ["-scene_variant", "mass", "-scene_right", "1e-4,1e-6,0", "-ts_max_time", "0.1"],
-             "correct|stopped", [C("errors.shock_travel_rel_error", "<=", 0.05), C(ENERGY, "<=", 1e-3)],
-             cause=r"u = .* at t = .*step", quick=True, note="density ratio 1e4 by a mass ratio 1e4 on one lattice"),
+             "correct|limit", [C("errors.shock_travel_rel_error", "<=", 0.05), C(ENERGY, "<=", 1e-3)], quick=True,
+             limit=MASS_RATIO, note="density ratio 1e4 by a mass ratio 1e4 on one lattice"),
+        Case("sod_p1e6_rho1e4_mass1d_R1600", "strong shocks",
+             opts("sod1d") + ["-scene_variant", "mass", "-scene_right", "1e-4,1e-6,0", "-ts_max_time", "0.1",
+                              "-scene_resolution", "1600"],
+             "correct|limit", [C("errors.shock_travel_rel_error", "<=", 0.05), C(ENERGY, "<=", 1e-3)],
+             limit=MASS_RATIO, note="the same at 4x the resolution"),
         Case("sod_p1e6_rho1e4_3d", "strong shocks",
              opts("sod3d") + ["-scene_right", "1e-4,1e-6,0", "-ts_max_time", "0.1"],
              "stopped", cause=r"cannot hold the kernel support",
@@ -122,16 +131,16 @@ def contrasts():
             cases.append(Case("contact_%d_%s" % (ratio, f), "contrasts",
                               ["-scene", "contact", "-scene_variant", "mass", "-scene_contrast", str(ratio),
                                "-scene_resolution", "64", "-sph_formulation", f, "-ts_max_time", "1"],
-                              "correct|limit|stopped", [C("errors.mean_dP_over_P", "<=", 0.01), C(ENERGY, "<=", 1e-3)],
-                              cause=r"time step|u = ", quick=ratio == 100,
+                              "correct|limit", [C("errors.mean_dP_over_P", "<=", 0.01), C(ENERGY, "<=", 1e-3)],
+                              quick=ratio == 100,
                               limit="SSPH's spurious pressure blip at a contact of unequal masses grows with the "
                                     "contrast (the surface-tension defect DISPH removes)"))
     for f in ("ssph", "disph"):
         cases.append(Case("square_100_%s" % f, "contrasts",
                           opts("square") + ["-scene_contrast", "100", "-scene_resolution", "64", "-sph_formulation", f,
                                             "-ts_max_time", "1"],
-                          "correct|limit|stopped", [C("errors.heavy_inside_fraction", ">=", 0.99),
-                                                    C("errors.mean_dP_over_P", "<=", 0.01)], cause=r"time step|u = ",
+                          "correct|limit", [C("errors.heavy_inside_fraction", ">=", 0.99),
+                                            C("errors.mean_dP_over_P", "<=", 0.01)],
                           limit="SSPH's square dissolves at contrast 100"))
     return cases
 
@@ -279,15 +288,22 @@ def long_runs():
     lattice = ["-scene", "uniform", "-dim", "2", "-scene_resolution", "16"] + steps
     sound = opts("sound1d") + ["-scene_resolution", "32"] + steps
     kdk_limit = "inviscid kdk at CFL >= 0.08: a weak exponential instability grows from round-off over ~1e4 steps"
+    lattice_limit = ("a square lattice at rest without viscosity is not a stable equilibrium: round-off grows "
+                     "into motion at the speed of sound over 1e5 steps, with every integrator")
     lat_checks = [C("errors.max_speed_over_c", "<=", 1e-10), C("series.energy_drift_per_step", "<=", 1e-15)]
     snd_checks = [C("series.energy_drift_per_step", "<=", 1e-14), C("wave.noise_over_amplitude", "<=", 0.05)]
     return [
         Case("lattice_1e5_m4", "long runs", lattice, "correct|limit", lat_checks, probes=[("timeseries",)],
-             wall=300, limit=kdk_limit),
+             wall=300, limit=lattice_limit),
         Case("lattice_1e5_m4_cfl0.05", "long runs", lattice + ["-cfl", "0.05"], "correct|limit", lat_checks,
-             probes=[("timeseries",)], wall=300, limit=kdk_limit),
+             probes=[("timeseries",)], wall=300, limit=lattice_limit),
+        Case("lattice_1e5_m4_rk4", "long runs", lattice + ["-ts_type", "rk", "-ts_rk_type", "4"], "correct|limit",
+             lat_checks, probes=[("timeseries",)], wall=600, limit=lattice_limit),
         Case("lattice_1e5_c4", "long runs", lattice + ["-sph_kernel", "wendland_c4", "-sph_eta", "1.6"],
-             "correct|limit", lat_checks, probes=[("timeseries",)], wall=300, limit=kdk_limit),
+             "correct|limit", lat_checks, probes=[("timeseries",)], wall=300, limit=lattice_limit),
+        Case("lattice_1e5_c4_rk4", "long runs", lattice + ["-sph_kernel", "wendland_c4", "-sph_eta", "1.6", "-ts_type",
+                                                           "rk", "-ts_rk_type", "4"],
+             "correct|limit", lat_checks, probes=[("timeseries",)], wall=600, limit=lattice_limit),
         Case("sound_1e5_kdk", "long runs", sound, "correct|limit", snd_checks, probes=[("timeseries",), ("sine",)],
              wall=300, limit=kdk_limit),
         Case("sound_1e5_kdk_cfl0.05", "long runs", sound + ["-cfl", "0.05"], "correct|limit", snd_checks,
