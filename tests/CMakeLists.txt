@@ -19,7 +19,7 @@ endfunction()
 foreach(t sod3d_peer sod1d_convergence sound1d_order uniform_rest bad_input mpi_ranks mpi_stress ic_file
           formulations sedov blob_contact integrator_order energy_kdk gravity_scenes
           restart ii ambient gradient viscosity h_predict realisations reconstruct simd_paths options_doc
-          readme_tutorial snapshot_units snapshot_yt units study glass regularise)
+          readme_tutorial snapshot_units snapshot_yt units study glass regularise extremes)
   sph_regression(${t} ${t})
 endforeach()
 # The reader's install and cmake --install of this build tree.

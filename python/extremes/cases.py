@@ -104,6 +104,10 @@ def strong_shocks():
     return cases
 
 
+CONTACT_BLIP = ("SSPH's spurious pressure blip at a contact of unequal masses grows with the contrast (the "
+                "surface-tension defect DISPH removes)")
+
+
 def cold_gas():
     cases = []
     for f in ("ssph", "disph"):
@@ -118,8 +122,8 @@ def cold_gas():
                           ["-scene", "contact", "-scene_variant", "mass", "-scene_contrast", "1000",
                            "-scene_velocity", "3,0", "-scene_resolution", "64", "-sph_formulation", f,
                            "-ts_max_time", "1"],
-                          "correct|stopped", [C("errors.mean_dP_over_P", "<=", 0.05), C(ENERGY, "<=", 1e-3)],
-                          cause=r"time step|u = ",
+                          "correct|limit", [C("errors.mean_dP_over_P", "<=", 0.05), C(ENERGY, "<=", 1e-3)],
+                          limit=CONTACT_BLIP,
                           note="stripe 1000x denser and colder (u 1000x lower) moving at Mach 1.5 of the hot gas"))
     return cases
 
@@ -133,8 +137,7 @@ def contrasts():
                                "-scene_resolution", "64", "-sph_formulation", f, "-ts_max_time", "1"],
                               "correct|limit", [C("errors.mean_dP_over_P", "<=", 0.01), C(ENERGY, "<=", 1e-3)],
                               quick=ratio == 100,
-                              limit="SSPH's spurious pressure blip at a contact of unequal masses grows with the "
-                                    "contrast (the surface-tension defect DISPH removes)"))
+                              limit=CONTACT_BLIP))
     for f in ("ssph", "disph"):
         cases.append(Case("square_100_%s" % f, "contrasts",
                           opts("square") + ["-scene_contrast", "100", "-scene_resolution", "64", "-sph_formulation", f,

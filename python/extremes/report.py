@@ -71,12 +71,13 @@ def write(path, cases, results, header):
              "[results.md](results.md#the-extremes-suite)).", ""] + header + [
         "", "%d cases, %d pass, %d fail%s." % (n, n - len(fails), len(fails),
                                                (": " + ", ".join(fails)) if fails else ""), ""]
+    scans = ("eta scan", "time step")  # their points beyond a threshold are in the Thresholds tables
     limits = [c for c in cases if c.name in results and results[c.name]["outcome"] in ("wrong", "stopped")
-              and "correct" in c.expect]
+              and "correct" in c.expect and c.group not in scans]
     if limits:
         lines += ["## Limits found", "",
                   "Cases allowed to run correctly that did not: each is a limit of the method (or a refusal) at",
-                  "the stated settings.", ""]
+                  "the stated settings. The scans' points beyond their thresholds are in the Thresholds tables.", ""]
         for c in limits:
             lines.append("- **%s** (%s): %s%s" % (c.name, c.settings(), _measured(results[c.name]),
                                                   (" -- " + c.limit) if c.limit and results[c.name]["outcome"] == "wrong" else ""))
