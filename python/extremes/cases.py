@@ -52,6 +52,11 @@ class Case:
 ENERGY = "conservation.energy_rel_drift"
 
 
+COLLIDE_3D = opts("sod3d") + ["-scene_resolution", "64", "-scene_left", "1,6e-5,1", "-scene_right", "1,6e-5,-1",
+                              "-ts_max_time", "0.3"]
+LATTICE_SHOCK = ("a lattice compressed 4:1 along x behind a strong shock is resolved by fewer neighbours along x: "
+                 "the post-shock density falls short of 4 (3.5 at R = 32) and the shocks run ahead; 1-D is exact, "
+                 "jitter and more neighbours halve it")
 MASS_RATIO = ("a mass ratio 1e4 across the contact: the light particles' densities are smoothed over their heavy "
               "neighbours and the shock runs ahead (it converges slowly with resolution)")
 
@@ -95,11 +100,14 @@ def strong_shocks():
              opts("sod1d") + ["-scene_left", "1,6e-5,1", "-scene_right", "1,6e-5,-1", "-ts_max_time", "0.3"],
              "correct", [C("errors.shock_travel_rel_error", "<=", 0.05), C(ENERGY, "<=", 1e-3)], quick=True,
              note="two streams at +-1, c = 0.01: Mach 100 each"),
-        Case("collide_m100_3d", "strong shocks",
-             opts("sod3d") + ["-scene_resolution", "64", "-scene_left", "1,6e-5,1", "-scene_right", "1,6e-5,-1",
-                              "-ts_max_time", "0.3"],
-             "correct|limit", [C("errors.shock_travel_rel_error", "<=", 0.05), C(ENERGY, "<=", 1e-3)], wall=400,
-             limit="3-D lattice: the post-shock density falls short of 4 and the shocks run ahead"),
+        Case("collide_m100_3d", "strong shocks", COLLIDE_3D, "correct|limit",
+             [C("errors.shock_travel_rel_error", "<=", 0.05), C(ENERGY, "<=", 1e-3)], wall=400, limit=LATTICE_SHOCK),
+        Case("collide_m100_3d_jitter", "strong shocks", COLLIDE_3D + ["-scene_jitter", "0.1"], "correct|limit",
+             [C("errors.shock_travel_rel_error", "<=", 0.05), C(ENERGY, "<=", 1e-3)], wall=400, limit=LATTICE_SHOCK,
+             note="the same lattice jittered by 0.1 spacings"),
+        Case("collide_m100_3d_c4", "strong shocks", COLLIDE_3D + ["-sph_kernel", "wendland_c4", "-sph_eta", "1.6"],
+             "correct|limit", [C("errors.shock_travel_rel_error", "<=", 0.05), C(ENERGY, "<=", 1e-3)], wall=600,
+             limit=LATTICE_SHOCK, note="Wendland C4 at eta 1.6 (about 100 neighbours)"),
     ]
     return cases
 

@@ -398,7 +398,9 @@ PetscErrorCode read_geometry(Config &c, MPI_Comm comm, const SceneDefaults &sd) 
   }
   {
     PetscCall(finite_real_array(PetscOptionsObject, comm, "-scene_velocity",
-                                "Bulk velocity vx,vy,vz added to every particle", c.dim, c.scene_velocity));
+                                "Bulk velocity vx,vy,vz added to every free particle (uniform, square, contact, gresho: "
+                                "a Galilean test, diagnostics in the moving frame)",
+                                c.dim, c.scene_velocity));
     PetscCall(finite_real(PetscOptionsObject, comm, "-scene_amplitude",
                           "Scene amplitude (shear: velocity amplitude A; <0: default)", "", c.scene_amplitude,
                           &c.scene_amplitude));
