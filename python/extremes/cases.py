@@ -133,6 +133,15 @@ def cold_gas():
                           "correct|limit", [C("errors.mean_dP_over_P", "<=", 0.05), C(ENERGY, "<=", 1e-3)],
                           limit=CONTACT_BLIP,
                           note="stripe 1000x denser and colder (u 1000x lower) moving at Mach 1.5 of the hot gas"))
+    for f in ("ssph", "disph"):
+        cases.append(Case("noh2d_%s" % f, "cold gas", opts("noh") + ["-sph_formulation", f], "correct|limit",
+                          [C("errors.shock_radius_rel_error", "<=", 0.05), C(ENERGY, "<=", 1e-3)],
+                          limit="the 2-D Noh shock runs ahead (wall heating; SPH's known Noh defect)",
+                          note="cold (P = 1e-6) gas converging at Mach ~1e3"))
+        cases.append(Case("sedov3d_%s" % f, "cold gas", opts("sedov") + ["-scene_resolution", "32", "-sph_formulation", f],
+                          "correct|stopped", [C("errors.shock_radius_rel_error", "<=", 0.05), C(ENERGY, "<=", 5e-3)],
+                          cause=r"reached u = .*\(<= 0\)", quick=f == "disph",
+                          note="u of the blast 1e6 times the background's"))
     return cases
 
 

@@ -851,10 +851,9 @@ void ForcePass<D>::force_pairs(int i, const int *list, int nlist) {
       dui_p += mj * Qi * wi * vr;
       duj_p += mi * Qj * wj * vr;
     } else if constexpr (AV != PairViscosity::None) {
-      // The grad-h factors f_ij = 1 - g_i / m_j turn negative next to a particle much lighter than i
-      // (mass ratios >~ 30 at a contact of unequal masses): the viscosity would then heat negatively
-      // and push approaching particles together. Clamped at 0 it stays dissipative; f >= 0 (any
-      // equal-mass run) is unchanged.
+      // The grad-h factors f_ij = 1 - g_i / X_j (X = m; DISPH: X = U) turn negative next to a much
+      // lighter (SSPH) or colder (DISPH) particle j: the viscosity would then heat negatively and push
+      // approaching particles together. Clamped at 0 it stays dissipative; where f >= 0 nothing changes.
       const double gbar = 0.5 * (max0(fij) * wi + max0(fji) * wj);
       const double sw = 0.5 * (Bi + B[j]);
       const double alj = al[j];

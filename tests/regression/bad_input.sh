@@ -18,6 +18,13 @@ expect_error "-sph_gradient" -sph_gradient linear
 expect_error "-sph_h_predict" -sph_h_predict backwards
 expect_error "-scene_jitter" -scene_jitter 0.3
 expect_error "-scene_seed" -scene_seed -2
+# Scene parameters (issue 31): a scene refuses the ones it does not read, and bad states.
+expect_error "-scene_contrast: the gresho scene does not take it" -scene gresho -dim 2 -scene_contrast 10
+expect_error "-scene_velocity: the ring scene does not take a bulk velocity" -scene ring -dim 2 -scene_velocity 1,0
+expect_error "-scene_left: give rho,P,vx" -scene_left 1,1
+expect_error "-scene_right: P is" -scene_right 1,-1,0
+expect_error "-scene_energy" -scene sedov -scene_energy -1
+expect_error "-test_inject_nan" -scene uniform -test_inject_nan 0,1
 expect_error "-sph_gradient_isotropy" -sph_gradient corrected -sph_gradient_isotropy 0
 expect_error "-sph_gradient corrected with -eos_ambient_pressure" -scene gresho -dim 2 -sph_gradient corrected -eos_ambient_pressure 4
 expect_error "-ii_thermal" -scene sound -dim 1 -velocity_separation ii -ii_thermal bogus
@@ -132,7 +139,9 @@ expect_error "-sph_regularise shift: needs" -scene shear -sph_regularise shift -
 # ... and in-run failures stop with one line and a diagnostic snapshot in the output directory.
 in_run_error "-ts_dt_min" -scene sod -dim 1 -scene_resolution 64 -ts_dt_min 0.01
 in_run_error "-ts_dt_min" -scene sod -dim 1 -scene_resolution 64 -ts_type rk -ts_dt_min 0.01
-in_run_error "u = .* <= 0" -scene noh -sph_formulation disph -scene_resolution 32 -cfl_energy 0
+# u < 0: DISPH's Sedov blast without the energy criterion at CFL 0.5 (step 2). The Noh implosion with
+# DISPH that this case used stopped only through the viscosity's negative grad-h factors, now clamped.
+in_run_error "reached u = .*(<= 0)" -scene sedov -scene_resolution 16 -sph_formulation disph -cfl_energy 0 -cfl 0.5
 # Without -ts_dt_min a collapsing adaptive step stops too (CVODE on the sound wave with PETSc's own SNES
 # test alone used to shrink dt to 1e-19 and run for ever): an explicit adaptive method asked for a
 # tolerance below round-off rejects every step, whatever the initial state (the CVODE case collapses or
