@@ -8,9 +8,13 @@ Same lattices as the built-in sod scene: box [0,2]x[0,0.5]^2, left rho = 1, P = 
 right rho = 0.125, P = 0.1 at spacing 2/R, equal masses.
 """
 import argparse
+import os
+import sys
 
-import h5py
 import numpy as np
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "python"))
+from sphio.ic import write_ic  # noqa: E402
 
 
 def lattice(n, lo, d):
@@ -35,24 +39,7 @@ def main():
     m = np.full(n, 1.0 * 0.25 / left.shape[0])
     u = np.concatenate([np.full(left.shape[0], 1.0 / ((g - 1) * 1.0)), np.full(right.shape[0], 0.1 / ((g - 1) * 0.125))])
     h = np.concatenate([np.full(left.shape[0], a.eta / R), np.full(right.shape[0], a.eta * 2.0 / R)])
-    with h5py.File(a.out, "w") as f:
-        hd = f.create_group("Header")
-        hd.attrs["BoxSize"] = np.array([2.0, 0.5, 0.5])
-        hd.attrs["Dimension"] = 3
-        hd.attrs["NumPart_ThisFile"] = np.array([n, 0, 0, 0, 0, 0], dtype=np.uint32)
-        hd.attrs["NumPart_Total"] = np.array([n, 0, 0, 0, 0, 0], dtype=np.uint32)
-        hd.attrs["NumPart_Total_HighWord"] = np.zeros(6, dtype=np.uint32)
-        hd.attrs["MassTable"] = np.zeros(6)
-        hd.attrs["Time"] = 0.0
-        hd.attrs["NumFilesPerSnapshot"] = 1
-        hd.attrs["Flag_Entropy_ICs"] = 0
-        pt = f.create_group("PartType0")
-        pt.create_dataset("Coordinates", data=x)
-        pt.create_dataset("Velocities", data=np.zeros((n, 3)))
-        pt.create_dataset("Masses", data=m)
-        pt.create_dataset("InternalEnergy", data=u)
-        pt.create_dataset("SmoothingLength", data=h)
-        pt.create_dataset("ParticleIDs", data=np.arange(n, dtype=np.int64))
+    write_ic(a.out, x, m, u, h, [2.0, 0.5, 0.5], 3)
     print(a.out, n)
 
 

@@ -208,31 +208,14 @@ def time_step():
 
 def ic_elongated(out):
     """A 2-D periodic box 1000 x 1 holding a lattice at rest at spacing 1/4 (16,000 particles)."""
-    import h5py
     import numpy as np
+    from sphio.ic import write_ic
     path = os.path.join(out, "ic_elongated.h5")
     n = (4000, 4)
     i, j = np.meshgrid(np.arange(n[0]), np.arange(n[1]), indexing="ij")
     x = np.stack([(i.ravel() + 0.5) * 0.25, (j.ravel() + 0.5) * 0.25, np.zeros(i.size)], axis=1)
     N = x.shape[0]
-    with h5py.File(path, "w") as f:
-        hd = f.create_group("Header")
-        hd.attrs["BoxSize"] = np.array([1000.0, 1.0, 1.0])
-        hd.attrs["Dimension"] = 2
-        hd.attrs["NumPart_ThisFile"] = np.array([N, 0, 0, 0, 0, 0], dtype=np.uint32)
-        hd.attrs["NumPart_Total"] = np.array([N, 0, 0, 0, 0, 0], dtype=np.uint32)
-        hd.attrs["NumPart_Total_HighWord"] = np.zeros(6, dtype=np.uint32)
-        hd.attrs["MassTable"] = np.zeros(6)
-        hd.attrs["Time"] = 0.0
-        hd.attrs["NumFilesPerSnapshot"] = 1
-        hd.attrs["Flag_Entropy_ICs"] = 0
-        pt = f.create_group("PartType0")
-        pt.create_dataset("Coordinates", data=x)
-        pt.create_dataset("Velocities", data=np.zeros((N, 3)))
-        pt.create_dataset("Masses", data=np.full(N, 0.0625))
-        pt.create_dataset("InternalEnergy", data=np.full(N, 1.5))
-        pt.create_dataset("SmoothingLength", data=np.full(N, 1.2348 * 0.25))
-        pt.create_dataset("ParticleIDs", data=np.arange(N, dtype=np.int64))
+    write_ic(path, x, np.full(N, 0.0625), np.full(N, 1.5), np.full(N, 1.2348 * 0.25), [1000.0, 1.0, 1.0], 2)
     return ["-ic", path]
 
 

@@ -21,42 +21,48 @@ def _expected(case):
     return " or ".join(parts)
 
 
-def _scan_thresholds(cases, results):
-    """Largest CFL at which each integrator is correct on Sod; the eta range where each kernel is."""
-    lines = []
-    cfl = {}
+def _scan(cases, results, prefix):
+    """A scan's points by name PREFIX_KEY_VALUE: {KEY: [(value, result), ...] in ascending value}."""
+    out = {}
     for c in cases:
-        m = re.match(r"cfl_(\w+?)_([\d.]+)$", c.name)
+        m = re.match(prefix + r"_(\w+?)_([\d.]+)$", c.name)
         if m and c.name in results:
-            cfl.setdefault(m.group(1), []).append((float(m.group(2)), results[c.name]))
-    if cfl:
-        lines += ["", "**Largest stable CFL on Sod 1-D** (correct: L1 density within 1.25x that of kdk at CFL 0.01,",
-                  "energy to 1e-2):", "", "| integrator | correct at CFL | largest | L1 density there | beyond |",
-                  "|---|---|---|---|---|"]
-        for name, runs in cfl.items():
-            runs.sort(key=lambda r: r[0])
-            good = [v for v, r in runs if r["outcome"] == "correct"]
-            best = max(good) if good else None
-            l1 = next((r["metrics"].get("errors.L1_density") for v, r in runs if v == best), None)
-            beyond = ", ".join("%g: %s" % (v, r["outcome"]) for v, r in runs if best is None or v > best)
-            lines.append("| %s | %s | %s | %s | %s |" % (name, ", ".join("%g" % g for g in good), best,
-                                                        "%.4g" % l1 if l1 is not None else "-", beyond or "-"))
-    eta = {}
-    for c in cases:
-        m = re.match(r"eta_(\w+)_([\d.]+)$", c.name)
-        if m and c.name in results:
-            eta.setdefault(m.group(1), []).append((float(m.group(2)), results[c.name]))
-    if eta:
-        lines += ["", "**Stable eta per kernel** (2-D jittered lattice at rest to t = 3: pairs closer than 0.1 H",
-                  "below 1% and speeds below 0.05 c):", "", "| kernel | correct at eta | pairs fraction per eta |",
-                  "|---|---|---|"]
-        for k, runs in eta.items():
-            runs.sort(key=lambda r: r[0])
-            good = [v for v, r in runs if r["outcome"] == "correct"]
-            pf = ", ".join("%g: %s" % (v, "%.3f" % r["metrics"]["pairs.fraction_closer_than_0.1H"]
-                                       if "pairs.fraction_closer_than_0.1H" in r["metrics"] else r["outcome"])
-                           for v, r in runs)
-            lines.append("| %s | %s | %s |" % (k, ", ".join("%g" % g for g in good) or "none", pf))
+            out.setdefault(m.group(1), []).append((float(m.group(2)), results[c.name]))
+    return {k: sorted(v, key=lambda r: r[0]) for k, v in out.items()}
+
+
+def _cfl_table(cases, results):
+    """The largest CFL at which each integrator is correct on Sod."""
+    scan = _scan(cases, results, "cfl")
+    if not scan:
+        return []
+    lines = ["", "**Largest stable CFL on Sod 1-D** (correct: L1 density within 1.25x that of kdk at CFL 0.01,",
+             "energy to 1e-2):", "", "| integrator | correct at CFL | largest | L1 density there | beyond |",
+             "|---|---|---|---|---|"]
+    for name, runs in scan.items():
+        good = [v for v, r in runs if r["outcome"] == "correct"]
+        best = max(good) if good else None
+        l1 = next((r["metrics"].get("errors.L1_density") for v, r in runs if v == best), None)
+        beyond = ", ".join("%g: %s" % (v, r["outcome"]) for v, r in runs if best is None or v > best)
+        lines.append("| %s | %s | %s | %s | %s |" % (name, ", ".join("%g" % g for g in good), best,
+                                                    "%.4g" % l1 if l1 is not None else "-", beyond or "-"))
+    return lines
+
+
+def _eta_table(cases, results):
+    """The eta values at which each kernel's jittered lattice settles, and its pairing per eta."""
+    scan = _scan(cases, results, "eta")
+    if not scan:
+        return []
+    key = "pairs.fraction_closer_than_0.1H"
+    lines = ["", "**Stable eta per kernel** (2-D jittered lattice at rest to t = 3: pairs closer than 0.1 H",
+             "below 1% and speeds below 0.3 c):", "", "| kernel | correct at eta | pairs fraction per eta |",
+             "|---|---|---|"]
+    for k, runs in scan.items():
+        good = [v for v, r in runs if r["outcome"] == "correct"]
+        pf = ", ".join("%g: %s" % (v, "%.3f" % r["metrics"][key] if key in r["metrics"] else r["outcome"])
+                       for v, r in runs)
+        lines.append("| %s | %s | %s |" % (k, ", ".join("%g" % g for g in good) or "none", pf))
     return lines
 
 
@@ -81,7 +87,7 @@ def write(path, cases, results, header):
         for c in limits:
             lines.append("- **%s** (%s): %s%s" % (c.name, c.settings(), _measured(results[c.name]),
                                                   (" -- " + c.limit) if c.limit and results[c.name]["outcome"] == "wrong" else ""))
-    lines += ["", "## Thresholds"] + _scan_thresholds(cases, results)
+    lines += ["", "## Thresholds"] + _cfl_table(cases, results) + _eta_table(cases, results)
     for g, cs in by_group.items():
         lines += ["", "## %s" % g[0].upper() + g[1:], "", "| case | settings | expected | measured | verdict | wall s |",
                   "|---|---|---|---|---|---|"]
