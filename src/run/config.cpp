@@ -398,8 +398,8 @@ PetscErrorCode read_geometry(Config &c, MPI_Comm comm, const SceneDefaults &sd) 
   }
   {
     PetscCall(finite_real_array(PetscOptionsObject, comm, "-scene_velocity",
-                                "Bulk velocity vx,vy,vz added to every free particle (uniform, square, contact, gresho: "
-                                "a Galilean test, diagnostics in the moving frame)",
+                                "Bulk velocity vx,vy,vz added to every free particle of a scene that takes one (a "
+                                "Galilean test, diagnostics in the moving frame; docs/scenes.md)",
                                 c.dim, c.scene_velocity));
     PetscCall(finite_real(PetscOptionsObject, comm, "-scene_amplitude",
                           "Scene amplitude (shear: velocity amplitude A; <0: default)", "", c.scene_amplitude,
@@ -946,9 +946,13 @@ PetscErrorCode Config::from_options(MPI_Comm comm) {
                  "%s: the %s scene does not take it (it takes: %s)", opt.c_str(), scene.c_str(),
                  takes.empty() ? "none" : join(takes).c_str());
     const bool moving = scene_velocity[0] != 0 || scene_velocity[1] != 0 || scene_velocity[2] != 0;
-    PetscCheck(!moving || sc->boosts(), comm, PETSC_ERR_USER,
-               "-scene_velocity: the %s scene does not take a bulk velocity (uniform, square, contact, gresho do)",
-               scene.c_str());
+    if (moving && !sc->boosts()) {
+      std::vector<std::string> boosted; // the scenes that do, from the scenes themselves
+      for (const std::string &name : scene_names())
+        if (make_scene(name)->boosts()) boosted.push_back(name);
+      SETERRQ(comm, PETSC_ERR_USER, "-scene_velocity: the %s scene does not take a bulk velocity (these do: %s)",
+              scene.c_str(), join(boosted).c_str());
+    }
   }
   PetscCheck(scene_arrangement == "lattice" || sc->arranges(), comm, PETSC_ERR_USER,
              "-scene_arrangement %s: the %s scene places its particles itself (no lattice region to arrange)",
