@@ -332,6 +332,13 @@ def implicit():
                           base + ["-ii_level", "1", "-cfl", cfl], "correct|stopped",
                           [C("velocity_separation.failures", "<=", 0), C(ENERGY, "<=", 1e-2)],
                           cause=r"velocity separation|solve|KSP|SNES", show=II_SHOW))
+    # Solvers starved of iterations: the solve fails, and the run stops naming the solver's reason.
+    starved = r"velocity-separation solve did not converge at t = .*(KSP|SNES) DIVERGED"
+    cases.append(Case("ii_level0_ksp_starved", "implicit scheme", base + ["-ii_ksp_max_it", "1", "-ii_ksp_rtol", "1e-14"],
+                      "stopped", cause=starved, quick=True))
+    cases.append(Case("ii_level1_snes_starved", "implicit scheme",
+                      base + ["-ii_level", "1", "-ii_snes_max_it", "1", "-ii_snes_rtol", "1e-14"], "stopped",
+                      cause=starved))
     return cases
 
 

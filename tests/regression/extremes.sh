@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Issue 31, acceptance 1-2: the quick table of the extremes suite (scripts/extremes --quick: 27 cases,
+# Issue 31, acceptance 1-2: the quick table of the extremes suite (scripts/extremes --quick: 28 cases,
 # about 35 s one at a time on a Zen 5 core). Each case asserts its verdict: runs correctly (its bounds are
 # in python/extremes/cases.py, where the physics claim is), stops cleanly naming the cause, or shows the
 # documented limit; never NaN output, a hang (each case has a wall bound), a signal or an unexplained exit.
@@ -9,7 +9,7 @@
 # (the verdict can fail), by asking the NaN case for a cause it does not print.
 source "$(dirname "$0")/common.sh"
 "$ROOT/scripts/extremes" --quick --jobs 1 --sph "$SPH" --out "$W/x" | tee "$W/quick.txt"
-grep -q "^extremes: 27 cases, 0 fail" "$W/quick.txt" || { echo "FAIL: the quick table did not pass"; exit 1; }
+grep -q "^extremes: 28 cases, 0 fail" "$W/quick.txt" || { echo "FAIL: the quick table did not pass"; exit 1; }
 test -s "$W/x/extremes.md" || { echo "FAIL: no report"; exit 1; }
 # The verdict can fail: the same NaN run, expected to name another step.
 /usr/bin/python3 - "$ROOT" "$SPH" "$W/y" <<'PY'
