@@ -88,7 +88,8 @@ template <int D> PetscErrorCode IIRun<D>::record(RunMoment when) {
         when.t, when.step, st.last_snes ? "SNES" : "KSP",
         st.last_snes ? SNESConvergedReasons[st.last_reason] : KSPConvergedReasons[st.last_reason],
         st.last_snes ? st.last_newton : st.last_krylov,
-        st.last_snes ? "Newton iterations" : "Krylov iterations", st.last_rel);
+        st.last_snes ? "Newton iterations" : D > 1 ? "Krylov iterations over its component solves" : "Krylov iterations",
+        st.last_rel);
     failure_ = why;
   }
   if (rank_ != 0) PetscFunctionReturn(PETSC_SUCCESS);
