@@ -16,8 +16,10 @@ struct Config;
 PetscErrorCode bool_option(PetscOptionItems *PetscOptionsObject, const char *opt, const char *help, bool *value);
 PetscErrorCode int_option(PetscOptionItems *PetscOptionsObject, const char *opt, const char *help,
                           const char *man, PetscInt *value);
+/// A real option that must be a finite number; *given (if asked) says whether the options set it.
 PetscErrorCode finite_real(PetscOptionItems *PetscOptionsObject, MPI_Comm comm, const char *opt,
-                           const char *help, const char *man, PetscReal cur, PetscReal *value);
+                           const char *help, const char *man, PetscReal cur, PetscReal *value,
+                           bool *given = nullptr);
 /// A vector option of a dim-dimensional run: dim components, or three with the ones beyond dim zero.
 PetscErrorCode finite_real_array(PetscOptionItems *PetscOptionsObject, MPI_Comm comm, const char *opt,
                                  const char *help, int dim, PetscReal *value);

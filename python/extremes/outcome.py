@@ -16,7 +16,8 @@ import shutil
 import subprocess
 import time
 
-MPIEXEC = ["mpiexec", "--allow-run-as-root", "--oversubscribe"]
+from sphstudy.runner import MPIEXEC, kill_group
+
 ENV = dict(os.environ, OMPI_MCA_pml="ob1", OMPI_MCA_btl="self,vader")
 
 
@@ -70,15 +71,19 @@ def run_case(case, sph, out):
     cmd = ([*MPIEXEC, "-n", str(case.ranks)] if case.ranks > 1 else []) + [sph, *case.args, "-output_dir", outdir]
     t0 = time.time()
     res = {"name": case.name, "command": " ".join(cmd), "rc": None, "wall": None, "cause": "", "metrics": {}}
+    # A session of its own, so that a hang is killed with every rank mpiexec started.
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV,
+                         start_new_session=True)
     try:
-        p = subprocess.run(cmd, capture_output=True, text=True, timeout=case.wall, env=ENV)
-        res["rc"] = p.returncode
-        stderr = p.stderr
-    except subprocess.TimeoutExpired as e:
+        _, stderr = p.communicate(timeout=case.wall)
+    except subprocess.TimeoutExpired:
+        kill_group(p)
+        _, stderr = p.communicate()
         res["wall"] = time.time() - t0
         res["outcome"], res["cause"] = "broken", "hang: killed after the %g s wall bound" % case.wall
-        res["stderr_tail"] = (e.stderr or b"").decode(errors="replace")[-2000:] if isinstance(e.stderr, bytes) else ""
+        res["stderr_tail"] = (stderr or "")[-2000:]
         return res
+    res["rc"] = p.returncode
     res["wall"] = time.time() - t0
     errors = [l for l in stderr.splitlines() if l.startswith("sph: error:")]
     res["stderr_tail"] = stderr[-2000:]

@@ -103,7 +103,7 @@ class Runner:
             t0 = time.monotonic()
             p = subprocess.Popen(cmd, stdout=so, stderr=se, env=env, start_new_session=True)
             killed = []
-            timer = threading.Timer(self.timeout, lambda: (killed.append(1), _kill(p))) if self.timeout else None
+            timer = threading.Timer(self.timeout, lambda: (killed.append(1), kill_group(p))) if self.timeout else None
             if timer:
                 timer.start()
             _, status, ru = os.wait4(p.pid, 0)
@@ -215,7 +215,8 @@ class Runner:
         return results
 
 
-def _kill(p):
+def kill_group(p):
+    """Kills a run started with start_new_session=True and everything it started (mpiexec's ranks)."""
     try:
         os.killpg(p.pid, 9)
     except OSError:

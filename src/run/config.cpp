@@ -205,13 +205,14 @@ PetscErrorCode bool_option(PetscOptionItems *PetscOptionsObject, const char *opt
 /// Reads a real option (or an array of n reals) and rejects a value that is not a finite number
 /// (PETSc parses "nan" and "inf"): every real option goes through one of these two.
 PetscErrorCode finite_real(PetscOptionItems *PetscOptionsObject, MPI_Comm comm, const char *opt,
-                           const char *help, const char *man, PetscReal cur, PetscReal *value) {
+                           const char *help, const char *man, PetscReal cur, PetscReal *value, bool *given) {
   PetscFunctionBeginUser;
   PetscBool set = PETSC_FALSE;
   PetscCall(check_value(PetscOptionsObject, opt, ValueKind::Real));
   PetscCall(PetscOptionsReal(opt, help, man, cur, value, &set));
   PetscCheck(!set || std::isfinite(*value), comm, PETSC_ERR_USER, "%s %g: must be a finite number", opt,
              static_cast<double>(*value));
+  if (given) *given = set == PETSC_TRUE;
   record(opt, number(*value));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -746,9 +747,8 @@ PetscErrorCode read_scene_parameters(Config &c, MPI_Comm comm) {
        &c.scene_pressure},
       {"-scene_energy", "Energy injected by the sedov blast (<0: 1)", &c.scene_energy}};
   for (const Scalar &s : scalars) {
-    PetscBool set = PETSC_FALSE;
-    PetscCall(PetscOptionsHasName(nullptr, nullptr, s.opt, &set));
-    PetscCall(finite_real(PetscOptionsObject, comm, s.opt, s.help, "", *s.value, s.value));
+    bool set = false;
+    PetscCall(finite_real(PetscOptionsObject, comm, s.opt, s.help, "", *s.value, s.value, &set));
     if (!set) continue;
     PetscCheck(*s.value > 0, comm, PETSC_ERR_USER, "%s %g: must be > 0", s.opt, *s.value);
     c.scene_parameters_set.push_back(s.opt);

@@ -14,6 +14,20 @@ namespace {
 
 double eos_u(const Config &cfg, double P, double rho) { return P / ((cfg.gamma - 1.0) * rho); }
 
+/// The dense region of a 2-D contrast scene (square, contact) at -scene_contrast C (default 4): with
+/// equal masses (by_spacing) on round(sqrt(C) R) sites per unit length, its density what that gives;
+/// otherwise on the outer lattice (R), its masses C times the outer ones.
+void dense_lattice(const Config &cfg, bool by_spacing, int *n, double *rho) {
+  const double C = cfg.scene_contrast > 0 ? cfg.scene_contrast : 4.0;
+  const int R = cfg.resolution;
+  if (!by_spacing) {
+    *n = R, *rho = C;
+    return;
+  }
+  *n = std::max(1, static_cast<int>(std::lround(std::sqrt(C) * R)));
+  *rho = (static_cast<double>(*n) / R) * (static_cast<double>(*n) / R);
+}
+
 // ---------------------------------------------------------------------------------------------
 /// Saitoh & Makino (2013) square (METHODS §6.7): a static dense square in pressure equilibrium.
 /// Variant "mass" is the peer setup (one lattice at i/R, masses 4/N inside, 1/N outside); variant
@@ -27,18 +41,6 @@ public:
   std::vector<std::string> variants() const override { return {"mass", "spacing"}; }
   std::vector<std::string> parameters() const override { return {"-scene_contrast"}; }
   bool boosts() const override { return true; }
-  /// -scene_contrast C (default 4): the square's density; "spacing" puts it on round(sqrt(C) R) sites
-  /// per unit length and its density is what that gives.
-  static void inner(const Config &cfg, int *n, double *rho) {
-    const double C = cfg.scene_contrast > 0 ? cfg.scene_contrast : 4.0;
-    const int R = cfg.resolution;
-    if (cfg.scene_variant != "spacing") {
-      *n = R, *rho = C;
-      return;
-    }
-    *n = std::max(1, static_cast<int>(std::lround(std::sqrt(C) * R)));
-    *rho = (static_cast<double>(*n) / R) * (static_cast<double>(*n) / R);
-  }
   SceneDefaults defaults(const std::string &) const override {
     SceneDefaults d;
     d.dim = 2;
@@ -73,7 +75,7 @@ public:
     const Arrangement &arr = Arrangement::of(cfg);
     int n2 = 0;
     double rho_in = 0;
-    inner(cfg, &n2, &rho_in);
+    dense_lattice(cfg, cfg.scene_variant == "spacing", &n2, &rho_in);
     if (cfg.scene_variant == "spacing") { // inner lattice, spacing 1/n2 (1/(2R) by default), equal masses 1/N
       for (int pass = 0; pass < 2; ++pass)
         for (int j = 0; j < (pass ? R : n2); ++j)
@@ -104,12 +106,11 @@ public:
     if (!arr.is_lattice()) *x += d[0] / n, *y += d[1] / n;
   }
   static long long n_inside(const Config &cfg) {
-    const int R = cfg.resolution;
     const Arrangement &arr = Arrangement::of(cfg);
     const bool spacing = cfg.scene_variant == "spacing";
-    int n = R;
+    int n = 0; // the square's lattice: its own with "spacing", the one lattice of "mass"
     double rho_in = 0;
-    if (spacing) inner(cfg, &n, &rho_in);
+    dense_lattice(cfg, spacing, &n, &rho_in);
     long long c = 0;
     for (int j = 0; j < n; ++j)
       for (int i = 0; i < n; ++i) {
@@ -866,24 +867,13 @@ public:
     PetscFunctionReturn(PETSC_SUCCESS);
   }
   Box box(const Config &) const override { return Box{}; }
-  /// Sites per unit length of the dense stripe's lattice and its density.
-  static void dense(const Config &cfg, int *n, double *rho) {
-    const double C = cfg.scene_contrast > 0 ? cfg.scene_contrast : 4.0;
-    const int R = cfg.resolution;
-    if (cfg.scene_variant == "mass") {
-      *n = R, *rho = C;
-      return;
-    }
-    *n = std::max(1, static_cast<int>(std::lround(std::sqrt(C) * R)));
-    *rho = (static_cast<double>(*n) / R) * (static_cast<double>(*n) / R);
-  }
   void generate(const Config &cfg, const Box &, const Emit &emit) const override {
     const int R = cfg.resolution;
     std::int64_t id = 0;
     const double m = 1.0 / (static_cast<double>(R) * R);
     int nd = 0;
     double rho_d = 0;
-    dense(cfg, &nd, &rho_d);
+    dense_lattice(cfg, cfg.scene_variant != "mass", &nd, &rho_d);
     const Arrangement &arr = Arrangement::of(cfg);
     for (int pass = 0; pass < 2; ++pass) {
       const int n = pass ? R : nd;
