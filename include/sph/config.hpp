@@ -171,6 +171,11 @@ struct Config {
   int cvode_max_order = 0;                    // 0: CVODE's default (5 BDF, 12 Adams)
   double ts_dt_min = 0.0;                     // stop with a diagnostic if the step falls below this
   double ts_fixed_dt = 0.0;                   // > 0: this step instead of the CFL/energy/force bounds
+  // -ts_type kdk_block (individual power-of-two steps): the Saitoh-Makino limiter (a particle's step at
+  // most 2^L times its neighbours'; < 0 off), the deepest level below a cycle, the longest step
+  PetscInt block_limiter = 2, block_levels = 40;
+  bool block_steps = false;  // -integrator ts -ts_type kdk_block
+  double block_dt_max = 0.0; // 0: a cycle runs to the next output, diagnostics or end time
   // time stepping
   double cfl = 0.1;
   double cfl_energy = 0.3; // energy criterion C_u (0: off)

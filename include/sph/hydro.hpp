@@ -27,6 +27,13 @@ struct HydroState {
   const double *accel_prev = nullptr; // dim*n, last accelerations (Cullen-Dehnen d(div v)/dt)
   const double *particle_v = nullptr; // dim*n, II particle velocities V: compression work along their paths
   double *H = nullptr;           // in: guess of the support radius; out: converged value
+  /// Block time steps (TS kdk_block): evaluate only the owned particles with active[i] != 0. The
+  /// others keep the support radius, density, grad-h factor, div v, |curl v|, neighbour count and
+  /// (DISPH) energy density of their last evaluation, read from the HydroOutput fields, which must
+  /// then all be given; their pressure and sound speed follow from that density and their u here.
+  /// Only pairs with an active particle are evaluated, and only active particles' results are
+  /// defined. nullptr: every particle.
+  const char *active = nullptr;
 };
 
 /// Where an evaluation writes its results (owned order). Optional fields may be nullptr.
@@ -36,6 +43,7 @@ struct HydroOutput {
   double *rho = nullptr, *P = nullptr, *c = nullptr, *gradh = nullptr, *div_v = nullptr, *curl_v = nullptr,
          *v_signal = nullptr, *balsara = nullptr, *neighbours = nullptr;
   double *energy_density = nullptr; // q (DISPH)
+  double *dt_particle = nullptr;    // each (active) particle's own bound: min of the CFL, energy, force criteria
   // Gradient pass (switches that need it): matrix-corrected grad v (dim*dim, row a = d v_a / d x_b),
   // Cullen-Dehnen alpha_loc and its signal velocity, compression indicator and Mach number,
   // Laplacian of u and the largest neighbour alpha (SPHENIX conduction).
@@ -70,6 +78,11 @@ public:
   /// component (dim x dim, row a: grad v_a): what -sph_regularise shift moves the particles and
   /// corrects their fields with.
   void kernel_sums(std::vector<double> &out, bool fields) const;
+  /// Per owned particle of the last evaluation: the smallest value[j] over the partners j in its
+  /// partner lists (value in owned order, sent to the ghosts; +inf without partners). After an
+  /// evaluation of an active subset it covers every partner of an active particle and the active
+  /// partners of an inactive one (collective): the block time steps' limiter.
+  PetscErrorCode neighbour_min(const double *value, double *out);
   /// Upper bound of the support radius for the next evaluation.
   double r_cut() const { return f_.r_cut_; }
   void set_r_cut(double r) { f_.r_cut_ = r; }

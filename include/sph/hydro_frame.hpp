@@ -86,7 +86,7 @@ public:
   int n_own_ = 0, n_raw_ = 0;
   std::vector<double> raw_x_, raw_v_, raw_m_, raw_u_, raw_H_;
   std::vector<double> raw_extra_; // n_extra_ per particle: alpha, [alpha_D], [previous acceleration]
-  int n_extra_ = 1, extra_alphaD_ = -1, extra_accel_ = -1, extra_pv_ = -1;
+  int n_extra_ = 1, extra_alphaD_ = -1, extra_accel_ = -1, extra_pv_ = -1, extra_active_ = -1;
   std::vector<int> mirror_source_; // raw index of each mirror ghost's source
   std::vector<int> mirror_axes_;   // bit mask of the axes each mirror ghost is reflected across
   std::vector<double> recv_;
@@ -101,6 +101,14 @@ public:
   std::vector<int> raw_of_, frame_of_;
   std::vector<double> fx_[D], fv_[D], fm_, fu_, fH_, falpha_;
   std::vector<double> frho_, fP_, fc_, fgradh_, fbalsara_, fdiv_, fcurl_, fngb_;
+  // Block time steps (HydroState::active): each frame particle's activity (ghosts from their owners),
+  // its prefix sums (a frame range holds an active particle iff they differ), and the inactive owned
+  // particles' stored density-pass results (owned order)
+  std::vector<unsigned char> fact_;
+  std::vector<int> fact_sum_;
+  const HydroOutput *stored_ = nullptr;
+  bool active_mode() const { return extra_active_ >= 0; }
+  bool any_active(int j0, int j1) const { return fact_sum_[j1] > fact_sum_[j0]; }
   std::vector<double> facc_[D], fdudt_, fvsig_;
   // per-particle precomputed factors and density-pass accumulators; X is the formulation's weight
   // (m for SSPH, U = m u for DISPH), A its pressure factor (P/rho^2, or (gamma-1) u / q)

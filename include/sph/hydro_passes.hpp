@@ -33,6 +33,7 @@ private:
                         int n2 = 0, double R_known = 0);
   template <class K, bool DI> void density_pairs(int i, const int *list, int n);
   template <class K> void finish_density(int k, double H, bool capped);
+  void stored_density(int k);
   const Config &cfg_;
   HydroFrame<D> &f_;
 };

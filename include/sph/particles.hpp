@@ -38,6 +38,7 @@ inline constexpr const char *id = "id";
 inline constexpr const char *fixed = "fixed"; // 1 for boundary particles that never move
 // module fields (registered only when a module needs them)
 inline constexpr const char *alpha_dt = "alpha_dt";             // cached d alpha/dt (Morris-Monaghan)
+inline constexpr const char *dt_block = "dt_block"; // -ts_type kdk_block: each particle's allowed next step
 inline constexpr const char *alpha_diff = "alpha_diff";         // SPHENIX conduction alpha_D
 inline constexpr const char *accel_prev = "accel_prev";         // Cullen-Dehnen: last total acceleration
 inline constexpr const char *alpha_loc = "alpha_loc";           // Cullen-Dehnen local alpha

@@ -60,6 +60,16 @@ public:
   virtual PetscErrorCode summary(Json &integrator, Json &method) const = 0;
   /// The TS behind the stepper, if there is one (kdk's cached derivative travels with it).
   virtual TS ts() const { return nullptr; }
+  /// Whether the method chooses every step itself (block time steps: the step to the next end of a
+  /// particle's step, its cycle planned to end at target); then *dt, and whether it lands on target.
+  virtual PetscErrorCode own_step(double target, bool *owns, double *dt, bool *lands) {
+    (void)target, (void)dt, (void)lands;
+    *owns = false;
+    return PETSC_SUCCESS;
+  }
+  /// Whether every particle is at the end of its step: only then may the loop reorganise the
+  /// particles, take the totals or write a restartable checkpoint (block time steps).
+  virtual bool synchronised() const { return true; }
 };
 
 /// A PETSc TS. The TS is recreated whenever the particles are reorganised (adopt); the counters of
@@ -80,8 +90,11 @@ public:
   PetscErrorCode view() override { return TSViewFromOptions(ts_, nullptr, "-ts_view"); }
   PetscErrorCode summary(Json &integrator, Json &method) const override;
   TS ts() const override { return ts_; }
+  PetscErrorCode own_step(double target, bool *owns, double *dt, bool *lands) override;
+  bool synchronised() const override;
 
 private:
+  bool block() const;
   TS ts_ = nullptr;
   long long rejected_ = 0, nonlinear_ = 0, linear_ = 0; // counters of retired TS objects
 };

@@ -1,5 +1,8 @@
 #include "sph/integrator.hpp"
 
+#include "integrators/kdk_data.hpp"
+#include "sph/kdk_block.hpp"
+
 #include <petsc/private/tsimpl.h>
 
 #include <vector>
@@ -8,15 +11,7 @@ namespace sph {
 
 namespace {
 
-struct KDK {
-  Vec F = nullptr;     // derivative at the current solution (valid after the first step)
-  Vec W = nullptr;     // predictor state for the end-of-step evaluation
-  PetscBool valid = PETSC_FALSE;
-  PetscInt n_position = -1;
-  KDKDrift drift = nullptr;
-  void *drift_ctx = nullptr;
-  std::vector<PetscScalar> vd;
-};
+using kdk_detail::KDK;
 
 PetscErrorCode TSSetUp_KDK(TS ts) {
   PetscFunctionBeginUser;
@@ -42,7 +37,7 @@ PetscErrorCode TSReset_KDK(TS ts) {
 PetscErrorCode TSDestroy_KDK(TS ts) {
   PetscFunctionBeginUser;
   PetscCall(TSReset_KDK(ts));
-  delete static_cast<KDK *>(ts->data);
+  delete static_cast<KDK *>(ts->data); // (a kdk_block's data derives from KDK)
   ts->data = nullptr;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -117,20 +112,22 @@ PetscErrorCode TSCreate_KDK(TS ts) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode get_kdk(TS ts, KDK **k) {
+} // namespace
+
+PetscErrorCode kdk_detail::get_kdk(TS ts, KDK **k) {
   PetscFunctionBeginUser;
-  PetscBool is;
+  PetscBool is, block;
   PetscCall(PetscObjectTypeCompare((PetscObject)ts, TSKDK, &is));
-  *k = is ? static_cast<KDK *>(ts->data) : nullptr;
+  PetscCall(PetscObjectTypeCompare((PetscObject)ts, TSKDKBLOCK, &block));
+  *k = is || block ? static_cast<KDK *>(ts->data) : nullptr;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
-
-} // namespace
 
 PetscErrorCode register_kdk() {
   PetscFunctionBeginUser;
   static bool done = false;
   if (!done) PetscCall(TSRegister(TSKDK, TSCreate_KDK));
+  if (!done) PetscCall(TSRegister(TSKDKBLOCK, TSCreate_KDKBlock));
   done = true;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -138,7 +135,7 @@ PetscErrorCode register_kdk() {
 PetscErrorCode TSKDKSetLayout(TS ts, PetscInt n_position) {
   PetscFunctionBeginUser;
   KDK *k = nullptr;
-  PetscCall(get_kdk(ts, &k));
+  PetscCall(kdk_detail::get_kdk(ts, &k));
   if (k) k->n_position = n_position;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -146,7 +143,7 @@ PetscErrorCode TSKDKSetLayout(TS ts, PetscInt n_position) {
 PetscErrorCode TSKDKSetCachedRHS(TS ts, Vec F) {
   PetscFunctionBeginUser;
   KDK *k = nullptr;
-  PetscCall(get_kdk(ts, &k));
+  PetscCall(kdk_detail::get_kdk(ts, &k));
   if (!k) PetscFunctionReturn(PETSC_SUCCESS);
   if (!k->F) PetscCall(VecDuplicate(F, &k->F));
   PetscCall(VecCopy(F, k->F));
@@ -157,7 +154,7 @@ PetscErrorCode TSKDKSetCachedRHS(TS ts, Vec F) {
 PetscErrorCode TSKDKSetDrift(TS ts, KDKDrift drift, void *ctx) {
   PetscFunctionBeginUser;
   KDK *k = nullptr;
-  PetscCall(get_kdk(ts, &k));
+  PetscCall(kdk_detail::get_kdk(ts, &k));
   if (k) k->drift = drift, k->drift_ctx = ctx;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -165,7 +162,7 @@ PetscErrorCode TSKDKSetDrift(TS ts, KDKDrift drift, void *ctx) {
 PetscErrorCode TSKDKGetCachedRHS(TS ts, Vec *F, PetscBool *valid) {
   PetscFunctionBeginUser;
   KDK *k = nullptr;
-  PetscCall(get_kdk(ts, &k));
+  PetscCall(kdk_detail::get_kdk(ts, &k));
   *F = k ? k->F : nullptr;
   *valid = k ? k->valid : PETSC_FALSE;
   PetscFunctionReturn(PETSC_SUCCESS);

@@ -1,6 +1,8 @@
 // The run loop's stepper for a PETSc TS: one TSStep per loop step, then TSMonitor, as TSSolve does.
 #include "sph/stepper.hpp"
 
+#include "sph/kdk_block.hpp"
+
 #include <cstdio>
 
 namespace sph {
@@ -76,6 +78,28 @@ PetscErrorCode TsStepper::advance(const StepRequest &req, StepResult *res) {
     res->shortened = !req.landing;
   }
   PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+bool TsStepper::block() const {
+  PetscBool is = PETSC_FALSE;
+  return ts_ && PetscObjectTypeCompare((PetscObject)ts_, TSKDKBLOCK, &is) == PETSC_SUCCESS && is;
+}
+
+PetscErrorCode TsStepper::own_step(double target, bool *owns, double *dt, bool *lands) {
+  PetscFunctionBeginUser;
+  *owns = block();
+  if (!*owns) PetscFunctionReturn(PETSC_SUCCESS);
+  PetscReal step;
+  PetscBool l;
+  PetscCall(TSKDKBlockNextStep(ts_, target, &step, &l));
+  *dt = step, *lands = l;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+bool TsStepper::synchronised() const {
+  PetscBool sync = PETSC_TRUE;
+  if (block() && TSKDKBlockSynchronised(ts_, &sync) != PETSC_SUCCESS) return false;
+  return sync;
 }
 
 PetscErrorCode TsStepper::monitor() {

@@ -275,6 +275,13 @@ template <int D> PetscErrorCode HydroFrame<D>::build_frame(const HydroState &in)
     if (extra_pv_ >= 0)
       for (int a = 0; a < D; ++a) fpv_[a][k] = ex[extra_pv_ + a];
   }
+  if (active_mode()) { // block time steps: who is active, and prefix sums for ranges
+    fact_.resize(n_raw_), fact_sum_.assign(n_raw_ + 1, 0);
+    for (int k = 0; k < n_raw_; ++k) {
+      fact_[k] = raw_extra_[static_cast<size_t>(ne) * raw_of_[k] + extra_active_] != 0.0;
+      fact_sum_[k + 1] = fact_sum_[k] + fact_[k];
+    }
+  }
   frho_.assign(n_raw_, 0), fP_.assign(n_raw_, 0), fc_.assign(n_raw_, 0), fgradh_.assign(n_raw_, 0);
   fbalsara_.assign(n_raw_, 1), fdiv_.assign(n_raw_, 0), fcurl_.assign(n_raw_, 0), fngb_.assign(n_raw_, 0);
   PetscCall(PetscLogEventEnd(log_events().bin, 0, 0, 0, 0));
@@ -357,16 +364,35 @@ template <int D> template <class Unused> void HydroFrame<D>::build_neighbour_lis
         for (const auto &r : ghost) cap += static_cast<size_t>(r.second - r.first);
         const double *const x[3] = {fx_[0].data(), fx_[D > 1 ? 1 : 0].data(), fx_[D > 2 ? 2 : 0].data()};
         const simd::CompactFn compact = select_.compact;
+        // Block time steps: only pairs with an active particle; an inactive i lists active partners.
+        const bool subset = active_mode();
+        bool near_active = !subset || any_active(i0, i1);
+        for (const auto &r : own) near_active = near_active || any_active(r.first, r.second);
+        for (const auto &r : ghost) near_active = near_active || any_active(r.first, r.second);
+        if (!near_active) {
+          for (int i = i0; i < i1; ++i) nbr_start_[i + 1] = static_cast<int>(used);
+          return;
+        }
         for (int i = i0; i < i1; ++i) {
           if (used + cap + simd::kListPad > nbr_list_.size())
             nbr_list_.resize(2 * (used + cap + simd::kListPad));
           int *list = nbr_list_.data() + used;
           int n = 0;
+          const bool all = !subset || fact_[i];
+          auto add = [&](int j0, int j1) {
+            if (all || any_active(j0, j1)) n = compact(x, H2.data(), i, j0, j1, list, n);
+          };
           if (i < iown) {
-            n = compact(x, H2.data(), i, i + 1, i1, list, 0);
-            for (const auto &r : own) n = compact(x, H2.data(), i, r.first, r.second, list, n);
+            add(i + 1, i1);
+            for (const auto &r : own) add(r.first, r.second);
           } else {
-            for (const auto &r : ghost) n = compact(x, H2.data(), i, r.first, r.second, list, n);
+            for (const auto &r : ghost) add(r.first, r.second);
+          }
+          if (!all) { // keep the active partners
+            int kept = 0;
+            for (int l = 0; l < n; ++l)
+              if (fact_[list[l]]) list[kept++] = list[l];
+            n = kept;
           }
           used += static_cast<size_t>(n);
           nbr_start_[i + 1] = static_cast<int>(used);
@@ -477,6 +503,16 @@ void DensityPass<D>::finish_density(int k, double H, bool capped) {
   const double c0 = f_.sCurl_[0][k], c1 = f_.sCurl_[1][k], c2 = f_.sCurl_[2][k];
   f_.fcurl_[k] = dWfac * (D == 2 ? std::fabs(c2) : std::sqrt(c0 * c0 + c1 * c1 + c2 * c2)) / rho;
   if (D == 1) f_.fcurl_[k] = 0;
+}
+
+// An inactive particle of a block-time-step evaluation keeps its last evaluation's density-pass
+// results (its support radius came in with the state).
+template <int D> void DensityPass<D>::stored_density(int k) {
+  const HydroOutput &o = *f_.stored_;
+  const int i = f_.raw_of_[k];
+  f_.frho_[k] = o.rho[i], f_.fgradh_[k] = o.gradh[i], f_.fdiv_[k] = o.div_v[i], f_.fcurl_[k] = o.curl_v[i];
+  f_.fngb_[k] = o.neighbours[i];
+  if (cfg_.formulation == Formulation::DISPH) f_.fq_[k] = o.energy_density[i];
 }
 
 // Robust one-sided path for a particle whose support radius moved: gather candidates, Newton on
@@ -659,6 +695,10 @@ PetscErrorCode DensityPass<D>::density_pass(double *need) {
   f_.redo_.clear();
   for (int c = 0; c < nc; ++c)
     for (int k = f_.cell_start_[c]; k < f_.cell_start_[c] + f_.cell_owned_[c]; ++k) {
+      if (f_.active_mode() && !f_.fact_[k]) {
+        stored_density(k);
+        continue;
+      }
       const double H = f_.fH_[k];
       const double S = f_.sS_[k] + K::w0, Sq = f_.sSq_[k];
       f_.sS_[k] = S; // self term
@@ -1584,10 +1624,11 @@ template <int D> PetscErrorCode HydroFrame<D>::load_owned(const HydroState &in) 
   raw_u_.assign(in.u, in.u + n_own_);
   raw_H_.assign(in.H, in.H + n_own_);
   // Per-particle extras travelling with the ghosts: alpha, [alpha_D], [previous acceleration].
-  n_extra_ = 1, extra_alphaD_ = -1, extra_accel_ = -1, extra_pv_ = -1;
+  n_extra_ = 1, extra_alphaD_ = -1, extra_accel_ = -1, extra_pv_ = -1, extra_active_ = -1;
   if (in.alpha_diff) extra_alphaD_ = n_extra_++;
   if (in.accel_prev) extra_accel_ = n_extra_, n_extra_ += D;
   if (in.particle_v) extra_pv_ = n_extra_, n_extra_ += D;
+  if (in.active) extra_active_ = n_extra_++;
   raw_extra_.resize(static_cast<size_t>(n_extra_) * n_own_);
   for (int i = 0; i < n_own_; ++i) {
     double *ex = &raw_extra_[static_cast<size_t>(n_extra_) * i];
@@ -1597,6 +1638,7 @@ template <int D> PetscErrorCode HydroFrame<D>::load_owned(const HydroState &in) 
       for (int a = 0; a < D; ++a) ex[extra_accel_ + a] = in.accel_prev[D * i + a];
     if (extra_pv_ >= 0)
       for (int a = 0; a < D; ++a) ex[extra_pv_ + a] = in.particle_v[D * i + a];
+    if (extra_active_ >= 0) ex[extra_active_] = in.active[i] ? 1.0 : 0.0;
   }
   for (int i = 0; i < n_own_; ++i) wrap(&raw_x_[static_cast<size_t>(D) * i]);
 
@@ -1690,6 +1732,20 @@ template <int D> void Hydro<D>::kernel_sums(std::vector<double> &out, bool field
     std::copy_n(&acc[static_cast<size_t>(S) * f_.frame_of_[i]], S, &out[static_cast<size_t>(S) * i]);
 }
 
+template <int D> PetscErrorCode Hydro<D>::neighbour_min(const double *value, double *out) {
+  PetscFunctionBeginUser;
+  std::vector<double> v(f_.n_raw_, kInf), m(f_.n_raw_, kInf);
+  for (int i = 0; i < f_.n_own_; ++i) v[f_.frame_of_[i]] = value[i];
+  PetscCall(f_.send_to_ghosts(&v, 1, [](int, int) { return 1.0; }));
+  for (int i = 0; i < f_.n_raw_; ++i) // each listed pair once: both particles
+    for (int l = f_.nbr_start_[i]; l < f_.nbr_start_[i + 1]; ++l) {
+      const int j = f_.nbr_list_[l];
+      m[i] = std::min(m[i], v[j]), m[j] = std::min(m[j], v[i]);
+    }
+  for (int i = 0; i < f_.n_own_; ++i) out[i] = m[f_.frame_of_[i]];
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 template <int D> void Hydro<D>::e0_errors(std::vector<double> &e0) const {
   std::vector<double> g;
   kernel_sums(g, false);
@@ -1709,6 +1765,13 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
       viscosity_module(cfg_.av_type).gradients || switch_module(cfg_.av_switch).gradients || cfg_.av_reconstruct ||
       conduction_module(cfg_.ac_type).gradients;
   const bool corrected = cfg_.gradient != GradientType::Kernel;
+  if (in.active) { // what a block-time-step evaluation supports (the driver refuses the rest up front)
+    PetscCheck(!f_.need_gradients_ && !corrected && !in.particle_v && !in.accel_prev &&
+                   cfg_.regularise != Regularise::ZeroMean && out.rho && out.gradh && out.div_v && out.curl_v &&
+                   out.neighbours && (cfg_.formulation != Formulation::DISPH || out.energy_density),
+               f_.dom_.comm, PETSC_ERR_SUP, "an active-subset evaluation without the gradient pass and stored fields");
+    f_.stored_ = &out;
+  }
   f_.stats_.halo_retries = 0;
   f_.stats_.density_candidates = 0;
   const double width = f_.dom_.min_width();
@@ -1802,22 +1865,28 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
     if (out.balsara) out.balsara[i] = f_.fbalsara_[k];
     if (out.neighbours) out.neighbours[i] = f_.fngb_[k];
     if (out.energy_density && disph) out.energy_density[i] = f_.fq_[k];
-    if (f_.fvsig_[k] > 0) {
+    double own = kInf; // this particle's bound: the smallest of its criteria
+    const bool bounds = !in.active || in.active[i]; // an inactive particle's are from its last evaluation
+    if (bounds && f_.fvsig_[k] > 0) {
       const double d = 2.0 * cfg_.cfl * f_.fH_[k] / f_.fvsig_[k];
+      own = std::min(own, d);
       if (d < dt_local) dt_local = d, f_.stats_.dt_argmin[0] = i;
     }
-    if (cfg_.cfl_energy > 0 && f_.fdudt_[k] < 0) {
+    if (bounds && cfg_.cfl_energy > 0 && f_.fdudt_[k] < 0) {
       const double d = cfg_.cfl_energy * f_.fu_[k] / -f_.fdudt_[k];
+      own = std::min(own, d);
       if (d < dt_u) dt_u = d, f_.stats_.dt_argmin[1] = i;
     }
-    if (cfg_.cfl_force > 0) {
+    if (bounds && cfg_.cfl_force > 0) {
       double a2 = 0;
       for (int a = 0; a < D; ++a) a2 += f_.facc_[a][k] * f_.facc_[a][k];
       if (a2 > 0) {
         const double d = cfg_.cfl_force * std::sqrt(f_.fH_[k] / gk / std::sqrt(a2));
+        own = std::min(own, d);
         if (d < dt_a) dt_a = d, f_.stats_.dt_argmin[2] = i;
       }
     }
+    if (out.dt_particle && bounds) out.dt_particle[i] = own;
     ngb[0] += f_.fngb_[k];
     ngb[1] = std::min(ngb[1], f_.fngb_[k]);
     ngb[2] = std::max(ngb[2], f_.fngb_[k]);

@@ -687,8 +687,31 @@ PetscErrorCode read_integrator(Config &c, MPI_Comm comm) {
     PetscCall(finite_real(PetscOptionsObject, comm, "-ts_fixed_dt",
                           "Fixed step (all integrators) instead of the CFL/energy/force bounds", "",
                           c.ts_fixed_dt, &c.ts_fixed_dt));
+    PetscCall(int_option(PetscOptionsObject, "-ts_block_limiter",
+                         "-ts_type kdk_block: a particle's step is at most 2^L times its neighbours' (Saitoh & "
+                         "Makino 2009), and a neighbour woken by a shorter one is moved to a shorter step at once; "
+                         "-1: no limiter",
+                         "", &c.block_limiter));
+    PetscCall(int_option(PetscOptionsObject, "-ts_block_levels",
+                         "-ts_type kdk_block: the most halvings of a cycle (steps down to cycle / 2^levels)", "",
+                         &c.block_levels));
+    PetscCall(finite_real(PetscOptionsObject, comm, "-ts_block_dt_max",
+                          "-ts_type kdk_block: the longest step, the length of a cycle (0: each cycle runs to the "
+                          "next output, diagnostics or end time)",
+                          "", c.block_dt_max, &c.block_dt_max));
   }
   PetscOptionsEnd();
+  {
+    char tt[64] = "";
+    PetscBool given = PETSC_FALSE;
+    PetscCall(PetscOptionsGetString(nullptr, nullptr, "-ts_type", tt, sizeof tt, &given));
+    c.block_steps = c.integrator == IntegratorKind::TS && given && std::strcmp(tt, "kdk_block") == 0;
+  }
+  PetscCheck(c.block_limiter >= -1 && c.block_limiter <= 20, comm, PETSC_ERR_USER,
+             "-ts_block_limiter %d: must lie in [-1, 20] (-1: off)", static_cast<int>(c.block_limiter));
+  PetscCheck(c.block_levels >= 1 && c.block_levels <= 50, comm, PETSC_ERR_USER,
+             "-ts_block_levels %d: must lie in [1, 50]", static_cast<int>(c.block_levels));
+  PetscCheck(c.block_dt_max >= 0, comm, PETSC_ERR_USER, "-ts_block_dt_max: must be >= 0");
   PetscCheck(c.arkode_rtol > 0 && c.arkode_atol > 0, comm, PETSC_ERR_USER, "-arkode_rtol/-arkode_atol: must be > 0");
   PetscCheck(c.cvode_rtol > 0 && c.cvode_atol > 0, comm, PETSC_ERR_USER, "-cvode_rtol/-cvode_atol: must be > 0");
   PetscCheck(c.cvode_max_order >= 0 && c.cvode_max_order <= (c.cvode_method == "bdf" ? 5 : 12), comm, PETSC_ERR_USER,

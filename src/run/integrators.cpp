@@ -101,8 +101,8 @@ template <int D> PetscErrorCode Simulation<D>::create_ts() {
     // alpha2 and discgrad crashed) or are not time-accurate (pseudo): refused before anything is written.
     TSType tt;
     PetscCall(TSGetType(ts, &tt));
-    const char *const ok[] = {TSKDK,   TSEULER,   TSRK,   TSSSP,   TSBEULER, TSCN,
-                              TSTHETA, TSARKIMEX, TSROSW, TSALPHA, TSGLEE,   TSBDF};
+    const char *const ok[] = {TSKDK,    TSKDKBLOCK, TSEULER, TSRK,    TSSSP,  TSBEULER, TSCN,
+                              TSTHETA,  TSARKIMEX,  TSROSW,  TSALPHA, TSGLEE, TSBDF};
     std::string names;
     bool known = false;
     for (const char *o : ok) known = known || std::strcmp(tt, o) == 0, names += std::string(" ") + o;
@@ -147,7 +147,40 @@ template <int D> PetscErrorCode Simulation<D>::create_ts() {
   if (cfg_.ii && !cfg_.ii_mass_matrix && r_.kdk) PetscCall(TSKDKSetDrift(ts, drift_callback, this));
   PetscCheck(!(cfg_.ii && cfg_.ii_level == 1 && (!r_.kdk || cfg_.ii_mass_matrix)), comm_, PETSC_ERR_USER,
              "-ii_level 1 (implicit positions in the drift) needs -ts_type kdk and -ii_form filter");
+  if (cfg_.block_steps) PetscCall(setup_block(ts));
   PetscCall(TSSetUp(ts));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// -ts_type kdk_block: what its active-subset evaluation supports (the rest is refused in one line,
+/// before anything is written), its options and hooks.
+template <int D> PetscErrorCode Simulation<D>::setup_block(TS ts) {
+  PetscFunctionBeginUser;
+  const SwitchModule &sw = switch_module(cfg_.av_switch);
+  const ConductionModule &cm = conduction_module(cfg_.ac_type);
+  std::string no; // the first option it cannot take, and why
+  if (cfg_.ii) no = "-velocity_separation ii (its solves couple every particle)";
+  else if (sw.update || sw.gradients)
+    no = std::string("-av_switch ") + av_switch_name(cfg_.av_switch) + " (updated once per step from the gradient pass)";
+  else if (cm.update || cm.gradients)
+    no = std::string("-ac_type ") + ac_type_name(cfg_.ac_type) + " (updated once per step from the gradient pass)";
+  else if (viscosity_module(cfg_.av_type).gradients)
+    no = std::string("-av_type ") + av_type_name(cfg_.av_type) + " (needs the gradient pass)";
+  else if (cfg_.gradient != GradientType::Kernel) no = "-sph_gradient corrected (needs the gradient pass)";
+  else if (cfg_.av_reconstruct) no = "-av_reconstruct (needs the gradient pass)";
+  else if (cfg_.regularise != Regularise::None) no = "-sph_regularise (a pass over every particle)";
+  else if (cfg_.relaxing()) no = "the glass relaxation";
+  PetscCheck(no.empty(), comm_, PETSC_ERR_USER,
+             "-ts_type kdk_block: not with %s; use -ts_type kdk, or -av_switch none|balsara|morris_monaghan "
+             "without conduction's and the gradients' options",
+             no.c_str());
+  KDKBlockSettings s;
+  s.dim = D, s.n = r_.n;
+  s.limiter = static_cast<int>(cfg_.block_limiter), s.levels = static_cast<int>(cfg_.block_levels);
+  s.dt_max = cfg_.block_dt_max;
+  s.hooks.rhs = block_rhs, s.hooks.neighbour_min = block_neighbour_min, s.hooks.ctx = this;
+  s.stats = &r_.block_stats;
+  PetscCall(TSKDKBlockSetup(ts, s));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

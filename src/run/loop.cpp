@@ -198,12 +198,16 @@ template <int D> PetscErrorCode Simulation<D>::reorganise_after_step(bool switch
   bool migrate = false, changed = false;
   PetscCall(r_.rhs->update_switches(r_.dt));
   PetscCall(r_.rhs->post_step(!lazy, &migrate, &changed));
+  // Block time steps: the particles are reorganised only between cycles (a particle that strays
+  // meanwhile deepens the halo by its overhang), and the totals taken there.
+  const bool sync = r_.stepper->synchronised();
   bool rebalance = false;
-  if (size_ > 1 && cfg_.balance_interval > 0 && r_.step % cfg_.balance_interval == 0) {
+  if (sync && size_ > 1 && cfg_.balance_interval > 0 && r_.step % cfg_.balance_interval == 0) {
     PetscCall(Domain::imbalance(comm_, r_.n, &r_.imbalance));
     rebalance = r_.imbalance > cfg_.balance_threshold;
   }
-  if (migrate || rebalance || (cfg_.sort_interval > 0 && r_.step % cfg_.sort_interval == 0)) {
+  const bool sort = cfg_.sort_interval > 0 && (cfg_.block_steps || r_.step % cfg_.sort_interval == 0); // (block: each cycle)
+  if (sync && (migrate || rebalance || sort)) {
     if (lazy) PetscCall(r_.rhs->post_step(true, &migrate, &changed));
     PetscCall(r_.stepper->set_time(r_.t));
     PetscCall(r_.setup->rebuild(migrate, rebalance));
@@ -214,10 +218,12 @@ template <int D> PetscErrorCode Simulation<D>::reorganise_after_step(bool switch
   } else if (changed || switch_updates) {
     PetscCall(r_.stepper->state_changed(r_.t));
   }
-  Totals now;
-  PetscCall(r_.rhs->totals(&now));
-  r_.max_energy_drift = std::max(r_.max_energy_drift, std::fabs(now.energy() - r_.initial.energy()) /
-                                                      std::fabs(r_.initial.energy()));
+  if (sync) {
+    Totals now;
+    PetscCall(r_.rhs->totals(&now));
+    r_.max_energy_drift = std::max(r_.max_energy_drift, std::fabs(now.energy() - r_.initial.energy()) /
+                                                        std::fabs(r_.initial.energy()));
+  }
   if (lazy && ((r_.t >= r_.next_output - eps && r_.t < r_.t_end - eps) || r_.t >= r_.t_end - eps)) {
     PetscCall(r_.rhs->post_step(true, &migrate, &changed)); // snapshots hold wrapped coordinates
     if (changed) PetscCall(r_.stepper->state_changed(r_.t));
@@ -269,12 +275,19 @@ template <int D> PetscErrorCode Simulation<D>::run() {
     const double step_start = MPI_Wtime();
     StepRequest req;
     req.t = r_.t, req.eps = eps, req.adaptive = adaptive;
-    PetscCall(explicit_bound(&req.bound));
-    req.dt = req.bound;
-    if (r_.fire) req.dt *= r_.fire->scale(), r_.dt_reason = "fire";
-    if (adaptive && r_.stepper->follows_proposal() && r_.dt_adapt < req.dt) req.dt = r_.dt_adapt, r_.dt_reason = "adapt";
     req.target = std::min({r_.next_output, r_.next_diag, r_.t_end});
-    if (r_.t + req.dt >= req.target - 1e-3 * req.dt) req.dt = req.target - r_.t, r_.dt_reason = "output", req.landing = true;
+    bool owns = false;
+    PetscCall(r_.stepper->own_step(req.target, &owns, &req.dt, &req.landing));
+    if (owns) { // block time steps: the step to the next end of a particle's step
+      req.bound = req.dt, r_.dt_reason = req.landing ? "output" : "block";
+      PetscCall(r_.stops->check_dt_min(req.dt, r_.dt_reason.c_str()));
+    } else {
+      PetscCall(explicit_bound(&req.bound));
+      req.dt = req.bound;
+      if (r_.fire) req.dt *= r_.fire->scale(), r_.dt_reason = "fire";
+      if (adaptive && r_.stepper->follows_proposal() && r_.dt_adapt < req.dt) req.dt = r_.dt_adapt, r_.dt_reason = "adapt";
+      if (r_.t + req.dt >= req.target - 1e-3 * req.dt) req.dt = req.target - r_.t, r_.dt_reason = "output", req.landing = true;
+    }
     r_.dt = req.dt;
     r_.want_disorder = req.landing; // every time series row is written at a step's target
     StepResult res;

@@ -258,6 +258,15 @@ template <int D> PetscErrorCode RunRestart<D>::stash_kdk_cache(bool *valid) {
     PetscCall(r_.parts.restore(field::alpha_dt, &ad));
   }
   PetscCall(VecRestoreArrayRead(Fc, &f));
+  if (cfg_.block_steps) { // kdk_block: each particle's allowed step
+    std::vector<double> steps;
+    PetscCall(TSKDKBlockGetSteps(r_.ts(), &steps));
+    double *s;
+    PetscCall(r_.parts.get(field::dt_block, &s));
+    if (steps.size() == static_cast<size_t>(r_.n)) std::copy(steps.begin(), steps.end(), s);
+    else std::fill(s, s + r_.n, 0.0);
+    PetscCall(r_.parts.restore(field::dt_block, &s));
+  }
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -284,13 +293,21 @@ template <int D> PetscErrorCode RunRestart<D>::install_kdk_cache() {
   PetscCall(r_.parts.restore(field::velocity, &v));
   PetscCall(VecRestoreArray(r_.F, &f));
   PetscCall(TSKDKSetCachedRHS(r_.ts(), r_.F));
+  if (cfg_.block_steps) { // kdk_block: the allowed steps, if they were kept (> 0); else it evaluates again
+    double *s;
+    PetscCall(r_.parts.get(field::dt_block, &s));
+    int ok = std::all_of(s, s + r_.n, [](double x) { return x > 0; }), all = ok;
+    PetscCallMPI(MPI_Allreduce(&ok, &all, 1, MPI_INT, MPI_MIN, comm_));
+    if (all) PetscCall(TSKDKBlockSetSteps(r_.ts(), s, r_.n));
+    PetscCall(r_.parts.restore(field::dt_block, &s));
+  }
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 /// Wall-clock checkpoints (-checkpoint_interval): restartable snapshots, the last two kept.
 template <int D> PetscErrorCode RunRestart<D>::checkpoint() {
   PetscFunctionBeginUser;
-  if (!(cfg_.checkpoint_interval > 0)) PetscFunctionReturn(PETSC_SUCCESS);
+  if (!(cfg_.checkpoint_interval > 0) || !r_.stepper->synchronised()) PetscFunctionReturn(PETSC_SUCCESS);
   int due = MPI_Wtime() - r_.last_checkpoint >= cfg_.checkpoint_interval;
   PetscCallMPI(MPI_Bcast(&due, 1, MPI_INT, 0, comm_)); // rank 0's clock decides for all
   if (!due) PetscFunctionReturn(PETSC_SUCCESS);

@@ -7,7 +7,7 @@ namespace sph {
 namespace run_detail {
 
 template <int D>
-void RhsDriver<D>::body_force(const double *x, double *acc, const double *H, double *dt_bound) const {
+void RhsDriver<D>::body_force(const double *x, double *acc, const double *H, double *dt_bound, double *dt_each) const {
   const double gk = kernel_info(cfg_.kernel).gamma_K[D - 1];
   double dt = std::numeric_limits<double>::infinity();
   const GravityModule &g = gravity_module(cfg_.gravity);
@@ -15,7 +15,11 @@ void RhsDriver<D>::body_force(const double *x, double *acc, const double *H, dou
     double *a = acc + D * i, a2 = 0;
     const double len = g.accelerate(cfg_, D, x + D * i, a, H[i] / gk); // the force criterion's length
     for (int k = 0; k < D; ++k) a2 += a[k] * a[k];
-    if (cfg_.cfl_force > 0 && a2 > 0) dt = std::min(dt, cfg_.cfl_force * std::sqrt(len / std::sqrt(a2)));
+    if (cfg_.cfl_force > 0 && a2 > 0) {
+      const double d = cfg_.cfl_force * std::sqrt(len / std::sqrt(a2));
+      dt = std::min(dt, d);
+      if (dt_each) dt_each[i] = std::min(dt_each[i], d);
+    }
   }
   *dt_bound = dt;
 }
@@ -55,6 +59,23 @@ template <int D> PetscErrorCode RhsDriver<D>::predict_support_radii(double t, do
   // (timing.density_redo_fraction; docs/results.md). The guess only starts the check: every accepted
   // H meets -sph_h_tolerance either way.
   // The rate is taken at the middle of the interval, extrapolated from the last two evaluations.
+  if (act_.active) { // block time steps: each active particle over its own step, as below
+    double *divp;
+    PetscCall(r_.parts.get(field::div_v_prev, &divp));
+    const double sign = cfg_.h_predict == HPredict::Reversed        ? -1.0
+                        : cfg_.h_predict == HPredict::NumberDensity ? 1.0
+                                                                    : 0.0;
+    for (int i = 0; i < r_.n; ++i) {
+      const double dt_pred = act_.since[i], span = act_.before[i];
+      if (!act_.active[i] || dt_pred == 0) continue;
+      const double slope = span > 0 ? 0.5 * dt_pred / span : 0.0;
+      const double rate = div[i] + slope * (div[i] - divp[i]);
+      if (sign != 0) H[i] *= std::exp(std::min(0.2, std::max(-0.2, sign * rate * dt_pred / D)));
+      divp[i] = div[i];
+    }
+    PetscCall(r_.parts.restore(field::div_v_prev, &divp));
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
   const double dt_pred = t - r_.t_last_eval;
   if (dt_pred != 0) {
     double *divp;
@@ -144,7 +165,9 @@ template <int D> PetscErrorCode RhsDriver<D>::evaluate(Vec U, Vec F, double t, i
   in.u = u + 2 * D * r_.n;
   in.m = m;
   in.H = H;
+  in.active = act_.active;
   HydroOutput out;
+  out.dt_particle = act_.dt_own;
   out.accel = f + D * r_.n;
   out.dudt = f + 2 * D * r_.n;
   out.rho = rho, out.P = P, out.c = c, out.gradh = gradh, out.div_v = div, out.curl_v = curl;
@@ -204,7 +227,7 @@ template <int D> PetscErrorCode RhsDriver<D>::evaluate(Vec U, Vec F, double t, i
   }
   if (!ierr && r_.body) { // external gravity (not in the explicit part of an IMEX split)
     if (part == 0)
-      body_force(u, out.accel, H, &r_.dt_body);
+      body_force(u, out.accel, H, &r_.dt_body, act_.dt_own);
     else {
       std::vector<double> tmp(out.accel, out.accel + D * r_.n);
       body_force(u, tmp.data(), H, &r_.dt_body);
@@ -243,8 +266,21 @@ template <int D> PetscErrorCode RhsDriver<D>::evaluate(Vec U, Vec F, double t, i
   PetscCall(ierr);
   ++r_.rhs_evals;
   r_.redo_total += r_.hydro.stats().density_redo;
-  r_.density_total += r_.n;
+  r_.density_total += act_.active ? std::count_if(act_.active, act_.active + r_.n, [](char a) { return a != 0; }) : r_.n;
   r_.time_rhs += MPI_Wtime() - t0;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+template <int D>
+PetscErrorCode RhsDriver<D>::evaluate_active(Vec W, Vec F, double t, const char *active, const double *since,
+                                             const double *before, double *dt_own) {
+  PetscFunctionBeginUser;
+  act_ = {active, since, before, dt_own};
+  const PetscErrorCode ierr = evaluate(W, F, t);
+  act_ = {};
+  PetscCall(ierr);
+  if (cfg_.ts_fixed_dt > 0)
+    for (int i = 0; i < r_.n; ++i) dt_own[i] = cfg_.ts_fixed_dt;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

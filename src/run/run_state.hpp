@@ -28,6 +28,7 @@
 #include "sph/hydro.hpp"
 #include "sph/ii.hpp"
 #include "sph/ii_run.hpp"
+#include "sph/kdk_block.hpp"
 #include "sph/integrator.hpp"
 #include "sph/json.hpp"
 #include "sph/log.hpp"
@@ -172,6 +173,7 @@ template <int D> struct RunState {
   bool want_disorder = true;
   double disorder_e0 = 0;
   bool kdk = false, ii_in_rhs = false;
+  KDKBlockStats block_stats; // -ts_type kdk_block: its counters and per-substep record
   bool ii_failure_warned = false; // -ii_on_divergence continue: said once
   Vec U = nullptr, F = nullptr;
   std::vector<std::string> state_fields; // scalar state blocks after u in the Vec (alpha, alpha_diff)

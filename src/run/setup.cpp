@@ -79,6 +79,7 @@ template <int D> PetscErrorCode RunSetup<D>::register_fields() {
   for (const SwitchModule::Field &f : module_fields(cfg_)) extra.push_back({f.name, f.components > 0 ? f.components : D});
   if (conduction_module(cfg_.ac_type).alpha_state) r_.state_fields.push_back(field::alpha_diff);
   if (cfg_.ii) extra.push_back({field::ii_velocity, D});
+  if (cfg_.block_steps) extra.push_back({field::dt_block, 1});
   PetscCall(r_.parts.create(comm_, D, extra));
   PetscFunctionReturn(PETSC_SUCCESS);
 }

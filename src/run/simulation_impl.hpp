@@ -40,7 +40,15 @@ private:
   static PetscErrorCode sundials_callback(void *ctx, double t, Vec U, Vec F, int part) {
     return static_cast<Simulation *>(ctx)->rhs_.evaluate(U, F, t, part);
   }
+  static PetscErrorCode block_rhs(void *ctx, PetscReal t, Vec W, Vec F, const char *active, const double *since,
+                                  const double *before, double *dt_own) {
+    return static_cast<Simulation *>(ctx)->rhs_.evaluate_active(W, F, t, active, since, before, dt_own);
+  }
+  static PetscErrorCode block_neighbour_min(void *ctx, const double *value, double *out) {
+    return static_cast<Simulation *>(ctx)->state_.hydro.neighbour_min(value, out);
+  }
   PetscErrorCode create_ts();
+  PetscErrorCode setup_block(TS ts);
   PetscErrorCode tolerance_vector(double atol, Vec *out) const;
   // The run loop's parts (loop.cpp), in the order of a step.
   PetscErrorCode start_run(double eps);
