@@ -34,6 +34,9 @@ struct HydroState {
   /// Only pairs with an active particle are evaluated, and only active particles' results are
   /// defined. nullptr: every particle.
   const char *active = nullptr;
+  /// With active: the time since each particle's last evaluation, over which an inactive particle's
+  /// support radius and density are predicted from its div v (GADGET-2's prediction). nullptr: none.
+  const double *since = nullptr;
 };
 
 /// Where an evaluation writes its results (owned order). Optional fields may be nullptr.

@@ -107,6 +107,17 @@ public:
   std::vector<unsigned char> fact_;
   std::vector<int> fact_sum_;
   const HydroOutput *stored_ = nullptr;
+  const double *since_ = nullptr; // (owned order) the time since each one's last evaluation
+  void write_owned(int k, int i, const HydroOutput &out, double *H) const;
+  std::vector<unsigned char> cell_near_active_; // cells a pair with an active particle can touch
+  void mark_cells_near_active();
+  /// Keeps only the owned particles that can be in a pair with an active one (collective).
+  PetscErrorCode select_near_active(double R);
+  PetscErrorCode active_radius(const HydroState &in, double *R);
+  PetscErrorCode active_outgrew(double R, bool *outgrew);
+  std::vector<int> own_idx_; // the state's index of each owned frame particle (empty: the same)
+  int n_in_ = 0;             // owned particles handed in
+  int owned_index(int q) const { return own_idx_.empty() ? q : own_idx_[q]; }
   bool active_mode() const { return extra_active_ >= 0; }
   bool any_active(int j0, int j1) const { return fact_sum_[j1] > fact_sum_[j0]; }
   std::vector<double> facc_[D], fdudt_, fvsig_;

@@ -68,11 +68,8 @@ Tick step_ticks(const KDKBlock &b, double dt_allowed, Tick T) {
   return s;
 }
 
-int level_of(const KDKBlock &b, Tick s) {
-  int l = b.set.levels;
-  while (s > 1) s >>= 1, --l;
-  return l;
-}
+/// The level of a step of s ticks (rounded down to a power of two): levels - log2(s).
+int level_of(const KDKBlock &b, Tick s) { return b.set.levels - (63 - __builtin_clzll(static_cast<unsigned long long>(s))); }
 
 /// After an evaluation: each active particle's allowed step from its own bound and the limiter, and
 /// the inactive particles woken by a neighbour's shorter step (collective).

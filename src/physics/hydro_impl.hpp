@@ -23,6 +23,9 @@ template <PairConduction C> using ac_form = std::integral_constant<PairConductio
 namespace {
 constexpr double kListSkin = 1.05; // partner-list radius over the guessed support radius
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// Block time steps: the change of ln H of an inactive particle over an interval in which div v dt = x,
+// from d ln rho / dt = -div v with rho ~ H^-d, bounded by 0.2 as the right-hand side's prediction.
+template <int D> inline double predicted_log_H(double x) { return std::min(0.2, std::max(-0.2, x / D)); }
 template <int D> inline double ipow(double x) {
   if constexpr (D == 1) return x;
   else if constexpr (D == 2) return x * x;
@@ -306,6 +309,7 @@ void HydroFrame<D>::for_each_cell_run(Visit &&visit) const {
       for (int cx = 0; cx < ncell_[0]; ++cx) {
         const int ca = cx + ncell_[0] * (cy + ncell_[1] * cz);
         if (cell_start_[ca] == cell_start_[ca + 1]) continue;
+        if (!cell_near_active_.empty() && !cell_near_active_[ca]) continue; // (block steps: no pair here)
         const bool a_owned = cell_owned_[ca] > 0;
         const double Ha = cell_Hmax_[ca];
         own.clear(), ghost.clear();
@@ -348,11 +352,36 @@ void HydroFrame<D>::for_each_cell_run(Visit &&visit) const {
       }
 }
 
+/// Block time steps: marks the cells within the largest support of a cell with an active particle
+/// (the only cells whose particles can be in a pair with one); clears the marks otherwise.
+template <int D> void HydroFrame<D>::mark_cells_near_active() {
+  cell_near_active_.clear();
+  if (!active_mode()) return;
+  const int nc = ncell_[0] * ncell_[1] * ncell_[2];
+  std::vector<unsigned char> m(nc), out(nc);
+  double hmax = 0;
+  for (int c = 0; c < nc; ++c) m[c] = any_active(cell_start_[c], cell_start_[c + 1]), hmax = std::max(hmax, cell_Hmax_[c]);
+  int stride = 1;
+  for (int a = 0; a < D; ++a) { // dilation along each axis in turn
+    const int S = static_cast<int>(std::ceil(hmax / cell_edge_[a])), len = ncell_[a];
+    for (int c = 0; c < nc; ++c) {
+      const int pos = (c / stride) % len;
+      unsigned char v = 0;
+      for (int o = std::max(0, pos - S); o <= std::min(len - 1, pos + S) && !v; ++o) v = m[c + (o - pos) * stride];
+      out[c] = v;
+    }
+    m.swap(out);
+    stride *= len;
+  }
+  cell_near_active_.swap(m);
+}
+
 /// Builds, for every particle of the frame (owned ones against all, ghosts against owned ones), the
 /// list of partners of its half stencil within max(H_i, H_j) for the support radii whose squares
 /// are H2 (CSR in frame order: partners of i at list[start[i] .. start[i+1])).
 template <int D> template <class Unused> void HydroFrame<D>::build_neighbour_lists(const std::vector<double> &H2) {
   nbr_start_.assign(n_raw_ + 1, 0);
+  mark_cells_near_active();
   size_t used = 0;
   if (nbr_list_.size() < 64 * static_cast<size_t>(n_raw_) + 4096)
     nbr_list_.resize(64 * static_cast<size_t>(n_raw_) + 4096);
@@ -506,11 +535,14 @@ void DensityPass<D>::finish_density(int k, double H, bool capped) {
 }
 
 // An inactive particle of a block-time-step evaluation keeps its last evaluation's density-pass
-// results (its support radius came in with the state).
+// results, its density predicted over the time since then (as its support radius, in load_owned;
+// GADGET-2's prediction, Springel 2005, sec. 5).
 template <int D> void DensityPass<D>::stored_density(int k) {
   const HydroOutput &o = *f_.stored_;
-  const int i = f_.raw_of_[k];
-  f_.frho_[k] = o.rho[i], f_.fgradh_[k] = o.gradh[i], f_.fdiv_[k] = o.div_v[i], f_.fcurl_[k] = o.curl_v[i];
+  const int i = f_.owned_index(f_.raw_of_[k]);
+  const double lnH = f_.since_ ? predicted_log_H<D>(o.div_v[i] * f_.since_[i]) : 0.0;
+  f_.frho_[k] = o.rho[i] * std::exp(-D * lnH), f_.fgradh_[k] = o.gradh[i], f_.fdiv_[k] = o.div_v[i];
+  f_.fcurl_[k] = o.curl_v[i];
   f_.fngb_[k] = o.neighbours[i];
   if (cfg_.formulation == Formulation::DISPH) f_.fq_[k] = o.energy_density[i];
 }
@@ -1617,12 +1649,16 @@ template <int D> PetscErrorCode GradientPass<D>::finish_correction() {
 // the halo bound (collective).
 template <int D> PetscErrorCode HydroFrame<D>::load_owned(const HydroState &in) {
   PetscFunctionBeginUser;
-  n_own_ = in.n;
+  n_own_ = n_in_ = in.n;
+  own_idx_.clear();
   raw_x_.assign(in.x, in.x + static_cast<size_t>(D) * n_own_);
   raw_v_.assign(in.v, in.v + static_cast<size_t>(D) * n_own_);
   raw_m_.assign(in.m, in.m + n_own_);
   raw_u_.assign(in.u, in.u + n_own_);
   raw_H_.assign(in.H, in.H + n_own_);
+  if (in.active && in.since) // an inactive particle's support radius, predicted from its div v
+    for (int i = 0; i < n_own_; ++i)
+      if (!in.active[i]) raw_H_[i] *= std::exp(predicted_log_H<D>(stored_->div_v[i] * in.since[i]));
   // Per-particle extras travelling with the ghosts: alpha, [alpha_D], [previous acceleration].
   n_extra_ = 1, extra_alphaD_ = -1, extra_accel_ = -1, extra_pv_ = -1, extra_active_ = -1;
   if (in.alpha_diff) extra_alphaD_ = n_extra_++;
@@ -1657,6 +1693,108 @@ template <int D> PetscErrorCode HydroFrame<D>::load_owned(const HydroState &in) 
     PetscCallMPI(MPI_Allreduce(&local_hmax, &r_cut_, 1, MPI_DOUBLE, MPI_MAX, dom_.comm));
     r_cut_ *= 1.1;
   }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// Block time steps: of the owned particles, keeps those that can be in a pair with an active particle
+/// of any rank when no active support exceeds R: a pair is closer than max(H_i, H_j), so those in the
+/// cells of a grid over the box within R of a cell holding an active particle (periodic axes wrap; a
+/// mirror image is never closer to a particle than its source is), and those with H > R. The rest stay
+/// out of the frame.
+template <int D> PetscErrorCode HydroFrame<D>::select_near_active(double R) {
+  PetscFunctionBeginUser;
+  const double cap = D == 3 ? 131072.0 : 65536.0; // cells
+  int n[3] = {1, 1, 1};
+  double want = 1, cell[3] = {1, 1, 1};
+  for (int a = 0; a < D; ++a) want *= std::max(1.0, std::floor(box_.length[a] / (0.25 * R)));
+  const double scale = want > cap ? std::pow(cap / want, 1.0 / D) : 1.0; // (cells of R/4 at most cap)
+  for (int a = 0; a < D; ++a) {
+    n[a] = std::max(1, static_cast<int>(std::floor(std::max(1.0, std::floor(box_.length[a] / (0.25 * R))) * scale)));
+    cell[a] = box_.length[a] / n[a];
+  }
+  const int total = n[0] * n[1] * n[2];
+  auto cell_index = [&](const double *x) {
+    int c = 0, mult = 1;
+    for (int a = 0; a < D; ++a) {
+      const int k = static_cast<int>(std::floor((x[a] - box_.lo[a]) / cell[a]));
+      c += mult * std::min(std::max(k, 0), n[a] - 1), mult *= n[a];
+    }
+    return c;
+  };
+  std::vector<unsigned char> m(total, 0), out(total);
+  for (int i = 0; i < n_own_; ++i)
+    if (raw_extra_[static_cast<size_t>(n_extra_) * i + extra_active_] != 0.0) m[cell_index(&raw_x_[static_cast<size_t>(D) * i])] = 1;
+  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, m.data(), total, MPI_UNSIGNED_CHAR, MPI_MAX, dom_.comm));
+  int stride = 1;
+  for (int a = 0; a < D; ++a) { // dilation by the halo depth along each axis
+    const int S = static_cast<int>(std::ceil(R / cell[a])), len = n[a];
+    const bool wrap_a = box_.periodic(a);
+    for (int c = 0; c < total; ++c) {
+      const int pos = (c / stride) % len;
+      unsigned char v = 0;
+      for (int o = -S; o <= S && !v; ++o) {
+        int q = pos + o;
+        if (wrap_a) q = ((q % len) + len) % len;
+        else if (q < 0 || q >= len) continue;
+        v = m[c + (q - pos) * stride];
+      }
+      out[c] = v;
+    }
+    m.swap(out);
+    stride *= len;
+  }
+  int kept = 0;
+  const int ne = n_extra_;
+  for (int i = 0; i < n_own_; ++i) {
+    if (!m[cell_index(&raw_x_[static_cast<size_t>(D) * i])] && !(raw_H_[i] > R)) continue;
+    if (kept != i) {
+      for (int a = 0; a < D; ++a) raw_x_[D * kept + a] = raw_x_[D * i + a], raw_v_[D * kept + a] = raw_v_[D * i + a];
+      raw_m_[kept] = raw_m_[i], raw_u_[kept] = raw_u_[i], raw_H_[kept] = raw_H_[i];
+      std::copy_n(&raw_extra_[static_cast<size_t>(ne) * i], ne, &raw_extra_[static_cast<size_t>(ne) * kept]);
+    }
+    own_idx_.push_back(i);
+    ++kept;
+  }
+  n_own_ = kept;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// The derived fields of frame particle k into the owned index i of out (and its support radius into H).
+template <int D> void HydroFrame<D>::write_owned(int k, int i, const HydroOutput &out, double *H) const {
+  H[i] = fH_[k];
+  if (out.rho) out.rho[i] = frho_[k];
+  if (out.P) out.P[i] = fP_[k];
+  if (out.c) out.c[i] = fc_[k];
+  if (out.gradh) out.gradh[i] = fgradh_[k];
+  if (out.div_v) out.div_v[i] = fdiv_[k];
+  if (out.curl_v) out.curl_v[i] = fcurl_[k];
+  if (out.v_signal) out.v_signal[i] = fvsig_[k];
+  if (out.balsara) out.balsara[i] = fbalsara_[k];
+  if (out.neighbours) out.neighbours[i] = fngb_[k];
+  if (out.energy_density && cfg_.formulation == Formulation::DISPH) out.energy_density[i] = fq_[k];
+}
+
+/// Block time steps: the selection radius of the frame, 1.25 times the largest support radius of an
+/// active particle (guessed; the density pass may move it), at most the halo depth (collective).
+template <int D> PetscErrorCode HydroFrame<D>::active_radius(const HydroState &in, double *R) {
+  PetscFunctionBeginUser;
+  double h = 0;
+  for (int i = 0; i < in.n; ++i)
+    if (in.active[i]) h = std::max(h, in.H[i]);
+  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &h, 1, MPI_DOUBLE, MPI_MAX, dom_.comm));
+  *R = std::min(1.25 * h, halo_depth());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// Whether an active particle's converged support radius exceeds R: the frame selected for R may
+/// then lack some of its partners (collective).
+template <int D> PetscErrorCode HydroFrame<D>::active_outgrew(double R, bool *outgrew) {
+  PetscFunctionBeginUser;
+  int out = 0;
+  for (int c = 0; c < static_cast<int>(cell_owned_.size()); ++c)
+    for (int k = cell_start_[c]; k < cell_start_[c] + cell_owned_[c]; ++k) out |= fact_[k] && fH_[k] > R;
+  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &out, 1, MPI_INT, MPI_MAX, dom_.comm));
+  *outgrew = out;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -1727,38 +1865,41 @@ template <int D> void Hydro<D>::kernel_sums(std::vector<double> &out, bool field
         }
       }
   });
-  out.resize(static_cast<size_t>(S) * f_.n_own_);
-  for (int i = 0; i < f_.n_own_; ++i)
-    std::copy_n(&acc[static_cast<size_t>(S) * f_.frame_of_[i]], S, &out[static_cast<size_t>(S) * i]);
+  out.assign(static_cast<size_t>(S) * f_.n_in_, 0.0);
+  for (int q = 0; q < f_.n_own_; ++q)
+    std::copy_n(&acc[static_cast<size_t>(S) * f_.frame_of_[q]], S, &out[static_cast<size_t>(S) * f_.owned_index(q)]);
 }
 
 template <int D> PetscErrorCode Hydro<D>::neighbour_min(const double *value, double *out) {
   PetscFunctionBeginUser;
   std::vector<double> v(f_.n_raw_, kInf), m(f_.n_raw_, kInf);
-  for (int i = 0; i < f_.n_own_; ++i) v[f_.frame_of_[i]] = value[i];
+  for (int q = 0; q < f_.n_own_; ++q) v[f_.frame_of_[q]] = value[f_.owned_index(q)];
   PetscCall(f_.send_to_ghosts(&v, 1, [](int, int) { return 1.0; }));
   for (int i = 0; i < f_.n_raw_; ++i) // each listed pair once: both particles
     for (int l = f_.nbr_start_[i]; l < f_.nbr_start_[i + 1]; ++l) {
       const int j = f_.nbr_list_[l];
       m[i] = std::min(m[i], v[j]), m[j] = std::min(m[j], v[i]);
     }
-  for (int i = 0; i < f_.n_own_; ++i) out[i] = m[f_.frame_of_[i]];
+  std::fill(out, out + f_.n_in_, kInf); // (outside the frame: no active partner)
+  for (int q = 0; q < f_.n_own_; ++q) out[f_.owned_index(q)] = m[f_.frame_of_[q]];
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 template <int D> void Hydro<D>::e0_errors(std::vector<double> &e0) const {
   std::vector<double> g;
   kernel_sums(g, false);
-  e0.resize(f_.n_own_);
-  for (int i = 0; i < f_.n_own_; ++i) {
+  e0.assign(f_.n_in_, 0.0);
+  for (int q = 0; q < f_.n_own_; ++q) {
+    const int i = f_.owned_index(q);
     double s = 0;
     for (int a = 0; a < D; ++a) s += g[D * i + a] * g[D * i + a];
-    e0[i] = f_.fH_[f_.frame_of_[i]] * std::sqrt(s);
+    e0[i] = f_.fH_[f_.frame_of_[q]] * std::sqrt(s);
   }
 }
 
 template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOutput &out) {
   PetscFunctionBeginUser;
+  if (in.active) f_.stored_ = &out, f_.since_ = in.since; // block time steps: the inactive particles' fields
   PetscCall(f_.load_owned(in));
   const bool vnr = cfg_.av_type == AVType::VNR;
   f_.need_gradients_ =
@@ -1770,12 +1911,12 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
                    cfg_.regularise != Regularise::ZeroMean && out.rho && out.gradh && out.div_v && out.curl_v &&
                    out.neighbours && (cfg_.formulation != Formulation::DISPH || out.energy_density),
                f_.dom_.comm, PETSC_ERR_SUP, "an active-subset evaluation without the gradient pass and stored fields");
-    f_.stored_ = &out;
   }
   f_.stats_.halo_retries = 0;
   f_.stats_.density_candidates = 0;
   const double width = f_.dom_.min_width();
-  for (;;) {
+  double r_sel = 0; // block time steps: the frame's selection radius
+  for (bool first = true;; first = false) {
     // Ghost depth must fit the narrowest decomposed subdomain (or the box, for a single periodic rank).
     const double limit = width;
     PetscCheck(
@@ -1784,6 +1925,11 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
         "deep, more than the narrowest subdomain (%.4g) can hold: use fewer ranks, a smaller -halo_skin "
         "or bound the support with -sph_h_max",
         f_.r_cut_ / 1.1, cfg_.halo_skin, f_.halo_depth(), limit);
+    if (in.active) { // block time steps: the frame holds what can pair with an active particle
+      if (!first) PetscCall(f_.load_owned(in));
+      if (first) PetscCall(f_.active_radius(in, &r_sel));
+      PetscCall(f_.select_near_active(std::min(r_sel, f_.halo_depth())));
+    }
     f_.n_raw_ = f_.n_own_;
     f_.raw_x_.resize(static_cast<size_t>(D) * f_.n_own_), f_.raw_v_.resize(static_cast<size_t>(D) * f_.n_own_);
     f_.raw_m_.resize(f_.n_own_), f_.raw_u_.resize(f_.n_own_), f_.raw_H_.resize(f_.n_own_);
@@ -1795,6 +1941,14 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
       return density_.template density_pass<K>(&need);
     }));
     PetscCallMPI(MPI_Allreduce(&need, &gneed, 1, MPI_DOUBLE, MPI_MAX, f_.dom_.comm));
+    if (gneed <= 0 && in.active && r_sel < f_.halo_depth()) { // again with every possible partner
+      bool outgrew;
+      PetscCall(f_.active_outgrew(r_sel, &outgrew));
+      if (outgrew) {
+        r_sel = f_.halo_depth();
+        continue;
+      }
+    }
     if (gneed <= 0) break;
     const double grown = std::min(std::max(gneed, 1.3 * f_.r_cut_), limit / (1.0 + f_.skin_fraction()));
     // At the bound the loop cannot make progress: say why instead of retrying to the count.
@@ -1849,24 +2003,15 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
   // C_u per step, essential for DISPH) and force C_a sqrt(h / |a|).
   double dt_local = kInf, dt_u = kInf, dt_a = kInf, ngb[3] = {0, kInf, 0}, hmax = 0;
   for (int &w : f_.stats_.dt_argmin) w = -1;
-  for (int i = 0; i < f_.n_own_; ++i) {
-    const int k = f_.frame_of_[i];
+  for (int q = 0; q < f_.n_own_; ++q) {
+    const int k = f_.frame_of_[q], i = f_.owned_index(q);
     for (int a = 0; a < D; ++a) out.accel[D * i + a] = f_.facc_[a][k];
     if (cfg_.isothermal) f_.fdudt_[k] = 0.0;
     out.dudt[i] = f_.fdudt_[k];
-    in.H[i] = f_.fH_[k];
-    if (out.rho) out.rho[i] = f_.frho_[k];
-    if (out.P) out.P[i] = f_.fP_[k];
-    if (out.c) out.c[i] = f_.fc_[k];
-    if (out.gradh) out.gradh[i] = f_.fgradh_[k];
-    if (out.div_v) out.div_v[i] = f_.fdiv_[k];
-    if (out.curl_v) out.curl_v[i] = f_.fcurl_[k];
-    if (out.v_signal) out.v_signal[i] = f_.fvsig_[k];
-    if (out.balsara) out.balsara[i] = f_.fbalsara_[k];
-    if (out.neighbours) out.neighbours[i] = f_.fngb_[k];
-    if (out.energy_density && disph) out.energy_density[i] = f_.fq_[k];
+    // An inactive particle (block time steps) keeps its last evaluation's fields and bounds.
+    const bool bounds = !in.active || in.active[i];
+    if (bounds) f_.write_owned(k, i, out, in.H);
     double own = kInf; // this particle's bound: the smallest of its criteria
-    const bool bounds = !in.active || in.active[i]; // an inactive particle's are from its last evaluation
     if (bounds && f_.fvsig_[k] > 0) {
       const double d = 2.0 * cfg_.cfl * f_.fH_[k] / f_.fvsig_[k];
       own = std::min(own, d);
@@ -1892,6 +2037,9 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
     ngb[2] = std::max(ngb[2], f_.fngb_[k]);
     hmax = std::max(hmax, f_.fH_[k]);
   }
+  if (in.active) // (the particles left out of the frame too)
+    for (int i = 0; i < in.n; ++i) hmax = std::max(hmax, in.H[i]);
+  f_.stored_ = nullptr, f_.since_ = nullptr;
   double red_min[5] = {dt_local, ngb[1], -ngb[2], dt_u, dt_a}, gmin[5];
   double red_sum[2] = {ngb[0], static_cast<double>(f_.n_own_)}, gsum[2];
   PetscCallMPI(MPI_Allreduce(red_min, gmin, 5, MPI_DOUBLE, MPI_MIN, f_.dom_.comm));

@@ -165,7 +165,7 @@ template <int D> PetscErrorCode RhsDriver<D>::evaluate(Vec U, Vec F, double t, i
   in.u = u + 2 * D * r_.n;
   in.m = m;
   in.H = H;
-  in.active = act_.active;
+  in.active = act_.active, in.since = act_.since;
   HydroOutput out;
   out.dt_particle = act_.dt_own;
   out.accel = f + D * r_.n;
