@@ -127,6 +127,7 @@ private:
   std::vector<double> ii_rt_, ii_g_;    // rho~ and w / rho~^2 per frame particle (ghosts exchanged)
   std::vector<double> ii_gid_;          // global state index per frame particle
   std::vector<double> ii_w_, ii_fa_, ii_fb_, ii_tmp_, ii_s_;
+  std::vector<double> nmin_v_, nmin_m_; // neighbour_min's scratch
   bool ii_owned(int k) const { return f_.raw_of_[k] < f_.n_own_; }
   const Config &cfg_;
   HydroFrame<D> f_;

@@ -112,12 +112,15 @@ public:
   std::vector<unsigned char> cell_near_active_; // cells a pair with an active particle can touch
   void mark_cells_near_active();
   /// Keeps only the owned particles that can be in a pair with an active one (collective).
-  PetscErrorCode select_near_active(double R);
+  PetscErrorCode select_near_active(const HydroState &in, double R);
   PetscErrorCode active_radius(const HydroState &in, double *R);
   PetscErrorCode active_outgrew(double R, bool *outgrew);
-  std::vector<int> own_idx_; // the state's index of each owned frame particle (empty: the same)
+  std::vector<int> own_idx_; // the state's index of each owned frame particle (when selected_)
+  std::vector<int> select_cell_;
+  std::vector<unsigned char> select_mark_, select_out_;
+  bool selected_ = false;
   int n_in_ = 0;             // owned particles handed in
-  int owned_index(int q) const { return own_idx_.empty() ? q : own_idx_[q]; }
+  int owned_index(int q) const { return selected_ ? own_idx_[q] : q; }
   bool active_mode() const { return extra_active_ >= 0; }
   bool any_active(int j0, int j1) const { return fact_sum_[j1] > fact_sum_[j0]; }
   std::vector<double> facc_[D], fdudt_, fvsig_;

@@ -65,6 +65,10 @@ PetscErrorCode TSKDKBlockSetup(TS ts, const KDKBlockSettings &s);
 /// The step the method takes next from its current time, its cycle planned to end at target (an
 /// output, diagnostics or end time): *dt, and whether the step ends the cycle there (collective).
 PetscErrorCode TSKDKBlockNextStep(TS ts, PetscReal target, PetscReal *dt, PetscBool *lands);
+/// The state predicted to a time t within the next step (t at least the current time): positions
+/// drifted, every particle's velocity and other kicked entries extrapolated along its step, so that a
+/// time series row between synchronisation points needs no evaluation.
+PetscErrorCode TSKDKBlockPredict(TS ts, PetscReal t, Vec P);
 /// Whether every particle is at the end of its step (between cycles).
 PetscErrorCode TSKDKBlockSynchronised(TS ts, PetscBool *sync);
 /// Each particle's allowed step for the next cycle (carried through reorganisations and restarts,

@@ -70,6 +70,11 @@ public:
   /// Whether every particle is at the end of its step: only then may the loop reorganise the
   /// particles, take the totals or write a restartable checkpoint (block time steps).
   virtual bool synchronised() const { return true; }
+  /// A method that owns its steps: the state predicted to t within the step it takes next.
+  virtual PetscErrorCode predict(double t, Vec P) {
+    (void)t, (void)P;
+    return PETSC_ERR_SUP;
+  }
 };
 
 /// A PETSc TS. The TS is recreated whenever the particles are reorganised (adopt); the counters of
@@ -92,6 +97,7 @@ public:
   TS ts() const override { return ts_; }
   PetscErrorCode own_step(double target, bool *owns, double *dt, bool *lands) override;
   bool synchronised() const override;
+  PetscErrorCode predict(double t, Vec P) override;
 
 private:
   bool block() const;

@@ -26,6 +26,7 @@ struct KDKBlock : kdk_detail::KDK {
   std::vector<double> dt_lim;   // each particle's allowed step (own bounds and limiter)
   std::vector<double> before;   // the length of each particle's previous step
   std::vector<char> active;
+  std::vector<PetscInt> active_list, open_list, woken_list; // the particles active, opening, woken
   std::vector<double> since, dt_own, value, nmin, coef;
   long long too_short = 0;      // particles whose allowed step is shorter than a tick (local)
   Tick cycle_ticks() const { return Tick(1) << set.levels; }
@@ -43,8 +44,17 @@ template <class Fn> void each_kicked(const KDKBlock &b, PetscInt N, Fn &&fn) {
     for (PetscInt i = 0; i < n; ++i) fn(e0 + i, i);
 }
 
-/// u += coef[particle] * f over the kicked entries of the particles with mask[i] (all: nullptr).
-PetscErrorCode kick(KDKBlock &b, Vec U, Vec F, const char *mask) {
+/// Applies fn(entry, particle) to the kicked entries of the particles in list.
+template <class Fn> void each_kicked_of(const KDKBlock &b, PetscInt N, const std::vector<PetscInt> &list, Fn &&fn) {
+  const PetscInt n = b.set.n, d = b.set.dim, nx = d * n;
+  for (PetscInt i : list)
+    for (PetscInt a = 0; a < d; ++a) fn(nx + d * i + a, i);
+  for (PetscInt e0 = 2 * nx; e0 + n <= N; e0 += n)
+    for (PetscInt i : list) fn(e0 + i, i);
+}
+
+/// u += coef[particle] * f over the kicked entries of the particles in list.
+PetscErrorCode kick(KDKBlock &b, Vec U, Vec F, const std::vector<PetscInt> &list) {
   PetscFunctionBeginUser;
   PetscInt N;
   PetscScalar *u;
@@ -52,9 +62,7 @@ PetscErrorCode kick(KDKBlock &b, Vec U, Vec F, const char *mask) {
   PetscCall(VecGetLocalSize(U, &N));
   PetscCall(VecGetArray(U, &u));
   PetscCall(VecGetArrayRead(F, &f));
-  each_kicked(b, N, [&](PetscInt e, PetscInt i) {
-    if (!mask || mask[i]) u[e] += b.coef[i] * f[e];
-  });
+  each_kicked_of(b, N, list, [&](PetscInt e, PetscInt i) { u[e] += b.coef[i] * f[e]; });
   PetscCall(VecRestoreArrayRead(F, &f));
   PetscCall(VecRestoreArray(U, &u));
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -97,15 +105,12 @@ PetscErrorCode limit_steps(KDKBlock &b, Vec U, bool all_active, Tick now) {
     const Tick end = (now / s + 1) * s;
     if (end >= b.T1[i]) continue;
     b.coef[i] = 0.5 * static_cast<double>(end - b.T1[i]) * b.tick; // the opening kick, shortened
-    b.active[i] = 2;                                               // (marks the kick below)
+    b.woken_list.push_back(i);
     b.T1[i] = end;
     ++b.set.stats->wakeups;
   }
-  if (!all_active && L >= 0) {
-    std::vector<char> woken(n);
-    for (PetscInt i = 0; i < n; ++i) woken[i] = b.active[i] == 2, b.active[i] = b.active[i] == 2 ? 0 : b.active[i];
-    PetscCall(kick(b, U, b.F, woken.data()));
-  }
+  PetscCall(kick(b, U, b.F, b.woken_list));
+  b.woken_list.clear();
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -135,10 +140,11 @@ PetscErrorCode plan_cycle(TS ts, KDKBlock &b, PetscReal target) {
   b.t_cycle = ts->ptime, b.tick = std::ldexp(len, -b.set.levels), b.T = 0;
   const PetscInt n = b.set.n;
   b.opening.assign(n, 1), b.coef.resize(n);
+  b.open_list.resize(n);
   for (PetscInt i = 0; i < n; ++i) {
     Tick s = step_ticks(b, b.dt_lim[i], 0);
     if (s == 0) s = 1, ++b.too_short; // (refused by TSKDKBlockNextStep)
-    b.T0[i] = 0, b.T1[i] = s;
+    b.T0[i] = 0, b.T1[i] = s, b.open_list[i] = i;
     ++b.set.stats->steps_per_level[level_of(b, s)];
   }
   b.in_cycle = true;
@@ -208,12 +214,9 @@ PetscErrorCode take_active(KDKBlock &b) {
   PetscCall(VecGetArrayRead(b.Fs, &fs));
   PetscCall(VecGetArray(b.F, &f));
   const PetscInt d = b.set.dim;
-  for (PetscInt i = 0; i < b.set.n; ++i)
-    if (b.active[i])
-      for (PetscInt a = 0; a < d; ++a) f[d * i + a] = fs[d * i + a];
-  each_kicked(b, N, [&](PetscInt e, PetscInt i) {
-    if (b.active[i]) f[e] = fs[e];
-  });
+  for (PetscInt i : b.active_list)
+    for (PetscInt a = 0; a < d; ++a) f[d * i + a] = fs[d * i + a];
+  each_kicked_of(b, N, b.active_list, [&](PetscInt e, PetscInt) { f[e] = fs[e]; });
   PetscCall(VecRestoreArray(b.F, &f));
   PetscCall(VecRestoreArrayRead(b.Fs, &fs));
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -222,8 +225,7 @@ PetscErrorCode take_active(KDKBlock &b) {
 /// Each active particle opens its next step at T_next (none at the end of the cycle).
 void open_steps(KDKBlock &b) {
   const bool end = b.T_next == b.cycle_ticks();
-  for (PetscInt i = 0; i < b.set.n; ++i) {
-    if (!b.active[i]) continue;
+  for (PetscInt i : b.active_list) {
     b.before[i] = static_cast<double>(b.T1[i] - b.T0[i]) * b.tick;
     b.T0[i] = b.T_next;
     if (end) {
@@ -233,6 +235,7 @@ void open_steps(KDKBlock &b) {
     Tick s = step_ticks(b, b.dt_lim[i], b.T_next);
     if (s == 0) s = 1, ++b.too_short; // (refused by TSKDKBlockNextStep)
     b.T1[i] = b.T_next + s, b.opening[i] = 1;
+    b.open_list.push_back(i);
     ++b.set.stats->steps_per_level[level_of(b, s)];
   }
 }
@@ -266,9 +269,9 @@ PetscErrorCode TSStep_KDKBlock(TS ts) {
              "kdk_block: TSKDKBlockNextStep() plans each step");
   PetscCall(TSPreStage(ts, ts->ptime));
   const PetscInt n = b.set.n, nx = b.set.dim * n;
-  for (PetscInt i = 0; i < n; ++i) b.coef[i] = b.opening[i] ? 0.5 * (static_cast<double>(b.T1[i] - b.T0[i]) * b.tick) : 0.0;
-  PetscCall(kick(b, U, b.F, b.opening.data()));
-  std::fill(b.opening.begin(), b.opening.end(), 0);
+  for (PetscInt i : b.open_list) b.coef[i] = 0.5 * (static_cast<double>(b.T1[i] - b.T0[i]) * b.tick), b.opening[i] = 0;
+  PetscCall(kick(b, U, b.F, b.open_list));
+  b.open_list.clear();
   const double dt = static_cast<double>(b.T_next - b.T) * b.tick;
   {
     PetscScalar *u;
@@ -276,20 +279,21 @@ PetscErrorCode TSStep_KDKBlock(TS ts) {
     for (PetscInt e = 0; e < nx; ++e) u[e] += dt * u[nx + e];
     PetscCall(VecRestoreArray(U, &u));
   }
-  long long n_active = 0;
+  b.active_list.clear();
   for (PetscInt i = 0; i < n; ++i) {
     b.active[i] = b.T1[i] == b.T_next;
     b.since[i] = static_cast<double>(b.T_next - b.T0[i]) * b.tick;
-    n_active += b.active[i];
+    if (b.active[i]) b.active_list.push_back(i);
   }
+  const long long n_active = static_cast<long long>(b.active_list.size());
   PetscCall(predict(b, U));
   const bool end = b.T_next == b.cycle_ticks();
   const double t_new = end ? b.t_cycle + std::ldexp(b.tick, b.set.levels) : b.t_cycle + static_cast<double>(b.T_next) * b.tick;
   PetscCall(b.set.hooks.rhs(b.set.hooks.ctx, t_new, b.W, b.Fs, b.active.data(), b.since.data(), b.before.data(),
                             b.dt_own.data()));
   PetscCall(take_active(b));
-  for (PetscInt i = 0; i < n; ++i) b.coef[i] = 0.5 * (static_cast<double>(b.T1[i] - b.T0[i]) * b.tick);
-  PetscCall(kick(b, U, b.F, b.active.data()));
+  for (PetscInt i : b.active_list) b.coef[i] = 0.5 * (static_cast<double>(b.T1[i] - b.T0[i]) * b.tick);
+  PetscCall(kick(b, U, b.F, b.active_list));
   PetscCall(limit_steps(b, U, false, b.T_next));
   open_steps(b);
   b.T = b.T_next;
@@ -350,6 +354,7 @@ PetscErrorCode TSKDKBlockSetup(TS ts, const KDKBlockSettings &s) {
   b->T0.assign(n, 0), b->T1.assign(n, 0), b->opening.assign(n, 0), b->before.assign(n, 0.0);
   b->active.assign(n, 0), b->since.assign(n, 0.0), b->dt_own.assign(n, 0.0), b->value.assign(n, 0.0);
   b->nmin.assign(n, 0.0), b->coef.assign(n, 0.0);
+  b->active_list.clear(), b->open_list.clear(), b->woken_list.clear();
   if (s.stats->steps_per_level.size() < static_cast<size_t>(s.levels) + 1)
     s.stats->steps_per_level.resize(static_cast<size_t>(s.levels) + 1, 0);
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -378,6 +383,35 @@ PetscErrorCode TSKDKBlockNextStep(TS ts, PetscReal target, PetscReal *dt, PetscB
   *lands = next[0] == b->cycle_ticks() ? PETSC_TRUE : PETSC_FALSE;
   *dt = *lands ? b->t_cycle + std::ldexp(b->tick, b->set.levels) - ts->ptime
                : static_cast<double>(next[0] - b->T) * b->tick;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode TSKDKBlockPredict(TS ts, PetscReal t, Vec P) {
+  PetscFunctionBeginUser;
+  KDKBlock *b;
+  PetscCall(get_block(ts, &b));
+  PetscInt N;
+  const PetscScalar *u, *f;
+  PetscScalar *p;
+  PetscCall(VecGetLocalSize(ts->vec_sol, &N));
+  PetscCall(VecGetArrayRead(ts->vec_sol, &u));
+  PetscCall(VecGetArrayRead(b->F, &f));
+  PetscCall(VecGetArray(P, &p));
+  const double now = ts->ptime, tau = t - now;
+  const PetscInt n = b->set.n, d = b->set.dim, nx = d * n;
+  // A particle whose step opens now holds its velocity at now (the opening half kick is due); the
+  // others hold the velocity of their step's middle and drift with it.
+  auto half = [&](PetscInt i) { return b->in_cycle && b->opening[i] ? 0.5 * static_cast<double>(b->T1[i] - b->T0[i]) * b->tick : 0.0; };
+  for (PetscInt i = 0; i < n; ++i)
+    for (PetscInt a = 0; a < d; ++a) p[d * i + a] = u[d * i + a] + tau * (u[nx + d * i + a] + half(i) * f[nx + d * i + a]);
+  each_kicked(*b, N, [&](PetscInt e, PetscInt i) {
+    const bool opens = !b->in_cycle || b->opening[i];
+    const double since_mid = opens ? tau : t - (b->t_cycle + 0.5 * static_cast<double>(b->T0[i] + b->T1[i]) * b->tick);
+    p[e] = u[e] + since_mid * f[e];
+  });
+  PetscCall(VecRestoreArray(P, &p));
+  PetscCall(VecRestoreArrayRead(b->F, &f));
+  PetscCall(VecRestoreArrayRead(ts->vec_sol, &u));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -102,6 +102,12 @@ bool TsStepper::synchronised() const {
   return sync;
 }
 
+PetscErrorCode TsStepper::predict(double t, Vec P) {
+  PetscFunctionBeginUser;
+  PetscCall(TSKDKBlockPredict(ts_, t, P));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 PetscErrorCode TsStepper::monitor() {
   PetscFunctionBeginUser;
   PetscInt steps;

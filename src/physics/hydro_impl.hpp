@@ -1649,25 +1649,25 @@ template <int D> PetscErrorCode GradientPass<D>::finish_correction() {
 // the halo bound (collective).
 template <int D> PetscErrorCode HydroFrame<D>::load_owned(const HydroState &in) {
   PetscFunctionBeginUser;
-  n_own_ = n_in_ = in.n;
-  own_idx_.clear();
-  raw_x_.assign(in.x, in.x + static_cast<size_t>(D) * n_own_);
-  raw_v_.assign(in.v, in.v + static_cast<size_t>(D) * n_own_);
-  raw_m_.assign(in.m, in.m + n_own_);
-  raw_u_.assign(in.u, in.u + n_own_);
-  raw_H_.assign(in.H, in.H + n_own_);
-  if (in.active && in.since) // an inactive particle's support radius, predicted from its div v
-    for (int i = 0; i < n_own_; ++i)
-      if (!in.active[i]) raw_H_[i] *= std::exp(predicted_log_H<D>(stored_->div_v[i] * in.since[i]));
-  // Per-particle extras travelling with the ghosts: alpha, [alpha_D], [previous acceleration].
+  n_in_ = in.n;
+  if (!in.active) selected_ = false, own_idx_.clear();
+  n_own_ = selected_ ? static_cast<int>(own_idx_.size()) : in.n;
+  raw_x_.resize(static_cast<size_t>(D) * n_own_), raw_v_.resize(static_cast<size_t>(D) * n_own_);
+  raw_m_.resize(n_own_), raw_u_.resize(n_own_), raw_H_.resize(n_own_);
+  // Per-particle extras travelling with the ghosts: alpha, [alpha_D], [previous acceleration], [active].
   n_extra_ = 1, extra_alphaD_ = -1, extra_accel_ = -1, extra_pv_ = -1, extra_active_ = -1;
   if (in.alpha_diff) extra_alphaD_ = n_extra_++;
   if (in.accel_prev) extra_accel_ = n_extra_, n_extra_ += D;
   if (in.particle_v) extra_pv_ = n_extra_, n_extra_ += D;
   if (in.active) extra_active_ = n_extra_++;
   raw_extra_.resize(static_cast<size_t>(n_extra_) * n_own_);
-  for (int i = 0; i < n_own_; ++i) {
-    double *ex = &raw_extra_[static_cast<size_t>(n_extra_) * i];
+  for (int q = 0; q < n_own_; ++q) {
+    const int i = owned_index(q);
+    for (int a = 0; a < D; ++a) raw_x_[D * q + a] = in.x[D * i + a], raw_v_[D * q + a] = in.v[D * i + a];
+    raw_m_[q] = in.m[i], raw_u_[q] = in.u[i], raw_H_[q] = in.H[i];
+    if (in.active && in.since && !in.active[i]) // an inactive particle's support radius, predicted
+      raw_H_[q] *= std::exp(predicted_log_H<D>(stored_->div_v[i] * in.since[i]));
+    double *ex = &raw_extra_[static_cast<size_t>(n_extra_) * q];
     ex[0] = in.alpha ? in.alpha[i] : cfg_.av_alpha;
     if (extra_alphaD_ >= 0) ex[extra_alphaD_] = in.alpha_diff[i];
     if (extra_accel_ >= 0)
@@ -1675,11 +1675,8 @@ template <int D> PetscErrorCode HydroFrame<D>::load_owned(const HydroState &in) 
     if (extra_pv_ >= 0)
       for (int a = 0; a < D; ++a) ex[extra_pv_ + a] = in.particle_v[D * i + a];
     if (extra_active_ >= 0) ex[extra_active_] = in.active[i] ? 1.0 : 0.0;
+    wrap(&raw_x_[static_cast<size_t>(D) * q]);
   }
-  for (int i = 0; i < n_own_; ++i) wrap(&raw_x_[static_cast<size_t>(D) * i]);
-
-  double local_hmax = 0;
-  for (int i = 0; i < n_own_; ++i) local_hmax = std::max(local_hmax, raw_H_[i]);
   if (dom_.size > 1) {
     double over = 0;
     for (int i = 0; i < n_own_; ++i)
@@ -1690,72 +1687,84 @@ template <int D> PetscErrorCode HydroFrame<D>::load_owned(const HydroState &in) 
     PetscCallMPI(MPI_Allreduce(&over, &overhang_, 1, MPI_DOUBLE, MPI_MAX, dom_.comm));
   }
   if (r_cut_ <= 0) {
+    double local_hmax = 0;
+    for (int i = 0; i < n_own_; ++i) local_hmax = std::max(local_hmax, raw_H_[i]);
     PetscCallMPI(MPI_Allreduce(&local_hmax, &r_cut_, 1, MPI_DOUBLE, MPI_MAX, dom_.comm));
     r_cut_ *= 1.1;
   }
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-/// Block time steps: of the owned particles, keeps those that can be in a pair with an active particle
-/// of any rank when no active support exceeds R: a pair is closer than max(H_i, H_j), so those in the
-/// cells of a grid over the box within R of a cell holding an active particle (periodic axes wrap; a
-/// mirror image is never closer to a particle than its source is), and those with H > R. The rest stay
-/// out of the frame.
-template <int D> PetscErrorCode HydroFrame<D>::select_near_active(double R) {
+namespace {
+/// One line of a dilation: out[p] = 1 where some in[q] != 0 with |p - q| <= S (periodic: modulo len),
+/// for the len entries at base + p * stride; a running count over the window.
+inline void dilate_line(const unsigned char *in, unsigned char *out, int base, int stride, int len, int S, bool wrap) {
+  if (wrap && 2 * S + 1 >= len) {
+    unsigned char any = 0;
+    for (int p = 0; p < len; ++p) any |= in[base + p * stride];
+    for (int p = 0; p < len; ++p) out[base + p * stride] = any;
+    return;
+  }
+  auto at = [&](int q) -> int {
+    if (wrap) q = (q % len + len) % len;
+    else if (q < 0 || q >= len) return 0;
+    return in[base + q * stride] != 0;
+  };
+  int count = 0;
+  for (int q = -S; q <= S; ++q) count += at(q);
+  for (int p = 0; p < len; ++p) {
+    out[base + p * stride] = count > 0;
+    count += at(p + S + 1) - at(p - S);
+  }
+}
+} // namespace
+
+/// Block time steps: the owned particles that can be in a pair with an active particle of any rank
+/// when no active support exceeds R (own_idx_; load_owned then takes only those): a pair is closer than
+/// max(H_i, H_j), so those in the cells of a grid over the box within R of a cell holding an active
+/// particle (periodic axes wrap; a mirror image is never closer to a particle than its source is), and
+/// those whose support may exceed R. Collective.
+template <int D> PetscErrorCode HydroFrame<D>::select_near_active(const HydroState &in, double R) {
   PetscFunctionBeginUser;
   const double cap = D == 3 ? 131072.0 : 65536.0; // cells
   int n[3] = {1, 1, 1};
-  double want = 1, cell[3] = {1, 1, 1};
-  for (int a = 0; a < D; ++a) want *= std::max(1.0, std::floor(box_.length[a] / (0.25 * R)));
-  const double scale = want > cap ? std::pow(cap / want, 1.0 / D) : 1.0; // (cells of R/4 at most cap)
+  double want = 1, inv[3] = {0, 0, 0};
+  for (int a = 0; a < D; ++a) want *= std::max(1.0, std::floor(box_.length[a] / (R / 3.0)));
+  const double scale = want > cap ? std::pow(cap / want, 1.0 / D) : 1.0; // cells of R / 3, at most cap
   for (int a = 0; a < D; ++a) {
-    n[a] = std::max(1, static_cast<int>(std::floor(std::max(1.0, std::floor(box_.length[a] / (0.25 * R))) * scale)));
-    cell[a] = box_.length[a] / n[a];
+    n[a] = std::max(1, static_cast<int>(std::floor(std::max(1.0, std::floor(box_.length[a] / (R / 3.0))) * scale)));
+    inv[a] = n[a] / box_.length[a];
   }
   const int total = n[0] * n[1] * n[2];
-  auto cell_index = [&](const double *x) {
+  std::vector<int> &cid = select_cell_;
+  cid.resize(in.n);
+  std::vector<unsigned char> &m = select_mark_, &out = select_out_;
+  m.assign(total, 0), out.resize(total);
+  for (int i = 0; i < in.n; ++i) {
     int c = 0, mult = 1;
     for (int a = 0; a < D; ++a) {
-      const int k = static_cast<int>(std::floor((x[a] - box_.lo[a]) / cell[a]));
+      double y = in.x[D * i + a] - box_.lo[a];
+      if (box_.periodic(a) && (y < 0 || y >= box_.length[a])) y -= box_.length[a] * std::floor(y / box_.length[a]);
+      const int k = static_cast<int>(std::floor(y * inv[a]));
       c += mult * std::min(std::max(k, 0), n[a] - 1), mult *= n[a];
     }
-    return c;
-  };
-  std::vector<unsigned char> m(total, 0), out(total);
-  for (int i = 0; i < n_own_; ++i)
-    if (raw_extra_[static_cast<size_t>(n_extra_) * i + extra_active_] != 0.0) m[cell_index(&raw_x_[static_cast<size_t>(D) * i])] = 1;
+    cid[i] = c;
+    if (in.active[i]) m[c] = 1;
+  }
   PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, m.data(), total, MPI_UNSIGNED_CHAR, MPI_MAX, dom_.comm));
   int stride = 1;
-  for (int a = 0; a < D; ++a) { // dilation by the halo depth along each axis
-    const int S = static_cast<int>(std::ceil(R / cell[a])), len = n[a];
-    const bool wrap_a = box_.periodic(a);
-    for (int c = 0; c < total; ++c) {
-      const int pos = (c / stride) % len;
-      unsigned char v = 0;
-      for (int o = -S; o <= S && !v; ++o) {
-        int q = pos + o;
-        if (wrap_a) q = ((q % len) + len) % len;
-        else if (q < 0 || q >= len) continue;
-        v = m[c + (q - pos) * stride];
-      }
-      out[c] = v;
-    }
+  for (int a = 0; a < D; ++a) { // dilation by R along each axis
+    const int S = static_cast<int>(std::ceil(R * inv[a])), len = n[a];
+    for (int c = 0; c < total; ++c)
+      if ((c / stride) % len == 0) dilate_line(m.data(), out.data(), c, stride, len, S, box_.periodic(a));
     m.swap(out);
     stride *= len;
   }
-  int kept = 0;
-  const int ne = n_extra_;
-  for (int i = 0; i < n_own_; ++i) {
-    if (!m[cell_index(&raw_x_[static_cast<size_t>(D) * i])] && !(raw_H_[i] > R)) continue;
-    if (kept != i) {
-      for (int a = 0; a < D; ++a) raw_x_[D * kept + a] = raw_x_[D * i + a], raw_v_[D * kept + a] = raw_v_[D * i + a];
-      raw_m_[kept] = raw_m_[i], raw_u_[kept] = raw_u_[i], raw_H_[kept] = raw_H_[i];
-      std::copy_n(&raw_extra_[static_cast<size_t>(ne) * i], ne, &raw_extra_[static_cast<size_t>(ne) * kept]);
-    }
-    own_idx_.push_back(i);
-    ++kept;
-  }
-  n_own_ = kept;
+  own_idx_.clear();
+  const double grow = std::exp(0.2); // the most an inactive support radius is predicted to grow
+  for (int i = 0; i < in.n; ++i)
+    if (m[cid[i]] || in.H[i] * grow > R) own_idx_.push_back(i);
+  selected_ = true;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -1872,7 +1881,8 @@ template <int D> void Hydro<D>::kernel_sums(std::vector<double> &out, bool field
 
 template <int D> PetscErrorCode Hydro<D>::neighbour_min(const double *value, double *out) {
   PetscFunctionBeginUser;
-  std::vector<double> v(f_.n_raw_, kInf), m(f_.n_raw_, kInf);
+  std::vector<double> &v = nmin_v_, &m = nmin_m_;
+  v.assign(f_.n_raw_, kInf), m.assign(f_.n_raw_, kInf);
   for (int q = 0; q < f_.n_own_; ++q) v[f_.frame_of_[q]] = value[f_.owned_index(q)];
   PetscCall(f_.send_to_ghosts(&v, 1, [](int, int) { return 1.0; }));
   for (int i = 0; i < f_.n_raw_; ++i) // each listed pair once: both particles
@@ -1899,7 +1909,13 @@ template <int D> void Hydro<D>::e0_errors(std::vector<double> &e0) const {
 
 template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOutput &out) {
   PetscFunctionBeginUser;
-  if (in.active) f_.stored_ = &out, f_.since_ = in.since; // block time steps: the inactive particles' fields
+  double r_sel = 0; // block time steps: the frame's selection radius
+  f_.selected_ = false;
+  if (in.active) { // block time steps: the inactive particles' fields, and the frame's particles
+    f_.stored_ = &out, f_.since_ = in.since;
+    PetscCall(f_.active_radius(in, &r_sel));
+    PetscCall(f_.select_near_active(in, std::min(r_sel, f_.halo_depth())));
+  }
   PetscCall(f_.load_owned(in));
   const bool vnr = cfg_.av_type == AVType::VNR;
   f_.need_gradients_ =
@@ -1915,7 +1931,6 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
   f_.stats_.halo_retries = 0;
   f_.stats_.density_candidates = 0;
   const double width = f_.dom_.min_width();
-  double r_sel = 0; // block time steps: the frame's selection radius
   for (bool first = true;; first = false) {
     // Ghost depth must fit the narrowest decomposed subdomain (or the box, for a single periodic rank).
     const double limit = width;
@@ -1925,10 +1940,9 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
         "deep, more than the narrowest subdomain (%.4g) can hold: use fewer ranks, a smaller -halo_skin "
         "or bound the support with -sph_h_max",
         f_.r_cut_ / 1.1, cfg_.halo_skin, f_.halo_depth(), limit);
-    if (in.active) { // block time steps: the frame holds what can pair with an active particle
-      if (!first) PetscCall(f_.load_owned(in));
-      if (first) PetscCall(f_.active_radius(in, &r_sel));
-      PetscCall(f_.select_near_active(std::min(r_sel, f_.halo_depth())));
+    if (in.active && !first) { // again, at the deeper halo or the full selection radius
+      PetscCall(f_.select_near_active(in, std::min(r_sel, f_.halo_depth())));
+      PetscCall(f_.load_owned(in));
     }
     f_.n_raw_ = f_.n_own_;
     f_.raw_x_.resize(static_cast<size_t>(D) * f_.n_own_), f_.raw_v_.resize(static_cast<size_t>(D) * f_.n_own_);

@@ -258,6 +258,28 @@ template <int D> PetscErrorCode Simulation<D>::outputs_after_step(double eps, do
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+/// Block time steps: the time series rows due within the step about to be taken (before its end, or at
+/// its end when that is not a synchronisation point), from the state predicted to each row's time.
+template <int D> PetscErrorCode Simulation<D>::predicted_rows(const StepRequest &req, double eps) {
+  PetscFunctionBeginUser;
+  const double end = req.t + req.dt;
+  if (!(cfg_.diagnostics_interval > 0) || !(r_.next_diag < (req.landing ? end - eps : end + eps))) PetscFunctionReturn(PETSC_SUCCESS);
+  Vec saved;
+  PetscCall(VecDuplicate(r_.U, &saved));
+  PetscCall(VecCopy(r_.U, saved));
+  const double t_now = r_.t;
+  while (r_.next_diag < (req.landing ? end - eps : end + eps) && r_.next_diag < r_.t_end - eps) {
+    r_.t = std::max(r_.next_diag, t_now);
+    PetscCall(r_.stepper->predict(r_.t, r_.U));
+    PetscCall(r_.out->write_timeseries());
+    PetscCall(VecCopy(saved, r_.U));
+    r_.next_diag += cfg_.diagnostics_interval;
+  }
+  r_.t = t_now;
+  PetscCall(VecDestroy(&saved));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 /// The run: steps from the explicit bounds (an adaptive method may take less), landing exactly on
 /// every output and diagnostics time, until -ts_max_time or -ts_max_steps; then the final outputs.
 template <int D> PetscErrorCode Simulation<D>::run() {
@@ -275,12 +297,15 @@ template <int D> PetscErrorCode Simulation<D>::run() {
     const double step_start = MPI_Wtime();
     StepRequest req;
     req.t = r_.t, req.eps = eps, req.adaptive = adaptive;
-    req.target = std::min({r_.next_output, r_.next_diag, r_.t_end});
+    // Block time steps synchronise at the outputs and the end; their time series rows in between are
+    // written from the state predicted to the row's time (predicted_rows).
+    req.target = cfg_.block_steps ? std::min(r_.next_output, r_.t_end) : std::min({r_.next_output, r_.next_diag, r_.t_end});
     bool owns = false;
     PetscCall(r_.stepper->own_step(req.target, &owns, &req.dt, &req.landing));
     if (owns) { // block time steps: the step to the next end of a particle's step
       req.bound = req.dt, r_.dt_reason = req.landing ? "output" : "block";
       PetscCall(r_.stops->check_dt_min(req.dt, r_.dt_reason.c_str()));
+      PetscCall(predicted_rows(req, eps));
     } else {
       PetscCall(explicit_bound(&req.bound));
       req.dt = req.bound;

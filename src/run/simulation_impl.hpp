@@ -55,6 +55,7 @@ private:
   void install_stop_signals();
   PetscErrorCode explicit_bound(double *bound);
   PetscErrorCode finish_step(const StepRequest &req, const StepResult &res);
+  PetscErrorCode predicted_rows(const StepRequest &req, double eps);
   PetscErrorCode relax_step();
   PetscErrorCode reorganise_after_step(bool switch_updates, double eps);
   PetscErrorCode outputs_after_step(double eps, double step_start, bool *stopped);
