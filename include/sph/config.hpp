@@ -173,7 +173,7 @@ struct Config {
   double ts_fixed_dt = 0.0;                   // > 0: this step instead of the CFL/energy/force bounds
   // -ts_type kdk_block (individual power-of-two steps): the Saitoh-Makino limiter (a particle's step at
   // most 2^L times its neighbours'; < 0 off), the deepest level below a cycle, the longest step
-  PetscInt block_limiter = 2, block_levels = 40;
+  PetscInt block_limiter = 1, block_levels = 40;
   bool block_steps = false;  // -integrator ts -ts_type kdk_block
   double block_dt_max = 0.0; // 0: a cycle runs to the next output, diagnostics or end time
   // time stepping
@@ -205,6 +205,7 @@ struct Config {
   bool check_counts = false; // verify the global particle count after every migrate
   bool check_memory = true;  // refuse a scene whose particle count cannot fit the ranks' memory
   long long test_nan_step = -1, test_nan_id = -1; // -test_inject_nan STEP,ID (test hook; -1: off)
+  bool test_block_frame = false;                  // -test_block_frame (test hook)
   int sort_interval = 25;    // steps between physical reorderings of the particles by cell
   int balance_interval = 50; // steps between load-balancing of the ownership ranges (0: never)
   double halo_skin = 0.3;    // migration skin relative to the support-radius bound (several ranks)

@@ -86,6 +86,9 @@ public:
   /// evaluation of an active subset it covers every partner of an active particle and the active
   /// partners of an inactive one (collective): the block time steps' limiter.
   PetscErrorCode neighbour_min(const double *value, double *out);
+  /// Test hook: an active-subset evaluation's frame holds every particle instead of those that can
+  /// pair with an active one (the results must not change).
+  void set_frame_everything(bool all) { f_.frame_everything_ = all; }
   /// Upper bound of the support radius for the next evaluation.
   double r_cut() const { return f_.r_cut_; }
   void set_r_cut(double r) { f_.r_cut_ = r; }

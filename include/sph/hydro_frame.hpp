@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <vector>
 
+#include "sph/active_region.hpp"
 #include "sph/config.hpp"
 #include "sph/domain.hpp"
 #include "sph/halo.hpp"
@@ -112,12 +113,11 @@ public:
   std::vector<unsigned char> cell_near_active_; // cells a pair with an active particle can touch
   void mark_cells_near_active();
   /// Keeps only the owned particles that can be in a pair with an active one (collective).
-  PetscErrorCode select_near_active(const HydroState &in, double R);
-  PetscErrorCode active_radius(const HydroState &in, double *R);
-  PetscErrorCode active_outgrew(double R, bool *outgrew);
+  PetscErrorCode select_near_active(const HydroState &in, bool full);
+  PetscErrorCode active_outgrew(bool *outgrew);
+  ActiveRegion region_;
+  bool frame_everything_ = false; // the test hook -test_block_frame: no selection
   std::vector<int> own_idx_; // the state's index of each owned frame particle (when selected_)
-  std::vector<int> select_cell_;
-  std::vector<unsigned char> select_mark_, select_out_;
   bool selected_ = false;
   int n_in_ = 0;             // owned particles handed in
   int owned_index(int q) const { return selected_ ? own_idx_[q] : q; }

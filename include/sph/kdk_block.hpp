@@ -53,7 +53,7 @@ struct KDKBlockStats {
 struct KDKBlockSettings {
   int dim = 1;
   PetscInt n = 0;        // local particles
-  int limiter = 2;       // L; < 0: off
+  int limiter = 1;       // L; < 0: off
   int levels = 40;       // the deepest level
   double dt_max = 0;     // > 0: the longest cycle
   KDKBlockHooks hooks;

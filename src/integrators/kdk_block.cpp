@@ -140,6 +140,7 @@ PetscErrorCode plan_cycle(TS ts, KDKBlock &b, PetscReal target) {
   b.t_cycle = ts->ptime, b.tick = std::ldexp(len, -b.set.levels), b.T = 0;
   const PetscInt n = b.set.n;
   b.opening.assign(n, 1), b.coef.resize(n);
+  b.before.assign(n, 0.0); // (the first step of a cycle predicts H without the previous one: as after a restart)
   b.open_list.resize(n);
   for (PetscInt i = 0; i < n; ++i) {
     Tick s = step_ticks(b, b.dt_lim[i], 0);

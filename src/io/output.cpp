@@ -24,6 +24,7 @@ template <int D> PetscErrorCode RunOutput<D>::write_output(Output kind) {
   if (consistent) PetscCall(r_.rhs->evaluate(r_.U, r_.F, r_.t)); // derived fields of the state written
 
   SnapshotHeader h;
+  r_.block_mid_cycle = r_.stepper && !r_.stepper->synchronised() ? 1.0 : 0.0;
   PetscCall(snapshot_header(regular, memo.stats, memo.r_cut, {dt_body, t_last, t_prev}, rhs_evals,
                             !kdk_rhs.empty(), &h));
   const double gk = kernel_info(cfg_.kernel).gamma_K[D - 1];
@@ -234,6 +235,11 @@ void RunOutput<D>::restart_fields(const std::vector<std::vector<double>> &saved,
   for (const SwitchModule::Field &f : module_fields(cfg_)) // the modules' state
     if (f.restart) restart_names.push_back(f.name);
   if (r_.parts.has(field::ii_velocity)) restart_names.push_back(field::ii_velocity);
+  if (cfg_.block_steps) { // kdk_block: the allowed steps, and what a particle inactive after the restart reads
+    for (const char *f : {field::dt_block, field::rho, field::gradh, field::curl_v, field::neighbours})
+      restart_names.push_back(f);
+    if (r_.parts.has(field::energy_density)) restart_names.push_back(field::energy_density);
+  }
   if (cfg_.output_single)
     for (const char *f : {field::coordinates, field::velocity, field::mass, field::u})
       restart_names.push_back(f);

@@ -15,6 +15,7 @@ private:
   void summary_method(Json &m, const HydroStats &s) const;
   PetscErrorCode summary_integrator(Json &it, Json &m, double wall) const;
   void summary_conservation(Json &c, const Totals &fin) const;
+  PetscErrorCode summary_block(Json &b, Json &m, const KDKBlockStats &st) const;
   PetscErrorCode write_json_file(const std::string &path, const Json &j) const;
   PetscErrorCode print_phase_times(double wall) const;
   RunState<D> &r_;

@@ -13,6 +13,13 @@ template <int D> PetscErrorCode RunSummary<D>::write_summary() {
   PetscCall(r_.with_view([&](const ParticleView &p) { return scene_.diagnostics(comm_, cfg_, r_.box, p, r_.t, r_.errors); }));
   long long redo[2] = {r_.redo_total, r_.density_total};
   PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, redo, 2, MPI_LONG_LONG, MPI_SUM, comm_));
+  KDKBlockStats block = r_.block_stats; // the local counters summed over the ranks
+  if (cfg_.block_steps) {
+    PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &block.updates, 1, MPI_LONG_LONG, MPI_SUM, comm_));
+    PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &block.wakeups, 1, MPI_LONG_LONG, MPI_SUM, comm_));
+    PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, block.steps_per_level.data(), static_cast<int>(block.steps_per_level.size()),
+                               MPI_LONG_LONG, MPI_SUM, comm_));
+  }
   if (rank_ != 0) PetscFunctionReturn(PETSC_SUCCESS);
   const HydroStats &s = r_.hydro.stats();
   Json j = Json::object();
@@ -47,14 +54,17 @@ template <int D> PetscErrorCode RunSummary<D>::write_summary() {
   j.set("wall_seconds", wall);
   const double run_wall = wall - r_.wall_setup;
   j.set("setup_seconds", r_.wall_setup);
-  j.set("particle_updates_per_second",
-        run_wall > 0 ? static_cast<double>(r_.n_total) * (r_.step - r_.step0) / run_wall : 0.0);
+  // (block time steps: the particles actually updated)
+  const double updates = cfg_.block_steps ? static_cast<double>(block.updates)
+                                          : static_cast<double>(r_.n_total) * (r_.step - r_.step0);
+  j.set("particle_updates_per_second", run_wall > 0 ? updates / run_wall : 0.0);
   if (r_.restarted) j.set("restarted_from", cfg_.restart);
   Json &m = j.child("method");
   summary_method(m, s);
   // Trade data (DESIGN §7, issue 5): what the integrator cost.
   PetscCall(summary_integrator(j.child("integrator"), m, wall));
   if (r_.ii) r_.ii->summary(j.child("velocity_separation"), m);
+  if (cfg_.block_steps) PetscCall(summary_block(j.child("block_steps"), m, block));
   j.set("errors", r_.errors);
   if (cfg_.ambient_pressure > 0) {
     Json &a = j.child("ambient_pressure"); // P_b itself is method.eos_ambient_pressure
@@ -82,6 +92,45 @@ template <int D> PetscErrorCode RunSummary<D>::write_summary() {
   PetscCall(print_phase_times(wall));
   PetscCall(PetscPrintf(PETSC_COMM_SELF, "summary: %s\nsnapshots: %s/snapshot_0000.h5 ... snapshot_%04d.h5\n",
                         path.c_str(), cfg_.output_dir.c_str(), r_.snapshot_index - 1));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// summary.json's "block_steps" (-ts_type kdk_block): the particle updates against the global-step
+/// equivalent (every particle at every substep), the wake-ups, the steps taken on each level; and
+/// block_steps.csv, one row per substep: its time, active particles and the particles on each level.
+template <int D>
+PetscErrorCode RunSummary<D>::summary_block(Json &b, Json &m, const KDKBlockStats &st) const {
+  PetscFunctionBeginUser;
+  m.set("ts_block_limiter", static_cast<long long>(cfg_.block_limiter));
+  m.set("ts_block_levels", static_cast<long long>(cfg_.block_levels));
+  if (cfg_.block_dt_max > 0) m.set("ts_block_dt_max", cfg_.block_dt_max);
+  b.set("cycles", st.cycles);
+  b.set("substeps", st.substeps);
+  b.set("particle_updates", st.updates);
+  const double every = static_cast<double>(r_.n_total) * static_cast<double>(st.substeps);
+  b.set("particle_updates_every_substep", every);
+  b.set("update_fraction", every > 0 ? static_cast<double>(st.updates) / every : 0.0);
+  b.set("wakeups", st.wakeups);
+  int deepest = 0;
+  for (size_t l = 0; l < st.steps_per_level.size(); ++l)
+    if (st.steps_per_level[l] > 0) deepest = static_cast<int>(l);
+  Json levels = Json::array();
+  for (int l = 0; l <= deepest; ++l) levels.push(Json::integer(st.steps_per_level[l]));
+  b.set("steps_per_level", levels); // level l: steps of cycle / 2^l
+  if (cfg_.test_block_frame) b.set("frame_check_max_rel_difference", r_.block_frame_error);
+  const std::string path = cfg_.output_dir + "/block_steps.csv";
+  std::ofstream out(path);
+  out << "time,active";
+  for (int l = 0; l <= deepest; ++l) out << ",level_" << l;
+  out << "\n";
+  char buf[32];
+  for (const KDKBlockStats::Row &row : st.rows) {
+    std::snprintf(buf, sizeof buf, "%.12g", row.t);
+    out << buf << "," << row.active;
+    for (int l = 0; l <= deepest; ++l) out << "," << (l < static_cast<int>(row.occupancy.size()) ? row.occupancy[l] : 0);
+    out << "\n";
+  }
+  PetscCheck(out.good(), PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "cannot write %s", path.c_str());
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

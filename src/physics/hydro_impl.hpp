@@ -1695,75 +1695,17 @@ template <int D> PetscErrorCode HydroFrame<D>::load_owned(const HydroState &in) 
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-namespace {
-/// One line of a dilation: out[p] = 1 where some in[q] != 0 with |p - q| <= S (periodic: modulo len),
-/// for the len entries at base + p * stride; a running count over the window.
-inline void dilate_line(const unsigned char *in, unsigned char *out, int base, int stride, int len, int S, bool wrap) {
-  if (wrap && 2 * S + 1 >= len) {
-    unsigned char any = 0;
-    for (int p = 0; p < len; ++p) any |= in[base + p * stride];
-    for (int p = 0; p < len; ++p) out[base + p * stride] = any;
-    return;
-  }
-  auto at = [&](int q) -> int {
-    if (wrap) q = (q % len + len) % len;
-    else if (q < 0 || q >= len) return 0;
-    return in[base + q * stride] != 0;
-  };
-  int count = 0;
-  for (int q = -S; q <= S; ++q) count += at(q);
-  for (int p = 0; p < len; ++p) {
-    out[base + p * stride] = count > 0;
-    count += at(p + S + 1) - at(p - S);
-  }
-}
-} // namespace
-
 /// Block time steps: the owned particles that can be in a pair with an active particle of any rank
-/// when no active support exceeds R (own_idx_; load_owned then takes only those): a pair is closer than
-/// max(H_i, H_j), so those in the cells of a grid over the box within R of a cell holding an active
-/// particle (periodic axes wrap; a mirror image is never closer to a particle than its source is), and
-/// those whose support may exceed R. Collective.
-template <int D> PetscErrorCode HydroFrame<D>::select_near_active(const HydroState &in, double R) {
+/// (own_idx_, sph/active_region.hpp; load_owned then takes only those). An active particle reaches
+/// 1.25 times its guessed support radius (full: the halo depth, after one outgrew its reach).
+template <int D> PetscErrorCode HydroFrame<D>::select_near_active(const HydroState &in, bool full) {
   PetscFunctionBeginUser;
-  const double cap = D == 3 ? 131072.0 : 65536.0; // cells
-  int n[3] = {1, 1, 1};
-  double want = 1, inv[3] = {0, 0, 0};
-  for (int a = 0; a < D; ++a) want *= std::max(1.0, std::floor(box_.length[a] / (R / 3.0)));
-  const double scale = want > cap ? std::pow(cap / want, 1.0 / D) : 1.0; // cells of R / 3, at most cap
-  for (int a = 0; a < D; ++a) {
-    n[a] = std::max(1, static_cast<int>(std::floor(std::max(1.0, std::floor(box_.length[a] / (R / 3.0))) * scale)));
-    inv[a] = n[a] / box_.length[a];
+  PetscCall(region_.select(dom_.comm, box_, D, in.n, in.x, in.H, in.active, full ? 0.0 : 1.25, std::exp(0.2),
+                           halo_depth(), &own_idx_));
+  if (frame_everything_) { // (-test_block_frame)
+    own_idx_.resize(in.n);
+    for (int i = 0; i < in.n; ++i) own_idx_[i] = i;
   }
-  const int total = n[0] * n[1] * n[2];
-  std::vector<int> &cid = select_cell_;
-  cid.resize(in.n);
-  std::vector<unsigned char> &m = select_mark_, &out = select_out_;
-  m.assign(total, 0), out.resize(total);
-  for (int i = 0; i < in.n; ++i) {
-    int c = 0, mult = 1;
-    for (int a = 0; a < D; ++a) {
-      double y = in.x[D * i + a] - box_.lo[a];
-      if (box_.periodic(a) && (y < 0 || y >= box_.length[a])) y -= box_.length[a] * std::floor(y / box_.length[a]);
-      const int k = static_cast<int>(std::floor(y * inv[a]));
-      c += mult * std::min(std::max(k, 0), n[a] - 1), mult *= n[a];
-    }
-    cid[i] = c;
-    if (in.active[i]) m[c] = 1;
-  }
-  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, m.data(), total, MPI_UNSIGNED_CHAR, MPI_MAX, dom_.comm));
-  int stride = 1;
-  for (int a = 0; a < D; ++a) { // dilation by R along each axis
-    const int S = static_cast<int>(std::ceil(R * inv[a])), len = n[a];
-    for (int c = 0; c < total; ++c)
-      if ((c / stride) % len == 0) dilate_line(m.data(), out.data(), c, stride, len, S, box_.periodic(a));
-    m.swap(out);
-    stride *= len;
-  }
-  own_idx_.clear();
-  const double grow = std::exp(0.2); // the most an inactive support radius is predicted to grow
-  for (int i = 0; i < in.n; ++i)
-    if (m[cid[i]] || in.H[i] * grow > R) own_idx_.push_back(i);
   selected_ = true;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -1783,25 +1725,14 @@ template <int D> void HydroFrame<D>::write_owned(int k, int i, const HydroOutput
   if (out.energy_density && cfg_.formulation == Formulation::DISPH) out.energy_density[i] = fq_[k];
 }
 
-/// Block time steps: the selection radius of the frame, 1.25 times the largest support radius of an
-/// active particle (guessed; the density pass may move it), at most the halo depth (collective).
-template <int D> PetscErrorCode HydroFrame<D>::active_radius(const HydroState &in, double *R) {
-  PetscFunctionBeginUser;
-  double h = 0;
-  for (int i = 0; i < in.n; ++i)
-    if (in.active[i]) h = std::max(h, in.H[i]);
-  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &h, 1, MPI_DOUBLE, MPI_MAX, dom_.comm));
-  *R = std::min(1.25 * h, halo_depth());
-  PetscFunctionReturn(PETSC_SUCCESS);
-}
-
-/// Whether an active particle's converged support radius exceeds R: the frame selected for R may
-/// then lack some of its partners (collective).
-template <int D> PetscErrorCode HydroFrame<D>::active_outgrew(double R, bool *outgrew) {
+/// Whether an active particle's converged support radius exceeds the reach it was selected for: the
+/// frame may then lack some of its partners (collective).
+template <int D> PetscErrorCode HydroFrame<D>::active_outgrew(bool *outgrew) {
   PetscFunctionBeginUser;
   int out = 0;
   for (int c = 0; c < static_cast<int>(cell_owned_.size()); ++c)
-    for (int k = cell_start_[c]; k < cell_start_[c] + cell_owned_[c]; ++k) out |= fact_[k] && fH_[k] > R;
+    for (int k = cell_start_[c]; k < cell_start_[c] + cell_owned_[c]; ++k)
+      out |= fact_[k] && fH_[k] > region_.reach_of(owned_index(raw_of_[k]));
   PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &out, 1, MPI_INT, MPI_MAX, dom_.comm));
   *outgrew = out;
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -1909,12 +1840,11 @@ template <int D> void Hydro<D>::e0_errors(std::vector<double> &e0) const {
 
 template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOutput &out) {
   PetscFunctionBeginUser;
-  double r_sel = 0; // block time steps: the frame's selection radius
+  bool full = false; // block time steps: every active particle reaches the halo depth
   f_.selected_ = false;
   if (in.active) { // block time steps: the inactive particles' fields, and the frame's particles
     f_.stored_ = &out, f_.since_ = in.since;
-    PetscCall(f_.active_radius(in, &r_sel));
-    PetscCall(f_.select_near_active(in, std::min(r_sel, f_.halo_depth())));
+    PetscCall(f_.select_near_active(in, full));
   }
   PetscCall(f_.load_owned(in));
   const bool vnr = cfg_.av_type == AVType::VNR;
@@ -1940,8 +1870,8 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
         "deep, more than the narrowest subdomain (%.4g) can hold: use fewer ranks, a smaller -halo_skin "
         "or bound the support with -sph_h_max",
         f_.r_cut_ / 1.1, cfg_.halo_skin, f_.halo_depth(), limit);
-    if (in.active && !first) { // again, at the deeper halo or the full selection radius
-      PetscCall(f_.select_near_active(in, std::min(r_sel, f_.halo_depth())));
+    if (in.active && !first) { // again, at the deeper halo or the full reach
+      PetscCall(f_.select_near_active(in, full));
       PetscCall(f_.load_owned(in));
     }
     f_.n_raw_ = f_.n_own_;
@@ -1955,13 +1885,9 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
       return density_.template density_pass<K>(&need);
     }));
     PetscCallMPI(MPI_Allreduce(&need, &gneed, 1, MPI_DOUBLE, MPI_MAX, f_.dom_.comm));
-    if (gneed <= 0 && in.active && r_sel < f_.halo_depth()) { // again with every possible partner
-      bool outgrew;
-      PetscCall(f_.active_outgrew(r_sel, &outgrew));
-      if (outgrew) {
-        r_sel = f_.halo_depth();
-        continue;
-      }
+    if (gneed <= 0 && in.active && !full) { // again with every possible partner
+      PetscCall(f_.active_outgrew(&full));
+      if (full) continue;
     }
     if (gneed <= 0) break;
     const double grown = std::min(std::max(gneed, 1.3 * f_.r_cut_), limit / (1.0 + f_.skin_fraction()));

@@ -813,6 +813,11 @@ PetscErrorCode read_test_hooks(Config &c, MPI_Comm comm) {
     c.test_nan_step = hook[0], c.test_nan_id = hook[1];
     record("-test_inject_nan", std::to_string(hook[0]) + "," + std::to_string(hook[1]));
   }
+  PetscCall(bool_option(PetscOptionsObject, "-test_block_frame",
+                        "Test hook (-ts_type kdk_block): every evaluation of an active subset is done twice, with the "
+                        "frame of the particles that can pair with an active one and with every particle; the largest "
+                        "difference of the active accelerations goes into summary.json",
+                        &c.test_block_frame));
   PetscOptionsEnd();
   PetscFunctionReturn(PETSC_SUCCESS);
 }

@@ -73,7 +73,16 @@ template <int D> PetscErrorCode Simulation<D>::progress(bool force) {
   if (!due) PetscFunctionReturn(PETSC_SUCCESS);
   r_.last_progress = now;
   const double run_wall = now - r_.wall_start - r_.wall_setup;
-  const double rate = run_wall > 0 ? static_cast<double>(r_.n_total) * (r_.step - r_.step0) / run_wall : 0;
+  double rate = run_wall > 0 ? static_cast<double>(r_.n_total) * (r_.step - r_.step0) / run_wall : 0;
+  char block[64] = ""; // block time steps: the particles updated, the last substep's active share
+  if (cfg_.block_steps) {
+    long long up = r_.block_stats.updates;
+    PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &up, 1, MPI_LONG_LONG, MPI_SUM, comm_));
+    rate = run_wall > 0 ? static_cast<double>(up) / run_wall : 0;
+    std::snprintf(block, sizeof block, "  active %.2f%% on %d levels",
+                  100.0 * static_cast<double>(r_.block_stats.active_last) / static_cast<double>(r_.n_total),
+                  r_.block_stats.bins_last);
+  }
   const double eta = r_.t > r_.t_start ? run_wall * (r_.t_end - r_.t) / (r_.t - r_.t_start) : 0;
   long long redo = r_.hydro.stats().density_redo, gredo;
   PetscCallMPI(MPI_Allreduce(&redo, &gredo, 1, MPI_LONG_LONG, MPI_SUM, comm_));
@@ -82,9 +91,9 @@ template <int D> PetscErrorCode Simulation<D>::progress(bool force) {
   char fire[64] = "";
   if (r_.fire) std::snprintf(fire, sizeof fire, "  fire rms|a| %.3e (%lld stops, step x%.2f)", r_.fire_a_rms,
                               r_.fire->stops(), r_.fire->scale());
-  PetscCall(PetscPrintf(comm_, "  t %.5g / %.5g  step %lld  dt %.3e (%s)  %.3e updates/s  h-redo %.1f%%%s%s  ETA %.0f s\n",
-                        r_.t, r_.t_end, r_.step, r_.dt, r_.dt_reason.c_str(), rate, 100.0 * gredo / r_.n_total, imb,
-                        fire, eta));
+  PetscCall(PetscPrintf(comm_, "  t %.5g / %.5g  step %lld  dt %.3e (%s)  %.3e updates/s  h-redo %.1f%%%s%s%s  ETA %.0f s\n",
+                        r_.t, r_.t_end, r_.step, r_.dt, r_.dt_reason.c_str(), rate, 100.0 * gredo / r_.n_total, block,
+                        imb, fire, eta));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -78,7 +78,8 @@ template <int D> std::vector<RestartScalar> RunRestart<D>::restart_scalars() {
                                   {"InitialMass", &r_.initial.mass, 0},
                                   {"MaxEnergyDrift", &r_.max_energy_drift, 0},
                                   {"AmbientTensionMax", &r_.ambient_tension_max, 0},
-                                  {"AmbientTensionTime", &r_.ambient_tension_time, -1}};
+                                  {"AmbientTensionTime", &r_.ambient_tension_time, -1},
+                                  {"BlockMidCycle", &r_.block_mid_cycle, 0}};
   for (int a = 0; a < 3; ++a) {
     v.push_back({std::string("InitialMomentum") + "XYZ"[a], &r_.initial.momentum[a], 0});
     v.push_back({std::string("InitialAngularMomentum") + "XYZ"[a], &r_.initial.L[a], 0});
@@ -193,6 +194,12 @@ template <int D> PetscErrorCode RunRestart<D>::restart_setup() {
   PetscCall(Domain::imbalance(comm_, r_.parts.local_size(), &r_.imbalance));
   r_.imbalance_max = std::max(r_.imbalance, r.attr(rs, "ImbalanceMax", r_.imbalance));
   PetscCall(read_restart_scalars(r, r_cut));
+  // Block time steps: between synchronisation points the particles are at different stages of their
+  // steps, which the snapshot does not hold (an early stop, -ts_max_steps).
+  PetscCheck(!(r_.block_mid_cycle > 0), comm_, PETSC_ERR_USER,
+             "-restart %s: written between the synchronisation points of -ts_type kdk_block (an early stop or "
+             "-ts_max_steps); restart from a snapshot at an output time",
+             cfg_.restart.c_str());
   PetscCall(r_.setup->create_state());
   PetscCall(VecDuplicate(r_.U, &r_.F));
   if (cfg_.ii) {

@@ -276,11 +276,53 @@ PetscErrorCode RhsDriver<D>::evaluate_active(Vec W, Vec F, double t, const char 
                                              const double *before, double *dt_own) {
   PetscFunctionBeginUser;
   act_ = {active, since, before, dt_own};
-  const PetscErrorCode ierr = evaluate(W, F, t);
+  const PetscErrorCode ierr = cfg_.test_block_frame ? check_block_frame(W, F, t) : evaluate(W, F, t);
   act_ = {};
   PetscCall(ierr);
   if (cfg_.ts_fixed_dt > 0)
     for (int i = 0; i < r_.n; ++i) dt_own[i] = cfg_.ts_fixed_dt;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// -test_block_frame: the evaluation of act_ with every particle in the frame and with the selected
+/// ones, from the same support radii; the largest difference of the active accelerations relative to
+/// the largest of them into r_.block_frame_error.
+template <int D> PetscErrorCode RhsDriver<D>::check_block_frame(Vec W, Vec F, double t) {
+  PetscFunctionBeginUser;
+  std::vector<std::vector<double>> saved(2);
+  const char *keep[2] = {field::H, field::div_v_prev}; // what an evaluation changes in its input
+  for (int k = 0; k < 2; ++k) {
+    double *p;
+    PetscCall(r_.parts.get(keep[k], &p));
+    saved[k].assign(p, p + r_.n);
+    PetscCall(r_.parts.restore(keep[k], &p));
+  }
+  r_.hydro.set_frame_everything(true);
+  PetscErrorCode ierr = evaluate(W, F, t);
+  r_.hydro.set_frame_everything(false);
+  PetscCall(ierr);
+  Vec all;
+  PetscCall(VecDuplicate(F, &all));
+  PetscCall(VecCopy(F, all));
+  for (int k = 0; k < 2; ++k) {
+    double *p;
+    PetscCall(r_.parts.get(keep[k], &p));
+    std::copy(saved[k].begin(), saved[k].end(), p);
+    PetscCall(r_.parts.restore(keep[k], &p));
+  }
+  PetscCall(evaluate(W, F, t)); // the caller's evaluation, with the selection
+  const double *a, *b;
+  double d[2] = {0, 0};
+  PetscCall(VecGetArrayRead(F, &a));
+  PetscCall(VecGetArrayRead(all, &b));
+  for (int i = 0; i < r_.n; ++i)
+    for (int e = D * r_.n + D * i; act_.active[i] && e < D * r_.n + D * (i + 1); ++e)
+      d[0] = std::max(d[0], std::fabs(a[e] - b[e])), d[1] = std::max(d[1], std::fabs(b[e]));
+  PetscCall(VecRestoreArrayRead(all, &b));
+  PetscCall(VecRestoreArrayRead(F, &a));
+  PetscCall(VecDestroy(&all));
+  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, d, 2, MPI_DOUBLE, MPI_MAX, comm_));
+  if (d[1] > 0) r_.block_frame_error = std::max(r_.block_frame_error, d[0] / d[1]);
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -32,6 +32,7 @@ public:
 
 private:
   PetscErrorCode implicit_gravity(Vec U, Vec F);
+  PetscErrorCode check_block_frame(Vec W, Vec F, double t);
   PetscErrorCode predict_support_radii(double t, double *H, const double *div);
   /// The disorder measure of this evaluation's arrangement (r_.disorder_e0: rms over the fluid of the E0
   /// error, Hydro::e0_errors), when the step lands on a time series row (r_.want_disorder).

@@ -174,6 +174,8 @@ template <int D> struct RunState {
   double disorder_e0 = 0;
   bool kdk = false, ii_in_rhs = false;
   KDKBlockStats block_stats; // -ts_type kdk_block: its counters and per-substep record
+  double block_frame_error = 0; // -test_block_frame: the largest relative difference seen
+  double block_mid_cycle = 0;   // 1 when a snapshot is written between synchronisation points
   bool ii_failure_warned = false; // -ii_on_divergence continue: said once
   Vec U = nullptr, F = nullptr;
   std::vector<std::string> state_fields; // scalar state blocks after u in the Vec (alpha, alpha_diff)
