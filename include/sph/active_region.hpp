@@ -17,13 +17,13 @@ namespace sph {
 
 class ActiveRegion {
 public:
-  /// The owned particles (x: dim per particle, wrapped or not; H: support radii; active flags) that
-  /// can pair with an active particle of any rank, into keep (their indices, ascending). margin: an
-  /// active particle's reach over its guessed support (its support may grow that much in the density
-  /// pass); grow: the most an inactive support may exceed H; limit: the halo depth, the most any
-  /// support may be (and the reach of every active particle when margin <= 0). Collective.
+  /// The owned particles (x: dim per particle, wrapped or not; H: support radii, an inactive one's at
+  /// most as it will be; active flags) that can pair with an active particle of any rank, into keep
+  /// (their indices, ascending). margin: an active particle's reach over its guessed support (its
+  /// support may grow that much in the density pass); limit: the halo depth, the most any support may
+  /// be (and the reach of every active particle when margin <= 0). Collective.
   PetscErrorCode select(MPI_Comm comm, const Box &box, int dim, int n, const double *x, const double *H,
-                        const char *active, double margin, double grow, double limit, std::vector<int> *keep);
+                        const char *active, double margin, double limit, std::vector<int> *keep);
   /// The reach of the cell of owned particle i in the last select: an active particle's converged
   /// support radius must not exceed it (else select again with every reach at the limit).
   double reach_of(int i) const { return reach_[cell_of_[i]]; }

@@ -107,6 +107,7 @@ public:
   // particles' stored density-pass results (owned order)
   std::vector<unsigned char> fact_;
   std::vector<int> fact_sum_;
+  std::vector<int> fcell_, cell_act_own_, cell_act_ghost_; // each one's cell; each cell's active owned, ghosts
   const HydroOutput *stored_ = nullptr;
   const double *since_ = nullptr; // (owned order) the time since each one's last evaluation
   void write_owned(int k, int i, const HydroOutput &out, double *H) const;
@@ -117,6 +118,7 @@ public:
   PetscErrorCode active_outgrew(bool *outgrew);
   ActiveRegion region_;
   bool frame_everything_ = false; // the test hook -test_block_frame: no selection
+  std::vector<double> select_H_;
   std::vector<int> own_idx_; // the state's index of each owned frame particle (when selected_)
   bool selected_ = false;
   int n_in_ = 0;             // owned particles handed in
@@ -155,7 +157,7 @@ public:
   std::vector<int> nbr_start_, nbr_list_;
   std::vector<double> fHguess_;
   std::vector<int> redo_, slot_, rev_start_, rev_list_;
-  std::vector<int> scratch_i_, scratch_j_; // per-evaluation scratch kept to avoid page-fault churn
+  std::vector<int> scratch_i_, scratch_j_, scratch_k_; // per-evaluation scratch kept to avoid page-fault churn
   std::vector<double> scratch_d_;
 };
 

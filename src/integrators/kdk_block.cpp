@@ -29,6 +29,7 @@ struct KDKBlock : kdk_detail::KDK {
   std::vector<PetscInt> active_list, open_list, woken_list; // the particles active, opening, woken
   std::vector<double> since, dt_own, value, nmin, coef;
   long long too_short = 0;      // particles whose allowed step is shorter than a tick (local)
+  std::vector<long long> occupancy; // particles whose current step is on each level (local)
   Tick cycle_ticks() const { return Tick(1) << set.levels; }
 };
 
@@ -106,6 +107,7 @@ PetscErrorCode limit_steps(KDKBlock &b, Vec U, bool all_active, Tick now) {
     if (end >= b.T1[i]) continue;
     b.coef[i] = 0.5 * static_cast<double>(end - b.T1[i]) * b.tick; // the opening kick, shortened
     b.woken_list.push_back(i);
+    --b.occupancy[level_of(b, b.T1[i] - b.T0[i])], ++b.occupancy[level_of(b, end - b.T0[i])];
     b.T1[i] = end;
     ++b.set.stats->wakeups;
   }
@@ -142,11 +144,13 @@ PetscErrorCode plan_cycle(TS ts, KDKBlock &b, PetscReal target) {
   b.opening.assign(n, 1), b.coef.resize(n);
   b.before.assign(n, 0.0); // (the first step of a cycle predicts H without the previous one: as after a restart)
   b.open_list.resize(n);
+  b.occupancy.assign(static_cast<size_t>(b.set.levels) + 1, 0);
   for (PetscInt i = 0; i < n; ++i) {
     Tick s = step_ticks(b, b.dt_lim[i], 0);
     if (s == 0) s = 1, ++b.too_short; // (refused by TSKDKBlockNextStep)
     b.T0[i] = 0, b.T1[i] = s, b.open_list[i] = i;
     ++b.set.stats->steps_per_level[level_of(b, s)];
+    ++b.occupancy[level_of(b, s)];
   }
   b.in_cycle = true;
   ++b.set.stats->cycles;
@@ -235,6 +239,7 @@ void open_steps(KDKBlock &b) {
     }
     Tick s = step_ticks(b, b.dt_lim[i], b.T_next);
     if (s == 0) s = 1, ++b.too_short; // (refused by TSKDKBlockNextStep)
+    --b.occupancy[level_of(b, std::llround(b.before[i] / b.tick))], ++b.occupancy[level_of(b, s)];
     b.T1[i] = b.T_next + s, b.opening[i] = 1;
     b.open_list.push_back(i);
     ++b.set.stats->steps_per_level[level_of(b, s)];
@@ -245,11 +250,7 @@ void open_steps(KDKBlock &b) {
 PetscErrorCode record(TS ts, KDKBlock &b, double t, long long n_active) {
   PetscFunctionBeginUser;
   KDKBlockStats &st = *b.set.stats;
-  KDKBlockStats::Row row{t, n_active, std::vector<long long>(static_cast<size_t>(b.set.levels) + 1, 0)};
-  for (PetscInt i = 0; i < b.set.n; ++i) { // (at the end of a cycle: the step just closed)
-    const Tick len = b.T1[i] > b.T0[i] ? b.T1[i] - b.T0[i] : std::llround(b.before[i] / b.tick);
-    ++row.occupancy[level_of(b, std::max<Tick>(1, len))];
-  }
+  KDKBlockStats::Row row{t, n_active, b.occupancy}; // (at the end of a cycle: the steps just closed)
   const MPI_Comm comm = PetscObjectComm((PetscObject)ts);
   PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, row.occupancy.data(), static_cast<int>(row.occupancy.size()), MPI_LONG_LONG,
                              MPI_SUM, comm));
@@ -374,8 +375,10 @@ PetscErrorCode TSKDKBlockNextStep(TS ts, PetscReal target, PetscReal *dt, PetscB
   const MPI_Comm comm = PetscObjectComm((PetscObject)ts);
   PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, next, 2, MPI_LONG_LONG, MPI_MIN, comm));
   double shortest = std::numeric_limits<double>::infinity();
-  for (PetscInt i = 0; i < b->set.n; ++i) shortest = std::min(shortest, b->dt_lim[i]);
-  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &shortest, 1, MPI_DOUBLE, MPI_MIN, comm));
+  if (next[1] != 0) { // (the message's number)
+    for (PetscInt i = 0; i < b->set.n; ++i) shortest = std::min(shortest, b->dt_lim[i]);
+    PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &shortest, 1, MPI_DOUBLE, MPI_MIN, comm));
+  }
   PetscCheck(next[1] == 0, comm, PETSC_ERR_USER,
              "kdk_block: a particle needs a step of %g, shorter than the cycle's %g / 2^%d: raise -ts_block_levels "
              "or shorten the cycle with -ts_block_dt_max",

@@ -228,10 +228,13 @@ template <int D> PetscErrorCode HydroFrame<D>::build_frame(const HydroState &in)
     }
     total *= ncell_[a];
   }
-  // Counting sort into cells; the raw order (owned before ghosts) keeps owned particles first.
+  // Counting sort into cells; the raw order (owned before ghosts) keeps owned particles first. Block
+  // time steps: within those two, active particles first (sub-buckets), so that an inactive particle's
+  // partner search can take the active ones of a cell alone.
   const int nc = static_cast<int>(total);
-  cell_start_.assign(nc + 1, 0);
-  cell_owned_.assign(nc, 0);
+  const int nb = active_mode() ? 4 : 1; // buckets per cell: [owned active | owned | ghost active | ghost]
+  std::vector<int> &bucket = scratch_k_;
+  bucket.assign(static_cast<size_t>(nb) * nc + 1, 0);
   std::vector<int> &cell_of = raw_of_; // reuse as scratch before it holds the permutation
   std::vector<int> &cid = scratch_i_;
   cid.resize(n_raw_);
@@ -243,21 +246,33 @@ template <int D> PetscErrorCode HydroFrame<D>::build_frame(const HydroState &in)
       c += mult * k;
       mult *= ncell_[a];
     }
+    if (nb > 1) c = 4 * c + (p < n_own_ ? 0 : 2) + (raw_extra_[static_cast<size_t>(ne) * p + extra_active_] != 0.0 ? 0 : 1);
     cid[p] = c;
-    ++cell_start_[c + 1];
-    if (p < n_own_) ++cell_owned_[c];
+    ++bucket[c + 1];
   }
-  for (int c = 0; c < nc; ++c) cell_start_[c + 1] += cell_start_[c];
+  for (int b = 0; b < nb * nc; ++b) bucket[b + 1] += bucket[b];
+  cell_start_.resize(nc + 1), cell_owned_.resize(nc);
+  for (int c = 0; c <= nc; ++c) cell_start_[c] = bucket[nb * c];
+  for (int c = 0; c < nc; ++c) cell_owned_[c] = bucket[nb * c + (nb > 1 ? 2 : 1)] - bucket[nb * c];
+  if (nb > 1) { // the active particles of each cell: [start, start + owned) and [start + owned, start + ghosts)
+    cell_act_own_.resize(nc), cell_act_ghost_.resize(nc);
+    for (int c = 0; c < nc; ++c)
+      cell_act_own_[c] = bucket[4 * c + 1] - bucket[4 * c], cell_act_ghost_[c] = bucket[4 * c + 3] - bucket[4 * c + 2];
+  }
   cell_of.assign(n_raw_, 0);
   frame_of_.assign(n_raw_, 0);
   {
     std::vector<int> &cursor = scratch_j_;
-    cursor.assign(cell_start_.begin(), cell_start_.end() - 1);
+    cursor.assign(bucket.begin(), bucket.end() - 1);
     for (int p = 0; p < n_raw_; ++p) {
       const int k = cursor[cid[p]]++;
       cell_of[k] = p;
       frame_of_[p] = k;
     }
+  }
+  if (nb > 1) { // each frame particle's cell
+    fcell_.resize(n_raw_);
+    for (int p = 0; p < n_raw_; ++p) fcell_[frame_of_[p]] = cid[p] / 4;
   }
   for (int a = 0; a < D; ++a) fx_[a].resize(n_raw_), fv_[a].resize(n_raw_), facc_[a].resize(n_raw_);
   fm_.resize(n_raw_), fu_.resize(n_raw_), fH_.resize(n_raw_), falpha_.resize(n_raw_);
@@ -409,7 +424,15 @@ template <int D> template <class Unused> void HydroFrame<D>::build_neighbour_lis
           int n = 0;
           const bool all = !subset || fact_[i];
           auto add = [&](int j0, int j1) {
-            if (all || any_active(j0, j1)) n = compact(x, H2.data(), i, j0, j1, list, n);
+            if (all) n = compact(x, H2.data(), i, j0, j1, list, n);
+            else if (any_active(j0, j1)) // the active particles of each cell of the range
+              for (int c = fcell_[j0]; c < static_cast<int>(cell_owned_.size()) && cell_start_[c] < j1; ++c) {
+                const int s = cell_start_[c], g = s + cell_owned_[c];
+                const int a0 = std::max(s, j0), a1 = std::min(s + cell_act_own_[c], j1);
+                const int b0 = std::max(g, j0), b1 = std::min(g + cell_act_ghost_[c], j1);
+                if (a1 > a0) n = compact(x, H2.data(), i, a0, a1, list, n);
+                if (b1 > b0) n = compact(x, H2.data(), i, b0, b1, list, n);
+              }
           };
           if (i < iown) {
             add(i + 1, i1);
@@ -1700,8 +1723,16 @@ template <int D> PetscErrorCode HydroFrame<D>::load_owned(const HydroState &in) 
 /// 1.25 times its guessed support radius (full: the halo depth, after one outgrew its reach).
 template <int D> PetscErrorCode HydroFrame<D>::select_near_active(const HydroState &in, bool full) {
   PetscFunctionBeginUser;
-  PetscCall(region_.select(dom_.comm, box_, D, in.n, in.x, in.H, in.active, full ? 0.0 : 1.25, std::exp(0.2),
-                           halo_depth(), &own_idx_));
+  // Each support radius as it may be in this evaluation: an inactive one predicted (load_owned), bounded
+  // here without the exponential (e^x <= 1 + 1.11 x for 0 <= x <= 0.2).
+  std::vector<double> &Hb = select_H_;
+  Hb.resize(in.n);
+  for (int i = 0; i < in.n; ++i) {
+    const double x = in.active[i] || !since_ ? 0.0 : predicted_log_H<D>(stored_->div_v[i] * since_[i]);
+    Hb[i] = x > 0 ? in.H[i] * (1.0 + 1.11 * x) : in.H[i];
+  }
+  PetscCall(region_.select(dom_.comm, box_, D, in.n, in.x, Hb.data(), in.active, full ? 0.0 : 1.25, halo_depth(),
+                           &own_idx_));
   if (frame_everything_) { // (-test_block_frame)
     own_idx_.resize(in.n);
     for (int i = 0; i < in.n; ++i) own_idx_[i] = i;

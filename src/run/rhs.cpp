@@ -136,7 +136,8 @@ template <int D> PetscErrorCode RhsDriver<D>::evaluate(Vec U, Vec F, double t, i
   const double *u;
   double *f, *m, *H, *rho, *P, *c, *gradh, *div, *curl, *vsig, *bal, *ngb;
   PetscCall(VecGetArrayRead(U, &u));
-  { // a stage state with a non-finite position or velocity (its cell would be undefined)
+  if (!act_.active) { // a stage state with a non-finite position or velocity (its cell would be undefined;
+    // kdk_block's predicted states come from the state each step checks)
     long long bad;
     double ubad;
     PetscCall(r_.stops->first_bad_particle(u, false, &bad, &ubad));

@@ -97,9 +97,12 @@ PetscErrorCode RunStops<D>::first_bad_particle(const double *u, bool with_u, lon
   // Fast path: x * 0 is NaN exactly for a non-finite x, and the sum of those is NaN iff one is; u's
   // smallest value decides the rest. The search below finds the particle only when needed.
   double zero = 0, u_min = std::numeric_limits<double>::infinity();
-  for (int e = 0; e < 2 * D * r_.n; ++e) zero += u[e] * 0.0;
+  const int ne = (with_u ? 2 * D + 1 : 2 * D) * r_.n;
+#pragma omp simd reduction(+ : zero)
+  for (int e = 0; e < ne; ++e) zero += u[e] * 0.0;
   if (with_u)
-    for (int i = 0; i < r_.n; ++i) u_min = std::min(u_min, u[2 * D * r_.n + i]), zero += u[2 * D * r_.n + i] * 0.0;
+#pragma omp simd reduction(min : u_min)
+    for (int i = 0; i < r_.n; ++i) u_min = std::min(u_min, u[2 * D * r_.n + i]);
   const bool clean = zero == 0.0 && (!with_u || u_min > 0);
   for (int i = 0; i < r_.n && bad < 0 && !clean; ++i) {
     bool ok = !with_u || u[2 * D * r_.n + i] > 0;
