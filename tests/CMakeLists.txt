@@ -19,7 +19,7 @@ endfunction()
 foreach(t sod3d_peer sod1d_convergence sound1d_order uniform_rest bad_input mpi_ranks mpi_stress ic_file
           formulations sedov blob_contact integrator_order energy_kdk gravity_scenes
           restart ii ambient gradient viscosity h_predict realisations reconstruct simd_paths options_doc
-          readme_tutorial snapshot_units snapshot_yt units study glass regularise extremes)
+          readme_tutorial snapshot_units snapshot_yt units study glass regularise extremes block_steps)
   sph_regression(${t} ${t})
 endforeach()
 # The reader's install and cmake --install of this build tree.
@@ -31,7 +31,7 @@ sph_regression(switches_sod switches sod)
 sph_regression(integrators_sod_1 integrators_sod 1)
 sph_regression(integrators_sod_2 integrators_sod 2)
 set_tests_properties(mpi_ranks mpi_stress ic_file unit_mpi2 unit_mpi3 integrators_sod_2 gravity_scenes restart ii ambient gradient
-                     viscosity reconstruct PROPERTIES PROCESSORS 2)
+                     viscosity reconstruct block_steps PROPERTIES PROCESSORS 2)
 # The longest tests first (ctest -j runs tests in descending COST where it has no timings of its own,
 # as on a clean clone), so that the two lanes finish together: their seconds alone on a Zen 5 machine.
 set_tests_properties(formulations PROPERTIES COST 170)

@@ -37,6 +37,7 @@ struct KDKBlockHooks {
 /// The counters of a run (kept by the run, so that they survive the TS being recreated).
 struct KDKBlockStats {
   long long substeps = 0, cycles = 0;
+  long long full = 0;          // evaluations of every particle outside a substep (the first one)
   long long updates = 0;       // particle updates: the sum over substeps of the active particles (local)
   long long wakeups = 0;       // steps cut by the limiter (local)
   long long active_last = 0;   // active particles in the last substep (global)

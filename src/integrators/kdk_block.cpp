@@ -128,6 +128,7 @@ PetscErrorCode evaluate_all(TS ts, KDKBlock &b) {
   b.T = 0;
   PetscCall(limit_steps(b, ts->vec_sol, true, 0));
   b.set.stats->updates += n;
+  ++b.set.stats->full;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

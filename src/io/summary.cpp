@@ -107,7 +107,8 @@ PetscErrorCode RunSummary<D>::summary_block(Json &b, Json &m, const KDKBlockStat
   b.set("cycles", st.cycles);
   b.set("substeps", st.substeps);
   b.set("particle_updates", st.updates);
-  const double every = static_cast<double>(r_.n_total) * static_cast<double>(st.substeps);
+  // (the first evaluation of every particle counts in both, as kdk's first evaluation)
+  const double every = static_cast<double>(r_.n_total) * static_cast<double>(st.substeps + st.full);
   b.set("particle_updates_every_substep", every);
   b.set("update_fraction", every > 0 ? static_cast<double>(st.updates) / every : 0.0);
   b.set("wakeups", st.wakeups);

@@ -232,7 +232,8 @@ template <int D> PetscErrorCode HydroFrame<D>::build_frame(const HydroState &in)
   // time steps: within those two, active particles first (sub-buckets), so that an inactive particle's
   // partner search can take the active ones of a cell alone.
   const int nc = static_cast<int>(total);
-  const int nb = active_mode() ? 4 : 1; // buckets per cell: [owned active | owned | ghost active | ghost]
+  const int nb = active_mode() ? 4 : 2; // buckets per cell: [owned | ghosts], or [owned active | owned |
+                                        // ghost active | ghost]
   std::vector<int> &bucket = scratch_k_;
   bucket.assign(static_cast<size_t>(nb) * nc + 1, 0);
   std::vector<int> &cell_of = raw_of_; // reuse as scratch before it holds the permutation
@@ -246,15 +247,16 @@ template <int D> PetscErrorCode HydroFrame<D>::build_frame(const HydroState &in)
       c += mult * k;
       mult *= ncell_[a];
     }
-    if (nb > 1) c = 4 * c + (p < n_own_ ? 0 : 2) + (raw_extra_[static_cast<size_t>(ne) * p + extra_active_] != 0.0 ? 0 : 1);
+    c = nb * c + (p < n_own_ ? 0 : nb / 2);
+    if (nb == 4) c += raw_extra_[static_cast<size_t>(ne) * p + extra_active_] != 0.0 ? 0 : 1;
     cid[p] = c;
     ++bucket[c + 1];
   }
   for (int b = 0; b < nb * nc; ++b) bucket[b + 1] += bucket[b];
   cell_start_.resize(nc + 1), cell_owned_.resize(nc);
   for (int c = 0; c <= nc; ++c) cell_start_[c] = bucket[nb * c];
-  for (int c = 0; c < nc; ++c) cell_owned_[c] = bucket[nb * c + (nb > 1 ? 2 : 1)] - bucket[nb * c];
-  if (nb > 1) { // the active particles of each cell: [start, start + owned) and [start + owned, start + ghosts)
+  for (int c = 0; c < nc; ++c) cell_owned_[c] = bucket[nb * c + nb / 2] - bucket[nb * c];
+  if (nb == 4) { // the active particles of each cell: [start, start + owned) and [start + owned, start + ghosts)
     cell_act_own_.resize(nc), cell_act_ghost_.resize(nc);
     for (int c = 0; c < nc; ++c)
       cell_act_own_[c] = bucket[4 * c + 1] - bucket[4 * c], cell_act_ghost_[c] = bucket[4 * c + 3] - bucket[4 * c + 2];
@@ -270,7 +272,7 @@ template <int D> PetscErrorCode HydroFrame<D>::build_frame(const HydroState &in)
       frame_of_[p] = k;
     }
   }
-  if (nb > 1) { // each frame particle's cell
+  if (nb == 4) { // each frame particle's cell
     fcell_.resize(n_raw_);
     for (int p = 0; p < n_raw_; ++p) fcell_[frame_of_[p]] = cid[p] / 4;
   }
