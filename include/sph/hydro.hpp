@@ -125,6 +125,9 @@ public:
 
 private:
   PetscErrorCode ii_to_frame(const double *owned, std::vector<double> &frame);
+  PetscErrorCode finish_evaluation(const HydroState &in, HydroOutput &out);
+  /// The derived fields of frame particle k into the owned index i of out (its support radius into H).
+  void write_owned(int k, int i, const HydroOutput &out, double *H) const;
   std::vector<int> ii_i_, ii_j_;        // pairs of frame indices (each once, at least one owned)
   std::vector<double> ii_a_, ii_w0_;    // W(r_ij, Hbar_ij); W(0, H_k) per frame particle
   std::vector<double> ii_rt_, ii_g_;    // rho~ and w / rho~^2 per frame particle (ghosts exchanged)

@@ -139,6 +139,58 @@ template <int D> void HydroFrame<D>::wrap(double *x) const {
   }
 }
 
+/// Counting sort of the raw particles into the nc cells of the grid: the frame order (raw_of_,
+/// frame_of_), each cell's start and owned count. The raw order (owned before ghosts) keeps owned
+/// particles first; block time steps put the active ones first within those two (sub-buckets), so that
+/// an inactive particle's partner search can take the active ones of a cell alone.
+template <int D> void HydroFrame<D>::sort_into_cells(int nc) {
+  const int ne = n_extra_;
+  const int nb = active_mode() ? 4 : 2; // buckets per cell: [owned | ghosts], or [owned active | owned |
+                                        // ghost active | ghost]
+  std::vector<int> &bucket = scratch_k_;
+  bucket.assign(static_cast<size_t>(nb) * nc + 1, 0);
+  std::vector<int> &cell_of = raw_of_; // reuse as scratch before it holds the permutation
+  std::vector<int> &cid = scratch_i_;
+  cid.resize(n_raw_);
+  for (int p = 0; p < n_raw_; ++p) {
+    int c = 0, mult = 1;
+    for (int a = 0; a < D; ++a) {
+      int k = static_cast<int>(std::floor((raw_x_[D * p + a] - grid_lo_[a]) / cell_edge_[a]));
+      k = std::min(std::max(k, 0), ncell_[a] - 1);
+      c += mult * k;
+      mult *= ncell_[a];
+    }
+    c = nb * c + (p < n_own_ ? 0 : nb / 2);
+    if (nb == 4) c += raw_extra_[static_cast<size_t>(ne) * p + extra_active_] != 0.0 ? 0 : 1;
+    cid[p] = c;
+    ++bucket[c + 1];
+  }
+  for (int b = 0; b < nb * nc; ++b) bucket[b + 1] += bucket[b];
+  cell_start_.resize(nc + 1), cell_owned_.resize(nc);
+  for (int c = 0; c <= nc; ++c) cell_start_[c] = bucket[nb * c];
+  for (int c = 0; c < nc; ++c) cell_owned_[c] = bucket[nb * c + nb / 2] - bucket[nb * c];
+  if (nb == 4) { // the active particles of each cell: [start, start + owned) and [start + owned, start + ghosts)
+    cell_act_own_.resize(nc), cell_act_ghost_.resize(nc);
+    for (int c = 0; c < nc; ++c)
+      cell_act_own_[c] = bucket[4 * c + 1] - bucket[4 * c], cell_act_ghost_[c] = bucket[4 * c + 3] - bucket[4 * c + 2];
+  }
+  cell_of.assign(n_raw_, 0);
+  frame_of_.assign(n_raw_, 0);
+  {
+    std::vector<int> &cursor = scratch_j_;
+    cursor.assign(bucket.begin(), bucket.end() - 1);
+    for (int p = 0; p < n_raw_; ++p) {
+      const int k = cursor[cid[p]]++;
+      cell_of[k] = p;
+      frame_of_[p] = k;
+    }
+  }
+  if (nb == 4) { // each frame particle's cell
+    fcell_.resize(n_raw_);
+    for (int p = 0; p < n_raw_; ++p) fcell_[frame_of_[p]] = cid[p] / 4;
+  }
+}
+
 template <int D> PetscErrorCode HydroFrame<D>::build_frame(const HydroState &in) {
   PetscFunctionBeginUser;
   const double r_ext = halo_depth(); // support radius bound plus the migration skin
@@ -228,54 +280,7 @@ template <int D> PetscErrorCode HydroFrame<D>::build_frame(const HydroState &in)
     }
     total *= ncell_[a];
   }
-  // Counting sort into cells; the raw order (owned before ghosts) keeps owned particles first. Block
-  // time steps: within those two, active particles first (sub-buckets), so that an inactive particle's
-  // partner search can take the active ones of a cell alone.
-  const int nc = static_cast<int>(total);
-  const int nb = active_mode() ? 4 : 2; // buckets per cell: [owned | ghosts], or [owned active | owned |
-                                        // ghost active | ghost]
-  std::vector<int> &bucket = scratch_k_;
-  bucket.assign(static_cast<size_t>(nb) * nc + 1, 0);
-  std::vector<int> &cell_of = raw_of_; // reuse as scratch before it holds the permutation
-  std::vector<int> &cid = scratch_i_;
-  cid.resize(n_raw_);
-  for (int p = 0; p < n_raw_; ++p) {
-    int c = 0, mult = 1;
-    for (int a = 0; a < D; ++a) {
-      int k = static_cast<int>(std::floor((raw_x_[D * p + a] - grid_lo_[a]) / cell_edge_[a]));
-      k = std::min(std::max(k, 0), ncell_[a] - 1);
-      c += mult * k;
-      mult *= ncell_[a];
-    }
-    c = nb * c + (p < n_own_ ? 0 : nb / 2);
-    if (nb == 4) c += raw_extra_[static_cast<size_t>(ne) * p + extra_active_] != 0.0 ? 0 : 1;
-    cid[p] = c;
-    ++bucket[c + 1];
-  }
-  for (int b = 0; b < nb * nc; ++b) bucket[b + 1] += bucket[b];
-  cell_start_.resize(nc + 1), cell_owned_.resize(nc);
-  for (int c = 0; c <= nc; ++c) cell_start_[c] = bucket[nb * c];
-  for (int c = 0; c < nc; ++c) cell_owned_[c] = bucket[nb * c + nb / 2] - bucket[nb * c];
-  if (nb == 4) { // the active particles of each cell: [start, start + owned) and [start + owned, start + ghosts)
-    cell_act_own_.resize(nc), cell_act_ghost_.resize(nc);
-    for (int c = 0; c < nc; ++c)
-      cell_act_own_[c] = bucket[4 * c + 1] - bucket[4 * c], cell_act_ghost_[c] = bucket[4 * c + 3] - bucket[4 * c + 2];
-  }
-  cell_of.assign(n_raw_, 0);
-  frame_of_.assign(n_raw_, 0);
-  {
-    std::vector<int> &cursor = scratch_j_;
-    cursor.assign(bucket.begin(), bucket.end() - 1);
-    for (int p = 0; p < n_raw_; ++p) {
-      const int k = cursor[cid[p]]++;
-      cell_of[k] = p;
-      frame_of_[p] = k;
-    }
-  }
-  if (nb == 4) { // each frame particle's cell
-    fcell_.resize(n_raw_);
-    for (int p = 0; p < n_raw_; ++p) fcell_[frame_of_[p]] = cid[p] / 4;
-  }
+  sort_into_cells(static_cast<int>(total));
   for (int a = 0; a < D; ++a) fx_[a].resize(n_raw_), fv_[a].resize(n_raw_), facc_[a].resize(n_raw_);
   fm_.resize(n_raw_), fu_.resize(n_raw_), fH_.resize(n_raw_), falpha_.resize(n_raw_);
   if (extra_alphaD_ >= 0) falphaD_.resize(n_raw_);
@@ -1743,20 +1748,6 @@ template <int D> PetscErrorCode HydroFrame<D>::select_near_active(const HydroSta
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-/// The derived fields of frame particle k into the owned index i of out (and its support radius into H).
-template <int D> void HydroFrame<D>::write_owned(int k, int i, const HydroOutput &out, double *H) const {
-  H[i] = fH_[k];
-  if (out.rho) out.rho[i] = frho_[k];
-  if (out.P) out.P[i] = fP_[k];
-  if (out.c) out.c[i] = fc_[k];
-  if (out.gradh) out.gradh[i] = fgradh_[k];
-  if (out.div_v) out.div_v[i] = fdiv_[k];
-  if (out.curl_v) out.curl_v[i] = fcurl_[k];
-  if (out.v_signal) out.v_signal[i] = fvsig_[k];
-  if (out.balsara) out.balsara[i] = fbalsara_[k];
-  if (out.neighbours) out.neighbours[i] = fngb_[k];
-  if (out.energy_density && cfg_.formulation == Formulation::DISPH) out.energy_density[i] = fq_[k];
-}
 
 /// Whether an active particle's converged support radius exceeds the reach it was selected for: the
 /// frame may then lack some of its partners (collective).
@@ -1871,6 +1862,87 @@ template <int D> void Hydro<D>::e0_errors(std::vector<double> &e0) const {
   }
 }
 
+/// The derived fields of frame particle k into the owned index i of out (and its support radius into H).
+template <int D> void Hydro<D>::write_owned(int k, int i, const HydroOutput &out, double *H) const {
+  H[i] = f_.fH_[k];
+  if (out.rho) out.rho[i] = f_.frho_[k];
+  if (out.P) out.P[i] = f_.fP_[k];
+  if (out.c) out.c[i] = f_.fc_[k];
+  if (out.gradh) out.gradh[i] = f_.fgradh_[k];
+  if (out.div_v) out.div_v[i] = f_.fdiv_[k];
+  if (out.curl_v) out.curl_v[i] = f_.fcurl_[k];
+  if (out.v_signal) out.v_signal[i] = f_.fvsig_[k];
+  if (out.balsara) out.balsara[i] = f_.fbalsara_[k];
+  if (out.neighbours) out.neighbours[i] = f_.fngb_[k];
+  if (out.energy_density && cfg_.formulation == Formulation::DISPH) out.energy_density[i] = f_.fq_[k];
+}
+
+/// An evaluation's results in owned order, each particle's own step bound, the time-step bounds and
+/// statistics (collective).
+template <int D> PetscErrorCode Hydro<D>::finish_evaluation(const HydroState &in, HydroOutput &out) {
+  PetscFunctionBeginUser;
+  const double gk = kernel_info(cfg_.kernel).gamma_K[D - 1];
+  // Results in owned order; time step and statistics.
+  // Time-step bounds (METHODS §4.8): signal-velocity CFL, energy (u may fall by at most a fraction
+  // C_u per step, essential for DISPH) and force C_a sqrt(h / |a|).
+  double dt_local = kInf, dt_u = kInf, dt_a = kInf, ngb[3] = {0, kInf, 0}, hmax = 0;
+  for (int &w : f_.stats_.dt_argmin) w = -1;
+  for (int q = 0; q < f_.n_own_; ++q) {
+    const int k = f_.frame_of_[q], i = f_.owned_index(q);
+    for (int a = 0; a < D; ++a) out.accel[D * i + a] = f_.facc_[a][k];
+    if (cfg_.isothermal) f_.fdudt_[k] = 0.0;
+    out.dudt[i] = f_.fdudt_[k];
+    // An inactive particle (block time steps) keeps its last evaluation's fields and bounds.
+    const bool bounds = !in.active || in.active[i];
+    if (bounds) write_owned(k, i, out, in.H);
+    double own = kInf; // this particle's bound: the smallest of its criteria
+    if (bounds && f_.fvsig_[k] > 0) {
+      const double d = 2.0 * cfg_.cfl * f_.fH_[k] / f_.fvsig_[k];
+      own = std::min(own, d);
+      if (d < dt_local) dt_local = d, f_.stats_.dt_argmin[0] = i;
+    }
+    if (bounds && cfg_.cfl_energy > 0 && f_.fdudt_[k] < 0) {
+      const double d = cfg_.cfl_energy * f_.fu_[k] / -f_.fdudt_[k];
+      own = std::min(own, d);
+      if (d < dt_u) dt_u = d, f_.stats_.dt_argmin[1] = i;
+    }
+    if (bounds && cfg_.cfl_force > 0) {
+      double a2 = 0;
+      for (int a = 0; a < D; ++a) a2 += f_.facc_[a][k] * f_.facc_[a][k];
+      if (a2 > 0) {
+        const double d = cfg_.cfl_force * std::sqrt(f_.fH_[k] / gk / std::sqrt(a2));
+        own = std::min(own, d);
+        if (d < dt_a) dt_a = d, f_.stats_.dt_argmin[2] = i;
+      }
+    }
+    if (out.dt_particle && bounds) out.dt_particle[i] = own;
+    ngb[0] += f_.fngb_[k];
+    ngb[1] = std::min(ngb[1], f_.fngb_[k]);
+    ngb[2] = std::max(ngb[2], f_.fngb_[k]);
+    hmax = std::max(hmax, f_.fH_[k]);
+  }
+  if (in.active) // (the particles left out of the frame too)
+    for (int i = 0; i < in.n; ++i) hmax = std::max(hmax, in.H[i]);
+  f_.stored_ = nullptr, f_.since_ = nullptr;
+  double red_min[5] = {dt_local, ngb[1], -ngb[2], dt_u, dt_a}, gmin[5];
+  double red_sum[2] = {ngb[0], static_cast<double>(f_.n_own_)}, gsum[2];
+  PetscCallMPI(MPI_Allreduce(red_min, gmin, 5, MPI_DOUBLE, MPI_MIN, f_.dom_.comm));
+  PetscCallMPI(MPI_Allreduce(red_sum, gsum, 2, MPI_DOUBLE, MPI_SUM, f_.dom_.comm));
+  PetscCallMPI(MPI_Allreduce(&hmax, &f_.stats_.H_max, 1, MPI_DOUBLE, MPI_MAX, f_.dom_.comm));
+  f_.stats_.dt_local_min[0] = dt_local, f_.stats_.dt_local_min[1] = dt_u, f_.stats_.dt_local_min[2] = dt_a;
+  f_.stats_.dt_cfl = gmin[0];
+  f_.stats_.dt_energy = gmin[3];
+  f_.stats_.dt_force = gmin[4];
+  f_.stats_.neighbours_min = gmin[1];
+  f_.stats_.neighbours_max = -gmin[2];
+  f_.stats_.neighbours_mean = gsum[1] > 0 ? gsum[0] / gsum[1] : 0;
+  f_.stats_.r_cut = f_.r_cut_;
+  f_.stats_.bytes_halo = f_.halo_.bytes_sent();
+  // Next evaluation's halo: 10% above the largest support radius (it is enlarged on demand).
+  f_.r_cut_ = 1.1 * f_.stats_.H_max;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOutput &out) {
   PetscFunctionBeginUser;
   bool full = false; // block time steps: every active particle reaches the halo depth
@@ -1971,64 +2043,7 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
   });
   if (cfg_.regularise == Regularise::ZeroMean) force_.regularise_pass();
 
-  // Results in owned order; time step and statistics.
-  // Time-step bounds (METHODS §4.8): signal-velocity CFL, energy (u may fall by at most a fraction
-  // C_u per step, essential for DISPH) and force C_a sqrt(h / |a|).
-  double dt_local = kInf, dt_u = kInf, dt_a = kInf, ngb[3] = {0, kInf, 0}, hmax = 0;
-  for (int &w : f_.stats_.dt_argmin) w = -1;
-  for (int q = 0; q < f_.n_own_; ++q) {
-    const int k = f_.frame_of_[q], i = f_.owned_index(q);
-    for (int a = 0; a < D; ++a) out.accel[D * i + a] = f_.facc_[a][k];
-    if (cfg_.isothermal) f_.fdudt_[k] = 0.0;
-    out.dudt[i] = f_.fdudt_[k];
-    // An inactive particle (block time steps) keeps its last evaluation's fields and bounds.
-    const bool bounds = !in.active || in.active[i];
-    if (bounds) f_.write_owned(k, i, out, in.H);
-    double own = kInf; // this particle's bound: the smallest of its criteria
-    if (bounds && f_.fvsig_[k] > 0) {
-      const double d = 2.0 * cfg_.cfl * f_.fH_[k] / f_.fvsig_[k];
-      own = std::min(own, d);
-      if (d < dt_local) dt_local = d, f_.stats_.dt_argmin[0] = i;
-    }
-    if (bounds && cfg_.cfl_energy > 0 && f_.fdudt_[k] < 0) {
-      const double d = cfg_.cfl_energy * f_.fu_[k] / -f_.fdudt_[k];
-      own = std::min(own, d);
-      if (d < dt_u) dt_u = d, f_.stats_.dt_argmin[1] = i;
-    }
-    if (bounds && cfg_.cfl_force > 0) {
-      double a2 = 0;
-      for (int a = 0; a < D; ++a) a2 += f_.facc_[a][k] * f_.facc_[a][k];
-      if (a2 > 0) {
-        const double d = cfg_.cfl_force * std::sqrt(f_.fH_[k] / gk / std::sqrt(a2));
-        own = std::min(own, d);
-        if (d < dt_a) dt_a = d, f_.stats_.dt_argmin[2] = i;
-      }
-    }
-    if (out.dt_particle && bounds) out.dt_particle[i] = own;
-    ngb[0] += f_.fngb_[k];
-    ngb[1] = std::min(ngb[1], f_.fngb_[k]);
-    ngb[2] = std::max(ngb[2], f_.fngb_[k]);
-    hmax = std::max(hmax, f_.fH_[k]);
-  }
-  if (in.active) // (the particles left out of the frame too)
-    for (int i = 0; i < in.n; ++i) hmax = std::max(hmax, in.H[i]);
-  f_.stored_ = nullptr, f_.since_ = nullptr;
-  double red_min[5] = {dt_local, ngb[1], -ngb[2], dt_u, dt_a}, gmin[5];
-  double red_sum[2] = {ngb[0], static_cast<double>(f_.n_own_)}, gsum[2];
-  PetscCallMPI(MPI_Allreduce(red_min, gmin, 5, MPI_DOUBLE, MPI_MIN, f_.dom_.comm));
-  PetscCallMPI(MPI_Allreduce(red_sum, gsum, 2, MPI_DOUBLE, MPI_SUM, f_.dom_.comm));
-  PetscCallMPI(MPI_Allreduce(&hmax, &f_.stats_.H_max, 1, MPI_DOUBLE, MPI_MAX, f_.dom_.comm));
-  f_.stats_.dt_local_min[0] = dt_local, f_.stats_.dt_local_min[1] = dt_u, f_.stats_.dt_local_min[2] = dt_a;
-  f_.stats_.dt_cfl = gmin[0];
-  f_.stats_.dt_energy = gmin[3];
-  f_.stats_.dt_force = gmin[4];
-  f_.stats_.neighbours_min = gmin[1];
-  f_.stats_.neighbours_max = -gmin[2];
-  f_.stats_.neighbours_mean = gsum[1] > 0 ? gsum[0] / gsum[1] : 0;
-  f_.stats_.r_cut = f_.r_cut_;
-  f_.stats_.bytes_halo = f_.halo_.bytes_sent();
-  // Next evaluation's halo: 10% above the largest support radius (it is enlarged on demand).
-  f_.r_cut_ = 1.1 * f_.stats_.H_max;
+  PetscCall(finish_evaluation(in, out));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -5,7 +5,7 @@
 #   is kdk's to round-off (measured 1.0e-15; bound 1e-12).
 # - The frame of an active evaluation (the particles that can pair with an active one, sph/active_region.hpp)
 #   gives the accelerations of the frame of every particle (-test_block_frame, h tolerance 1e-10): Sedov 3-D
-#   R = 32 to t = 0.01 on 1 and 2 ranks, 4.7e-9 and 3.4e-9, and the ring (2-D, a larger inactive support
+#   R = 32 to t = 0.01 on 1 and 2 ranks, 6.2e-9 and 4.9e-9, and the ring (2-D, a larger inactive support
 #   reaching an active particle) 3.9e-11; bound 1e-7. Before its distance transform was fixed the ring gave
 #   1.7e-3.
 # - Sedov 3-D R = 32 to t = 0.05 against kdk (options/sedov.opts): the same shock radius bin (0.3325, bins
