@@ -175,7 +175,7 @@ struct Config {
   // most 2^L times its neighbours'; < 0 off), the deepest level below a cycle, the longest step
   PetscInt block_limiter = 1, block_levels = 40;
   bool block_steps = false;  // -integrator ts -ts_type kdk_block
-  double block_dt_max = 0.0; // 0: a cycle runs to the next output, diagnostics or end time
+  double block_dt_max = 0.0; // 0: a cycle runs to the next output or end time
   // time stepping
   double cfl = 0.1;
   double cfl_energy = 0.3; // energy criterion C_u (0: off)

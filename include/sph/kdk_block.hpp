@@ -3,7 +3,7 @@
 // particle has its own kick-drift-kick step, a power-of-two fraction of a cycle, and only the
 // particles whose step ends are evaluated and kicked; every particle drifts (METHODS §4.8).
 //
-// A cycle starts when every particle is synchronised (the start of the run, an output, diagnostics or
+// A cycle starts when every particle is synchronised (the start of the run, an output or the
 // end time) and ends at the next one, or after -ts_block_dt_max. Within it a step is cycle / 2^b ticks
 // long and starts on a multiple of its own length; a particle closes its step with the derivative at
 // its end (the predicted state of every particle: positions drifted, velocities and the other kicked
@@ -11,7 +11,7 @@
 // bounds (CFL, energy, force, gravity) and the limiter of Saitoh & Makino (2009, ApJ 697, L99): no
 // step longer than 2^L times the steps of its neighbours. A particle whose neighbour's new step is
 // that much shorter is woken: its step is cut to end at the next point of the shorter grid, and its
-// opening kick is corrected to the shortened length (their eq. 2 -- the drift already taken is kept).
+// opening kick is corrected to the shortened length (the drift it already took is kept).
 #include <petscts.h>
 
 #include <vector>
@@ -64,7 +64,7 @@ struct KDKBlockSettings {
 /// Sets the layout [x (dim n) | v (dim n) | scalar blocks of n], the options and the hooks.
 PetscErrorCode TSKDKBlockSetup(TS ts, const KDKBlockSettings &s);
 /// The step the method takes next from its current time, its cycle planned to end at target (an
-/// output, diagnostics or end time): *dt, and whether the step ends the cycle there (collective).
+/// output or end time): *dt, and whether the step ends the cycle there (collective).
 PetscErrorCode TSKDKBlockNextStep(TS ts, PetscReal target, PetscReal *dt, PetscBool *lands);
 /// The state predicted to a time t within the next step (t at least the current time): positions
 /// drifted, every particle's velocity and other kicked entries extrapolated along its step, so that a

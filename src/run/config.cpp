@@ -697,7 +697,7 @@ PetscErrorCode read_integrator(Config &c, MPI_Comm comm) {
                          &c.block_levels));
     PetscCall(finite_real(PetscOptionsObject, comm, "-ts_block_dt_max",
                           "-ts_type kdk_block: the longest step, the length of a cycle (0: each cycle runs to the "
-                          "next output, diagnostics or end time)",
+                          "next output or end time; time series rows between are predicted)",
                           "", c.block_dt_max, &c.block_dt_max));
   }
   PetscOptionsEnd();
