@@ -101,18 +101,22 @@ PetscErrorCode TSView_KDK(TS ts, PetscViewer viewer) {
 
 PetscErrorCode TSCreate_KDK(TS ts) {
   PetscFunctionBeginUser;
-  ts->ops->setup = TSSetUp_KDK;
-  ts->ops->step = TSStep_KDK;
-  ts->ops->reset = TSReset_KDK;
-  ts->ops->destroy = TSDestroy_KDK;
-  ts->ops->view = TSView_KDK;
-  ts->default_adapt_type = TSADAPTNONE;
-  ts->usessnes = PETSC_FALSE;
-  ts->data = new KDK();
+  kdk_detail::install(ts, {TSSetUp_KDK, TSStep_KDK, TSReset_KDK, TSDestroy_KDK, TSView_KDK}, new KDK());
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 } // namespace
+
+void kdk_detail::install(TS ts, const KDKOps &ops, KDK *data) {
+  ts->ops->setup = ops.setup;
+  ts->ops->step = ops.step;
+  ts->ops->reset = ops.reset;
+  ts->ops->destroy = ops.destroy;
+  ts->ops->view = ops.view;
+  ts->default_adapt_type = TSADAPTNONE;
+  ts->usessnes = PETSC_FALSE;
+  ts->data = data;
+}
 
 PetscErrorCode kdk_detail::get_kdk(TS ts, KDK **k) {
   PetscFunctionBeginUser;

@@ -336,14 +336,8 @@ PetscErrorCode get_block(TS ts, KDKBlock **b) {
 
 PetscErrorCode TSCreate_KDKBlock(TS ts) {
   PetscFunctionBeginUser;
-  ts->ops->setup = TSSetUp_KDKBlock;
-  ts->ops->step = TSStep_KDKBlock;
-  ts->ops->reset = TSReset_KDKBlock;
-  ts->ops->destroy = TSDestroy_KDKBlock;
-  ts->ops->view = TSView_KDKBlock;
-  ts->default_adapt_type = TSADAPTNONE;
-  ts->usessnes = PETSC_FALSE;
-  ts->data = static_cast<kdk_detail::KDK *>(new KDKBlock());
+  kdk_detail::install(ts, {TSSetUp_KDKBlock, TSStep_KDKBlock, TSReset_KDKBlock, TSDestroy_KDKBlock, TSView_KDKBlock},
+                      new KDKBlock());
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

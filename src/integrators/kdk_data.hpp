@@ -25,5 +25,13 @@ struct KDK {
 /// The kdk data of a kdk or kdk_block TS; nullptr for any other type.
 PetscErrorCode get_kdk(TS ts, KDK **k);
 
+/// A kdk-family TS type's operations.
+struct KDKOps {
+  PetscErrorCode (*setup)(TS), (*step)(TS), (*reset)(TS), (*destroy)(TS);
+  PetscErrorCode (*view)(TS, PetscViewer);
+};
+/// Fills a TS of the family: its operations and data (explicit: no adaptor, no SNES).
+void install(TS ts, const KDKOps &ops, KDK *data);
+
 } // namespace kdk_detail
 } // namespace sph

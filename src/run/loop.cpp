@@ -271,13 +271,14 @@ template <int D> PetscErrorCode Simulation<D>::outputs_after_step(double eps, do
 /// its end when that is not a synchronisation point), from the state predicted to each row's time.
 template <int D> PetscErrorCode Simulation<D>::predicted_rows(const StepRequest &req, double eps) {
   PetscFunctionBeginUser;
-  const double end = req.t + req.dt;
-  if (!(cfg_.diagnostics_interval > 0) || !(r_.next_diag < (req.landing ? end - eps : end + eps))) PetscFunctionReturn(PETSC_SUCCESS);
+  // (a row at the end of a step that lands on an output time is written from its synchronised state)
+  const double upto = std::min(req.landing ? req.t + req.dt - eps : req.t + req.dt + eps, r_.t_end - eps);
+  if (!(cfg_.diagnostics_interval > 0) || !(r_.next_diag < upto)) PetscFunctionReturn(PETSC_SUCCESS);
   Vec saved;
   PetscCall(VecDuplicate(r_.U, &saved));
   PetscCall(VecCopy(r_.U, saved));
   const double t_now = r_.t;
-  while (r_.next_diag < (req.landing ? end - eps : end + eps) && r_.next_diag < r_.t_end - eps) {
+  while (r_.next_diag < upto) {
     r_.t = std::max(r_.next_diag, t_now);
     PetscCall(r_.stepper->predict(r_.t, r_.U));
     PetscCall(r_.out->write_timeseries());

@@ -59,40 +59,26 @@ template <int D> PetscErrorCode RhsDriver<D>::predict_support_radii(double t, do
   // (timing.density_redo_fraction; docs/results.md). The guess only starts the check: every accepted
   // H meets -sph_h_tolerance either way.
   // The rate is taken at the middle of the interval, extrapolated from the last two evaluations.
-  if (act_.active) { // block time steps: each active particle over its own step, as below
+  // Each particle over its own interval: the run's last two evaluations, or (block time steps) an active
+  // particle's current and previous steps.
+  const bool block = act_.active != nullptr;
+  const double dt_all = t - r_.t_last_eval, span_all = r_.t_last_eval - r_.t_prev_eval;
+  if (block || dt_all != 0) {
     double *divp;
     PetscCall(r_.parts.get(field::div_v_prev, &divp));
     const double sign = cfg_.h_predict == HPredict::Reversed        ? -1.0
                         : cfg_.h_predict == HPredict::NumberDensity ? 1.0
                                                                     : 0.0;
     for (int i = 0; i < r_.n; ++i) {
-      const double dt_pred = act_.since[i], span = act_.before[i];
-      if (!act_.active[i] || dt_pred == 0) continue;
+      const double dt_pred = block ? act_.since[i] : dt_all, span = block ? act_.before[i] : span_all;
+      if ((block && !act_.active[i]) || dt_pred == 0) continue;
       const double slope = span > 0 ? 0.5 * dt_pred / span : 0.0;
       const double rate = div[i] + slope * (div[i] - divp[i]);
       if (sign != 0) H[i] *= std::exp(std::min(0.2, std::max(-0.2, sign * rate * dt_pred / D)));
       divp[i] = div[i];
     }
     PetscCall(r_.parts.restore(field::div_v_prev, &divp));
-    PetscFunctionReturn(PETSC_SUCCESS);
-  }
-  const double dt_pred = t - r_.t_last_eval;
-  if (dt_pred != 0) {
-    double *divp;
-    PetscCall(r_.parts.get(field::div_v_prev, &divp));
-    const double span = r_.t_last_eval - r_.t_prev_eval;
-    const double slope = span > 0 ? 0.5 * dt_pred / span : 0.0;
-    const double sign = cfg_.h_predict == HPredict::Reversed        ? -1.0
-                        : cfg_.h_predict == HPredict::NumberDensity ? 1.0
-                                                                    : 0.0;
-    for (int i = 0; i < r_.n; ++i) {
-      const double rate = div[i] + slope * (div[i] - divp[i]);
-      if (sign != 0) H[i] *= std::exp(std::min(0.2, std::max(-0.2, sign * rate * dt_pred / D)));
-      divp[i] = div[i];
-    }
-    PetscCall(r_.parts.restore(field::div_v_prev, &divp));
-    r_.t_prev_eval = r_.t_last_eval;
-    r_.t_last_eval = t;
+    if (!block) r_.t_prev_eval = r_.t_last_eval, r_.t_last_eval = t;
   }
   PetscFunctionReturn(PETSC_SUCCESS);
 }

@@ -50,7 +50,7 @@ expect_error "-av_directional maybe: not true or false" -av_directional maybe
 expect_error "^sph: error: Unknown TS type: bogus$" -scene sod -dim 1 -ts_type bogus
 # PETSc TS types that a plain right-hand side cannot drive (alpha2 crashed in its first step) or that
 # are not time-accurate (pseudo): refused before anything is written.
-expect_error "^sph: error: -ts_type alpha2: not supported here; one of: kdk euler" -scene sod -dim 1 -ts_type alpha2
+expect_error "^sph: error: -ts_type alpha2: not supported here; one of: kdk kdk_block euler" -scene sod -dim 1 -ts_type alpha2
 expect_error "-ts_type pseudo: not supported here" -scene sod -dim 1 -ts_type pseudo
 expect_error "-ii_ksp_rtol: Input string abc has no numeric value" -scene sound -dim 1 -velocity_separation ii \
   -ii_ksp_rtol abc
