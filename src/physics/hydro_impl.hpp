@@ -566,7 +566,7 @@ void DensityPass<D>::finish_density(int k, double H, bool capped) {
 
 // An inactive particle of a block-time-step evaluation keeps its last evaluation's density-pass
 // results, its density predicted over the time since then (as its support radius, in load_owned;
-// GADGET-2's prediction, Springel 2005, sec. 5).
+// the prediction of GADGET-2, Springel 2005).
 template <int D> void DensityPass<D>::stored_density(int k) {
   const HydroOutput &o = *f_.stored_;
   const int i = f_.owned_index(f_.raw_of_[k]);
