@@ -170,10 +170,10 @@ template <int D> PetscErrorCode Simulation<D>::setup_block(TS ts) {
   else if (cfg_.av_reconstruct) no = "-av_reconstruct (needs the gradient pass)";
   else if (cfg_.regularise != Regularise::None) no = "-sph_regularise (a pass over every particle)";
   else if (cfg_.relaxing()) no = "the glass relaxation";
+  else if (cfg_.formulation == Formulation::DISPH) // measured: Noh 2-D at t = 0.1, plateau 4.0 against kdk's 9.3
+    no = "-sph_formulation disph (an inactive particle's energy density q is not predicted: its pressure lags)";
   PetscCheck(no.empty(), comm_, PETSC_ERR_USER,
-             "-ts_type kdk_block: not with %s; use -ts_type kdk, or -av_switch none|balsara|morris_monaghan "
-             "without conduction's and the gradients' options",
-             no.c_str());
+             "-ts_type kdk_block: not with %s; use -ts_type kdk for it", no.c_str());
   KDKBlockSettings s;
   s.dim = D, s.n = r_.n;
   s.limiter = static_cast<int>(cfg_.block_limiter), s.levels = static_cast<int>(cfg_.block_levels);

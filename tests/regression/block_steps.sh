@@ -15,7 +15,8 @@
 #   run and it overruns them: energy error 6.05, shock radius 0.2825 (required >= 0.5 and <= 0.31).
 # - 1 vs 2 ranks: Noh 2-D 64^2 for 50 substeps, 2.2e-16 (bound 1e-12).
 # - Restart at a synchronisation point (an output time) bitwise; from a snapshot between two (-ts_max_steps)
-#   refused in one line; unsupported options refused in one line.
+#   refused in one line; unsupported options refused in one line (DISPH among them: with its inactive
+#   particles' energy density unpredicted, Noh 2-D reached a plateau of 4.0 at t = 0.1 against kdk's 9.3).
 source "$(dirname "$0")/common.sh"
 
 # One level: kdk_block is kdk.
@@ -66,4 +67,5 @@ expect_error "between the synchronisation points" -restart "$W/noh1/snapshot_000
 expect_error "kdk_block: not with -av_switch cullen_dehnen" $SED32 -ts_type kdk_block -av_switch cullen_dehnen
 expect_error "kdk_block: not with -velocity_separation" -options_file "$ROOT/options/shear.opts" -ts_type kdk_block -velocity_separation ii
 expect_error "ts_block_levels" $SED32 -ts_type kdk_block -ts_block_levels 0
+expect_error "kdk_block: not with -sph_formulation disph" $SED32 -ts_type kdk_block -sph_formulation disph
 echo "block_steps: all checks passed"
