@@ -110,8 +110,6 @@ public:
   std::vector<int> fcell_, cell_act_own_, cell_act_ghost_; // each one's cell; each cell's active owned, ghosts
   const HydroOutput *stored_ = nullptr;
   const double *since_ = nullptr; // (owned order) the time since each one's last evaluation
-  std::vector<unsigned char> cell_near_active_; // cells a pair with an active particle can touch
-  void mark_cells_near_active();
   void sort_into_cells(int nc);
   /// Keeps only the owned particles that can be in a pair with an active one (collective).
   PetscErrorCode select_near_active(const HydroState &in, bool full);

@@ -31,6 +31,9 @@ struct KDKBlock : kdk_detail::KDK {
   long long too_short = 0;      // particles whose allowed step is shorter than a tick (local)
   std::vector<long long> occupancy; // particles whose current step is on each level (local)
   Tick cycle_ticks() const { return Tick(1) << set.levels; }
+  double cycle_end() const { return t_cycle + std::ldexp(tick, set.levels); }
+  /// Particle i's current step, in time.
+  double length(PetscInt i) const { return static_cast<double>(T1[i] - T0[i]) * tick; }
 };
 
 KDKBlock *data(TS ts) { return static_cast<KDKBlock *>(static_cast<kdk_detail::KDK *>(ts->data)); }
@@ -82,24 +85,21 @@ int level_of(const KDKBlock &b, Tick s) { return b.set.levels - (63 - __builtin_
 
 /// After an evaluation: each active particle's allowed step from its own bound and the limiter, and
 /// the inactive particles woken by a neighbour's shorter step (collective).
-PetscErrorCode limit_steps(KDKBlock &b, Vec U, bool all_active, Tick now) {
+PetscErrorCode limit_steps(KDKBlock &b, Vec U, Tick now) {
   PetscFunctionBeginUser;
   const PetscInt n = b.set.n;
   const int L = b.set.limiter;
-  for (PetscInt i = 0; i < n; ++i) { // neighbours see an active particle's own bound, an inactive one's step
-    const bool act = all_active || b.active[i];
-    b.value[i] = act ? b.dt_own[i] : static_cast<double>(b.T1[i] - b.T0[i]) * b.tick;
-  }
+  for (PetscInt i = 0; i < n; ++i) // neighbours see an active particle's own bound, an inactive one's step
+    b.value[i] = b.active[i] ? b.dt_own[i] : b.length(i);
   if (L >= 0) PetscCall(b.set.hooks.neighbour_min(b.set.hooks.ctx, b.value.data(), b.nmin.data()));
   const double factor = std::ldexp(1.0, L >= 0 ? L : 0);
   for (PetscInt i = 0; i < n; ++i) {
-    const bool act = all_active || b.active[i];
     const double bound = L >= 0 ? factor * b.nmin[i] : std::numeric_limits<double>::infinity();
-    if (act) {
+    if (b.active[i]) {
       b.dt_lim[i] = std::min(b.dt_own[i], bound);
       continue;
     }
-    if (L < 0 || !(static_cast<double>(b.T1[i] - b.T0[i]) * b.tick > bound)) continue;
+    if (L < 0 || !(b.length(i) > bound)) continue;
     // Woken: cut the step to end at the next point after now of the grid the limiter allows.
     Tick s = b.cycle_ticks();
     while (s > 1 && static_cast<double>(s) * b.tick > bound) s >>= 1;
@@ -116,17 +116,17 @@ PetscErrorCode limit_steps(KDKBlock &b, Vec U, bool all_active, Tick now) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-/// The first evaluation (no cached derivative or allowed steps): every particle, at the current state.
+/// The first evaluation (no cached derivative or allowed steps): every particle, at the current state
+/// (their steps, since and before still zero from TSKDKBlockSetup).
 PetscErrorCode evaluate_all(TS ts, KDKBlock &b) {
   PetscFunctionBeginUser;
   const PetscInt n = b.set.n;
-  b.active.assign(n, 1), b.since.assign(n, 0.0), b.before.assign(n, 0.0), b.dt_own.assign(n, 0.0);
-  b.T0.assign(n, 0), b.T1.assign(n, 0), b.dt_lim.resize(n);
+  b.active.assign(n, 1), b.dt_lim.resize(n);
   PetscCall(b.set.hooks.rhs(b.set.hooks.ctx, ts->ptime, ts->vec_sol, b.F, b.active.data(), b.since.data(),
                             b.before.data(), b.dt_own.data()));
   b.valid = PETSC_TRUE;
   b.T = 0;
-  PetscCall(limit_steps(b, ts->vec_sol, true, 0));
+  PetscCall(limit_steps(b, ts->vec_sol, 0));
   b.set.stats->updates += n;
   ++b.set.stats->full;
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -200,9 +200,8 @@ PetscErrorCode predict(KDKBlock &b, Vec U) {
   PetscCall(VecGetArray(b.W, &w));
   const PetscInt nx = b.set.dim * b.set.n;
   for (PetscInt e = 0; e < nx; ++e) w[e] = u[e];
-  for (PetscInt i = 0; i < b.set.n; ++i)
-    b.coef[i] = b.active[i] ? 0.5 * (static_cast<double>(b.T1[i] - b.T0[i]) * b.tick)
-                            : (static_cast<double>(b.T_next) - 0.5 * static_cast<double>(b.T0[i] + b.T1[i])) * b.tick;
+  for (PetscInt i = 0; i < b.set.n; ++i) // (an active particle: half its step, T1 being T_next)
+    b.coef[i] = (static_cast<double>(b.T_next) - 0.5 * static_cast<double>(b.T0[i] + b.T1[i])) * b.tick;
   each_kicked(b, N, [&](PetscInt e, PetscInt i) { w[e] = u[e] + b.coef[i] * f[e]; });
   PetscCall(VecRestoreArray(b.W, &w));
   PetscCall(VecRestoreArrayRead(b.F, &f));
@@ -232,7 +231,8 @@ PetscErrorCode take_active(KDKBlock &b) {
 void open_steps(KDKBlock &b) {
   const bool end = b.T_next == b.cycle_ticks();
   for (PetscInt i : b.active_list) {
-    b.before[i] = static_cast<double>(b.T1[i] - b.T0[i]) * b.tick;
+    const Tick closed = b.T1[i] - b.T0[i];
+    b.before[i] = b.length(i);
     b.T0[i] = b.T_next;
     if (end) {
       b.T1[i] = b.T_next;
@@ -240,7 +240,7 @@ void open_steps(KDKBlock &b) {
     }
     Tick s = step_ticks(b, b.dt_lim[i], b.T_next);
     if (s == 0) s = 1, ++b.too_short; // (refused by TSKDKBlockNextStep)
-    --b.occupancy[level_of(b, std::llround(b.before[i] / b.tick))], ++b.occupancy[level_of(b, s)];
+    --b.occupancy[level_of(b, closed)], ++b.occupancy[level_of(b, s)];
     b.T1[i] = b.T_next + s, b.opening[i] = 1;
     b.open_list.push_back(i);
     ++b.set.stats->steps_per_level[level_of(b, s)];
@@ -272,7 +272,7 @@ PetscErrorCode TSStep_KDKBlock(TS ts) {
              "kdk_block: TSKDKBlockNextStep() plans each step");
   PetscCall(TSPreStage(ts, ts->ptime));
   const PetscInt n = b.set.n, nx = b.set.dim * n;
-  for (PetscInt i : b.open_list) b.coef[i] = 0.5 * (static_cast<double>(b.T1[i] - b.T0[i]) * b.tick), b.opening[i] = 0;
+  for (PetscInt i : b.open_list) b.coef[i] = 0.5 * b.length(i), b.opening[i] = 0;
   PetscCall(kick(b, U, b.F, b.open_list));
   b.open_list.clear();
   const double dt = static_cast<double>(b.T_next - b.T) * b.tick;
@@ -291,13 +291,13 @@ PetscErrorCode TSStep_KDKBlock(TS ts) {
   const long long n_active = static_cast<long long>(b.active_list.size());
   PetscCall(predict(b, U));
   const bool end = b.T_next == b.cycle_ticks();
-  const double t_new = end ? b.t_cycle + std::ldexp(b.tick, b.set.levels) : b.t_cycle + static_cast<double>(b.T_next) * b.tick;
+  const double t_new = end ? b.cycle_end() : b.t_cycle + static_cast<double>(b.T_next) * b.tick;
   PetscCall(b.set.hooks.rhs(b.set.hooks.ctx, t_new, b.W, b.Fs, b.active.data(), b.since.data(), b.before.data(),
                             b.dt_own.data()));
   PetscCall(take_active(b));
-  for (PetscInt i : b.active_list) b.coef[i] = 0.5 * (static_cast<double>(b.T1[i] - b.T0[i]) * b.tick);
+  for (PetscInt i : b.active_list) b.coef[i] = 0.5 * b.length(i);
   PetscCall(kick(b, U, b.F, b.active_list));
-  PetscCall(limit_steps(b, U, false, b.T_next));
+  PetscCall(limit_steps(b, U, b.T_next));
   open_steps(b);
   b.T = b.T_next;
   b.set.stats->updates += n_active;
@@ -343,7 +343,7 @@ PetscErrorCode TSCreate_KDKBlock(TS ts) {
 
 PetscErrorCode TSKDKBlockSetup(TS ts, const KDKBlockSettings &s) {
   PetscFunctionBeginUser;
-  KDKBlock *b;
+  KDKBlock *b = nullptr;
   PetscCall(get_block(ts, &b));
   b->set = s;
   b->n_position = s.dim * s.n;
@@ -359,7 +359,7 @@ PetscErrorCode TSKDKBlockSetup(TS ts, const KDKBlockSettings &s) {
 
 PetscErrorCode TSKDKBlockNextStep(TS ts, PetscReal target, PetscReal *dt, PetscBool *lands) {
   PetscFunctionBeginUser;
-  KDKBlock *b;
+  KDKBlock *b = nullptr;
   PetscCall(get_block(ts, &b));
   PetscCall(TSSetUp(ts));
   if (!b->valid || b->dt_lim.size() != static_cast<size_t>(b->set.n)) PetscCall(evaluate_all(ts, *b));
@@ -377,17 +377,17 @@ PetscErrorCode TSKDKBlockNextStep(TS ts, PetscReal target, PetscReal *dt, PetscB
   PetscCheck(next[1] == 0, comm, PETSC_ERR_USER,
              "kdk_block: a particle needs a step of %g, shorter than the cycle's %g / 2^%d: raise -ts_block_levels "
              "or shorten the cycle with -ts_block_dt_max",
-             shortest, std::ldexp(b->tick, b->set.levels), b->set.levels);
+             shortest, b->cycle_end() - b->t_cycle, b->set.levels);
   b->T_next = next[0];
   *lands = next[0] == b->cycle_ticks() ? PETSC_TRUE : PETSC_FALSE;
-  *dt = *lands ? b->t_cycle + std::ldexp(b->tick, b->set.levels) - ts->ptime
+  *dt = *lands ? b->cycle_end() - ts->ptime
                : static_cast<double>(next[0] - b->T) * b->tick;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 PetscErrorCode TSKDKBlockPredict(TS ts, PetscReal t, Vec P) {
   PetscFunctionBeginUser;
-  KDKBlock *b;
+  KDKBlock *b = nullptr;
   PetscCall(get_block(ts, &b));
   PetscInt N;
   const PetscScalar *u, *f;
@@ -400,7 +400,7 @@ PetscErrorCode TSKDKBlockPredict(TS ts, PetscReal t, Vec P) {
   const PetscInt n = b->set.n, d = b->set.dim, nx = d * n;
   // A particle whose step opens now holds its velocity at now (the opening half kick is due); the
   // others hold the velocity of their step's middle and drift with it.
-  auto half = [&](PetscInt i) { return b->in_cycle && b->opening[i] ? 0.5 * static_cast<double>(b->T1[i] - b->T0[i]) * b->tick : 0.0; };
+  auto half = [&](PetscInt i) { return b->in_cycle && b->opening[i] ? 0.5 * b->length(i) : 0.0; };
   for (PetscInt i = 0; i < n; ++i)
     for (PetscInt a = 0; a < d; ++a) p[d * i + a] = u[d * i + a] + tau * (u[nx + d * i + a] + half(i) * f[nx + d * i + a]);
   each_kicked(*b, N, [&](PetscInt e, PetscInt i) {
@@ -416,7 +416,7 @@ PetscErrorCode TSKDKBlockPredict(TS ts, PetscReal t, Vec P) {
 
 PetscErrorCode TSKDKBlockSynchronised(TS ts, PetscBool *sync) {
   PetscFunctionBeginUser;
-  KDKBlock *b;
+  KDKBlock *b = nullptr;
   PetscCall(get_block(ts, &b));
   *sync = b->in_cycle ? PETSC_FALSE : PETSC_TRUE;
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -424,7 +424,7 @@ PetscErrorCode TSKDKBlockSynchronised(TS ts, PetscBool *sync) {
 
 PetscErrorCode TSKDKBlockGetSteps(TS ts, std::vector<double> *dt) {
   PetscFunctionBeginUser;
-  KDKBlock *b;
+  KDKBlock *b = nullptr;
   PetscCall(get_block(ts, &b));
   *dt = b->dt_lim;
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -432,7 +432,7 @@ PetscErrorCode TSKDKBlockGetSteps(TS ts, std::vector<double> *dt) {
 
 PetscErrorCode TSKDKBlockSetSteps(TS ts, const double *dt, PetscInt n) {
   PetscFunctionBeginUser;
-  KDKBlock *b;
+  KDKBlock *b = nullptr;
   PetscCall(get_block(ts, &b));
   b->dt_lim.assign(dt, dt + n);
   PetscFunctionReturn(PETSC_SUCCESS);

@@ -331,7 +331,6 @@ void HydroFrame<D>::for_each_cell_run(Visit &&visit) const {
       for (int cx = 0; cx < ncell_[0]; ++cx) {
         const int ca = cx + ncell_[0] * (cy + ncell_[1] * cz);
         if (cell_start_[ca] == cell_start_[ca + 1]) continue;
-        if (!cell_near_active_.empty() && !cell_near_active_[ca]) continue; // (block steps: no pair here)
         const bool a_owned = cell_owned_[ca] > 0;
         const double Ha = cell_Hmax_[ca];
         own.clear(), ghost.clear();
@@ -374,36 +373,11 @@ void HydroFrame<D>::for_each_cell_run(Visit &&visit) const {
       }
 }
 
-/// Block time steps: marks the cells within the largest support of a cell with an active particle
-/// (the only cells whose particles can be in a pair with one); clears the marks otherwise.
-template <int D> void HydroFrame<D>::mark_cells_near_active() {
-  cell_near_active_.clear();
-  if (!active_mode()) return;
-  const int nc = ncell_[0] * ncell_[1] * ncell_[2];
-  std::vector<unsigned char> m(nc), out(nc);
-  double hmax = 0;
-  for (int c = 0; c < nc; ++c) m[c] = any_active(cell_start_[c], cell_start_[c + 1]), hmax = std::max(hmax, cell_Hmax_[c]);
-  int stride = 1;
-  for (int a = 0; a < D; ++a) { // dilation along each axis in turn
-    const int S = static_cast<int>(std::ceil(hmax / cell_edge_[a])), len = ncell_[a];
-    for (int c = 0; c < nc; ++c) {
-      const int pos = (c / stride) % len;
-      unsigned char v = 0;
-      for (int o = std::max(0, pos - S); o <= std::min(len - 1, pos + S) && !v; ++o) v = m[c + (o - pos) * stride];
-      out[c] = v;
-    }
-    m.swap(out);
-    stride *= len;
-  }
-  cell_near_active_.swap(m);
-}
-
 /// Builds, for every particle of the frame (owned ones against all, ghosts against owned ones), the
 /// list of partners of its half stencil within max(H_i, H_j) for the support radii whose squares
 /// are H2 (CSR in frame order: partners of i at list[start[i] .. start[i+1])).
 template <int D> template <class Unused> void HydroFrame<D>::build_neighbour_lists(const std::vector<double> &H2) {
   nbr_start_.assign(n_raw_ + 1, 0);
-  mark_cells_near_active();
   size_t used = 0;
   if (nbr_list_.size() < 64 * static_cast<size_t>(n_raw_) + 4096)
     nbr_list_.resize(64 * static_cast<size_t>(n_raw_) + 4096);
@@ -1945,24 +1919,23 @@ template <int D> PetscErrorCode Hydro<D>::finish_evaluation(const HydroState &in
 
 template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOutput &out) {
   PetscFunctionBeginUser;
-  bool full = false; // block time steps: every active particle reaches the halo depth
-  f_.selected_ = false;
-  if (in.active) { // block time steps: the inactive particles' fields, and the frame's particles
-    f_.stored_ = &out, f_.since_ = in.since;
-    PetscCall(f_.select_near_active(in, full));
-  }
-  PetscCall(f_.load_owned(in));
   const bool vnr = cfg_.av_type == AVType::VNR;
   f_.need_gradients_ =
       viscosity_module(cfg_.av_type).gradients || switch_module(cfg_.av_switch).gradients || cfg_.av_reconstruct ||
       conduction_module(cfg_.ac_type).gradients;
   const bool corrected = cfg_.gradient != GradientType::Kernel;
-  if (in.active) { // what a block-time-step evaluation supports (the driver refuses the rest up front)
+  bool full = false; // block time steps: every active particle reaches the halo depth
+  f_.selected_ = false;
+  if (in.active) { // block time steps: what it supports (the driver refuses the rest up front), the
+                   // inactive particles' stored fields, and the frame's particles
     PetscCheck(!f_.need_gradients_ && !corrected && !in.particle_v && !in.accel_prev &&
                    cfg_.regularise != Regularise::ZeroMean && out.rho && out.gradh && out.div_v && out.curl_v &&
                    out.neighbours && (cfg_.formulation != Formulation::DISPH || out.energy_density),
                f_.dom_.comm, PETSC_ERR_SUP, "an active-subset evaluation without the gradient pass and stored fields");
+    f_.stored_ = &out, f_.since_ = in.since;
+    PetscCall(f_.select_near_active(in, full));
   }
+  PetscCall(f_.load_owned(in));
   f_.stats_.halo_retries = 0;
   f_.stats_.density_candidates = 0;
   const double width = f_.dom_.min_width();
@@ -2010,8 +1983,6 @@ template <int D> PetscErrorCode Hydro<D>::evaluate(const HydroState &in, HydroOu
   }
 
   density_.equation_of_state();
-  const bool disph = cfg_.formulation == Formulation::DISPH;
-  const double gk = kernel_info(cfg_.kernel).gamma_K[D - 1];
   PetscCall(f_.exchange_derived());
   if (f_.need_gradients_ || corrected) {
     dispatch_kernel<D>(cfg_.kernel, [&](auto tag) {
